@@ -1,0 +1,25 @@
+PY := .venv/bin/python
+SCENARIO ?= paper-dy2
+
+.PHONY: setup run test figures clean
+
+setup: .venv/.installed
+
+.venv/.installed: pyproject.toml
+	python3 -m venv .venv
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[test]'
+	touch $@
+
+run: setup
+	.venv/bin/auvswarm run $(SCENARIO)
+
+test: setup
+	$(PY) -m pytest -q
+
+figures: setup
+	.venv/bin/auvswarm run paper-dy2 --out runs/figures-paper-dy2
+	.venv/bin/auvswarm run paper --out runs/figures-paper
+
+clean:
+	rm -rf runs .cache build *.egg-info
