@@ -1,0 +1,58 @@
+"""The parameter vector shared by every follower's functions.
+
+One flat vector keeps the generated C signatures stable: a scenario changes numbers,
+never the shape of a kernel. ``LAYOUT`` fixes the order; ``unpack`` names the slices.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import casadi as ca
+import numpy as np
+
+LAYOUT: tuple[tuple[str, int], ...] = (
+    # vehicle, Eqs. (1), (36)
+    ("m11", 1), ("m22", 1), ("m33", 1), ("m55", 1), ("m66", 1),
+    ("d11", 1), ("d22", 1), ("d33", 1), ("d55", 1), ("d66", 1), ("Gh", 1),
+    # limits: actuator saturation (plant) and designed bounds (Eq. (32))
+    ("tau_max", 1), ("u_bar", 1), ("q_bar", 1), ("r_bar", 1), ("tau_bar", 1),
+    ("nu_max", 3),
+    # distributed observer, Eq. (12)
+    ("K_eta", 6), ("beta_eta", 1), ("sign_eps", 1),
+    # cascaded ESOs, Eqs. (13), (14), (18)
+    ("kq", 3), ("kr", 3), ("Kp1", 3), ("Kp2", 3), ("Kp3", 3),
+    # guidance, Eqs. (20)-(22)
+    ("Delta_y", 1), ("U_eps", 1), ("gamma_max", 1),
+    # kinematic controller, Eq. (26)
+    ("b_x", 1), ("b_theta", 1), ("b_psi", 1),
+    # command filter (project; see model/command_filter.py)
+    ("omega_n", 1), ("zeta", 1), ("rate_u", 1), ("rate_theta", 1), ("rate_psi", 1),
+    ("mag_u", 1), ("mag_theta", 1),
+    # dynamic controller and compensators, Eqs. (29)-(31)
+    ("c_u", 1), ("c_q", 1), ("c_r", 1), ("w1", 1), ("w2", 1), ("l1", 1), ("l2", 1),
+)
+
+SIZE: int = sum(n for _, n in LAYOUT)
+
+
+def unpack(prm: ca.SX) -> dict[str, ca.SX]:
+    """Name the slices of a symbolic parameter vector."""
+    out, k = {}, 0
+    for name, n in LAYOUT:
+        out[name] = prm[k] if n == 1 else prm[k:k + n]
+        k += n
+    return out
+
+
+def pack(values: Mapping[str, float | np.ndarray]) -> np.ndarray:
+    """Numeric parameter vector from named values; every name of ``LAYOUT`` required."""
+    missing = [name for name, _ in LAYOUT if name not in values]
+    if missing:
+        raise KeyError(f"missing parameters: {', '.join(missing)}")
+    parts = []
+    for name, n in LAYOUT:
+        v = np.atleast_1d(np.asarray(values[name], dtype=float))
+        if v.shape != (n,):
+            raise ValueError(f"parameter {name}: expected {n} values, got {v.size}")
+        parts.append(v)
+    return np.concatenate(parts)

@@ -1,0 +1,162 @@
+"""The double-layer protocol of one follower (Fig. 2), Method 1, layer by layer.
+
+Upper layer: the distributed observer (Eqs. (11)-(12)). Lower layer: cascaded ESOs
+(Eqs. (13)-(19)), improved LOS guidance and kinematic controller (Eqs. (20)-(26)) with a
+command filter, constrained dynamic controller with compensators (Eqs. (27)-(32)).
+
+Inputs are only what follower i has: its attitude θ, ψ (measured), its controller
+state, its neighbours' messages and relative positions summed with the weights a_ij,
+its leader link b_i with p_i − p0 and s0, and its formation offset d_i. No velocity
+enters (``auvswarm verify`` proves it from the expression graph).
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from . import command_filter as cf
+from . import controller, eso, guidance, observer, params
+from .frames import sat
+
+CTRL_LAYOUT: tuple[tuple[str, int], ...] = (
+    ("eta_hat", 6),    # [p̂_e, χ̂0, υ̂0, Û0], Eq. (12)
+    ("eso_q", 3),      # [θ̂, q̂, D̂q], Eq. (13)
+    ("eso_r", 3),      # [ξ̂r, r̂, D̂r], Eq. (14)
+    ("eso_p", 9),      # [ξ̂p, ν̂_B, D̂p], Eq. (18)
+    ("cf_u", 2),       # [u_c, u̇_c]
+    ("cf_theta", 2),   # [θ_c, θ̇_c]
+    ("cf_psi", 2),     # [ψ_c, ψ̇_c]
+    ("phi", 3),        # [φu, φq, φr], Eq. (30)
+    ("phi_tau", 3),    # [φτu, φτq, φτr], Eq. (31)
+)
+NC: int = sum(n for _, n in CTRL_LAYOUT)
+NETA = 6
+
+
+def split(c: ca.SX) -> dict[str, ca.SX]:
+    """Name the blocks of a controller state vector."""
+    out, k = {}, 0
+    for name, n in CTRL_LAYOUT:
+        out[name] = c[k:k + n]
+        k += n
+    return out
+
+
+def offset(name: str) -> int:
+    """Index of the first element of block ``name`` in the controller state."""
+    k = 0
+    for block, n in CTRL_LAYOUT:
+        if block == name:
+            return k
+        k += n
+    raise KeyError(name)
+
+
+def estimates(C: dict[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
+    """(ν̂, D̂) = ([û, v̂, ŵ, q̂, r̂], [D̂u, D̂v, D̂w, D̂q, D̂r]) from the ESO states."""
+    nu_hat = ca.vertcat(C["eso_p"][3:6], C["eso_q"][1], C["eso_r"][1])
+    D_hat = ca.vertcat(C["eso_p"][6:9], C["eso_q"][2], C["eso_r"][2])
+    return nu_hat, D_hat
+
+
+def method1(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
+            rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX]) -> dict[str, ca.SX]:
+    """Method 1 for one follower; returns its drive g, state rates and torques."""
+    theta, psi = att[0], att[1]
+    C = split(c)
+    eta_hat = C["eta_hat"]
+    p_e_hat, s0_hat = eta_hat[0:3], eta_hat[3:6]
+    nu_hat, D_hat = estimates(C)
+
+    # Upper layer: Eqs. (11)-(12).
+    mu = observer.mu(eta_hat, nbr_eta, nbr_rel, deg, b, rel0, s0)
+    g = observer.drive(mu, P["K_eta"], P["beta_eta"], P["sign_eps"])
+
+    # Guidance: Eqs. (20)-(25). ν̂ is clipped to the physical bounds before it shapes
+    # the commands, so a peaking ESO cannot command beyond what the vehicle can do.
+    nu_g = sat(nu_hat[0:3], -P["nu_max"], P["nu_max"])
+    e_hat, U_hat, f_hat = guidance.estimated_errors(p_e_hat, s0_hat, d, nu_g, psi, theta)
+    L = guidance.los(e_hat, U_hat, f_hat, P)
+    theta_d, psi_d = guidance.desired_attitude(L["psi_e_d"], L["theta_e_d"], s0_hat)
+    alpha, beta = guidance.attack_sideslip(nu_g, P["U_eps"])
+    u_d = guidance.surge_command(e_hat, f_hat, s0_hat[2], alpha, beta, L["Delta_i"], P["b_x"])
+
+    # Command filters (project): smooth commands with exact derivatives.
+    om, ze = P["omega_n"], P["zeta"]
+    cf_u_dot = cf.rhs(C["cf_u"], cf.magnitude_error(C["cf_u"], u_d, P["mag_u"]),
+                      P["rate_u"], om, ze)
+    cf_theta_dot = cf.rhs(C["cf_theta"], cf.magnitude_error(C["cf_theta"], theta_d,
+                                                            P["mag_theta"]),
+                          P["rate_theta"], om, ze)
+    cf_psi_dot = cf.rhs(C["cf_psi"], cf.angle_error(C["cf_psi"], psi_d), P["rate_psi"], om, ze)
+
+    # Kinematic controller: Eq. (26), rows 2-3.
+    q_d, r_d, q_d_dot, r_d_dot = controller.kinematic(
+        theta, psi, nu_hat[3], nu_hat[4], C["cf_theta"], cf_theta_dot[1],
+        C["cf_psi"], cf_psi_dot[1], P["b_theta"], P["b_psi"])
+    ref = ca.vertcat(C["cf_u"][0], q_d, r_d)
+    ref_dot = ca.vertcat(C["cf_u"][1], q_d_dot, r_d_dot)
+
+    # Dynamic controller: Eqs. (27)-(32), channel by channel.
+    rho_bar = ca.vertcat(P["u_bar"], P["q_bar"], P["r_bar"])
+    c_rho = ca.vertcat(P["c_u"], P["c_q"], P["c_r"])
+    m_rho = ca.vertcat(P["m11"], P["m55"], P["m66"])
+    rho_hat = ca.vertcat(nu_hat[0], nu_hat[3], nu_hat[4])
+    D_rho = ca.vertcat(D_hat[0], D_hat[3], D_hat[4])
+    phi_dot, Delta = controller.velocity_compensator(C["phi"], ref, rho_bar, P["w1"], P["w2"])
+    tau_cmd, s_rho = controller.dynamic(rho_hat, ref, ref_dot, D_rho, C["phi"], phi_dot,
+                                        C["phi_tau"], c_rho, m_rho)
+    phi_tau_dot, Delta_tau = controller.torque_compensator(C["phi_tau"], tau_cmd,
+                                                           P["tau_bar"], P["l1"], P["l2"],
+                                                           m_rho)
+    tau = tau_cmd + Delta_tau
+
+    # ESOs, Eqs. (13), (14), (18): they see the torques the vehicle sends.
+    eso_q_dot = eso.eso_pitch(C["eso_q"], theta, tau[1], P["kq"], P["m55"])
+    eso_r_dot = eso.eso_yaw(C["eso_r"], theta, psi, nu_hat[3], tau[2], P["kr"], P["m66"])
+    eso_p_dot = eso.eso_translational(C["eso_p"], psi, theta, p_e_hat, s0_hat, nu_hat[3],
+                                      nu_hat[4], tau[0], P["Kp1"], P["Kp2"], P["Kp3"],
+                                      P["m11"])
+    rest = ca.vertcat(eso_q_dot, eso_r_dot, eso_p_dot, cf_u_dot, cf_theta_dot, cf_psi_dot,
+                      phi_dot, phi_tau_dot)
+    return {"g": g, "mu": mu, "c_dot_rest": rest, "tau_cmd": tau_cmd, "tau": tau,
+            "ref": ref, "s_rho": s_rho, "Delta": Delta, "Delta_tau": Delta_tau,
+            "theta_d": theta_d, "psi_d": psi_d, "u_d": u_d, **L}
+
+
+FOLLOWER_INPUTS = ("att", "c", "nbr_eta", "nbr_rel", "deg", "b", "rel0", "s0", "d", "prm")
+FOLLOWER_OUTPUTS = ("g", "c_dot_rest", "tau_cmd", "tau", "ref")
+
+
+def follower_symbols() -> dict[str, ca.SX]:
+    """Symbols of the follower's inputs, in the order of ``FOLLOWER_INPUTS``."""
+    sizes = {"att": 2, "c": NC, "nbr_eta": NETA, "nbr_rel": 3, "deg": 1, "b": 1,
+             "rel0": 3, "s0": 3, "d": 3, "prm": params.SIZE}
+    return {name: ca.SX.sym(name, sizes[name]) for name in FOLLOWER_INPUTS}
+
+
+def follower_function(law=method1) -> ca.Function:
+    """``follower(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, prm)``.
+
+    Outputs: ``g`` (the observer drive of Eq. (12)), ``c_dot_rest`` (rates of every
+    controller state but η̂), ``tau_cmd`` (Eq. (29)), ``tau`` (sent to the actuators),
+    ``ref`` ([u_c, q_d, r_d]).
+    """
+    S = follower_symbols()
+    out = law(*[S[n] for n in FOLLOWER_INPUTS[:-1]], params.unpack(S["prm"]))
+    return ca.Function("follower", [S[n] for n in FOLLOWER_INPUTS],
+                       [out[n] for n in FOLLOWER_OUTPUTS],
+                       list(FOLLOWER_INPUTS), list(FOLLOWER_OUTPUTS))
+
+
+def initial_state(att: ca.SX) -> ca.SX:
+    """Initial controller state (setup.md): each ESO's output state equal to its first
+    measurement (θ̂ = θ, ξ̂r = ψ cos θ, ξ̂p = R^B_I p̂_e = 0 since η̂(0) = 0), filters at
+    the current attitude and surge estimate with zero rate (no spurious derivative),
+    every other estimate and compensator 0."""
+    theta, psi = att[0], att[1]
+    c = ca.SX.zeros(NC)
+    c[offset("eso_q")] = theta
+    c[offset("eso_r")] = eso.xi_r(theta, psi)
+    c[offset("cf_theta")] = theta
+    c[offset("cf_psi")] = psi
+    return c

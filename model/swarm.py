@@ -1,0 +1,102 @@
+"""The closed loop of N followers: plants, protocols and the observer coupling.
+
+Swarm state X (NXF × N, one column per follower): the plant state (model/vehicle.py)
+stacked on the controller state (model/protocol.py). Per-follower SX functions are
+mapped over the columns, so the expression size does not grow with N.
+
+The coupling of Eq. (12): α_i dη̂_i/dt − Σ_j a_ij dη̂_j/dt = g_i for every i is the
+linear system H_σ dη̂/dt = g. It is solved exactly, dη̂/dt = g H_σ⁻¹ (H_σ symmetric
+positive definite under Assumption 2), with H_σ⁻¹ an input: the topology is piecewise
+constant, so the driver factors it once per switch instead of once per step.
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from . import leader, params, protocol, vehicle
+
+NXF: int = vehicle.NX + protocol.NC
+ETA0: int = vehicle.NX + protocol.offset("eta_hat")
+
+SWARM_INPUTS = ("X", "t", "lp", "A", "b", "Hinv", "dist", "D_off", "prm")
+
+
+def _symbols(n: int) -> dict[str, ca.MX]:
+    sizes = {"X": (NXF, n), "t": (1, 1), "lp": (leader.NLP, 1), "A": (n, n), "b": (1, n),
+             "Hinv": (n, n), "dist": (5, n), "D_off": (3, n), "prm": (params.SIZE, 1)}
+    return {k: ca.MX.sym(k, *sizes[k]) for k in SWARM_INPUTS}
+
+
+def _closed_loop(S: dict[str, ca.MX], n: int, follower: ca.Function, plant: ca.Function,
+                 lead: ca.Function) -> dict[str, ca.MX]:
+    X, A, b = S["X"], S["A"], S["b"]
+    p0, _, s0, _ = lead(S["t"], S["lp"])
+    Xp, C = X[0:vehicle.NX, :], X[vehicle.NX:, :]
+    P = Xp[0:3, :]
+    Eta = X[ETA0:ETA0 + protocol.NETA, :]
+    deg = ca.mtimes(ca.DM.ones(1, n), A)
+    nbr_eta = ca.mtimes(Eta, A)                       # column i: Σ_j a_ij η̂_j (A = Aᵀ)
+    nbr_rel = P * ca.repmat(deg, 3, 1) - ca.mtimes(P, A)   # Σ_j a_ij (p_i − p_j)
+    rel0 = P - ca.repmat(p0, 1, n)
+    fm = follower.map(n)
+    g, c_rest, tau_cmd, tau, ref = fm(Xp[3:5, :], C, nbr_eta, nbr_rel, deg, b, rel0,
+                                      ca.repmat(s0, 1, n), S["D_off"], S["prm"])
+    x_dot, D, tau_applied = plant.map(n)(Xp, tau, S["dist"], S["prm"])
+    eta_dot = ca.mtimes(g, S["Hinv"])                 # H_σ dη̂ = g, H_σ⁻¹ = H_σ⁻ᵀ
+    X_dot = ca.vertcat(x_dot, eta_dot, c_rest)
+    e_p = _formation_error().map(n)(P, p0, S["D_off"], s0)
+    eta = ca.vertcat(rel0, ca.repmat(s0, 1, n))
+    return {"X_dot": X_dot, "tau_cmd": tau_cmd, "tau": tau_applied, "ref": ref, "D": D,
+            "p0": p0, "s0": s0, "e_p": e_p, "eta": eta}
+
+
+def _formation_error() -> ca.Function:
+    p, p0, d, s0 = (ca.SX.sym(k, 3) for k in ("p", "p0", "d", "s0"))
+    return ca.Function("e_p", [p, p0, d, s0], [leader.formation_error(p, p0, d, s0)])
+
+
+def swarm_functions(n: int, law=protocol.method1) -> dict[str, ca.Function]:
+    """``rhs`` (X_dot), ``step`` (one RK4 step of size dt) and ``outputs`` for N = n.
+
+    The step holds the disturbance and topology over the step: the driver chooses dt so
+    that draws and switches fall on step boundaries.
+    """
+    follower = protocol.follower_function(law)
+    plant = vehicle.plant_function()
+    lead = leader.leader_function()
+    S = _symbols(n)
+    args = [S[k] for k in SWARM_INPUTS]
+    out = _closed_loop(S, n, follower, plant, lead)
+    rhs = ca.Function("swarm_rhs", args, [out["X_dot"]], list(SWARM_INPUTS), ["X_dot"])
+
+    dt = ca.MX.sym("dt")
+    X, t = S["X"], S["t"]
+    rest = args[2:]
+    k1 = rhs(X, t, *rest)
+    k2 = rhs(X + dt / 2 * k1, t + dt / 2, *rest)
+    k3 = rhs(X + dt / 2 * k2, t + dt / 2, *rest)
+    k4 = rhs(X + dt * k3, t + dt, *rest)
+    X_next = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    step = ca.Function("swarm_step", args + [dt], [X_next], list(SWARM_INPUTS) + ["dt"],
+                       ["X_next"])
+    names = ["tau_cmd", "tau", "ref", "D", "p0", "s0", "e_p", "eta"]
+    outputs = ca.Function("swarm_outputs", args, [out[k] for k in names],
+                          list(SWARM_INPUTS), names)
+    return {"rhs": rhs, "step": step, "outputs": outputs}
+
+
+def initial_function(n: int) -> ca.Function:
+    """``init(pose) -> X0`` from the initial poses [x, y, z, θ, ψ] (5 × N), at rest."""
+    pose = ca.SX.sym("pose", 5)
+    att = pose[3:5]
+    x0 = ca.vertcat(pose, ca.SX.zeros(5), protocol.initial_state(att))
+    f = ca.Function("init1", [pose], [x0])
+    Pm = ca.MX.sym("pose", 5, n)
+    return ca.Function("swarm_init", [Pm], [f.map(n)(Pm)], ["pose"], ["X0"])
+
+
+def state_names() -> list[str]:
+    """Names of the rows of X, for logs and error messages."""
+    plant = ["x", "y", "z", "theta", "psi", "u", "v", "w", "q", "r"]
+    ctrl = [f"{block}[{k}]" for block, n in protocol.CTRL_LAYOUT for k in range(n)]
+    return plant + ctrl

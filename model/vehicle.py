@@ -1,0 +1,76 @@
+"""The follower plant: 5-DOF kinematics Eq. (35) and dynamics Eqs. (1), (36).
+
+State x = [x, y, z, θ, ψ, u, v, w, q, r]; inputs τ = [τu, τq, τr] (commanded to the
+actuators) and the lumped disturbance d = [du, dv, dw, dq, dr] of Eq. (1).
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from . import params
+from .frames import R_IB, sat
+
+NX = 10
+
+
+def kinematics(eta5: ca.SX, nu: ca.SX) -> ca.SX:
+    """Eq. (35): [ẋ, ẏ, ż, θ̇, ψ̇] from the pose [x, y, z, θ, ψ] and ν = [u, v, w, q, r]."""
+    theta, psi = eta5[3], eta5[4]
+    p_dot = ca.mtimes(R_IB(psi, theta), nu[0:3])
+    return ca.vertcat(p_dot, nu[3], nu[4] / ca.cos(theta))
+
+
+def F(x: ca.SX, P: dict[str, ca.SX]) -> ca.SX:
+    """Velocity-dependent terms F_(·) of Eq. (1).
+
+    Derived from M ν̇ + C(ν) ν + D ν + g(η) = τ with diagonal M = diag(m11, m22, m33,
+    m55, m66), Kirchhoff's C(ν), linear D and roll removed (p = 0). It differs from the
+    printed Eq. (36) in one place: the yaw coupling is (m11 − m22) u v / m66, not
+    (m11 − m22) u w / m66 — the printed term is not what v × M v gives, and with it the
+    energy of the unforced plant is not conserved (see tests/test_vehicle.py).
+    """
+    theta = x[3]
+    u, v, w, q, r = x[5], x[6], x[7], x[8], x[9]
+    m11, m22, m33, m55, m66 = P["m11"], P["m22"], P["m33"], P["m55"], P["m66"]
+    return ca.vertcat(
+        (m22 * v * r - m33 * w * q - P["d11"] * u) / m11,
+        (-m11 * u * r - P["d22"] * v) / m22,
+        (m11 * u * q - P["d33"] * w) / m33,
+        ((m33 - m11) * u * w - P["d55"] * q - P["Gh"] * ca.sin(theta)) / m55,
+        ((m11 - m22) * u * v - P["d66"] * r) / m66,
+    )
+
+
+def plant(x: ca.SX, tau_cmd: ca.SX, d: ca.SX, P: dict[str, ca.SX]) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """Eqs. (1), (35) with the actuator saturation sat(τ, −τmax, τmax) of setup.md.
+
+    Returns
+    -------
+    x_dot : the state derivative
+    D : the lumped uncertainties D_(·) = F_(·) + d_(·) of Eq. (1), the ESOs' targets
+    tau : the torques the actuators apply
+    """
+    tau = sat(tau_cmd, -P["tau_max"], P["tau_max"])
+    D = F(x, P) + d
+    inv_m = ca.vertcat(1 / P["m11"], 0, 0, 1 / P["m55"], 1 / P["m66"])
+    b_tau = ca.vertcat(tau[0], 0, 0, tau[1], tau[2])
+    nu_dot = inv_m * b_tau + D
+    return ca.vertcat(kinematics(x[0:5], x[5:10]), nu_dot), D, tau
+
+
+def energy(x: ca.SX, P: dict[str, ca.SX]) -> ca.SX:
+    """Kinetic plus restoring energy ½ νᵀ M ν + G h (1 − cos θ): a Lyapunov check."""
+    m = ca.vertcat(P["m11"], P["m22"], P["m33"], P["m55"], P["m66"])
+    nu = x[5:10]
+    return 0.5 * ca.dot(m * nu, nu) + P["Gh"] * (1 - ca.cos(x[3]))
+
+
+def plant_function() -> ca.Function:
+    """``plant(x, tau_cmd, d, prm) -> (x_dot, D, tau)`` as a CasADi Function."""
+    x = ca.SX.sym("x", NX)
+    tau_cmd = ca.SX.sym("tau_cmd", 3)
+    d = ca.SX.sym("d", 5)
+    prm = ca.SX.sym("prm", params.SIZE)
+    x_dot, D, tau = plant(x, tau_cmd, d, params.unpack(prm))
+    return ca.Function("plant", [x, tau_cmd, d, prm], [x_dot, D, tau],
+                       ["x", "tau_cmd", "d", "prm"], ["x_dot", "D", "tau"])

@@ -1,0 +1,170 @@
+"""The stepping loop: a scenario in, a logged trajectory out.
+
+Thin by design: every equation lives in ``auvswarm.model``; this module only packs
+numbers, switches the topology, draws the disturbance, steps and logs.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+from tqdm import tqdm
+
+from ..model import leader, params, protocol, swarm, vehicle
+from .disturbance import Disturbance
+from .scenario import Scenario
+
+METHODS = ("M1",)
+BACKENDS = ("casadi",)
+
+
+class RunError(RuntimeError):
+    """A run that cannot start: unknown method or backend."""
+
+
+@dataclass(frozen=True)
+class Divergence:
+    """Where a run stopped on a NaN or an Inf."""
+
+    t: float
+    follower: int
+    quantity: str
+
+    @property
+    def message(self) -> str:
+        return (f"diverged at t = {self.t:.4f} s: follower F{self.follower}, "
+                f"{self.quantity} is not finite")
+
+
+@dataclass
+class SimResult:
+    """A logged run: ``log`` arrays (see sim/metrics.py for keys), ``meta`` (JSON-able)."""
+
+    log: dict[str, np.ndarray]
+    meta: dict
+    wall_time_s: float
+    divergence: Divergence | None = field(default=None)
+
+
+def model_parameters(sc: Scenario) -> np.ndarray:
+    """The parameter vector of model/params.py from a scenario."""
+    g = sc.gains
+    phys, des = sc.limits["physical"], sc.limits["designed"]
+    cf = g["command_filter"]
+    values = dict(sc.vehicle)
+    values.update(
+        tau_max=phys["tau"], u_bar=des["u"], q_bar=des["q"], r_bar=des["r"],
+        tau_bar=des["tau"], nu_max=[phys["u"], phys["v"], phys["w"]],
+        K_eta=g["observer"]["K_eta"], beta_eta=g["observer"]["beta_eta"],
+        sign_eps=g["observer"].get("sign_eps", 0.0),
+        kq=g["eso"]["kq"], kr=g["eso"]["kr"], Kp1=g["eso"]["Kp1"], Kp2=g["eso"]["Kp2"],
+        Kp3=g["eso"]["Kp3"],
+        Delta_y=g["guidance"]["Delta_y"], U_eps=g["guidance"]["U_eps"],
+        gamma_max=g["guidance"]["gamma_max"],
+        b_x=g["kinematic"]["b_x"], b_theta=g["kinematic"]["b_theta"],
+        b_psi=g["kinematic"]["b_psi"],
+        omega_n=cf["omega_n"], zeta=cf["zeta"], rate_u=cf["rate"]["u"],
+        rate_theta=cf["rate"]["theta"], rate_psi=cf["rate"]["psi"],
+        mag_u=cf["magnitude"]["u"], mag_theta=cf["magnitude"]["theta"],
+        **{k: g["dynamic"][k] for k in ("c_u", "c_q", "c_r", "w1", "w2", "l1", "l2")},
+    )
+    return params.pack(values)
+
+
+def leader_parameters(sc: Scenario) -> np.ndarray:
+    """The leader vector of model/leader.py: [ω, then offset, rate, cos, sin per axis]."""
+    L = sc.leader
+    return np.array([L["omega"]] + [L[a][k] for a in "xyz"
+                                    for k in ("offset", "rate", "cos", "sin")], dtype=float)
+
+
+def _log_slices() -> dict[str, np.ndarray]:
+    """Rows of X behind each logged state quantity."""
+    nx = vehicle.NX
+
+    def rows(block: str, idx) -> np.ndarray:
+        return nx + protocol.offset(block) + np.asarray(idx)
+
+    return {
+        "p": np.arange(0, 3), "theta": np.array(3), "psi": np.array(4),
+        "nu": np.arange(5, 10),
+        "eta_hat": rows("eta_hat", range(6)),
+        "nu_hat": np.concatenate([rows("eso_p", [3, 4, 5]), rows("eso_q", [1]),
+                                  rows("eso_r", [1])]),
+        "D_hat": np.concatenate([rows("eso_p", [6, 7, 8]), rows("eso_q", [2]),
+                                 rows("eso_r", [2])]),
+        "phi": rows("phi", range(3)), "phi_tau": rows("phi_tau", range(3)),
+    }
+
+
+def _steps(sc: Scenario) -> tuple[int, int]:
+    n_steps = int(round(sc.t_final / sc.dt))
+    log_every = max(1, int(round(sc.log_dt / sc.dt)))
+    return n_steps, log_every
+
+
+def simulate(sc: Scenario, method: str = "M1", backend: str = "casadi",
+             progress: bool = True) -> SimResult:
+    """Run ``sc`` with ``method`` on ``backend``; deterministic for a given scenario."""
+    if method not in METHODS:
+        raise RunError(f"method: unknown '{method}', allowed: {', '.join(METHODS)}")
+    if backend not in BACKENDS:
+        raise RunError(f"backend: unknown '{backend}', allowed: {', '.join(BACKENDS)}")
+    t_wall = time.perf_counter()
+    n = sc.n_followers
+    F = swarm.swarm_functions(n)
+    step, outputs = F["step"].expand(), F["outputs"].expand()
+    prm, lp = model_parameters(sc), leader_parameters(sc)
+    D_off = np.asarray(sc.offsets, dtype=float).T
+    X = np.array(swarm.initial_function(n)(np.asarray(sc.initial, dtype=float).T))
+    dist = Disturbance(sigma=sc.disturbance["sigma"], bound=sc.disturbance["bound"],
+                       rate_hz=sc.disturbance["rate_hz"], seed=sc.seed, n_followers=n)
+    table = dist.table(sc.t_final)
+    n_steps, log_every = _steps(sc)
+    slices = _log_slices()
+    names = swarm.state_names()
+    rec: dict[str, list] = {k: [] for k in ("t", "sigma", *slices, "tau_cmd", "tau", "ref",
+                                            "D", "p0", "s0", "e_p", "eta")}
+    topo_idx, topo_args = None, None
+    divergence = None
+    bar = tqdm(total=n_steps, disable=not progress, unit="step", mininterval=0.5,
+               desc=f"{sc.name} {method}", leave=False)
+    for k in range(n_steps + 1):
+        t = k * sc.dt
+        idx = sc.schedule.index_at(t)
+        if idx != topo_idx:
+            topo = sc.schedule.active(t)
+            topo_idx = idx
+            topo_args = (topo.A, topo.b.reshape(1, -1), np.linalg.inv(topo.H))
+        d = table[min(dist.index(t), len(table) - 1)].T
+        args = (X, t, lp, *topo_args, d, D_off, prm)
+        if k % log_every == 0 or k == n_steps:
+            out = dict(zip(outputs.name_out(), (np.array(o) for o in outputs(*args))))
+            rec["t"].append(t)
+            rec["sigma"].append(idx)
+            for key, rows in slices.items():
+                rec[key].append(X[rows].T)
+            for key in ("tau_cmd", "tau", "ref", "D", "e_p", "eta"):
+                rec[key].append(out[key].T)
+            rec["p0"].append(out["p0"].ravel())
+            rec["s0"].append(out["s0"].ravel())
+        if k == n_steps:
+            break
+        X_next = np.array(step(*args, sc.dt))
+        bad = ~np.isfinite(X_next)
+        if bad.any():
+            row, col = np.argwhere(bad)[0]
+            divergence = Divergence(t=t + sc.dt, follower=int(col) + 1, quantity=names[row])
+            break
+        X = X_next
+        bar.update(1)
+    bar.close()
+    log = {k: np.asarray(v) for k, v in rec.items()}
+    log["sigma"] = log["sigma"].astype(int)
+    meta = {"scenario": sc.name, "method": method, "backend": backend, "seed": sc.seed,
+            "dt": sc.dt, "t_final": sc.t_final, "n_followers": n,
+            "graphs": list(sc.schedule.names)}
+    return SimResult(log=log, meta=meta, wall_time_s=time.perf_counter() - t_wall,
+                     divergence=divergence)
