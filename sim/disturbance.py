@@ -1,0 +1,79 @@
+"""Seeded lumped disturbances d_(.)i of Eq. (1) (setup.md, "Constraints and disturbances").
+
+Each follower gets a disturbance in each of the five channels (u, v, w, q, r): Gaussian
+with standard deviation ``sigma``, clipped to [-bound, bound], drawn at ``rate_hz`` and
+held between draws (zero-order hold), independent per channel and follower.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Channels of Eq. (1), the order of the last axis of ``Disturbance.table``.
+CHANNELS = ("u", "v", "w", "q", "r")
+
+#: Slack in floor(t * rate_hz): t = k * dt carries round-off, and a draw instant reached
+#: a hair early must still select its own draw.
+INDEX_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """Piecewise-constant clipped Gaussian disturbance generator.
+
+    Parameters
+    ----------
+    sigma : float
+        Standard deviation before clipping, >= 0 (0 gives no disturbance).
+    bound : float
+        Clipping bound, > 0.
+    rate_hz : float
+        Draw rate, > 0; draw k holds on [k / rate_hz, (k + 1) / rate_hz).
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    n_followers : int
+        Number of followers N, >= 1.
+    """
+
+    sigma: float
+    bound: float
+    rate_hz: float
+    seed: int
+    n_followers: int
+
+    def __post_init__(self) -> None:
+        if not (self.sigma >= 0 and self.bound > 0 and self.rate_hz > 0 and self.n_followers >= 1):
+            raise ValueError(
+                "Disturbance needs sigma >= 0, bound > 0, rate_hz > 0 and n_followers >= 1, "
+                f"got {self.sigma}, {self.bound}, {self.rate_hz}, {self.n_followers}"
+            )
+
+    def index(self, t: float) -> int:
+        """Row of ``table`` that holds at time t >= 0."""
+        return math.floor(t * self.rate_hz + INDEX_TOL)
+
+    def n_draws(self, t_final: float) -> int:
+        """Number of draws covering [0, t_final], including the one at t_final."""
+        return self.index(t_final) + 1
+
+    def table(self, t_final: float) -> np.ndarray:
+        """All draws for the horizon [0, t_final].
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n_draws, N, 5): row k holds on [k / rate_hz, (k + 1) / rate_hz),
+            channels ordered as ``CHANNELS``.
+
+        Notes
+        -----
+        One generator draws one (N, 5) block per row, in time order, so the table for a
+        longer horizon extends the one for a shorter horizon without changing it.
+        """
+        rng = np.random.default_rng(self.seed)
+        shape = (self.n_followers, len(CHANNELS))
+        rows = [rng.standard_normal(shape) for _ in range(self.n_draws(t_final))]
+        return np.clip(self.sigma * np.stack(rows), -self.bound, self.bound)

@@ -1,0 +1,64 @@
+"""The seeded, clipped, zero-order-held Gaussian disturbance (setup.md)."""
+
+import numpy as np
+import pytest
+
+from auvswarm.sim.disturbance import Disturbance
+
+PAPER = dict(sigma=0.2 / 3, bound=0.2, rate_hz=100.0, n_followers=6)
+
+
+def test_shape_and_draw_index():
+    dist = Disturbance(**PAPER, seed=1)
+    assert dist.table(100.0).shape == (10001, 6, 5)
+    assert dist.table(0.0).shape == (1, 6, 5)
+    assert dist.index(0.0) == 0
+    assert dist.index(0.0099) == 0
+    assert dist.index(0.01 - 1e-13) == 1  # a draw instant reached a hair early (round-off)
+    assert dist.index(0.5) == 50
+
+
+def test_same_seed_same_table_other_seed_other_table():
+    a = Disturbance(**PAPER, seed=7).table(10.0)
+    assert np.array_equal(a, Disturbance(**PAPER, seed=7).table(10.0))
+    assert not np.allclose(a, Disturbance(**PAPER, seed=8).table(10.0))
+
+
+def test_longer_horizon_extends_the_table():
+    dist = Disturbance(**PAPER, seed=3)
+    short, long = dist.table(2.5), dist.table(40.0)
+    assert np.array_equal(long[: len(short)], short)
+
+
+def test_bound_is_respected_and_reached():
+    table = Disturbance(sigma=1.0, bound=0.2, rate_hz=100.0, n_followers=6, seed=0).table(10.0)
+    assert np.abs(table).max() == 0.2
+    assert (np.abs(table) == 0.2).mean() > 0.5  # mostly clipped at sigma = 5 * bound
+
+
+def test_empirical_std_matches_sigma():
+    unclipped = Disturbance(sigma=0.05, bound=10.0, rate_hz=100.0, n_followers=6, seed=2).table(200.0)
+    assert unclipped.std() == pytest.approx(0.05, rel=0.01)
+    assert abs(unclipped.mean()) < 0.001
+    # Clipping at 3 sigma removes about 1.3 % of the standard deviation.
+    clipped = Disturbance(**PAPER, seed=2).table(200.0)
+    assert 0.97 * PAPER["sigma"] < clipped.std() < PAPER["sigma"]
+
+
+def test_channels_followers_and_draws_are_independent():
+    table = Disturbance(**PAPER, seed=4).table(500.0)
+    series = table.reshape(len(table), -1)  # one column per (follower, channel)
+    corr = np.corrcoef(series, rowvar=False)
+    assert np.abs(corr - np.eye(corr.shape[0])).max() < 0.03
+    lag1 = [np.corrcoef(col[:-1], col[1:])[0, 1] for col in series.T]
+    assert np.abs(lag1).max() < 0.03
+
+
+def test_zero_sigma_gives_zeros():
+    assert not Disturbance(**{**PAPER, "sigma": 0.0}, seed=5).table(5.0).any()
+
+
+@pytest.mark.parametrize("bad", [{"sigma": -0.1}, {"bound": 0.0}, {"rate_hz": 0.0}, {"n_followers": 0}])
+def test_invalid_parameters_are_rejected(bad):
+    with pytest.raises(ValueError):
+        Disturbance(**{**PAPER, **bad}, seed=0)
