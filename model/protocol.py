@@ -71,9 +71,12 @@ def method1(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b:
     mu = observer.mu(eta_hat, nbr_eta, nbr_rel, deg, b, rel0, s0)
     g = observer.drive(mu, P["K_eta"], P["beta_eta"], P["sign_eps"])
 
-    # Guidance: Eqs. (20)-(25). ν̂ is clipped to the physical bounds before it shapes
-    # the commands, so a peaking ESO cannot command beyond what the vehicle can do.
+    # Peaking: the observer starts ~10 m from the truth and converges at rate K_η, and
+    # the high-gain translational ESO reads that transient as motion. As for any
+    # high-gain observer (Khalil & Praly 2014), the estimates that shape the commands
+    # are saturated outside the physical range: ν̂ at the velocity bounds, D̂ at D_max.
     nu_g = sat(nu_hat[0:3], -P["nu_max"], P["nu_max"])
+    D_c = sat(D_hat, -P["D_max"], P["D_max"])
     e_hat, U_hat, f_hat = guidance.estimated_errors(p_e_hat, s0_hat, d, nu_g, psi, theta)
     L = guidance.los(e_hat, U_hat, f_hat, P)
     theta_d, psi_d = guidance.desired_attitude(L["psi_e_d"], L["theta_e_d"], s0_hat)
@@ -100,8 +103,8 @@ def method1(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b:
     rho_bar = ca.vertcat(P["u_bar"], P["q_bar"], P["r_bar"])
     c_rho = ca.vertcat(P["c_u"], P["c_q"], P["c_r"])
     m_rho = ca.vertcat(P["m11"], P["m55"], P["m66"])
-    rho_hat = ca.vertcat(nu_hat[0], nu_hat[3], nu_hat[4])
-    D_rho = ca.vertcat(D_hat[0], D_hat[3], D_hat[4])
+    rho_hat = ca.vertcat(nu_g[0], nu_hat[3], nu_hat[4])
+    D_rho = ca.vertcat(D_c[0], D_c[3], D_c[4])
     phi_dot, Delta = controller.velocity_compensator(C["phi"], ref, rho_bar, P["w1"], P["w2"])
     tau_cmd, s_rho = controller.dynamic(rho_hat, ref, ref_dot, D_rho, C["phi"], phi_dot,
                                         C["phi_tau"], c_rho, m_rho)

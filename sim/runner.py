@@ -60,7 +60,7 @@ def model_parameters(sc: Scenario) -> np.ndarray:
         K_eta=g["observer"]["K_eta"], beta_eta=g["observer"]["beta_eta"],
         sign_eps=g["observer"].get("sign_eps", 0.0),
         kq=g["eso"]["kq"], kr=g["eso"]["kr"], Kp1=g["eso"]["Kp1"], Kp2=g["eso"]["Kp2"],
-        Kp3=g["eso"]["Kp3"],
+        Kp3=g["eso"]["Kp3"], D_max=g["eso"]["D_max"],
         Delta_y=g["guidance"]["Delta_y"], U_eps=g["guidance"]["U_eps"],
         gamma_max=g["guidance"]["gamma_max"],
         b_x=g["kinematic"]["b_x"], b_theta=g["kinematic"]["b_theta"],

@@ -209,7 +209,8 @@ _SCHEMA = _mapping({
     "disturbance": _mapping({"sigma": NONNEGATIVE, "bound": POSITIVE, "rate_hz": POSITIVE}),
     "gains": _mapping({
         "observer": _mapping({"K_eta": _vector(6, POSITIVE), "beta_eta": POSITIVE, "sign_eps": NONNEGATIVE}),
-        "eso": _mapping({key: _vector(3, POSITIVE) for key in ("kq", "kr", "Kp1", "Kp2", "Kp3")}),
+        "eso": _mapping({**{key: _vector(3, POSITIVE) for key in ("kq", "kr", "Kp1", "Kp2", "Kp3")},
+                         "D_max": POSITIVE}),
         "guidance": _mapping({"Delta_y": POSITIVE, "U_eps": POSITIVE, "gamma_max": OPEN_UNIT}),
         "kinematic": _mapping(dict.fromkeys(("b_x", "b_theta", "b_psi"), POSITIVE)),
         "command_filter": _mapping({

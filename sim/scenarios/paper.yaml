@@ -81,6 +81,7 @@ gains:                  # Table I unless marked
     Kp1: [60.0, 60.0, 60.0]
     Kp2: [400.0, 400.0, 400.0]
     Kp3: [1200.0, 1200.0, 1200.0]
+    D_max: 5.0          # project: |D^| fed to Eq. (29) is clipped here (Assumption 1's bound)
   guidance:             # Eqs. (20)-(22)
     Delta_y: 20.0       # as printed; see paper-dy2
     U_eps: 0.05         # project: surge floor for alpha, beta and gamma = f/U
