@@ -1,0 +1,188 @@
+"""Performance metrics of Eq. (34) and the content of ``summary.json``.
+
+Eq. (34) defines, per follower i, the total formation tracking error
+E_Pi = ||e_pi|| and the total estimation errors E_etai, E_Vi, E_Di. The summary
+condenses them over the steady window (the 70-100 s insets of Figs. 4d-f) and adds
+the constraint figures discussed around Fig. 5.
+"""
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from auvswarm.sim.runner import SimResult
+    from auvswarm.sim.scenario import Scenario
+
+# eta = [p_i - p0, chi0, upsilon0, U0]: chi0 and upsilon0 are angles.
+_ETA_ANGLES = (3, 4)
+# nu = [u, v, w, q, r]
+_NU_INDEX = {"u": 0, "q": 3, "r": 4}
+_TAU_AXES = ("u", "q", "r")
+
+
+def wrap_angle(x: np.ndarray) -> np.ndarray:
+    """Wrap angles to the interval (-pi, pi].
+
+    Parameters
+    ----------
+    x : ndarray
+        Angles in radians.
+
+    Returns
+    -------
+    ndarray
+        ``x`` shifted by multiples of 2 pi into (-pi, pi].
+    """
+    return np.pi - np.mod(np.pi - np.asarray(x, dtype=float), 2.0 * np.pi)
+
+
+def tracking_errors(log: dict[str, np.ndarray]) -> dict[str, np.ndarray | None]:
+    """Total tracking and estimation errors of Eq. (34).
+
+    Parameters
+    ----------
+    log : dict of ndarray
+        A simulation log (see ``auvswarm.sim.runner.SimResult``).
+
+    Returns
+    -------
+    dict
+        ``E_P``, ``E_eta``, ``E_V``, ``E_D``: arrays of shape (T, N). The estimation
+        errors are None when the log has no estimates (methods without observers).
+    """
+    out: dict[str, np.ndarray | None] = {"E_P": np.linalg.norm(log["e_p"], axis=-1)}
+    if "eta_hat" in log:
+        err = np.asarray(log["eta_hat"], dtype=float) - log["eta"]
+        # An estimate of chi0 near -pi is close to a true chi0 near +pi.
+        err[..., _ETA_ANGLES] = wrap_angle(err[..., _ETA_ANGLES])
+        out["E_eta"] = np.linalg.norm(err, axis=-1)
+    else:
+        out["E_eta"] = None
+    for key, hat, true in (("E_V", "nu_hat", "nu"), ("E_D", "D_hat", "D")):
+        out[key] = np.linalg.norm(log[hat] - log[true], axis=-1) if hat in log else None
+    return out
+
+
+def convergence_time(t: np.ndarray, E_P: np.ndarray, threshold: float = 0.5) -> np.ndarray:
+    """First time after which each follower's E_P stays below a threshold.
+
+    Parameters
+    ----------
+    t : ndarray, shape (T,)
+        Sample times.
+    E_P : ndarray, shape (T, N)
+        Tracking error per follower.
+    threshold : float
+        Bound that E_P must stay strictly below, in metres.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Convergence time per follower; NaN if E_P is not below the threshold at the
+        last sample. Non-finite samples count as above the threshold.
+    """
+    above = ~(np.asarray(E_P) < threshold)
+    out = np.full(above.shape[1], np.nan)
+    for i in range(above.shape[1]):
+        idx = np.flatnonzero(above[:, i])
+        if idx.size == 0:
+            out[i] = t[0]
+        elif idx[-1] < len(t) - 1:
+            out[i] = t[idx[-1] + 1]
+    return out
+
+
+def _floats(x: Any) -> Any:
+    """Plain Python floats (lists for arrays) with NaN and Inf as None."""
+    if x is None:
+        return None
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim == 0:
+        v = float(arr)
+        return v if math.isfinite(v) else None
+    return [_floats(v) for v in arr]
+
+
+def _reduce(E: np.ndarray | None, mask: np.ndarray, how: str) -> list | None:
+    """Per-follower max or RMS of E over the samples selected by mask."""
+    if E is None:
+        return None
+    sel = E[mask]
+    if sel.shape[0] == 0:
+        return [None] * E.shape[1]
+    val = np.max(sel, axis=0) if how == "max" else np.sqrt(np.mean(sel**2, axis=0))
+    return _floats(val)
+
+
+def _max_abs(x: np.ndarray) -> list:
+    return _floats(np.max(np.abs(x), axis=0))
+
+
+def _time_outside(t: np.ndarray, outside: np.ndarray) -> list:
+    """Seconds per follower with the condition true, each sample held until the next."""
+    hold = np.diff(t, append=t[-1])
+    return _floats(hold @ outside.astype(float))
+
+
+def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
+    """Content of ``summary.json`` for one run.
+
+    Parameters
+    ----------
+    result : SimResult
+        The simulation output (possibly truncated at a divergence).
+    scenario : Scenario
+        The scenario that was run, with any overrides applied.
+
+    Returns
+    -------
+    dict
+        JSON-serialisable summary: per-follower lists of steady-window maxima and
+        RMS of E_P, E_eta, E_V, E_D (null when not estimated), convergence times,
+        peak velocities and torques, E_P at the steady window's ends, time spent
+        outside the physical bounds, wall time and divergence.
+    """
+    log = result.log
+    t = np.asarray(log["t"], dtype=float)
+    E = tracking_errors(log)
+    lo, hi = (float(w) for w in scenario.steady_window)
+    steady = (t >= lo) & (t <= hi)
+    nu, tau_cmd, tau = log["nu"], log["tau_cmd"], log["tau"]
+    phys = scenario.limits["physical"]
+
+    max_abs = {k: _max_abs(nu[..., j]) for k, j in _NU_INDEX.items()}
+    for j, axis in enumerate(_TAU_AXES):
+        max_abs[f"tau_{axis}_cmd"] = _max_abs(tau_cmd[..., j])
+    for j, axis in enumerate(_TAU_AXES):
+        max_abs[f"tau_{axis}"] = _max_abs(tau[..., j])
+
+    outside = {k: np.abs(nu[..., _NU_INDEX[k]]) > phys[k] for k in ("q", "r", "u")}
+    outside["tau"] = np.any(np.abs(tau) > phys["tau"], axis=-1)
+
+    div = result.divergence
+    return {
+        "method": result.meta.get("method"),
+        "scenario": scenario.name,
+        "seed": int(scenario.seed),
+        "dt": float(scenario.dt),
+        "t_final": float(scenario.t_final),
+        "n_followers": int(scenario.n_followers),
+        "steady_window": [lo, hi],
+        "EP_steady_max": _reduce(E["E_P"], steady, "max"),
+        "EP_steady_rms": _reduce(E["E_P"], steady, "rms"),
+        "Eeta_steady_max": _reduce(E["E_eta"], steady, "max"),
+        "EV_steady_max": _reduce(E["E_V"], steady, "max"),
+        "EV_steady_rms": _reduce(E["E_V"], steady, "rms"),
+        "ED_steady_max": _reduce(E["E_D"], steady, "max"),
+        "ED_steady_rms": _reduce(E["E_D"], steady, "rms"),
+        "convergence_time": _floats(convergence_time(t, E["E_P"])),
+        "max_abs": max_abs,
+        "EP_at": {str(w): _floats(E["E_P"][np.argmin(np.abs(t - w))]) for w in (lo, hi)},
+        "time_outside": {k: _time_outside(t, v) for k, v in outside.items()},
+        "wall_time_s": _floats(result.wall_time_s),
+        "diverged": None if div is None else {
+            "t": _floats(div.t), "follower": int(div.follower), "quantity": str(div.quantity)},
+    }

@@ -1,0 +1,243 @@
+"""The paper's figures: Fig. 4a (trajectories), 4d (tracking error), 5 (pitch), 6 (estimation).
+
+Figures are built on ``matplotlib.figure.Figure`` with an Agg canvas, never through
+``pyplot``, so no global figure registry grows and nothing needs closing. Follower i
+has the same colour, ``follower_colors(n)[i - 1]``, in every figure; the leader is black.
+"""
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from auvswarm.sim.metrics import tracking_errors
+from auvswarm.sim.results import atomic_savefig
+
+if TYPE_CHECKING:
+    from auvswarm.sim.runner import SimResult
+    from auvswarm.sim.scenario import Scenario
+
+DPI = 120
+# Fig. 6's insets start at 40 s of the paper's 100 s run.
+ESTIMATION_INSET = (40.0, 100.0)
+_TIME = "Time (s)"
+
+
+def follower_colors(n: int) -> list[tuple[float, float, float, float]]:
+    """Distinct RGBA colours for followers F1..Fn (black is kept for the leader)."""
+    if n <= 10:
+        return [colormaps["tab10"](i) for i in range(n)]
+    return [colormaps["turbo"](x) for x in np.linspace(0.05, 0.95, n)]
+
+
+def _figure(width: float, height: float) -> Figure:
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _legend(fig: Figure, handles: Sequence) -> None:
+    """Legend under the axes: one row, or two when a row would not fit the width."""
+    ncol = len(handles) if len(handles) <= 7 else math.ceil(len(handles) / 2)
+    fig.legend(handles=handles, loc="outside lower center", ncol=ncol)
+
+
+def _follower_legend(fig: Figure, n: int, extra: Sequence = ()) -> None:
+    """Legend naming F1..Fn by colour, after any extra handles."""
+    handles = [Line2D([], [], color=c, label=f"F{i + 1}") for i, c in enumerate(follower_colors(n))]
+    _legend(fig, [*extra, *handles])
+
+
+def _plot_followers(ax: Axes, t: np.ndarray, Y: np.ndarray, lw: float = 1.0) -> None:
+    for i, c in enumerate(follower_colors(Y.shape[1])):
+        ax.plot(t, Y[:, i], color=c, lw=lw)
+
+
+def _inset(ax: Axes, t: np.ndarray, Y: np.ndarray, window: Sequence[float]) -> None:
+    """Zoom-in inset on the samples in ``window``; none if fewer than two are there."""
+    m = (t >= window[0]) & (t <= window[1])
+    if m.sum() < 2:
+        return
+    ins = ax.inset_axes([0.45, 0.42, 0.52, 0.52])
+    _plot_followers(ins, t[m], Y[m], lw=0.8)
+    ins.set_xlim(t[m][0], t[m][-1])
+    ins.set_ylim(bottom=0.0)
+    ins.tick_params(labelsize=7)
+
+
+def _outline_order(offsets: np.ndarray) -> np.ndarray:
+    """Order of [leader, F1..FN] around the desired formation's outline.
+
+    The points are sorted by angle about their centroid in the formation's principal
+    plane, so that joining them draws the polygon rather than a zigzag.
+    """
+    pts = np.vstack([np.zeros(3), np.asarray(offsets, dtype=float)])
+    centred = pts - pts.mean(axis=0)
+    _, _, vt = np.linalg.svd(centred)
+    xy = centred @ vt[:2].T
+    return np.argsort(np.arctan2(xy[:, 1], xy[:, 0]))
+
+
+def trajectories_figure(
+    log: dict[str, np.ndarray], offsets: np.ndarray, instants: Sequence[float]
+) -> Figure:
+    """Fig. 4a: 3D paths of the leader and followers with the formation at some instants.
+
+    Parameters
+    ----------
+    log : dict of ndarray
+        Simulation log with ``t``, ``p0`` (T, 3) and ``p`` (T, N, 3).
+    offsets : ndarray, shape (N, 3)
+        Desired offsets d_i, used only to order the polygon's vertices.
+    instants : sequence of float
+        Times (s) at which the actual positions are joined into a polygon; each is
+        drawn at the nearest logged sample.
+
+    Returns
+    -------
+    Figure
+    """
+    t, p0, p = log["t"], log["p0"], log["p"]
+    fig = _figure(7.0, 6.0)
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(*p0.T, color="k", lw=1.5, label="Leader")
+    for i, c in enumerate(follower_colors(p.shape[1])):
+        ax.plot(*p[:, i].T, color=c, lw=1.0, label=f"F{i + 1}")
+    order = _outline_order(offsets)
+    closed = np.append(order, order[0])
+    for n, k in enumerate(sorted({int(np.argmin(np.abs(t - s))) for s in instants})):
+        pts = np.vstack([p0[k], p[k]])[closed]
+        ax.plot(*pts.T, color="0.35", lw=0.8, ls="--", marker=".",
+                label="Formation" if n == 0 else None)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    # Eq. (35): z points down, so depth increases downwards on the plot.
+    ax.invert_zaxis()
+    _legend(fig, ax.get_legend_handles_labels()[0])
+    return fig
+
+
+def tracking_error_figure(t: np.ndarray, E_P: np.ndarray, window: Sequence[float]) -> Figure:
+    """Fig. 4d: E_Pi over time with an inset on the steady window."""
+    fig = _figure(7.0, 4.5)
+    ax = fig.add_subplot()
+    _plot_followers(ax, t, E_P)
+    ax.set_xlabel(_TIME)
+    ax.set_ylabel(r"Total tracking error $E_{Pi}$ (m)")
+    ax.set_ylim(bottom=0.0)
+    _inset(ax, t, E_P, window)
+    _follower_legend(fig, E_P.shape[1])
+    return fig
+
+
+def pitch_figure(log: dict[str, np.ndarray], limits: dict) -> Figure:
+    """Fig. 5a and 5d: pitch rate q_i and applied pitch torque tau_qi with their bounds.
+
+    Parameters
+    ----------
+    log : dict of ndarray
+        Simulation log with ``t``, ``nu`` (T, N, 5) and ``tau`` (T, N, 3).
+    limits : dict
+        ``{'physical': {...}, 'designed': {...}}`` with symmetric bounds ``q``, ``tau``.
+
+    Returns
+    -------
+    Figure
+    """
+    t = log["t"]
+    fig = _figure(7.0, 6.5)
+    ax_q, ax_tau = fig.subplots(2, 1, sharex=True)
+    styles = {"physical": dict(color="k", ls="--", lw=1.0),
+              "designed": dict(color="0.55", ls="--", lw=1.0)}
+    for ax, Y, key, label in (
+        (ax_q, log["nu"][..., 3], "q", r"$q_i$ (rad/s)"),
+        (ax_tau, log["tau"][..., 1], "tau", r"Applied $\tau_{qi}$ (N m)"),
+    ):
+        _plot_followers(ax, t, Y)
+        for kind, style in styles.items():
+            for sign in (-1.0, 1.0):
+                ax.axhline(sign * limits[kind][key], **style)
+        ax.set_ylabel(label)
+    ax_q.set_title("(a)", loc="left")
+    ax_tau.set_title("(d)", loc="left")
+    ax_tau.set_xlabel(_TIME)
+    bounds = [Line2D([], [], label=f"{kind} limit", **style) for kind, style in styles.items()]
+    _follower_legend(fig, log["nu"].shape[1], bounds)
+    return fig
+
+
+def estimation_figure(
+    t: np.ndarray, errors: dict[str, np.ndarray | None], window: Sequence[float]
+) -> Figure:
+    """Fig. 6: E_etai, E_Vi and E_Di in stacked panels, each with an inset on ``window``.
+
+    The norms mix units (m, rad, m/s, ...), as in Eq. (34); panels whose error is None
+    are left out.
+    """
+    panels = [
+        (E, label)
+        for E, label in (
+            (errors["E_eta"], r"$E_{\eta i}$ (SI, mixed)"),
+            (errors["E_V"], r"$E_{Vi}$ (SI, mixed)"),
+            (errors["E_D"], r"$E_{Di}$ (SI, mixed)"),
+        )
+        if E is not None
+    ]
+    fig = _figure(7.0, 2.6 * len(panels) + 0.6)
+    axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True))
+    for ax, (E, label) in zip(axes, panels):
+        _plot_followers(ax, t, E)
+        ax.set_ylabel(label)
+        ax.set_ylim(bottom=0.0)
+        _inset(ax, t, E, window)
+    axes[-1].set_xlabel(_TIME)
+    _follower_legend(fig, panels[0][0].shape[1])
+    return fig
+
+
+def make_figures(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike) -> list[Path]:
+    """Write the run's figures as PNGs into ``out_dir``.
+
+    Parameters
+    ----------
+    result : SimResult
+        Simulation output.
+    scenario : Scenario
+        The scenario run (steady window, limits, offsets, horizon).
+    out_dir : str or path
+        Existing directory.
+
+    Returns
+    -------
+    list of Path
+        ``fig4a_trajectories.png``, ``fig4d_tracking_error.png``, ``fig5_pitch.png``
+        and, when the method has estimators, ``fig6_estimation.png``.
+    """
+    log, out = result.log, Path(out_dir)
+    t = log["t"]
+    E = tracking_errors(log)
+    figures = {
+        "fig4a_trajectories.png": trajectories_figure(
+            log, scenario.offsets, np.linspace(0.0, scenario.t_final, 5)),
+        "fig4d_tracking_error.png": tracking_error_figure(t, E["E_P"], scenario.steady_window),
+        "fig5_pitch.png": pitch_figure(log, scenario.limits),
+    }
+    if any(E[k] is not None for k in ("E_eta", "E_V", "E_D")):
+        in_run = (t >= ESTIMATION_INSET[0]) & (t <= ESTIMATION_INSET[1])
+        window = ESTIMATION_INSET if in_run.sum() >= 2 else scenario.steady_window
+        figures["fig6_estimation.png"] = estimation_figure(t, E, window)
+    paths = []
+    for name, fig in figures.items():
+        atomic_savefig(fig, out / name, dpi=DPI)
+        paths.append(out / name)
+    return paths
