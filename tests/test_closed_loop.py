@@ -1,0 +1,78 @@
+"""Method 1 on the paper's scenarios: the bands of the Method 1 issue (Figs. 4d, 5, 6).
+
+Each full 100 s run takes ~10 s on the CasADi interpreter, so both scenarios run once
+per session.
+"""
+import numpy as np
+import pytest
+
+from auvswarm.sim.metrics import summarize, tracking_errors
+from auvswarm.sim.runner import simulate
+from auvswarm.sim.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def dy2():
+    sc = load_scenario("paper-dy2")
+    result = simulate(sc, progress=False)
+    return sc, result, summarize(result, sc)
+
+
+@pytest.fixture(scope="module")
+def paper():
+    sc = load_scenario("paper")
+    result = simulate(sc, progress=False)
+    return sc, result, summarize(result, sc)
+
+
+def test_dy2_runs_to_the_end(dy2):
+    _, result, s = dy2
+    assert result.divergence is None and s["diverged"] is None
+    assert result.log["t"][-1] == pytest.approx(100.0)
+
+
+def test_dy2_every_follower_converges(dy2):
+    _, _, s = dy2
+    assert all(t is not None and t < 60.0 for t in s["convergence_time"])
+
+
+def test_dy2_steady_tracking_error_within_fig4d_band(dy2):
+    assert max(dy2[2]["EP_steady_max"]) <= 0.1
+
+
+def test_dy2_steady_estimation_errors_within_fig6_bands(dy2):
+    s = dy2[2]
+    assert max(s["Eeta_steady_max"]) <= 0.01
+    assert max(s["EV_steady_max"]) <= 0.04
+    # E_D is bounded by the disturbance itself: 5 channels of σ = 0.2/3 white noise at
+    # 100 Hz that no ESO of this bandwidth can follow; 3σ·√5 ≈ 0.45.
+    assert max(s["ED_steady_max"]) <= 3 * 0.2 / 3 * np.sqrt(5)
+
+
+def test_dy2_torques_and_pitch_rate_within_permitted_ranges(dy2):
+    m = dy2[2]["max_abs"]
+    assert max(m["tau_u"] + m["tau_q"] + m["tau_r"]) <= 800.0
+    assert max(m["q"]) <= 0.5
+    assert max(m["r"]) <= 0.5
+    assert max(m["u"]) <= 4.0
+
+
+def test_paper_dy20_tracking_error_decreases_steadily(paper):
+    _, result, s = paper
+    t = result.log["t"]
+    E_P = tracking_errors(result.log)["E_P"]
+    at = [E_P[np.searchsorted(t, tk)] for tk in (30.0, 50.0, 70.0, 100.0)]
+    for earlier, later in zip(at, at[1:]):
+        assert np.all(later < earlier)
+    # Δy = 20: a lateral time constant near Δy / U0 = 40 s; still far from 0.1 m at 70 s
+    assert min(s["EP_at"]["70.0"]) > 0.3
+    assert max(s["EP_at"]["100.0"]) < max(s["EP_at"]["70.0"])
+
+
+def test_same_scenario_and_seed_give_identical_logs():
+    sc = load_scenario("paper-dy2").with_overrides(t_final=1.0)
+    a, b = simulate(sc, progress=False), simulate(sc, progress=False)
+    for key in a.log:
+        assert np.array_equal(a.log[key], b.log[key]), key
+    c = simulate(sc.with_overrides(seed=2), progress=False)
+    assert not np.array_equal(a.log["D"], c.log["D"])
