@@ -1,0 +1,105 @@
+"""Shared helpers for the symbolic checks (model/verify.py, model/lyapunov.py).
+
+A check is recorded as a :class:`Check`; residuals are evaluated on seeded random
+samples because CasADi's ``simplify`` cannot prove trigonometric identities.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+
+import casadi as ca
+import numpy as np
+
+KINDS = ("derivation", "hurwitz", "condition", "lyapunov", "structure")
+STATUSES = ("pass", "fail", "differs_from_print")
+
+#: Worst absolute residual below which an identity is taken as exact (double precision
+#: round-off of expressions of size ~1e2).
+TOL = 1e-9
+
+#: Number of random samples of every sampled identity.
+N_SAMPLES = 256
+
+
+@dataclass(frozen=True)
+class Check:
+    """One verification record (the JSON report's row).
+
+    ``value`` is the number behind the status (worst residual, margin, eigenvalue, ...)
+    and ``numbers`` any further named numbers; both are also written into ``detail``.
+    """
+
+    id: str
+    equation: str
+    kind: str
+    status: str
+    detail: str
+    value: float | None = None
+    numbers: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"kind: unknown {self.kind!r}")
+        if self.status not in STATUSES:
+            raise ValueError(f"status: unknown {self.status!r}")
+
+    def as_json(self) -> dict:
+        """The report row: id, equation, kind, status, detail (+ value, numbers)."""
+        d = asdict(self)
+        d["numbers"] = {k: _jsonable(v) for k, v in self.numbers.items()}
+        d["value"] = _jsonable(self.value)
+        return d
+
+
+def _jsonable(v):
+    if isinstance(v, (np.ndarray, list, tuple)):
+        return [_jsonable(x) for x in np.asarray(v).ravel().tolist()]
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    if isinstance(v, complex):
+        return [v.real, v.imag]
+    return v
+
+
+def worst_residual(expr: ca.SX, syms: Sequence[ca.SX], ranges: Mapping[int, tuple[float, float]]
+                   | Sequence[tuple[float, float]], n: int = N_SAMPLES, seed: int = 0) -> float:
+    """max |expr| over ``n`` seeded uniform samples of the symbols.
+
+    Parameters
+    ----------
+    expr : SX expression (any shape) that should vanish identically.
+    syms : the free symbols (each a column vector).
+    ranges : one (low, high) per symbol, applied to every entry of it.
+    """
+    f = ca.Function("res", list(syms), [ca.vec(expr)])
+    rng = np.random.default_rng(seed)
+    args = []
+    for s, (lo, hi) in zip(syms, ranges):
+        # A range is a scalar pair or a pair of per-entry arrays.
+        lo = np.broadcast_to(np.asarray(lo, dtype=float), (s.numel(),))[:, None]
+        hi = np.broadcast_to(np.asarray(hi, dtype=float), (s.numel(),))[:, None]
+        args.append(rng.uniform(lo, hi, size=(s.numel(), n)))
+    out = np.array(f.map(n)(*args))
+    if not np.all(np.isfinite(out)):
+        return float("inf")
+    return float(np.max(np.abs(out))) if out.size else 0.0
+
+
+def structurally_zero(expr: ca.SX) -> bool:
+    """True when every entry of ``expr`` is the constant 0 after CasADi's simplification."""
+    e = ca.simplify(ca.vec(expr))
+    return all(e[k].is_zero() for k in range(e.numel()))
+
+
+def time_derivative(expr: ca.SX, states: Sequence[ca.SX], rates: Sequence[ca.SX]) -> ca.SX:
+    """d/dt expr along ṡ = rates for each (state, rate) pair (chain rule)."""
+    out = ca.SX.zeros(expr.shape[0] * expr.shape[1], 1)
+    for s, r in zip(states, rates):
+        out += ca.jtimes(ca.vec(expr), s, r)
+    return ca.reshape(out, expr.shape[0], expr.shape[1])
+
+
+def fmt(x: float) -> str:
+    """Compact number for a detail sentence."""
+    return f"{x:.3g}"
