@@ -1,4 +1,9 @@
-"""The double-layer protocol of one follower (Fig. 2), Method 1, layer by layer.
+"""The double-layer protocol of one follower (Fig. 2), layer by layer.
+
+Method 1 is the paper's protocol. Method 2 (Sec. VI; setup.md) shares every layer but
+two: conventional LOS (no auxiliary terms δ, no f̂ compensation in u_d: the improved
+law with f̂ ≡ 0) and no anti-windup compensators (φ ≡ φτ ≡ 0, torques only clipped
+by the actuators).
 
 Upper layer: the distributed observer (Eqs. (11)-(12)). Lower layer: cascaded ESOs
 (Eqs. (13)-(19)), improved LOS guidance and kinematic controller (Eqs. (20)-(26)) with a
@@ -61,6 +66,18 @@ def estimates(C: dict[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
 def method1(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
             rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX]) -> dict[str, ca.SX]:
     """Method 1 for one follower; returns its drive g, state rates and torques."""
+    return _layers(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, improved=True)
+
+
+def method2(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
+            rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX]) -> dict[str, ca.SX]:
+    """Method 2: conventional LOS and no compensators, otherwise Method 1's layers."""
+    return _layers(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, improved=False)
+
+
+def _layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
+            rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX],
+            improved: bool) -> dict[str, ca.SX]:
     theta, psi = att[0], att[1]
     C = split(c)
     eta_hat = C["eta_hat"]
@@ -78,6 +95,8 @@ def method1(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b:
     nu_g = sat(nu_hat[0:3], -P["nu_max"], P["nu_max"])
     D_c = sat(D_hat, -P["D_max"], P["D_max"])
     e_hat, U_hat, f_hat = guidance.estimated_errors(p_e_hat, s0_hat, d, nu_g, psi, theta)
+    if not improved:
+        f_hat = ca.SX.zeros(3)   # γ = 0 gives δ = 0: the conventional LOS law
     L = guidance.los(e_hat, U_hat, f_hat, P)
     theta_d, psi_d = guidance.desired_attitude(L["psi_e_d"], L["theta_e_d"], s0_hat)
     alpha, beta = guidance.attack_sideslip(nu_g, P["U_eps"])
@@ -106,18 +125,24 @@ def method1(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b:
     rho_hat = ca.vertcat(nu_g[0], nu_hat[3], nu_hat[4])
     D_rho = ca.vertcat(D_c[0], D_c[3], D_c[4])
     phi_dot, Delta = controller.velocity_compensator(C["phi"], ref, rho_bar, P["w1"], P["w2"])
+    if not improved:
+        phi_dot = ca.SX.zeros(3)
     tau_cmd, s_rho = controller.dynamic(rho_hat, ref, ref_dot, D_rho, C["phi"], phi_dot,
                                         C["phi_tau"], c_rho, m_rho)
     phi_tau_dot, Delta_tau = controller.torque_compensator(C["phi_tau"], tau_cmd,
                                                            P["tau_bar"], P["l1"], P["l2"],
                                                            m_rho)
     tau = tau_cmd + Delta_tau
+    if not improved:
+        phi_tau_dot, tau = ca.SX.zeros(3), tau_cmd
 
-    # ESOs, Eqs. (13), (14), (18): they see the torques the vehicle sends.
-    eso_q_dot = eso.eso_pitch(C["eso_q"], theta, tau[1], P["kq"], P["m55"])
-    eso_r_dot = eso.eso_yaw(C["eso_r"], theta, psi, nu_hat[3], tau[2], P["kr"], P["m66"])
+    # ESOs, Eqs. (13), (14), (18): they see the torques the actuators apply, which the
+    # vehicle knows (its own saturation limits).
+    tau_a = sat(tau, -P["tau_max"], P["tau_max"])
+    eso_q_dot = eso.eso_pitch(C["eso_q"], theta, tau_a[1], P["kq"], P["m55"])
+    eso_r_dot = eso.eso_yaw(C["eso_r"], theta, psi, nu_hat[3], tau_a[2], P["kr"], P["m66"])
     eso_p_dot = eso.eso_translational(C["eso_p"], psi, theta, p_e_hat, s0_hat, nu_hat[3],
-                                      nu_hat[4], tau[0], P["Kp1"], P["Kp2"], P["Kp3"],
+                                      nu_hat[4], tau_a[0], P["Kp1"], P["Kp2"], P["Kp3"],
                                       P["m11"])
     rest = ca.vertcat(eso_q_dot, eso_r_dot, eso_p_dot, cf_u_dot, cf_theta_dot, cf_psi_dot,
                       phi_dot, phi_tau_dot)

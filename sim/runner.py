@@ -16,7 +16,7 @@ from ..model import leader, params, protocol, swarm, vehicle
 from .disturbance import Disturbance
 from .scenario import Scenario
 
-METHODS = ("M1",)
+METHODS = {"M1": protocol.method1, "M2": protocol.method2}
 BACKENDS = ("casadi",)
 
 
@@ -114,7 +114,7 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = "casadi",
         raise RunError(f"backend: unknown '{backend}', allowed: {', '.join(BACKENDS)}")
     t_wall = time.perf_counter()
     n = sc.n_followers
-    F = swarm.swarm_functions(n)
+    F = swarm.swarm_functions(n, METHODS[method])
     step, outputs = F["step"].expand(), F["outputs"].expand()
     prm, lp = model_parameters(sc), leader_parameters(sc)
     D_off = np.asarray(sc.offsets, dtype=float).T

@@ -76,3 +76,24 @@ def test_same_scenario_and_seed_give_identical_logs():
         assert np.array_equal(a.log[key], b.log[key]), key
     c = simulate(sc.with_overrides(seed=2), progress=False)
     assert not np.array_equal(a.log["D"], c.log["D"])
+
+
+def test_method2_has_higher_steady_error_than_method1(dy2):
+    """Fig. 4d-e ordering: the improved LOS and compensators lower the steady error."""
+    sc, _, s1 = dy2
+    s2 = summarize(simulate(sc, method="M2", progress=False), sc)
+    assert s2["method"] == "M2"
+    assert max(s1["EP_steady_max"]) < max(s2["EP_steady_max"])
+    assert np.mean(s1["EP_steady_rms"]) < np.mean(s2["EP_steady_rms"])
+
+
+def test_method2_shares_the_observer_and_eso_functions(monkeypatch):
+    """Method 2 is Method 1's layers with two switched off, not a copy of them."""
+    from auvswarm.model import eso, observer, protocol
+    calls = []
+    for mod, name in ((observer, "drive"), (eso, "eso_translational"), (eso, "eso_pitch")):
+        original = getattr(mod, name)
+        monkeypatch.setattr(mod, name, lambda *a, _f=original, _n=name: calls.append(_n) or _f(*a))
+    protocol.follower_function(protocol.method1)
+    protocol.follower_function(protocol.method2)
+    assert sorted(calls) == sorted(["drive", "eso_translational", "eso_pitch"] * 2)
