@@ -72,7 +72,7 @@ def worst_residual(expr: ca.SX, syms: Sequence[ca.SX], ranges: Mapping[int, tupl
     syms : the free symbols (each a column vector).
     ranges : one (low, high) per symbol, applied to every entry of it.
     """
-    f = ca.Function("res", list(syms), [ca.vec(expr)])
+    f = ca.Function("res", [ca.vec(s) for s in syms], [ca.vec(expr)])
     rng = np.random.default_rng(seed)
     args = []
     for s, (lo, hi) in zip(syms, ranges):

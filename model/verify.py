@@ -329,3 +329,223 @@ def check_eso_error(which: str, prm: np.ndarray, lp: np.ndarray) -> Check:
                 "innovation of Eq. (18) is ξ̂p − ξ^e_p, not ξ̂p − ξp; the print also writes "
                 "L_p π_qi for L_p π_pi)", res_p,
                 "N_p = [g_p, 0, −Ḋp] (exact only when η̃_p = 0)")
+
+
+# --- Eqs. (20)-(26), (67): guidance -----------------------------------------------------
+
+def _exact_guidance(prm: np.ndarray) -> dict[str, ca.SX]:
+    """Guidance parameters with the project's regularizations switched off (U_ε = 0,
+    |γ| ≤ 0.99) so that the algebra of Eqs. (21)-(22) is tested exactly."""
+    P = dict(_P(prm))
+    P["U_eps"] = ca.SX(0.0)
+    P["gamma_max"] = ca.SX(0.99)
+    return P
+
+
+def check_eq22_67(prm: np.ndarray) -> Check:
+    """Eq. (22) solves the compensation condition Eq. (67): Û δy/Δz = f̂y and
+    Û δz/(Δi Δy) = f̂z, with Δz and Δi of Eqs. (21), (26)."""
+    P = _exact_guidance(prm)
+    e = ca.SX.sym("e_hat", 3)
+    U, gy, gz = ca.SX.sym("U"), ca.SX.sym("gy"), ca.SX.sym("gz")
+    f = ca.vertcat(0, gy * U, gz * U)
+    L = guidance.los(e, U, f, P)
+    Dy = P["Delta_y"]
+    Dz = ca.sqrt(Dy**2 + (e[1] + L["delta_y"]) ** 2)
+    res_expr = ca.vertcat(U * L["delta_y"] / Dz - f[1],
+                          U * L["delta_z"] / (L["Delta_i"] * Dy) - f[2])
+    res = worst_residual(res_expr, [e, U, gy, gz], [R_POS, (0.1, 4.0), (-0.9, 0.9), (-0.9, 0.9)])
+    return _rec("eq22-solves-67", "(22), (67)", res,
+                "δy, δz of Eq. (22) in Û δy/Δz = f̂y, Û δz/(Δi Δy) = f̂z (|γ| < 0.9, U_ε = 0)")
+
+
+def check_eq26_Delta(prm: np.ndarray) -> Check:
+    """The identity behind Δ_i of Eq. (26): cos ψ^d_e cos θ^d_e = 1/Δ_i (Eq. (21))."""
+    P = _exact_guidance(prm)
+    e = ca.SX.sym("e_hat", 3)
+    U, gy, gz = ca.SX.sym("U"), ca.SX.sym("gy"), ca.SX.sym("gz")
+    L = guidance.los(e, U, ca.vertcat(0, gy * U, gz * U), P)
+    res = worst_residual(ca.cos(L["psi_e_d"]) * ca.cos(L["theta_e_d"]) - 1 / L["Delta_i"],
+                         [e, U, gy, gz], [R_POS, (0.1, 4.0), (-0.9, 0.9), (-0.9, 0.9)])
+    return _rec("eq26-Delta_i", "(21), (26)", res, "cos ψ^d_e cos θ^d_e − 1/Δ_i")
+
+
+def check_eq24_25() -> Check:
+    """Eqs. (24)-(25) invert Eq. (23): the body x axis of R^F_I(χ̂, υ̂) R^I_B(ψd, θd)
+    equals that of R^F_B(ψ^d_e, θ^d_e); the printed component formulas agree."""
+    pe, te, chi, ups = (ca.SX.sym(k) for k in ("psi_e", "theta_e", "chi", "ups"))
+    s_hat = ca.vertcat(chi, ups, 1.0)
+    th, ps = guidance.desired_attitude(pe, te, s_hat)
+    lhs = ca.mtimes(ca.mtimes(R_FI(chi, ups), R_IB(ps, th)), ca.DM([1, 0, 0]))
+    rhs = ca.mtimes(Rzy(pe, te), ca.DM([1, 0, 0]))
+    syms, ranges = [pe, te, chi, ups], [(-1.2, 1.2), (-1.2, 1.2), R_ANG, (-1.0, 1.0)]
+    res = worst_residual(lhs - rhs, syms, ranges)
+    # Eqs. (24), (25) as printed.
+    cp, sp, ct, st = ca.cos(pe), ca.sin(pe), ca.cos(te), ca.sin(te)
+    th_p = ca.asin(ca.sin(ups) * ct * cp + ca.cos(ups) * st)
+    ydy = (ca.sin(chi) * ca.cos(ups) * cp * ct + ca.cos(chi) * sp * ct
+           - ca.sin(chi) * ca.sin(ups) * st)
+    ydx = (ca.cos(chi) * ca.cos(ups) * cp * ct - ca.sin(chi) * sp * ct
+           - ca.cos(chi) * ca.sin(ups) * st)
+    ps_p = ca.atan2(ydy, ydx)
+    d_ps = ps - ps_p
+    res_p = worst_residual(ca.vertcat(th - th_p, ca.sin(d_ps), 1 - ca.cos(d_ps)), syms, ranges)
+    st_ = _status(max(res, res_p))
+    return Check("eq24-25-inverse", "(23)-(25)", "derivation", st_,
+                 f"first column of R^F_I(χ̂, υ̂) R^I_B(ψd, θd) vs R^F_B(ψ^d_e, θ^d_e): worst "
+                 f"residual {fmt(res)}; implemented θd, ψd vs printed Eqs. (24)-(25): "
+                 f"{fmt(res_p)} (the full matrices differ by a roll about the body x axis, "
+                 "which two angles cannot remove).", max(res, res_p),
+                 {"residual": res, "printed_residual": res_p})
+
+
+# --- Eqs. (11), (12), (37)-(39): the distributed observer ------------------------------
+
+#: A fixed test topology for the observer identities (4 followers, a path F1-F2-F3-F4
+#: plus the cycle edge F4-F1, leader at F2 and F3): nothing in the identities depends on it.
+_A_TEST = np.array([[0, 1, 0, 1], [1, 0, 1, 0], [0, 1, 0, 1], [1, 0, 1, 0]], dtype=float)
+_B_TEST = np.array([0.0, 1.0, 1.0, 0.0])
+
+
+def _observer_setup(prm: np.ndarray, A: np.ndarray = _A_TEST, b: np.ndarray = _B_TEST) -> dict:
+    P = _P(prm)
+    n = A.shape[0]
+    Eh = ca.SX.sym("eta_hat", 6, n)
+    Pp, Pd = ca.SX.sym("p", 3, n), ca.SX.sym("p_dot", 3, n)
+    p0, p0d, s0, s0d = (ca.SX.sym(k, 3) for k in ("p0", "p0_dot", "s0", "s0_dot"))
+    Ad = ca.DM(A)
+    mus, gs = [], []
+    for i in range(n):
+        nbr_eta = sum((A[i, j] * Eh[:, j] for j in range(n)), ca.SX.zeros(6))
+        nbr_rel = sum((A[i, j] * (Pp[:, i] - Pp[:, j]) for j in range(n)), ca.SX.zeros(3))
+        mu = observer.mu(Eh[:, i], nbr_eta, nbr_rel, float(A[i].sum()), float(b[i]),
+                         Pp[:, i] - p0, s0)
+        mus.append(mu)
+        gs.append(observer.drive(mu, P["K_eta"], P["beta_eta"], P["sign_eps"]))
+    H = np.diag(A.sum(axis=1) + b) - A
+    G = ca.horzcat(*gs)
+    Eh_dot = ca.mtimes(G, ca.DM(np.linalg.inv(H)))   # H dη̂ = g, as model/swarm.py
+    del Ad
+    return dict(P=P, n=n, Eh=Eh, Pp=Pp, Pd=Pd, p0=p0, p0d=p0d, s0=s0, s0d=s0d,
+                mu=ca.horzcat(*mus), Eh_dot=Eh_dot, H=H, A=A, b=b)
+
+
+def check_eq38(prm: np.ndarray) -> Check:
+    """Eq. (38): μ̇_i = −K_η μ_i + M_ηi − β_η sign(μ_i), M_ηi of Eq. (39), along Eq. (12)."""
+    O = _observer_setup(prm)
+    P, A, b, n = O["P"], O["A"], O["b"], O["n"]
+    mu_dot = time_derivative(O["mu"], [O["Eh"], O["Pp"], O["p0"], O["s0"]],
+                             [O["Eh_dot"], O["Pd"], O["p0d"], O["s0d"]])
+    cols = []
+    for i in range(n):
+        Mp = sum((A[i, j] * (O["Pd"][:, j] - O["Pd"][:, i]) for j in range(n)),
+                 ca.SX.zeros(3)) + b[i] * (O["p0d"] - O["Pd"][:, i])
+        M = ca.vertcat(Mp, -b[i] * O["s0d"])
+        mu = O["mu"][:, i]
+        cols.append(-P["K_eta"] * mu + M - P["beta_eta"] * observer.sgn(mu, P["sign_eps"]))
+    syms = [O["Eh"], O["Pp"], O["Pd"], O["p0"], O["p0d"], O["s0"], O["s0d"]]
+    res = worst_residual(mu_dot - ca.horzcat(*cols), syms, [R_POS, R_POS, R_VEL, R_POS, R_VEL,
+                                                              R_ANG, R_RATE])
+    return _rec("eq38-observer-error", "(38), (39)", res,
+                "μ̇ along Eq. (12) (H_σ dη̂ = g) vs −K_η μ + M_η − β_η sign(μ) with M_η of "
+                "Eq. (39) (M_s = −b_i ṡ0), 4 followers")
+
+
+def check_eq37_I6(prm: np.ndarray) -> Check:
+    """Eq. (37): μ_η = (H_σ ⊗ I_6) η̃0; the print has I_5, but η has 6 components."""
+    O = _observer_setup(prm)
+    eta = ca.vertcat(O["Pp"] - ca.repmat(O["p0"], 1, O["n"]), ca.repmat(O["s0"], 1, O["n"]))
+    et = ca.vec(O["Eh"] - eta)
+    mu_stacked = ca.mtimes(ca.DM(np.kron(O["H"], np.eye(6))), et)
+    syms = [O["Eh"], O["Pp"], O["p0"], O["s0"]]
+    res = worst_residual(ca.vec(O["mu"]) - mu_stacked, syms, [R_POS, R_POS, R_POS, R_ANG])
+    n = O["n"]
+    return Check("eq37-kron-I6", "(37)", "derivation", _status(res, float("inf")),
+                 f"μ_η of Eq. (11) vs (H_σ ⊗ I_6) η̃0: worst residual {fmt(res)}; printed "
+                 f"P_σ = H_σ ⊗ I_5 is {5 * n}×{5 * n} and cannot multiply η̃0 ∈ R^{6 * n} "
+                 "(η = [p_e, χ0, υ0, U0] has 6 components): read I_6.", res,
+                 {"residual": res, "printed_residual": "not conformable"})
+
+
+# --- Eqs. (1), (36): the plant ---------------------------------------------------------
+
+def kirchhoff_F(x: ca.SX, P: dict[str, ca.SX]) -> ca.SX:
+    """F_(·) of Eq. (1) derived from M ν̇ + C(ν) ν + D ν + g(η) = τ.
+
+    Diagonal M = diag(m11, m22, m33, m44, m55, m66), Kirchhoff's C(ν) ν =
+    [ω × M_v v; v × M_v v + ω × M_ω ω], linear damping, restoring pitch moment
+    G h sin θ; roll removed (p = 0, φ = 0), so the roll row is dropped.
+    """
+    theta = x[3]
+    v = x[5:8]
+    omega = ca.vertcat(0, x[8], x[9])
+    Mv = ca.vertcat(P["m11"], P["m22"], P["m33"])
+    Mw = ca.vertcat(0, P["m55"], P["m66"])     # m44 multiplies p = 0
+    force = -ca.cross(omega, Mv * v) - ca.vertcat(P["d11"], P["d22"], P["d33"]) * v
+    moment = (-ca.cross(v, Mv * v) - ca.cross(omega, Mw * omega)
+              - ca.vertcat(0, P["d55"] * x[8] + P["Gh"] * ca.sin(theta), P["d66"] * x[9]))
+    acc = ca.vertcat(force / Mv, moment[1] / P["m55"], moment[2] / P["m66"])
+    return acc
+
+
+def printed_F36(x: ca.SX, P: dict[str, ca.SX]) -> ca.SX:
+    """Eq. (36) exactly as printed (yaw coupling (m11 − m22) u w / m66)."""
+    theta, u, v, w, q, r = x[3], x[5], x[6], x[7], x[8], x[9]
+    m11, m22, m33, m55, m66 = P["m11"], P["m22"], P["m33"], P["m55"], P["m66"]
+    return ca.vertcat(
+        m22 / m11 * v * r - m33 / m11 * w * q - P["d11"] / m11 * u,
+        -m11 / m22 * u * r - P["d22"] / m22 * v,
+        m11 / m33 * u * q - P["d33"] / m33 * w,
+        (m33 - m11) / m55 * u * w - P["d55"] / m55 * q - P["Gh"] * ca.sin(theta) / m55,
+        (m11 - m22) / m66 * u * w - P["d66"] / m66 * r)
+
+
+def check_eq36(prm: np.ndarray) -> Check:
+    """Eq. (36) from the diagonal-inertia Kirchhoff model with roll removed."""
+    P = _P(prm)
+    x = ca.SX.sym("x", vehicle.NX)
+    derived = kirchhoff_F(x, P)
+    res = worst_residual(vehicle.F(x, P) - derived, [x], [X_BOX])
+    res_p = worst_residual(printed_F36(x, P) - derived, [x], [X_BOX])
+    c = _rec("eq36-kirchhoff", "(36)", res,
+             "vehicle.F vs the Kirchhoff model M ν̇ + C(ν)ν + Dν + g = τ (diagonal M, p = 0); "
+             "derived F_r = ((m11 − m22) u v − d66 r)/m66", res_p,
+             "F_r = ((m11 − m22) u w − d66 r)/m66")
+    return c
+
+
+def check_eq1_Dw(prm: np.ndarray) -> Check:
+    """Eq. (1): the heave row reads ẇ = F_w + d_w = D_v in print; it is D_w."""
+    P, x, tau, d, x_dot, D, _ = _plant_flow(prm)
+    syms, ranges = [x, tau, d], [X_BOX, TAU_R, D_R]
+    res = worst_residual(x_dot[7] - D[2], syms, ranges)
+    res_p = worst_residual(x_dot[7] - D[1], syms, ranges)
+    return _rec("eq1-heave-Dw", "(1)", res, "plant ẇ vs D_w = F_w + d_w", res_p, "ẇ = D_v")
+
+
+def check_table1_Kp3(prm: np.ndarray, lp: np.ndarray) -> Check:
+    """Table I lists "Kp1" twice; the second (diag 1200) can only be Kp3 of Eq. (18)."""
+    P = _P(prm)
+    k = [float(ca.evalf(P[n][0])) for n in ("Kp1", "Kp2", "Kp3")]
+    eig = np.linalg.eigvals(eso_matrix("p", prm, lp))
+    hurwitz = bool(np.all(eig.real < 0))
+    # Read literally, Kp1 = 1200 overrides 60 and Kp3 is undefined: no L_p can be formed.
+    status = "differs_from_print" if hurwitz else "fail"
+    return Check("table1-Kp3", "Table I", "derivation", status,
+                 f"Table I's second 'Kp1 = diag(1200, ...)' read as Kp3: (Kp1, Kp2, Kp3) = "
+                 f"({k[0]:g}, {k[1]:g}, {k[2]:g}); L_p Hurwitz: {hurwitz} (max Re λ = "
+                 f"{fmt(eig.real.max())}, k1 k2 − k3 = {fmt(k[0] * k[1] - k[2])}); read "
+                 "literally Kp3 is missing and L_p of Eq. (52) cannot be formed.",
+                 float(eig.real.max()), {"gains": k, "max_real_eig": float(eig.real.max())})
+
+
+def derivation_checks(prm: np.ndarray, lp: np.ndarray) -> list[Check]:
+    """Every derivation check, in the order of the paper."""
+    out = [check_eq1_Dw(prm), check_eq4(), check_eq5(lp), *check_eq7_8(lp),
+           check_eq16_17(lp, prm)]
+    out += [check_eso_model(w, prm, lp) for w in "qrp"]
+    out += [check_eq22_67(prm), check_eq24_25(), check_eq26_Delta(prm), check_eq36(prm),
+            check_eq37_I6(prm), check_eq38(prm)]
+    out += [check_eso_error(w, prm, lp) for w in "qrp"]
+    out.append(check_table1_Kp3(prm, lp))
+    return out
