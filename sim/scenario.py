@@ -18,7 +18,7 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
-from .topology import SwitchingSchedule, Topology, TopologyError
+from .topology import FieldError, SwitchingSchedule, Topology, TopologyError
 
 #: Optional keys (dotted paths) and their defaults.
 DEFAULTS: dict[str, Any] = {
@@ -34,22 +34,9 @@ DEFAULTS: dict[str, Any] = {
 REL_TOL = 1e-9
 
 
-class ScenarioError(ValueError):
-    """An invalid scenario; the message starts with the field's dotted path.
-
-    Parameters
-    ----------
-    field : str
-        Dotted path of the offending field, e.g. ``"gains.eso.kq[1]"`` (or a file path for
-        file-level errors).
-    problem : str
-        What is wrong and what is allowed.
-    """
-
-    def __init__(self, field: str, problem: str) -> None:
-        super().__init__(f"{field}: {problem}")
-        self.field = field
-        self.problem = problem
+class ScenarioError(FieldError):
+    """An invalid scenario; ``field`` is the dotted path of the offending field, e.g.
+    ``"gains.eso.kq[1]"`` (or a file path for file-level errors)."""
 
 
 # --- Field checkers: each takes (dotted path, value) and returns the converted value. ---

@@ -18,13 +18,13 @@ import numpy as np
 TIME_TOL = 1e-9
 
 
-class TopologyError(ValueError):
-    """An invalid topology or schedule.
+class FieldError(ValueError):
+    """Bad input, located: the message is ``"<field>: <problem>"``.
 
     Parameters
     ----------
     field : str
-        Where the problem is, relative to the graph set, e.g. ``"G2.edges[3]"`` or ``"G2"``.
+        Where the problem is (a dotted path or a file).
     problem : str
         What is wrong and what is allowed.
     """
@@ -33,6 +33,11 @@ class TopologyError(ValueError):
         super().__init__(f"{field}: {problem}")
         self.field = field
         self.problem = problem
+
+
+class TopologyError(FieldError):
+    """An invalid topology or schedule; ``field`` is relative to the graph set, e.g.
+    ``"G2.edges[3]"``."""
 
 
 @dataclass(frozen=True, eq=False)
