@@ -8,16 +8,16 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 from tqdm import tqdm
 
 from ..model import leader, params, protocol, swarm, vehicle
+from . import backends
 from .disturbance import Disturbance
 from .scenario import Scenario
 
 METHODS = {"M1": protocol.method1, "M2": protocol.method2}
-BACKENDS = ("casadi",)
+BACKENDS = backends.NAMES
 
 
 class RunError(RuntimeError):
@@ -105,65 +105,112 @@ def _steps(sc: Scenario) -> tuple[int, int]:
     return n_steps, log_every
 
 
-def simulate(sc: Scenario, method: str = "M1", backend: str = "casadi",
+def _switch_steps(sc: Scenario, n_steps: int) -> np.ndarray:
+    """Steps k at which the active graph differs from the one at step k − 1.
+
+    The candidates are the steps nearest to ``switch_times``; ``index_at`` decides, so
+    this agrees with the step-by-step lookup.
+    """
+    ks = set()
+    for ts in sc.schedule.switch_times(sc.t_final):
+        c = int(round(ts / sc.dt))
+        for k in (c - 1, c, c + 1):
+            if 0 < k <= n_steps and (sc.schedule.index_at(k * sc.dt)
+                                     != sc.schedule.index_at((k - 1) * sc.dt)):
+                ks.add(k)
+    return np.array(sorted(ks), dtype=int)
+
+
+def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
              progress: bool = True) -> SimResult:
-    """Run ``sc`` with ``method`` on ``backend``; deterministic for a given scenario."""
+    """Run ``sc`` with ``method`` on ``backend``; deterministic for a given scenario.
+
+    Backends (sim/backends.py) that have a block kernel advance several log intervals
+    per call where the topology is constant; the log is the same as step by step.
+    """
     if method not in METHODS:
         raise RunError(f"method: unknown '{method}', allowed: {', '.join(METHODS)}")
     if backend not in BACKENDS:
         raise RunError(f"backend: unknown '{backend}', allowed: {', '.join(BACKENDS)}")
     t_wall = time.perf_counter()
     n = sc.n_followers
-    F = swarm.swarm_functions(n, METHODS[method])
-    step, outputs = F["step"].expand(), F["outputs"].expand()
     prm, lp = model_parameters(sc), leader_parameters(sc)
     D_off = np.asarray(sc.offsets, dtype=float).T
+    n_steps, log_every = _steps(sc)
+    be = backends.make(backend, n, log_every, backends.Constants(lp, D_off, prm),
+                       METHODS[method])
     X = np.array(swarm.initial_function(n)(np.asarray(sc.initial, dtype=float).T))
     dist = Disturbance(sigma=sc.disturbance["sigma"], bound=sc.disturbance["bound"],
                        rate_hz=sc.disturbance["rate_hz"], seed=sc.seed, n_followers=n)
     table = dist.table(sc.t_final)
-    n_steps, log_every = _steps(sc)
     slices = _log_slices()
     names = swarm.state_names()
     rec: dict[str, list] = {k: [] for k in ("t", "sigma", *slices, "tau_cmd", "tau", "ref",
                                             "D", "p0", "s0", "e_p", "eta")}
+    switches = _switch_steps(sc, n_steps)
+    span = be.intervals * log_every   # steps per block call, 0 without a block
+    single_until = -1                 # replay step by step up to here (a non-finite block)
     topo_idx, topo_args = None, None
     divergence = None
     bar = tqdm(total=n_steps, disable=not progress, unit="step", mininterval=0.5,
                desc=f"{sc.name} {method}", leave=False)
-    for k in range(n_steps + 1):
+    k = 0
+    while True:
         t = k * sc.dt
         idx = sc.schedule.index_at(t)
         if idx != topo_idx:
             topo = sc.schedule.active(t)
             topo_idx = idx
             topo_args = (topo.A, topo.b.reshape(1, -1), np.linalg.inv(topo.H))
+        if (span and k % log_every == 0 and k >= single_until and k + span <= n_steps
+                and not np.any((switches > k) & (switches < k + span))):
+            ks = range(k, k + span)
+            ts = np.array([j * sc.dt for j in ks])
+            ds = table[np.minimum([dist.index(j * sc.dt) for j in ks], len(table) - 1)]
+            X_next, X_log, out = be.block(X, ts, np.transpose(ds, (0, 2, 1)), topo_args,
+                                          sc.dt)
+            if np.isfinite(X_next).all() and np.isfinite(X_log).all():
+                # chunks with a leading time axis, joined once at the end
+                rec["t"].append(ts[::log_every])
+                rec["sigma"].append(np.full(be.intervals, idx))
+                for key, rows in slices.items():
+                    rec[key].append(np.moveaxis(X_log[rows], 0, -1) if rows.ndim
+                                    else X_log[rows])
+                for key in ("tau_cmd", "tau", "ref", "D", "e_p", "eta"):
+                    rec[key].append(np.moveaxis(out[key], 0, -1))
+                rec["p0"].append(out["p0"].T)
+                rec["s0"].append(out["s0"].T)
+                X = X_next
+                k += span
+                bar.update(span)
+                continue
+            single_until = k + span   # find the first bad step one step at a time
         d = table[min(dist.index(t), len(table) - 1)].T
-        args = (X, t, lp, *topo_args, d, D_off, prm)
         if k % log_every == 0 or k == n_steps:
-            out = dict(zip(outputs.name_out(), (np.array(o) for o in outputs(*args))))
-            rec["t"].append(t)
-            rec["sigma"].append(idx)
+            out = be.outputs(X, t, d, topo_args)
+            rec["t"].append([t])
+            rec["sigma"].append([idx])
             for key, rows in slices.items():
-                rec[key].append(X[rows].T)
+                rec[key].append(X[rows].T[None])
             for key in ("tau_cmd", "tau", "ref", "D", "e_p", "eta"):
-                rec[key].append(out[key].T)
-            rec["p0"].append(out["p0"].ravel())
-            rec["s0"].append(out["s0"].ravel())
+                rec[key].append(out[key].T[None])
+            rec["p0"].append(out["p0"].reshape(1, -1))
+            rec["s0"].append(out["s0"].reshape(1, -1))
         if k == n_steps:
             break
-        X_next = np.array(step(*args, sc.dt))
+        X_next = be.step(X, t, d, topo_args, sc.dt)
         bad = ~np.isfinite(X_next)
         if bad.any():
             row, col = np.argwhere(bad)[0]
             divergence = Divergence(t=t + sc.dt, follower=int(col) + 1, quantity=names[row])
             break
         X = X_next
+        k += 1
         bar.update(1)
     bar.close()
-    log = {k: np.asarray(v) for k, v in rec.items()}
+    log = {k: np.concatenate(v) for k, v in rec.items()}
     log["sigma"] = log["sigma"].astype(int)
-    meta = {"scenario": sc.name, "method": method, "backend": backend, "seed": sc.seed,
+    meta = {"scenario": sc.name, "method": method, "backend": be.name, "seed": sc.seed,
             "dt": sc.dt, "t_final": sc.t_final, "n_followers": n,
             "graphs": list(sc.schedule.names)}
     return SimResult(log=log, meta=meta, wall_time_s=time.perf_counter() - t_wall,

@@ -1,0 +1,127 @@
+"""C sources of the kernels, deterministic and stamped with their content hash.
+
+A ``Kernel`` names one folder of ``generated/``: a C file and its header holding one or
+more CasADi functions. CasADi's code generator is deterministic (same model, same bytes,
+in a fresh process too), so the hash of what it emits identifies the model content; the
+stamp puts that hash and the command in front of both files.
+"""
+from __future__ import annotations
+
+import hashlib
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import casadi as ca
+
+from ..model import kernels, protocol
+
+#: The command recorded in the generated files (the parameters follow it).
+COMMAND = "auvswarm codegen [SCENARIO]  (or: make generate)"
+#: Largest number of steps in one block call: the block is unrolled, code size ∝ L·m.
+MAX_BLOCK_STEPS = 100
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """One generated folder: ``name``.c / ``name``.h with ``functions``.
+
+    Parameters
+    ----------
+    name : str
+        Folder and file stem, e.g. ``swarm_n6_m2_l50``.
+    functions : tuple of casadi.Function
+        The functions in the C file; the first is the main one.
+    params : dict
+        What the kernel was built for (recorded in the stamp).
+    """
+
+    name: str
+    functions: tuple[ca.Function, ...]
+    params: dict
+
+    def sources(self) -> dict[str, bytes]:
+        """``{file name: bytes}`` of the C file and header, stamped."""
+        body = _raw_sources(self.name, self.functions)
+        digest = content_hash(body)
+        stamp = _stamp(self, digest).encode()
+        return {fname: stamp + text for fname, text in body.items()}
+
+    def content_hash(self) -> str:
+        """sha256 (hex) of the unstamped generated sources."""
+        return content_hash(_raw_sources(self.name, self.functions))
+
+    def write(self, root: Path) -> Path:
+        """Write the folder ``root/name`` (replacing its files); return it."""
+        out = Path(root) / self.name
+        out.mkdir(parents=True, exist_ok=True)
+        for fname, data in self.sources().items():
+            tmp = out / (fname + ".tmp")
+            tmp.write_bytes(data)
+            tmp.replace(out / fname)  # atomic: a reader never sees half a file
+        return out
+
+
+def block_length(n: int, m: int) -> int:
+    """Intervals per block call L: as many as fit in ``MAX_BLOCK_STEPS`` steps, ≤ 50."""
+    return max(1, min(50, MAX_BLOCK_STEPS // max(m, 1)))
+
+
+def swarm_kernel(n: int, m: int, law: Callable = protocol.method1) -> Kernel:
+    """The swarm kernel of ``law`` for N = n followers, logging every m steps.
+
+    Folder ``swarm_<law>_n{n}_m{m}_l{L}``. Holds the block (L logged intervals of m
+    steps), the single step and the outputs at one instant: the last two serve the steps
+    that do not fill a block (before a switch, at the end).
+    """
+    L = block_length(n, m)
+    fns = (kernels.block_function(n, m, L, law), kernels.step_function(n, law),
+           kernels.outputs_function(n, law))
+    return Kernel(f"swarm_{law.__name__}_n{n}_m{m}_l{L}", fns,
+                  {"law": law.__name__, "N": n, "m": m, "L": L})
+
+
+def onboard_kernel(law: Callable = protocol.method1) -> Kernel:
+    """The onboard controller of one follower under ``law`` (independent of N)."""
+    return Kernel(f"follower_onboard_{law.__name__}", (kernels.onboard_function(law),),
+                  {"law": law.__name__})
+
+
+def content_hash(body: dict[str, bytes]) -> str:
+    """sha256 over the files in name order (name, length, bytes: no ambiguity)."""
+    h = hashlib.sha256()
+    for fname in sorted(body):
+        h.update(fname.encode() + b"\0" + str(len(body[fname])).encode() + b"\0")
+        h.update(body[fname])
+    return h.hexdigest()
+
+
+def _raw_sources(name: str, functions: tuple[ca.Function, ...]) -> dict[str, bytes]:
+    cg = ca.CodeGenerator(f"{name}.c", {"with_header": True})
+    for f in functions:
+        cg.add(f)
+    with tempfile.TemporaryDirectory(prefix="auvswarm-cg-") as tmp:
+        cg.generate(tmp + "/")
+        return {f"{name}.c": (Path(tmp) / f"{name}.c").read_bytes(),
+                f"{name}.h": (Path(tmp) / f"{name}.h").read_bytes()}
+
+
+def _stamp(kernel: Kernel, digest: str) -> str:
+    params = ", ".join(f"{k} = {v}" for k, v in kernel.params.items()) or "none"
+    fns = ", ".join(f.name() for f in kernel.functions)
+    return (f"/* auvswarm kernel {kernel.name}: generated, do not edit.\n"
+            f" * model content hash: sha256:{digest}\n"
+            f" * made by: {COMMAND}\n"
+            f" * parameters: {params}; functions: {fns}\n"
+            f" * CasADi {ca.__version__}\n"
+            f" */\n")
+
+
+def stamped_hash(text: bytes) -> str | None:
+    """The content hash in the stamp of a generated file, None without a stamp."""
+    head = text[:512].decode(errors="replace")
+    for line in head.splitlines():
+        if "model content hash: sha256:" in line:
+            return line.split("sha256:", 1)[1].strip()
+    return None

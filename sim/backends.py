@@ -1,0 +1,213 @@
+"""Backends of the stepping loop: who evaluates the swarm step and the logged outputs.
+
+Every backend offers ``step`` (one RK4 step) and ``outputs`` (the logged quantities at
+one instant) with the arguments of ``model/swarm.py``; a backend may also offer
+``block``: L logged intervals of m steps in one call (the generated C kernel). The
+runner (sim/runner.py) uses ``block`` where the topology is constant over it and falls
+back to ``step``/``outputs`` elsewhere, so the log is the same whichever backend ran.
+
+* ``c``: the generated kernels (codegen/), compiled on first use into the cache. Without
+  a C compiler it warns once and returns the ``casadi`` backend.
+* ``casadi``: the CasADi SX interpreter on the expanded model functions.
+* ``numpy``: the plain NumPy implementation (sim/numpy_swarm.py).
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..model import kernels, swarm
+
+NAMES = ("c", "casadi", "numpy")
+DEFAULT = "c"
+
+#: (A, b as 1 × N, H⁻¹) of the active topology.
+Topo = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+class BackendUnavailable(RuntimeWarning):
+    """The requested backend cannot run here; another one is used (the message says)."""
+
+
+@dataclass
+class Constants:
+    """What stays fixed over a run: leader, offsets (3 × N), parameters."""
+
+    lp: np.ndarray
+    D_off: np.ndarray
+    prm: np.ndarray
+
+
+class Backend:
+    """Base: ``name``, ``step``, ``outputs`` and optionally ``block`` (``intervals`` > 0).
+
+    Parameters
+    ----------
+    n : int
+        Number of followers.
+    m : int
+        Steps between two log instants.
+    const : Constants
+        Leader parameters, offsets and model parameters.
+    law : callable
+        The follower's protocol (``protocol.method1``, ``protocol.method2``).
+    """
+
+    name = ""
+    #: L of ``block``: intervals per call; 0 when the backend has no block.
+    intervals = 0
+
+    def __init__(self, n: int, m: int, const: Constants, law: Callable) -> None:
+        self.n, self.m, self.const, self.law = n, m, const, law
+
+    def step(self, X: np.ndarray, t: float, d: np.ndarray, topo: Topo,
+             dt: float) -> np.ndarray:
+        """One RK4 step from X (NXF × N) at t with disturbance d (5 × N)."""
+        raise NotImplementedError
+
+    def outputs(self, X: np.ndarray, t: float, d: np.ndarray,
+                topo: Topo) -> dict[str, np.ndarray]:
+        """The logged outputs at (X, t, d): names of ``kernels.LOG_OUTPUTS``."""
+        raise NotImplementedError
+
+    def block(self, X: np.ndarray, ts: np.ndarray, ds: np.ndarray, topo: Topo,
+              dt: float) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """``intervals`` · m steps at times ``ts`` with disturbances ``ds`` (L·m, 5, N).
+
+        Returns
+        -------
+        X_next : (NXF, N) the state after the block
+        X_log : (NXF, L, N) the state at each log instant (start of each interval)
+        outs : name -> (rows, L, N) (``p0``, ``s0``: (3, L)), copies
+        """
+        raise NotImplementedError
+
+
+class CasadiBackend(Backend):
+    """The CasADi interpreter on the expanded (SX) step and outputs functions."""
+
+    name = "casadi"
+
+    def __init__(self, n: int, m: int, const: Constants, law: Callable) -> None:
+        super().__init__(n, m, const, law)
+        F = swarm.swarm_functions(n, law)
+        self._step, self._outputs = F["step"].expand(), F["outputs"].expand()
+
+    def _args(self, X, t, d, topo):
+        c = self.const
+        return (X, t, c.lp, *topo, d, c.D_off, c.prm)
+
+    def step(self, X, t, d, topo, dt):
+        return np.array(self._step(*self._args(X, t, d, topo), dt))
+
+    def outputs(self, X, t, d, topo):
+        out = self._outputs(*self._args(X, t, d, topo))
+        return dict(zip(self._outputs.name_out(), (np.array(o) for o in out)))
+
+
+class NumpyBackend(Backend):
+    """The plain NumPy implementation of sim/numpy_swarm.py."""
+
+    name = "numpy"
+
+    def __init__(self, n: int, m: int, const: Constants, law: Callable) -> None:
+        super().__init__(n, m, const, law)
+        from . import numpy_swarm
+        self._np = numpy_swarm
+        self._P = numpy_swarm.unpack(const.prm)
+        self._improved = numpy_swarm.improved_of(law)
+
+    def step(self, X, t, d, topo, dt):
+        c = self.const
+        return self._np.step(X, t, c.lp, *topo, d, c.D_off, self._P, dt, self._improved)
+
+    def outputs(self, X, t, d, topo):
+        c = self.const
+        return self._np.outputs(X, t, c.lp, *topo, d, c.D_off, self._P, self._improved)
+
+
+class CBackend(Backend):
+    """The generated C kernels of codegen/, bound with preallocated buffers."""
+
+    name = "c"
+
+    def __init__(self, n: int, m: int, const: Constants, law: Callable, bound: dict) -> None:
+        super().__init__(n, m, const, law)
+        self._fns = bound
+        names = list(bound)
+        self._block, self._step, self._out = (bound[k] for k in names)
+        self.intervals = self._block.inputs["t"].shape[1] // m
+        for f in bound.values():  # the constants are written once
+            f.inputs["lp"][:, 0] = const.lp
+            f.inputs["D_off"][...] = const.D_off
+            f.inputs["prm"][:, 0] = const.prm
+        self._topo: Topo | None = None
+
+    def _set_topo(self, topo: Topo) -> None:
+        if topo is self._topo:  # the runner reuses one tuple between switches
+            return
+        for f in self._fns.values():
+            f.inputs["A"][...] = topo[0]
+            f.inputs["b"][...] = topo[1]
+            f.inputs["Hinv"][...] = topo[2]
+        self._topo = topo  # held, so that `is` cannot match a recycled object
+
+    def step(self, X, t, d, topo, dt):
+        f = self._step
+        self._set_topo(topo)
+        f.inputs["X"][...] = X
+        f.inputs["t"][0, 0] = t
+        f.inputs["dist"][...] = d
+        f.inputs["dt"][0, 0] = dt
+        f()
+        return f.outputs["X_next"].copy()
+
+    def outputs(self, X, t, d, topo):
+        f = self._out
+        self._set_topo(topo)
+        f.inputs["X"][...] = X
+        f.inputs["t"][0, 0] = t
+        f.inputs["dist"][...] = d
+        f()
+        return {k: v.copy() for k, v in f.outputs.items()}
+
+    def block(self, X, ts, ds, topo, dt):
+        f, n, L = self._block, self.n, self.intervals
+        self._set_topo(topo)
+        f.inputs["X"][...] = X
+        f.inputs["t"][0, :] = ts
+        # (L·m, 5, N) -> 5 × (N·L·m), column block j = step j
+        f.inputs["dist"][...] = np.transpose(ds, (1, 0, 2)).reshape(5, -1)
+        f.inputs["dt"][0, 0] = dt
+        f()
+        o = f.outputs
+        outs = {}
+        for k in kernels.LOG_OUTPUTS:
+            v = o[k]
+            outs[k] = v.copy() if k in ("p0", "s0") else v.reshape(v.shape[0], L, n).copy()
+        return o["X_next"].copy(), o["X_log"].reshape(swarm.NXF, L, n).copy(), outs
+
+
+def c_backend(n: int, m: int, const: Constants, law: Callable) -> Backend:
+    """The C backend, or the CasADi one (with one warning) where no compiler is found."""
+    from ..codegen import binding, build, generate
+    kernel = generate.swarm_kernel(n, m, law)
+    try:
+        built = build.build(kernel)
+    except build.CompilerMissing as err:
+        warnings.warn(f"backend 'c': {err}; using the CasADi interpreter instead",
+                      BackendUnavailable, stacklevel=3)
+        return CasadiBackend(n, m, const, law)
+    return CBackend(n, m, const, law, binding.load(built.library, kernel.functions))
+
+
+FACTORIES: dict[str, Callable[..., Backend]] = {
+    "c": c_backend, "casadi": CasadiBackend, "numpy": NumpyBackend}
+
+
+def make(name: str, n: int, m: int, const: Constants, law: Callable) -> Backend:
+    """The backend ``name`` (one of ``NAMES``) for n followers, logging every m steps."""
+    return FACTORIES[name](n, m, const, law)
