@@ -1,7 +1,7 @@
 PY := .venv/bin/python
 SCENARIO ?= paper-dy2
 
-.PHONY: setup run test figures clean
+.PHONY: setup run test figures clean generate bench c-example
 
 setup: .venv/.installed
 
@@ -23,3 +23,14 @@ figures: setup
 
 clean:
 	rm -rf runs .cache build *.egg-info
+
+# Generated C kernels (codegen/): the paper's, committed in generated/.
+generate: setup
+	.venv/bin/auvswarm codegen $(SCENARIO)
+
+bench: setup
+	.venv/bin/auvswarm bench --json runs/bench.json
+
+# Standalone C example: one follower's onboard controller, no Python (c_example/).
+c-example: setup
+	$(MAKE) -C c_example run

@@ -12,6 +12,7 @@ import math
 import sys
 from collections.abc import Sequence
 
+from auvswarm.codegen.cli import add_bench, add_codegen
 from auvswarm.sim.results import run_dir, write_run
 from auvswarm.sim.runner import RunError, simulate
 from auvswarm.sim.scenario import ScenarioError, list_scenarios, load_scenario
@@ -87,7 +88,7 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--t-final", type=_positive_float, metavar="T", help="horizon override (s)")
     p.add_argument("--dt", type=_positive_float, help="integration step override (s)")
     p.add_argument("--seed", type=int, help="disturbance seed override")
-    p.add_argument("--backend", default="casadi", help="dynamics backend (default: casadi)")
+    p.add_argument("--backend", default="c", help="dynamics backend: c, casadi or numpy (default: c)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=_cmd_run)
 
@@ -103,7 +104,7 @@ def _add_scenarios(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_scenarios)
 
 
-COMMANDS = (_add_run, _add_scenarios)
+COMMANDS = (_add_run, _add_scenarios, add_codegen, add_bench)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,54 @@
+"""The ``auvswarm codegen`` and ``auvswarm bench`` subcommands (listed in sim/cli.py)."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..sim.scenario import load_scenario
+from . import build, targets
+
+
+def _cmd_codegen(args: argparse.Namespace) -> int:
+    sc = load_scenario(args.scenario)
+    kernels = targets.scenario_kernels(sc, args.method)
+    for k, folder in zip(kernels, targets.write_kernels(kernels, Path(args.out))):
+        line = f"{folder}  sha256:{k.content_hash()[:16]}"
+        if args.build:
+            b = build.build(k)
+            line += (f"  built in {b.compile_s:.2f} s" if b.compiled else "  cached") \
+                + f" -> {b.library}"
+        print(line)
+    return 0
+
+
+def add_codegen(sub: argparse._SubParsersAction) -> None:
+    """``auvswarm codegen [SCENARIO] [--method M] [--out DIR] [--build]``."""
+    p = sub.add_parser("codegen", help="write the generated C kernels of a scenario")
+    p.add_argument("scenario", nargs="?", default=targets.DEFAULT_SCENARIO,
+                   help=f"scenario whose N and log step fix the swarm kernel "
+                        f"(default: {targets.DEFAULT_SCENARIO})")
+    p.add_argument("--method", default="M1", choices=("M1", "M2"),
+                   help="control method (default: M1)")
+    p.add_argument("--out", default="generated", metavar="DIR",
+                   help="output folder, one subfolder per kernel (default: generated)")
+    p.add_argument("--build", action="store_true",
+                   help="also compile into the cache ($AUVSWARM_CACHE or ~/.cache/auvswarm)")
+    p.set_defaults(func=_cmd_codegen)
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from . import bench
+    return bench.main(args)
+
+
+def add_bench(sub: argparse._SubParsersAction) -> None:
+    """``auvswarm bench [--json FILE] [--sizes N ...] [--sim-seconds T]``."""
+    p = sub.add_parser("bench", help="time the backends side by side (N = 6, 60, 600)")
+    p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    p.add_argument("--sizes", type=int, nargs="+", default=[6, 60, 600], metavar="N",
+                   help="numbers of followers (default: 6 60 600)")
+    p.add_argument("--sim-seconds", type=float, default=None, metavar="T",
+                   help="simulated seconds per point (default: shorter for larger N)")
+    p.add_argument("--backends", nargs="+", default=["c", "casadi", "numpy"],
+                   choices=("c", "casadi", "numpy"), help="backends to time")
+    p.set_defaults(func=_cmd_bench)

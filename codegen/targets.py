@@ -1,0 +1,37 @@
+"""The kernels of a scenario, and writing them to ``generated/``.
+
+The swarm kernel depends on the number of followers N and on the steps between log
+instants m; the onboard controller on neither. ``generated/`` holds the paper's
+(N = 6, m = 2, Method 1); other scenarios build theirs on demand into the cache.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..sim.runner import METHODS
+from ..sim.scenario import Scenario
+from .generate import Kernel, onboard_kernel, swarm_kernel
+
+#: The scenario whose kernels are committed in ``generated/``.
+DEFAULT_SCENARIO = "paper"
+
+
+def log_every(sc: Scenario) -> int:
+    """Steps between two log instants (as the runner counts them)."""
+    return max(1, int(round(sc.log_dt / sc.dt)))
+
+
+def scenario_kernels(sc: Scenario, method: str = "M1") -> list[Kernel]:
+    """The swarm kernel of ``sc`` and the onboard controller, for ``method``."""
+    law = METHODS[method]
+    return [swarm_kernel(sc.n_followers, log_every(sc), law), onboard_kernel(law)]
+
+
+def repo_generated() -> Path:
+    """``generated/`` of the source tree."""
+    return Path(__file__).resolve().parent.parent / "generated"
+
+
+def write_kernels(kernels: list[Kernel], root: Path) -> list[Path]:
+    """Write each kernel's folder under ``root``; return the folders."""
+    return [k.write(root) for k in kernels]
