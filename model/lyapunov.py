@@ -1,0 +1,329 @@
+"""The Lyapunov functions of Theorems 1-4 on the real closed loop (Eqs. (42), (50),
+(55)-(59), (60)-(61), (62)-(70)).
+
+Every term is built from the swarm state X of model/swarm.py: V and V̇ = ∂V/∂X Ẋ + ∂V/∂t,
+with Ẋ the closed loop's own right-hand side (model/swarm.py), so V̇ is exact along the
+simulated trajectory between disturbance draws and topology switches (both held
+piecewise constant). Beside V and V̇ each term returns the norm that its theorem bounds
+("radius") and the perturbation the bound is made of ("pert"): the claimed ultimate
+bound is then a number computed from a trajectory (``claimed_bound``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.linalg
+
+from . import leader, params, protocol, swarm, vehicle
+from .frames import R_IB, ssa
+
+TERMS: tuple[str, ...] = ("observer", "eso-pitch", "eso-yaw", "eso-translational",
+                          "dynamic-u", "dynamic-q", "dynamic-r", "kinematic-angle",
+                          "kinematic-position")
+
+EQUATIONS = {"observer": "(42)", "eso-pitch": "(50)", "eso-yaw": "(50), (51)",
+             "eso-translational": "(50), (52)", "dynamic-u": "(55)-(59)",
+             "dynamic-q": "(55)-(59)", "dynamic-r": "(55)-(59)",
+             "kinematic-angle": "(60)-(61)", "kinematic-position": "(62)-(70)"}
+
+DESCRIPTIONS = {
+    "observer": "V_η = ½ η̃ᵀ P_σ P_σ η̃ = ½ ‖μ_η‖² of Theorem 1 (Appendix C)",
+    "eso-pitch": "V_q = π_qᵀ Q_q π_q, π_q = [θ̃, q̃, D̃q] (Theorem 2, step 1)",
+    "eso-yaw": "V_r = π_rᵀ Q_r π_r, π_r = [ξ̃r, r̃, D̃r] (Theorem 2, step 2)",
+    "eso-translational": "V_p = π_pᵀ Q_p π_p, π_p = [ξ̃p, ν̃_B, D̃p] (Theorem 2, step 3)",
+    "dynamic-u": "V_u = (s_u² + φ_u² + φτu²)/2 (Theorem 3)",
+    "dynamic-q": "V_q = (s_q² + φ_q² + φτq²)/2 (Theorem 3)",
+    "dynamic-r": "V_r = (s_r² + φ_r² + φτr²)/2 (Theorem 3)",
+    "kinematic-angle": "V_a = e_aᵀ e_a / 2, e_a = [θ − θ_c, ψ − ψ_c] (Theorem 4, step 1)",
+    "kinematic-position": "V_p = e_pᵀ e_p / 2 (Theorem 4, step 2)",
+}
+
+ESO_BLOCK = {"eso-pitch": ("eso_q", 3, "kq"), "eso-yaw": ("eso_r", 3, "kr"),
+             "eso-translational": ("eso_p", 9, None)}
+CHANNEL = {"dynamic-u": 0, "dynamic-q": 1, "dynamic-r": 2}
+
+
+class TermError(ValueError):
+    """An unknown Lyapunov term."""
+
+
+def check_term(term: str) -> str:
+    """``term`` if it is one of ``TERMS``, else a :class:`TermError` naming them."""
+    if term not in TERMS:
+        raise TermError(f"unknown Lyapunov term {term!r}; terms: {', '.join(TERMS)}")
+    return term
+
+
+def lyapunov_matrix(L: np.ndarray, P: np.ndarray | None = None) -> np.ndarray:
+    """Q of Lᵀ Q + Q L = −P (Eq. (49)); P = I when not given."""
+    P = np.eye(L.shape[0]) if P is None else P
+    return scipy.linalg.solve_continuous_lyapunov(L.T, -P)
+
+
+def _rows(block: str, k: int | slice) -> int | slice:
+    base = vehicle.NX + protocol.offset(block)
+    if isinstance(k, slice):
+        return slice(base + k.start, base + k.stop)
+    return base + k
+
+
+def _eso_matrix(term: str, prm: np.ndarray) -> np.ndarray:
+    """L of the ESO error dynamics (the Jacobian, model/verify.py)."""
+    from .verify import eso_matrix     # verify imports nothing from here: no cycle
+    which = {"eso-pitch": "q", "eso-yaw": "r", "eso-translational": "p"}[term]
+    return eso_matrix(which, prm, np.zeros(leader.NLP))
+
+
+def _follower_extras(S: dict[str, ca.MX], n: int) -> dict[str, ca.MX]:
+    """Guidance internals of every follower (Δ_i, δ_y, ê_y), from protocol.method1 with
+    the inputs assembled exactly as model/swarm.py assembles them."""
+    F = protocol.follower_symbols()
+    out = protocol.method1(*[F[k] for k in protocol.FOLLOWER_INPUTS[:-1]],
+                           params.unpack(F["prm"]))
+    names = ["Delta_i", "delta_y", "psi_e_d", "theta_e_d"]
+    f = ca.Function("extras", [F[k] for k in protocol.FOLLOWER_INPUTS], [out[k] for k in names])
+    X, A, b = S["X"], S["A"], S["b"]
+    p0, _, s0, _ = leader.leader_function()(S["t"], S["lp"])
+    Xp, C = X[0:vehicle.NX, :], X[vehicle.NX:, :]
+    P = Xp[0:3, :]
+    Eta = X[swarm.ETA0:swarm.ETA0 + protocol.NETA, :]
+    deg = ca.mtimes(ca.DM.ones(1, n), A)
+    res = f.map(n)(Xp[3:5, :], C, ca.mtimes(Eta, A), P * ca.repmat(deg, 3, 1) - ca.mtimes(P, A),
+                   deg, b, P - ca.repmat(p0, 1, n), ca.repmat(s0, 1, n), S["D_off"], S["prm"])
+    return dict(zip(names, res))
+
+
+def _per_column(fun, *cols: ca.MX, n: int) -> ca.MX:
+    """Apply an SX-level per-follower function to the columns of MX matrices."""
+    syms = [ca.SX.sym(f"a{k}", c.shape[0]) for k, c in enumerate(cols)]
+    f = ca.Function("col", syms, [fun(*syms)])
+    return f.map(n)(*cols)
+
+
+@dataclass(frozen=True)
+class TermFunction:
+    """A term on the closed loop: ``function(*swarm inputs, M1, M2) -> V, Vdot, radius,
+    pert, lam`` (each 1 × m; m = N, or 1 for the swarm-wide observer term). M1, M2 are the
+    term's matrices (ESOs: L and Q), 1 × 1 zeros otherwise."""
+
+    term: str
+    function: ca.Function
+    m1: np.ndarray
+    m2: np.ndarray
+
+
+def term_function(term: str, n: int, prm: np.ndarray) -> TermFunction:
+    """Build V, V̇ of ``term`` for N = n followers (see the module docstring).
+
+    ``radius`` is the norm the theorem bounds; ``pert`` the norm of the perturbation in
+    its bound (ESOs: ‖N‖ = ‖π̇ − L π‖; dynamic: ‖N_ρ‖ of Eq. (59); angle: ‖M_a‖ of
+    Eq. (61); position: ‖M_p‖ = ‖ė_p + L_p e_p‖ of Eq. (70); observer: max_i ‖M_ηi‖_∞ of
+    Eq. (39), i.e. γ_M); ``lam`` λ_min of the term's gain matrix where it is
+    state-dependent (position: L_p of Eq. (70)), else 1.
+    """
+    check_term(term)
+    F = swarm.swarm_functions(n)
+    S = swarm._symbols(n)   # the swarm's own input symbols, so shapes always agree
+    args = [S[k] for k in swarm.SWARM_INPUTS]
+    X_dot = F["rhs"](*args)
+    outs = dict(zip(F["outputs"].name_out(), F["outputs"](*args)))
+    X, t = S["X"], S["t"]
+    Pv = params.unpack(S["prm"])
+    theta, psi, nu = X[3, :], X[4, :], X[5:10, :]
+    D = outs["D"]
+    m1, m2 = np.zeros((1, 1)), np.zeros((1, 1))
+    M1, M2 = ca.MX.sym("M1", 1, 1), ca.MX.sym("M2", 1, 1)
+    lam = ca.MX.ones(1, n)
+
+    def ddt(expr: ca.MX) -> ca.MX:
+        """Exact rate along the closed loop (disturbance, topology held)."""
+        rate = ca.jtimes(ca.vec(expr), ca.vec(X), ca.vec(X_dot)) + ca.jacobian(ca.vec(expr), t)
+        return ca.reshape(rate, expr.shape[0], expr.shape[1])
+
+    if term == "observer":
+        A, b = S["A"], S["b"]
+        H = ca.diag(ca.mtimes(ca.DM.ones(1, n), A) + b) - A
+        eta = outs["eta"]
+        Eta = X[swarm.ETA0:swarm.ETA0 + protocol.NETA, :]
+        mu = ca.mtimes(Eta - eta, H)                        # Eq. (37), H symmetric
+        V = 0.5 * ca.sumsqr(mu)
+        Vdot = ddt(V)
+        radius = ca.norm_fro(mu)
+        # M_η = μ̇ + K_η μ + β_η sign(μ) (Eq. (38)), sign as the model smooths it.
+        from .observer import sgn
+        Kmu = ca.repmat(Pv["K_eta"], 1, n) * mu
+        M = ddt(mu) + Kmu + Pv["beta_eta"] * sgn(mu, Pv["sign_eps"])
+        pert = ca.mmax(ca.fabs(M))
+        lam = ca.MX(1.0)
+    elif term in ESO_BLOCK:
+        block, k, _ = ESO_BLOCK[term]
+        L = _eso_matrix(term, prm)
+        Q = lyapunov_matrix(L)
+        m1, m2 = L, Q
+        M1, M2 = ca.MX.sym("L", k, k), ca.MX.sym("Q", k, k)
+        Z = X[_rows(block, slice(0, k)), :]
+        if term == "eso-pitch":
+            truth = ca.vertcat(theta, nu[3, :], D[3, :])
+        elif term == "eso-yaw":
+            truth = ca.vertcat(psi * ca.cos(theta), nu[4, :], D[4, :])
+        else:
+            p_e = X[0:3, :] - ca.repmat(outs["p0"], 1, n)
+            xi = _per_column(lambda ps, th, pe: ca.mtimes(R_IB(ps, th).T, pe), psi, theta, p_e,
+                             n=n)
+            truth = ca.vertcat(xi, nu[0:3, :], D[0:3, :])
+        pi = Z - truth
+        V = ca.sum1(pi * ca.mtimes(M2, pi))
+        Vdot = ddt(V)
+        radius = ca.sqrt(ca.sum1(pi**2))
+        pert = ca.sqrt(ca.sum1((ddt(pi) - ca.mtimes(M1, pi)) ** 2))
+    elif term in CHANNEL:
+        j = CHANNEL[term]
+        rho = nu[[0, 3, 4][j], :]
+        rho_hat = X[[_rows("eso_p", 3), _rows("eso_q", 1), _rows("eso_r", 1)][j], :]
+        D_hat = X[[_rows("eso_p", 6), _rows("eso_q", 2), _rows("eso_r", 2)][j], :]
+        phi, phi_tau = X[_rows("phi", j), :], X[_rows("phi_tau", j), :]
+        s = rho - outs["ref"][j, :] + phi                   # Eq. (27)
+        E = ca.vertcat(s, phi, phi_tau)
+        V = 0.5 * ca.sum1(E**2)                             # Eq. (55)
+        Vdot = ddt(V)
+        radius = ca.sqrt(ca.sum1(E**2))
+        c = [Pv["c_u"], Pv["c_q"], Pv["c_r"]][j]
+        m = [Pv["m11"], Pv["m55"], Pv["m66"]][j]
+        d_tau = outs["tau"][j, :] - outs["tau_cmd"][j, :]
+        pert = ca.fabs(2 * c * (rho_hat - rho) + D_hat - D[[0, 3, 4][j], :] + d_tau / m)  # (59)
+    elif term == "kinematic-angle":
+        e_a = ca.vertcat(theta - X[_rows("cf_theta", 0), :],
+                         ssa(psi - X[_rows("cf_psi", 0), :]))
+        V = 0.5 * ca.sum1(e_a**2)                           # Eq. (60)
+        Vdot = ddt(V)
+        radius = ca.sqrt(ca.sum1(e_a**2))
+        M_a = ca.vertcat(nu[3, :] - outs["ref"][1, :], (nu[4, :] - outs["ref"][2, :]) / ca.cos(theta))
+        pert = ca.sqrt(ca.sum1(M_a**2))                     # Eq. (61)
+    else:   # kinematic-position
+        e_p = outs["e_p"]
+        V = 0.5 * ca.sum1(e_p**2)                           # Eq. (62)
+        Vdot = ddt(V)
+        radius = ca.sqrt(ca.sum1(e_p**2))
+        ex = _follower_extras(S, n)
+        U = ca.sqrt(ca.sum1(nu[0:3, :] ** 2))
+        Dy = Pv["Delta_y"]
+        # ê_y + δ_y = −Δy tan ψ^d_e (Eq. (21)), so Δz follows from the guidance outputs.
+        Dz = ca.sqrt(Dy**2 + (Dy * ca.tan(ex["psi_e_d"])) ** 2)
+        Lp = ca.vertcat(ca.repmat(Pv["b_x"], 1, n), U / Dz, U / (ex["Delta_i"] * Dy))
+        M_p = ddt(e_p) + Lp * e_p                           # Eq. (70): ė = −L_p e + M_p
+        pert = ca.sqrt(ca.sum1(M_p**2))
+        lam = ca.fmin(ca.fmin(Lp[0, :], Lp[1, :]), Lp[2, :])
+    fun = ca.Function("lyap_" + term.replace("-", "_"), args + [M1, M2], [V, Vdot, radius, pert, lam],
+                      list(swarm.SWARM_INPUTS) + ["M1", "M2"],
+                      ["V", "Vdot", "radius", "pert", "lam"])
+    return TermFunction(term, fun.expand(), m1, m2)
+
+
+def evaluate(tf: TermFunction, samples) -> dict[str, np.ndarray]:
+    """Evaluate a term at each tuple of swarm inputs in ``samples``: arrays (T, m)."""
+    rows: dict[str, list] = {k: [] for k in tf.function.name_out()}
+    for args in samples:
+        for k, v in zip(tf.function.name_out(), tf.function(*args, tf.m1, tf.m2)):
+            rows[k].append(np.array(v).ravel())
+    return {k: np.array(v) for k, v in rows.items()}
+
+
+#: ‖μ‖ below which the observer is taken as converged (the exponential claim of
+#: Theorem 1 has bound 0; round-off and the tanh boundary layer keep μ from 0 exactly).
+MU_FLOOR = 1e-6
+
+
+def gain_matrix_min(term: str, prm: np.ndarray) -> float:
+    """λ_min of the constant gain matrix of a term's bound (Eqs. (50), (59), (61))."""
+    Pv = {k: np.atleast_1d(v).astype(float) for k, v in _numeric(prm).items()}
+    if term in CHANNEL:
+        c = Pv[["c_u", "c_q", "c_r"][CHANNEL[term]]][0]
+        w1, w2, l1, l2 = (Pv[k][0] for k in ("w1", "w2", "l1", "l2"))
+        return float(min(c, w1 - (w2 + c) / 2, l1 - (l2 + c) / 2))   # L_ρ of Eq. (59)
+    if term == "kinematic-angle":
+        return float(min(Pv["b_theta"][0], Pv["b_psi"][0]))          # L_a of Eq. (61)
+    return 1.0
+
+
+def _numeric(prm: np.ndarray) -> dict[str, np.ndarray]:
+    out, k = {}, 0
+    for name, n in params.LAYOUT:
+        out[name] = np.asarray(prm[k:k + n], dtype=float)
+        k += n
+    return out
+
+
+def claimed_bound(term: str, series: dict[str, np.ndarray], t: np.ndarray, prm: np.ndarray,
+                  steady: tuple[float, float], tf: TermFunction | None = None) -> tuple[float, str]:
+    """The ultimate bound on ``radius`` that the term's theorem claims, from a trajectory.
+
+    Returns (bound, how it was computed). Suprema are over the whole run (the theorems'
+    constants N̄, M̄ bound the perturbation for all t), except for the position term,
+    whose L_p vanishes at rest (U = 0): there the steady window gives both sup ‖M_p‖ and
+    inf λ_min(L_p).
+    """
+    pert = series["pert"]
+    if term == "observer":
+        return MU_FLOOR, f"0 (exponential, Theorem 1; numerical floor ‖μ‖ = {MU_FLOOR:g})"
+    if term in ESO_BLOCK:
+        Q = tf.m2 if tf is not None else lyapunov_matrix(_eso_matrix(term, prm))
+        nbar = float(pert.max())
+        b = 2 * np.linalg.norm(Q, 2) * nbar / 1.0
+        return b, f"2‖Q‖N̄/λmin(P) = 2·{np.linalg.norm(Q, 2):.3g}·{nbar:.3g}/1 (P = I, N̄ = max‖N‖)"
+    if term == "kinematic-position":
+        w = (t >= steady[0]) & (t <= steady[1])
+        if not w.any():
+            w = t >= 0.7 * t[-1]
+        mbar, lmin = float(pert[w].max()), float(series["lam"][w].min())
+        b = mbar / lmin if lmin > 0 else float("inf")
+        return b, (f"M̄p/λmin(Lp) = {mbar:.3g}/{lmin:.3g} over t ∈ [{t[w][0]:g}, {t[w][-1]:g}] s "
+                   "(Lp = diag(b_x, U/Δz, U/(ΔiΔy)) of Eq. (70))")
+    lmin = gain_matrix_min(term, prm)
+    nbar = float(pert.max())
+    b = nbar / lmin if lmin > 0 else float("inf")
+    name = "‖N_ρ‖ of Eq. (59)" if term in CHANNEL else "‖M_a‖ of Eq. (61)"
+    return b, f"N̄/λmin(L) = {nbar:.3g}/{lmin:.3g} (N̄ = max {name})"
+
+
+def summarize(term: str, series: dict[str, np.ndarray], t: np.ndarray, bound: float) -> dict:
+    """Fraction of samples outside the bound with V̇ ≤ 0, and the largest violation."""
+    Vd, r = series["Vdot"], series["radius"]
+    out = r > bound
+    scale = np.maximum(1.0, np.abs(series["V"]))
+    # Round-off in V̇ is relative to the size of V.
+    ok = Vd <= 1e-9 * scale
+    n_out = int(out.sum())
+    viol = out & ~ok
+    res = {"n_samples": int(r.size), "n_outside": n_out,
+           "fraction_nonincreasing_outside": float(ok[out].mean()) if n_out else 1.0,
+           "fraction_nonincreasing_all": float(ok.mean()), "bound": bound,
+           "largest_violation": 0.0, "t_largest_violation": None, "last_violation_t": None}
+    if viol.any():
+        k, i = np.unravel_index(np.argmax(np.where(viol, Vd, -np.inf)), Vd.shape)
+        res.update(largest_violation=float(Vd[k, i]), t_largest_violation=float(t[k]),
+                   follower=int(i) + 1, last_violation_t=float(t[np.nonzero(viol.any(axis=1))[0][-1]]))
+    return res
+
+
+def pointwise_bound(term: str, series: dict[str, np.ndarray], prm: np.ndarray,
+                    tf: TermFunction | None = None) -> np.ndarray:
+    """The proof's inequality at each instant: V̇ ≤ 0 wherever radius exceeds this.
+
+    ESOs: 2‖Q‖‖N(t)‖/λmin(P) (Eq. (50)); dynamic and angle: ‖N(t)‖/λmin(L) (Eqs. (59),
+    (61)); position: ‖M_p(t)‖/λmin(L_p(t)) (Eq. (70)); observer: the floor where the
+    premise β_η ≥ ‖M_η(t)‖_∞ of Eq. (42) holds, +∞ where it does not.
+    """
+    pert = series["pert"]
+    if term == "observer":
+        beta = float(_numeric(prm)["beta_eta"][0])
+        return np.where(pert < beta, MU_FLOOR, np.inf)
+    if term in ESO_BLOCK:
+        Q = tf.m2 if tf is not None else lyapunov_matrix(_eso_matrix(term, prm))
+        return 2 * np.linalg.norm(Q, 2) * pert
+    if term == "kinematic-position":
+        lam = series["lam"]
+        return np.where(lam > 0, pert / np.where(lam > 0, lam, 1.0), np.inf)
+    lmin = gain_matrix_min(term, prm)
+    return pert / lmin if lmin > 0 else np.full_like(pert, np.inf)

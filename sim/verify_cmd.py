@@ -1,0 +1,96 @@
+"""``auvswarm verify`` and ``auvswarm lyapunov``: trajectories, reports, JSON.
+
+The checks themselves are pure functions in model/verify.py, model/conditions.py and
+model/lyapunov.py; this module only runs the scenario, feeds them numbers and prints.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model import swarm
+from ..model.checks_common import Check
+from .disturbance import Disturbance
+from .runner import leader_parameters, model_parameters
+from .scenario import Scenario
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """The full closed-loop state along a run, for the Lyapunov terms.
+
+    sim/runner.py logs named quantities only; the terms need every row of X (filter and
+    ESO output states too), so this records X itself with the inputs that held.
+    ``X`` is (T, NXF, N), ``dist`` (T, 5, N), ``sigma`` (T,) the topology index.
+    """
+
+    t: np.ndarray
+    X: np.ndarray
+    dist: np.ndarray
+    sigma: np.ndarray
+    lp: np.ndarray
+    prm: np.ndarray
+    D_off: np.ndarray
+    scenario: Scenario
+
+    def inputs(self, k: int) -> tuple:
+        """The swarm functions' inputs (model/swarm.py SWARM_INPUTS) at sample k."""
+        topo = self.scenario.schedule.topologies[int(self.sigma[k])]
+        return (self.X[k], self.t[k], self.lp, topo.A, topo.b.reshape(1, -1),
+                np.linalg.inv(topo.H), self.dist[k], self.D_off, self.prm)
+
+
+def record(sc: Scenario, every_s: float = 0.05) -> Trajectory:
+    """Run ``sc`` as sim/runner.py does and keep X every ``every_s`` seconds.
+
+    The step, topology and disturbance are the runner's (same functions, same order), so
+    the trajectory is the runner's trajectory (tests/test_lyapunov.py compares them).
+    """
+    n = sc.n_followers
+    step = swarm.swarm_functions(n)["step"].expand()
+    prm, lp = model_parameters(sc), leader_parameters(sc)
+    D_off = np.asarray(sc.offsets, dtype=float).T
+    X = np.array(swarm.initial_function(n)(np.asarray(sc.initial, dtype=float).T))
+    dist = Disturbance(sigma=sc.disturbance["sigma"], bound=sc.disturbance["bound"],
+                       rate_hz=sc.disturbance["rate_hz"], seed=sc.seed, n_followers=n)
+    table = dist.table(sc.t_final)
+    n_steps = int(round(sc.t_final / sc.dt))
+    keep = max(1, int(round(every_s / sc.dt)))
+    ts, Xs, ds, sig = [], [], [], []
+    topo_idx, topo_args = None, None
+    for k in range(n_steps + 1):
+        t = k * sc.dt
+        idx = sc.schedule.index_at(t)
+        if idx != topo_idx:
+            topo = sc.schedule.active(t)
+            topo_idx = idx
+            topo_args = (topo.A, topo.b.reshape(1, -1), np.linalg.inv(topo.H))
+        d = table[min(dist.index(t), len(table) - 1)].T
+        if k % keep == 0:
+            ts.append(t), Xs.append(X.copy()), ds.append(d.copy()), sig.append(idx)
+        if k == n_steps:
+            break
+        X_next = np.array(step(X, t, lp, *topo_args, d, D_off, prm, sc.dt))
+        if not np.all(np.isfinite(X_next)):
+            break
+        X = X_next
+    return Trajectory(np.array(ts), np.array(Xs), np.array(ds), np.array(sig, dtype=int),
+                      lp, prm, D_off, sc)
+
+
+def write_json(checks: list[Check], path: str | Path) -> None:
+    """The JSON report: a list of {id, equation, kind, status, detail, value, numbers}."""
+    Path(path).write_text(json.dumps([c.as_json() for c in checks], indent=2,
+                                     ensure_ascii=False) + "\n")
+
+
+def print_report(checks: list[Check]) -> None:
+    """One line a check, then a summary by status."""
+    for c in checks:
+        print(f"[{c.status:>18}] {c.id:<34} {c.equation:<14} {c.kind:<10} {c.detail}")
+    counts = {s: sum(c.status == s for c in checks) for s in ("pass", "differs_from_print", "fail")}
+    print(f"{len(checks)} checks: {counts['pass']} pass, "
+          f"{counts['differs_from_print']} differ from print, {counts['fail']} fail")
