@@ -33,4 +33,5 @@ bench: setup
 
 # Standalone C example: one follower's onboard controller, no Python (c_example/).
 c-example: setup
-	$(MAKE) -C c_example run
+	$(PY) -m auvswarm.codegen.example build/c_example/inputs.h
+	$(MAKE) -C c_example run OUT=../build/c_example

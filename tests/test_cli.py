@@ -45,7 +45,7 @@ def test_run_writes_directory_and_table(tmp_path, capsys, fake_sim):
     (call,) = fake_sim
     sc = call["scenario"]
     assert (sc.t_final, sc.dt, sc.seed) == (50.0, 0.02, 3)
-    assert (call["method"], call["backend"], call["progress"]) == ("M1", "casadi", False)
+    assert (call["method"], call["backend"], call["progress"]) == ("M1", "c", False)
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert summary["seed"] == 3 and summary["t_final"] == 50.0
     assert str(tmp_path / "r") in out
