@@ -46,19 +46,23 @@ class Check:
 
     def as_json(self) -> dict:
         """The report row: id, equation, kind, status, detail (+ value, numbers)."""
-        d = asdict(self)
-        d["numbers"] = {k: _jsonable(v) for k, v in self.numbers.items()}
-        d["value"] = _jsonable(self.value)
-        return d
+        return _jsonable(asdict(self))
 
 
 def _jsonable(v):
-    if isinstance(v, (np.ndarray, list, tuple)):
-        return [_jsonable(x) for x in np.asarray(v).ravel().tolist()]
-    if isinstance(v, (np.floating, np.integer)):
-        return v.item()
+    """Plain JSON values: arrays to lists, complex to [re, im], non-finite to strings."""
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, np.ndarray):
+        return [_jsonable(x) for x in v.ravel().tolist()]
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, (np.floating, np.integer, np.bool_)):
+        v = v.item()
     if isinstance(v, complex):
-        return [v.real, v.imag]
+        return [_jsonable(v.real), _jsonable(v.imag)]
+    if isinstance(v, float) and not np.isfinite(v):
+        return str(v)
     return v
 
 

@@ -17,6 +17,7 @@ import numpy as np
 import scipy.linalg
 
 from . import leader, params, protocol, swarm, vehicle
+from .controller import velocity_compensator
 from .frames import R_IB, ssa
 
 TERMS: tuple[str, ...] = ("observer", "eso-pitch", "eso-yaw", "eso-translational",
@@ -155,7 +156,10 @@ def term_function(term: str, n: int, prm: np.ndarray) -> TermFunction:
         from .observer import sgn
         Kmu = ca.repmat(Pv["K_eta"], 1, n) * mu
         M = ddt(mu) + Kmu + Pv["beta_eta"] * sgn(mu, Pv["sign_eps"])
-        pert = ca.mmax(ca.fabs(M))
+        pert = ca.mmax(ca.fabs(M))                           # γ_M(t), ∞-norm
+        # μᵀ tanh(μ/ε) ≥ 0, so V̇ ≤ −λmin(K)‖μ‖² + ‖μ‖‖M‖ whatever β: the instantaneous
+        # bound of the implemented (boundary-layer) law.
+        pw = ca.norm_fro(M) / ca.mmin(Pv["K_eta"])
         lam = ca.MX(1.0)
     elif term in ESO_BLOCK:
         block, k, _ = ESO_BLOCK[term]
@@ -178,6 +182,7 @@ def term_function(term: str, n: int, prm: np.ndarray) -> TermFunction:
         Vdot = ddt(V)
         radius = ca.sqrt(ca.sum1(pi**2))
         pert = ca.sqrt(ca.sum1((ddt(pi) - ca.mtimes(M1, pi)) ** 2))
+        pw = 2 * float(np.linalg.norm(Q, 2)) * pert                       # Eq. (50), P = I
     elif term in CHANNEL:
         j = CHANNEL[term]
         rho = nu[[0, 3, 4][j], :]
@@ -192,7 +197,22 @@ def term_function(term: str, n: int, prm: np.ndarray) -> TermFunction:
         c = [Pv["c_u"], Pv["c_q"], Pv["c_r"]][j]
         m = [Pv["m11"], Pv["m55"], Pv["m66"]][j]
         d_tau = outs["tau"][j, :] - outs["tau_cmd"][j, :]
-        pert = ca.fabs(2 * c * (rho_hat - rho) + D_hat - D[[0, 3, 4][j], :] + d_tau / m)  # (59)
+        D_t = D_hat - D[[0, 3, 4][j], :]
+        pert = ca.fabs(2 * c * (rho_hat - rho) + D_t + d_tau / m)          # N of Eq. (59)
+        # The implemented law (model/controller.py): ṡ = −c(2ŝ − φ − φτ) − D̃ + Δτ/m +
+        # (ρ̇_d used − ρ̇_d true), and the compensators add the bounded c0 = w2 Δ²/2 +
+        # l2 (Δτ/m)²/2, so V̇ ≤ −λ‖E‖² + ‖E‖‖N‖ + c0 (λ = λmin(L_ρ)).
+        phi_dot = X_dot[_rows("phi", j), :]
+        s_hat = rho_hat - outs["ref"][j, :] + phi
+        rd_used = outs["tau_cmd"][j, :] / m + c * (2 * s_hat - phi - phi_tau) + D_hat + phi_dot
+        rd_true = ddt(outs["ref"][j, :])
+        N_impl = ca.fabs(2 * c * (rho_hat - rho) + D_t - d_tau / m - (rd_used - rd_true))
+        rho_bar = [Pv["u_bar"], Pv["q_bar"], Pv["r_bar"]][j]
+        _, Delta = velocity_compensator(phi, outs["ref"][j, :], rho_bar, Pv["w1"], Pv["w2"])
+        c0 = Pv["w2"] * Delta**2 / 2 + Pv["l2"] * (d_tau / m) ** 2 / 2
+        lm = gain_matrix_min(term, prm)
+        pw = (N_impl + ca.sqrt(N_impl**2 + 4 * lm * c0)) / (2 * lm) if lm > 0 else \
+            ca.inf * ca.MX.ones(1, n)
     elif term == "kinematic-angle":
         e_a = ca.vertcat(theta - X[_rows("cf_theta", 0), :],
                          ssa(psi - X[_rows("cf_psi", 0), :]))
@@ -201,6 +221,7 @@ def term_function(term: str, n: int, prm: np.ndarray) -> TermFunction:
         radius = ca.sqrt(ca.sum1(e_a**2))
         M_a = ca.vertcat(nu[3, :] - outs["ref"][1, :], (nu[4, :] - outs["ref"][2, :]) / ca.cos(theta))
         pert = ca.sqrt(ca.sum1(M_a**2))                     # Eq. (61)
+        pw = pert / gain_matrix_min(term, prm)
     else:   # kinematic-position
         e_p = outs["e_p"]
         V = 0.5 * ca.sum1(e_p**2)                           # Eq. (62)
@@ -215,9 +236,10 @@ def term_function(term: str, n: int, prm: np.ndarray) -> TermFunction:
         M_p = ddt(e_p) + Lp * e_p                           # Eq. (70): ė = −L_p e + M_p
         pert = ca.sqrt(ca.sum1(M_p**2))
         lam = ca.fmin(ca.fmin(Lp[0, :], Lp[1, :]), Lp[2, :])
-    fun = ca.Function("lyap_" + term.replace("-", "_"), args + [M1, M2], [V, Vdot, radius, pert, lam],
+        pw = ca.if_else(lam > 0, pert / ca.fmax(lam, 1e-300), ca.inf)
+    fun = ca.Function("lyap_" + term.replace("-", "_"), args + [M1, M2], [V, Vdot, radius, pert, pw, lam],
                       list(swarm.SWARM_INPUTS) + ["M1", "M2"],
-                      ["V", "Vdot", "radius", "pert", "lam"])
+                      ["V", "Vdot", "radius", "pert", "pw", "lam"])
     return TermFunction(term, fun.expand(), m1, m2)
 
 
@@ -309,21 +331,58 @@ def summarize(term: str, series: dict[str, np.ndarray], t: np.ndarray, bound: fl
 
 def pointwise_bound(term: str, series: dict[str, np.ndarray], prm: np.ndarray,
                     tf: TermFunction | None = None) -> np.ndarray:
-    """The proof's inequality at each instant: V̇ ≤ 0 wherever radius exceeds this.
+    """The proof's inequality at each instant: V̇ ≤ 0 wherever the radius exceeds this.
 
-    ESOs: 2‖Q‖‖N(t)‖/λmin(P) (Eq. (50)); dynamic and angle: ‖N(t)‖/λmin(L) (Eqs. (59),
-    (61)); position: ‖M_p(t)‖/λmin(L_p(t)) (Eq. (70)); observer: the floor where the
-    premise β_η ≥ ‖M_η(t)‖_∞ of Eq. (42) holds, +∞ where it does not.
+    Computed inside the term function (output ``pw``) for the law as implemented:
+    observer ‖M_η(t)‖/λmin(K_η) (Eq. (42) without the β term); ESOs 2‖Q‖‖N(t)‖/λmin(P)
+    (Eq. (50)); dynamic (‖N‖ + √(‖N‖² + 4 λ c0))/(2λ) with the implemented N and the
+    compensators' bounded c0 (Eq. (59)); angle ‖M_a(t)‖/λmin(L_a) (Eq. (61)); position
+    ‖M_p(t)‖/λmin(L_p(t)) (Eq. (70)).
     """
-    pert = series["pert"]
-    if term == "observer":
-        beta = float(_numeric(prm)["beta_eta"][0])
-        return np.where(pert < beta, MU_FLOOR, np.inf)
-    if term in ESO_BLOCK:
-        Q = tf.m2 if tf is not None else lyapunov_matrix(_eso_matrix(term, prm))
-        return 2 * np.linalg.norm(Q, 2) * pert
-    if term == "kinematic-position":
-        lam = series["lam"]
-        return np.where(lam > 0, pert / np.where(lam > 0, lam, 1.0), np.inf)
-    lmin = gain_matrix_min(term, prm)
-    return pert / lmin if lmin > 0 else np.full_like(pert, np.inf)
+    del term, prm, tf
+    return series["pw"]
+
+
+def lyapunov_check(term: str, series: dict[str, np.ndarray], t: np.ndarray, prm: np.ndarray,
+                   steady: tuple[float, float], tf: TermFunction | None = None):
+    """The ``lyapunov`` record of one term along a trajectory.
+
+    Status: ``pass`` when the proof's inequality holds at every sample where it applies
+    (V̇ ≤ 0 wherever the radius exceeds the instantaneous bound of ``pointwise_bound``),
+    else ``fail``. The detail also gives the claimed ultimate bound (``claimed_bound``),
+    the fraction of samples outside it with V̇ ≤ 0, and the largest violation.
+    """
+    from .checks_common import Check
+    B, how = claimed_bound(term, series, t, prm, steady, tf)
+    cl = summarize(term, series, t, B)
+    pw = summarize(term, series, t, pointwise_bound(term, series, prm, tf))
+    ok = pw["n_outside"] == 0 or pw["fraction_nonincreasing_outside"] == 1.0
+    r_end = float(series["radius"][-1].max())
+    viol = ("none" if cl["t_largest_violation"] is None else
+            f"largest V̇ = {cl['largest_violation']:.3g} at t = {cl['t_largest_violation']:g} s "
+            f"(F{cl.get('follower', 1)}), last at t = {cl['last_violation_t']:g} s")
+    detail = (f"{DESCRIPTIONS[term]}: claimed ultimate bound on the radius {B:.4g} "
+              f"[{how}]; {cl['n_outside']} of {cl['n_samples']} samples outside it, V̇ ≤ 0 on "
+              f"{cl['fraction_nonincreasing_outside']:.1%} of them ({viol}); radius at the end "
+              f"{r_end:.3g}; the proof's inequality at each instant applies to "
+              f"{pw['n_outside']} samples and holds on {pw['fraction_nonincreasing_outside']:.1%}"
+              + ("" if ok else f" (largest V̇ = {pw['largest_violation']:.3g} at t = "
+                 f"{pw['t_largest_violation']:g} s)") + ".")
+    # The same claim with the constants taken over the steady window only: the suprema
+    # of the whole run are dominated by the start (observer peaking, saturation).
+    w = (t >= steady[0]) & (t <= steady[1])
+    if w.any() and term != "observer":
+        sub = {k: v[w] for k, v in series.items()}
+        Bs, _ = claimed_bound(term, sub, t[w], prm, steady, tf)
+        cs = summarize(term, sub, t[w], Bs)
+        detail += (f" Steady window [{steady[0]:g}, {steady[1]:g}] s with its own constants: "
+                   f"bound {Bs:.4g}, {cs['n_outside']} of {cs['n_samples']} samples outside, "
+                   f"V̇ ≤ 0 on {cs['fraction_nonincreasing_outside']:.1%} of them.")
+    if term in CHANNEL:
+        pp = summarize(term, series, t, series["pert"] / gain_matrix_min(term, prm))
+        detail += (f" With the printed N of Eq. (59) alone (no compensator remainder, no "
+                   f"command-derivative mismatch) the instantaneous inequality holds on "
+                   f"{pp['fraction_nonincreasing_outside']:.1%} of {pp['n_outside']} samples.")
+    nums = {"bound": B, "claimed": cl, "pointwise": pw, "radius_end": r_end}
+    return Check(f"lyapunov-{term}", EQUATIONS[term], "lyapunov", "pass" if ok else "fail",
+                 detail, cl["fraction_nonincreasing_outside"], nums)

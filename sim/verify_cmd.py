@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import swarm
-from ..model.checks_common import Check
+from ..model.checks_common import Check, fmt
 from .disturbance import Disturbance
 from .runner import leader_parameters, model_parameters
 from .scenario import Scenario
@@ -94,3 +94,57 @@ def print_report(checks: list[Check]) -> None:
     counts = {s: sum(c.status == s for c in checks) for s in ("pass", "differs_from_print", "fail")}
     print(f"{len(checks)} checks: {counts['pass']} pass, "
           f"{counts['differs_from_print']} differ from print, {counts['fail']} fail")
+
+
+def lyapunov_series(traj: Trajectory, terms=None) -> dict[str, tuple]:
+    """Evaluate Lyapunov terms along a trajectory: {term: (TermFunction, series)}."""
+    from ..model import lyapunov as ly
+    out = {}
+    n = traj.X.shape[2]
+    samples = [traj.inputs(k) for k in range(len(traj.t))]
+    for term in terms or ly.TERMS:
+        tf = ly.term_function(term, n, traj.prm)
+        out[term] = (tf, ly.evaluate(tf, samples))
+    return out
+
+
+def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20) -> list[Check]:
+    """Every check of ``auvswarm verify`` on scenario ``sc``, in report order."""
+    from ..model import conditions, lyapunov as ly, structure, verify
+    prm, lp = model_parameters(sc), leader_parameters(sc)
+    checks = verify.derivation_checks(prm, lp)
+    traj = record(sc, every_s)
+    series = lyapunov_series(traj)
+    steady = sc.steady_window
+    # N̄ of Eq. (50): max ‖N‖ = ‖π̇ − L π‖ along the closed loop, exact with the
+    # disturbance held between draws (Ḋ = Ḟ there). A finite difference of D across a
+    # draw would instead read the jump of the held noise as Ḋ: report its size.
+    dist = Disturbance(sigma=sc.disturbance["sigma"], bound=sc.disturbance["bound"],
+                       rate_hz=sc.disturbance["rate_hz"], seed=sc.seed, n_followers=sc.n_followers)
+    jump = float(np.abs(np.diff(dist.table(sc.t_final), axis=0)).max() * dist.rate_hz)
+    w = (traj.t >= steady[0]) & (traj.t <= steady[1])
+    for which, term in (("q", "eso-pitch"), ("r", "eso-yaw"), ("p", "eso-translational")):
+        tf, s = series[term]
+        nbar = float(s["pert"].max())
+        nst = float(s["pert"][w].max()) if w.any() else float("nan")
+        note = (f" (max ‖π̇ − Lπ‖ along the simulated loop, disturbance held; over the steady "
+                f"window {fmt(nst)}; finite differences of D across the 100 Hz draws would "
+                f"give |Ḋ| up to {fmt(jump)}: the held noise breaks Assumption 1's bounded Ḋ)")
+        checks.append(conditions.hurwitz_check(which, tf.m1, nbar, note))
+    checks.append(conditions.theorem1_H(sc.schedule.topologies))
+    checks.append(conditions.theorem1_dwell([e.duration for e in sc.schedule.entries],
+                                            sc.schedule.dwell_min))
+    gam = series["observer"][1]["pert"][:, 0]
+    checks.append(conditions.theorem1_beta(float(sc.gains["observer"]["beta_eta"]), traj.t, gam,
+                                           steady))
+    checks += conditions.theorem3(prm)
+    checks += conditions.theorem4(prm)
+    F = swarm.swarm_functions(sc.n_followers)
+    checks.append(structure.velocity_free(F["rhs"], F["outputs"], sc.n_followers))
+    checks.append(structure.distributed(F["rhs"], F["outputs"], sc.schedule.topologies))
+    idx = np.linspace(0, len(traj.t) - 1, min(structure_samples, len(traj.t))).astype(int)
+    checks.append(structure.translation_invariant(F["rhs"], F["outputs"],
+                                                  [traj.inputs(k) for k in idx]))
+    for term, (tf, s) in series.items():
+        checks.append(ly.lyapunov_check(term, s, traj.t, prm, steady, tf))
+    return checks
