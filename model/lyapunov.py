@@ -386,3 +386,192 @@ def lyapunov_check(term: str, series: dict[str, np.ndarray], t: np.ndarray, prm:
     nums = {"bound": B, "claimed": cl, "pointwise": pw, "radius_end": r_end}
     return Check(f"lyapunov-{term}", EQUATIONS[term], "lyapunov", "pass" if ok else "fail",
                  detail, cl["fraction_nonincreasing_outside"], nums)
+
+
+# --- printing: ``auvswarm lyapunov TERM`` ----------------------------------------------
+
+_LATEX_NAMES = {
+    "mu": r"\mu", "M": r"M", "pi": r"\pi", "N": r"N", "s": r"s", "phi": r"\phi",
+    "phit": r"\phi_{\tau}", "rt": r"\tilde\rho", "Dt": r"\tilde D", "dtau": r"\Delta\tau",
+    "Delta": r"\Delta", "e_theta": r"e_{\theta}", "e_psi": r"e_{\psi}", "e_q": r"e_{q}",
+    "e_r": r"e_{r}", "theta": r"\theta", "e": r"e", "Mp": r"M_{p}",
+    "rho_d": r"\rho_{d}", "rho_d_dot": r"\dot\rho_{d}", "rho_bar": r"\bar\rho",
+    "tau_bar": r"\bar\tau", "theta_c": r"\theta_{c}", "psi_c": r"\psi_{c}",
+    "theta_c_dot": r"\dot\theta_{c}", "psi_c_dot": r"\dot\psi_{c}", "U": "U",
+    "Delta_z": r"\Delta_{z}", "Delta_i": r"\Delta_{i}",
+}
+
+_BIN = {ca.OP_ADD: "+", ca.OP_SUB: "-"}
+_FUN = {ca.OP_SIN: r"\sin", ca.OP_COS: r"\cos", ca.OP_TAN: r"\tan", ca.OP_TANH: r"\tanh",
+        ca.OP_EXP: r"\exp", ca.OP_LOG: r"\log", ca.OP_ATAN: r"\arctan", ca.OP_ASIN: r"\arcsin"}
+
+
+def _latex_name(name: str) -> str:
+    base, _, idx = name.partition("_")
+    if name in _LATEX_NAMES:
+        return _LATEX_NAMES[name]
+    if base in _LATEX_NAMES and idx.isdigit():
+        return f"{_LATEX_NAMES[base]}_{{{int(idx) + 1}}}"
+    return name.replace("_", r"\_")
+
+
+def to_latex(e: ca.SX) -> str:
+    """LaTeX of a scalar SX expression (the operations the terms use)."""
+    if e.numel() != 1:
+        return r"\begin{bmatrix}" + r" \\ ".join(to_latex(e[k]) for k in range(e.numel())) \
+            + r"\end{bmatrix}"
+    if e.is_symbolic():
+        return _latex_name(e.name())
+    if e.is_constant():
+        v = float(ca.DM(e))
+        return f"{v:.6g}"
+    op = e.op()
+    a = e.dep(0)
+    if op in _BIN:
+        b = to_latex(e.dep(1))
+        if op == ca.OP_SUB and e.dep(1).op() in (ca.OP_ADD, ca.OP_SUB):
+            b = rf"\left({b}\right)"
+        return f"{to_latex(a)} {_BIN[op]} {b}"
+    if op == ca.OP_MUL:
+        return " ".join(_factor(x) for x in (a, e.dep(1)))
+    if op == ca.OP_DIV:
+        return rf"\frac{{{to_latex(a)}}}{{{to_latex(e.dep(1))}}}"
+    if op == ca.OP_NEG:
+        return f"-{_factor(a)}"
+    if op == ca.OP_SQ:
+        return f"{_factor(a, power=True)}^{{2}}"
+    if op == ca.OP_FLOOR:
+        return rf"\left\lfloor {to_latex(a)} \right\rfloor"
+    if op == ca.OP_TWICE:
+        return f"2 {_factor(a)}"
+    if op == ca.OP_SQRT:
+        return rf"\sqrt{{{to_latex(a)}}}"
+    if op == ca.OP_FABS:
+        return rf"\left|{to_latex(a)}\right|"
+    if op in (ca.OP_FMIN, ca.OP_FMAX):
+        f = r"\min" if op == ca.OP_FMIN else r"\max"
+        return rf"{f}\left({to_latex(a)}, {to_latex(e.dep(1))}\right)"
+    if op == ca.OP_SIGN:
+        return rf"\operatorname{{sign}}\left({to_latex(a)}\right)"
+    if op in _FUN:
+        return rf"{_FUN[op]}\left({to_latex(a)}\right)"
+    return rf"\operatorname{{op{op}}}\left({to_latex(a)}\right)"
+
+
+def _factor(x: ca.SX, power: bool = False) -> str:
+    s = to_latex(x)
+    if (not x.is_symbolic() and not x.is_constant()
+            and x.op() in (ca.OP_ADD, ca.OP_SUB, ca.OP_NEG) or (power and x.op() == ca.OP_MUL)):
+        return rf"\left({s}\right)"
+    if x.is_constant() and float(ca.DM(x)) < 0:
+        return rf"\left({s}\right)"
+    return s
+
+
+def _form(term: str, prm: np.ndarray) -> dict:
+    """V, V̇ of a term in its error coordinates, built with the model's functions.
+
+    Returns the SX V and V̇, their symbols, the matrices and the conditions (text, met).
+    """
+    from . import conditions, controller, observer
+    Pn = _numeric(prm)
+    P = params.unpack(ca.SX(ca.DM(prm)))
+    mats: dict[str, np.ndarray] = {}
+    conds: list[tuple[str, bool]] = []
+    if term == "observer":
+        mu, M = ca.SX.sym("mu", 6), ca.SX.sym("M", 6)
+        # μ̇ = g + M (Eqs. (12), (38)): the drive is the model's observer.drive.
+        mu_dot = observer.drive(mu, P["K_eta"], P["beta_eta"], P["sign_eps"]) + M
+        V = 0.5 * ca.dot(mu, mu)
+        Vdot = ca.dot(mu, mu_dot)
+        mats["K_eta"] = np.diag(Pn["K_eta"])
+        conds.append((f"K_η ≻ 0 (λmin = {Pn['K_eta'].min():g})", bool(Pn["K_eta"].min() > 0)))
+        conds.append((f"β_η = {Pn['beta_eta'][0]:g} > γ_M = sup‖M_ηi‖_∞: needs a simulation "
+                      "(auvswarm verify, check theorem1-beta-gamma)", True))
+        syms = "μ_i (neighbourhood error, Eq. (11)), M_i (Eq. (39))"
+    elif term in ESO_BLOCK:
+        k = ESO_BLOCK[term][1]
+        L = _eso_matrix(term, prm)
+        Q = lyapunov_matrix(L)
+        pi, N = ca.SX.sym("pi", k), ca.SX.sym("N", k)
+        V = ca.dot(pi, ca.mtimes(ca.DM(Q), pi))
+        # V̇ = πᵀ(LᵀQ + QL)π + 2πᵀQN (Eq. (50)); LᵀQ + QL = −P up to round-off, shown
+        # rounded to 1e-9.
+        LQ = np.round(L.T @ Q + Q @ L, 9) + 0.0
+        Vdot = ca.dot(pi, ca.mtimes(ca.DM(LQ), pi)) + 2 * ca.dot(pi, ca.mtimes(ca.DM(Q), N))
+        mats.update(L=L, Q=Q, P=np.eye(k))
+        h = conditions.hurwitz_check({"eso-pitch": "q", "eso-yaw": "r",
+                                      "eso-translational": "p"}[term], L)
+        conds.append((h.detail, h.status == "pass"))
+        syms = "π (estimation error), N (the remainder of Eqs. (48), (51), (52))"
+    elif term in CHANNEL:
+        j = CHANNEL[term]
+        c = [P["c_u"], P["c_q"], P["c_r"]][j]
+        m = [P["m11"], P["m55"], P["m66"]][j]
+        s, phi, phit, rt, Dt = (ca.SX.sym(n) for n in ("s", "phi", "phit", "rt", "Dt"))
+        rd, rdd, D = ca.SX.sym("rho_d"), ca.SX.sym("rho_d_dot"), ca.SX.sym("D")
+        rbar = ca.SX.sym("rho_bar")
+        rho = rd + s - phi
+        # φ̇ exactly as the model's compensator builds it (Δ = sat(ρ_d) − ρ_d inside).
+        phi_dot, _ = controller.velocity_compensator(phi, rd, rbar, P["w1"], P["w2"])
+        tau, _ = controller.dynamic(rho + rt, rd, rdd, D + Dt, phi, phi_dot, phit, c, m)
+        # φ̇τ and Δτ = sat(τ) − τ exactly as the model's torque compensator builds them.
+        phit_dot, dtau = controller.torque_compensator(phit, tau, ca.SX.sym("tau_bar"),
+                                                       P["l1"], P["l2"], m)
+        s_dot = (tau + dtau) / m + D - rdd + phi_dot           # Eqs. (27), (53)
+        V = 0.5 * (s**2 + phi**2 + phit**2)
+        Vdot = ca.simplify(s * s_dot + phi * phi_dot + phit * phit_dot)
+        for cc in conditions.theorem3(prm)[j:j + 1]:
+            conds.append((cc.detail, cc.status == "pass"))
+        lm = gain_matrix_min(term, prm)
+        mats["L_rho"] = np.diag([float(ca.DM(c)), Pn["w1"][0] - (Pn["w2"][0] + float(ca.DM(c))) / 2,
+                                 Pn["l1"][0] - (Pn["l2"][0] + float(ca.DM(c))) / 2])
+        del lm
+        syms = ("s = ρ − ρ_d + φ (Eq. (27)), φ, φτ, ρ̃ = ρ̂ − ρ, D̃ = D̂ − D, ρ_d, ρ̇_d, D, "
+                "the designed bounds ρ̄, τ̄ (Eq. (32))")
+    elif term == "kinematic-angle":
+        e_th, e_ps, e_q, e_r, th = (ca.SX.sym(n) for n in ("e_theta", "e_psi", "e_q", "e_r",
+                                                             "theta"))
+        thc, psc, thcd, pscd = (ca.SX.sym(n) for n in ("theta_c", "psi_c", "theta_c_dot",
+                                                      "psi_c_dot"))
+        qd, rd, _, _ = controller.kinematic(th, psc + e_ps, 0, 0, ca.vertcat(th - e_th, thcd),
+                                            0, ca.vertcat(psc, pscd), 0, P["b_theta"],
+                                            P["b_psi"])
+        V = 0.5 * (e_th**2 + e_ps**2)
+        Vdot = e_th * (qd + e_q - thcd) + e_ps * ((rd + e_r) / ca.cos(th) - pscd)   # Eq. (60)
+        Vdot = ca.simplify(Vdot)
+        mats["L_a"] = np.diag([Pn["b_theta"][0], Pn["b_psi"][0]])
+        for cc in conditions.theorem4(prm):
+            conds.append((cc.detail, cc.status == "pass"))
+        syms = "e_θ = θ − θ_c, e_ψ = ψ − ψ_c, e_q = q − q_d, e_r = r − r_d"
+    else:
+        e, Mp = ca.SX.sym("e", 3), ca.SX.sym("Mp", 3)
+        U, Dz, Di = ca.SX.sym("U"), ca.SX.sym("Delta_z"), ca.SX.sym("Delta_i")
+        Lp = ca.vertcat(P["b_x"], U / Dz, U / (Di * P["Delta_y"]))
+        V = 0.5 * ca.dot(e, e)
+        Vdot = ca.dot(e, -Lp * e + Mp)                        # Eq. (70)
+        mats["L_p"] = np.array([[Pn["b_x"][0]]])
+        for cc in conditions.theorem4(prm):
+            conds.append((cc.detail, cc.status == "pass"))
+        syms = "e_p (Eq. (2)), M_p (Eq. (70)), U, Δz, Δi (Eqs. (21), (26))"
+    return {"V": V, "Vdot": Vdot, "symbols": syms, "matrices": mats, "conditions": conds}
+
+
+def describe(term: str, prm: np.ndarray, sc=None, latex: bool = False) -> str:
+    """The text of ``auvswarm lyapunov TERM``."""
+    check_term(term)
+    F = _form(term, prm)
+    show = to_latex if latex else (lambda x: str(x))
+    lines = [f"{term}: {DESCRIPTIONS[term]}  [Eq. {EQUATIONS[term]}]"]
+    if sc is not None:
+        lines.append(f"scenario: {sc.name}")
+    lines.append(f"symbols: {F['symbols']}")
+    lines.append(f"V = {show(F['V'])}")
+    lines.append(f"dV/dt = {show(F['Vdot'])}")
+    for name, Mx in F["matrices"].items():
+        with np.printoptions(precision=4, suppress=True, linewidth=120):
+            lines.append(f"{name} =\n{np.array2string(np.asarray(Mx))}")
+    lines.append("conditions for dV/dt < 0 outside the ultimate bound:")
+    for text, ok in F["conditions"]:
+        lines.append(f"  [{'met' if ok else 'NOT met'}] {text}")
+    return "\n".join(lines)

@@ -16,6 +16,7 @@ from auvswarm.codegen.cli import add_bench, add_codegen
 from auvswarm.sim.results import run_dir, write_run
 from auvswarm.sim.runner import RunError, simulate
 from auvswarm.sim.scenario import ScenarioError, list_scenarios, load_scenario
+from auvswarm.sim.verify_cmd import add_lyapunov, add_verify
 
 PROG = "auvswarm"
 
@@ -104,7 +105,7 @@ def _add_scenarios(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_scenarios)
 
 
-COMMANDS = (_add_run, _add_scenarios, add_codegen, add_bench)
+COMMANDS = (_add_run, _add_scenarios, add_codegen, add_bench, add_verify, add_lyapunov)
 
 
 def build_parser() -> argparse.ArgumentParser:

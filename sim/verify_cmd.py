@@ -148,3 +148,70 @@ def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20)
     for term, (tf, s) in series.items():
         checks.append(ly.lyapunov_check(term, s, traj.t, prm, steady, tf))
     return checks
+
+
+# --- command line (wired into sim/cli.py's COMMANDS) ---------------------------------
+
+def _error(message: str) -> int:
+    import sys
+    print(f"auvswarm: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _scenario(args) -> Scenario:
+    from .scenario import load_scenario
+    sc = load_scenario(args.scenario)
+    if getattr(args, "t_final", None) is not None:
+        sc = sc.with_overrides(t_final=args.t_final)
+    return sc
+
+
+def cmd_verify(args) -> int:
+    """``auvswarm verify``: 0 if no check fails, 1 otherwise (2: bad input)."""
+    checks = run_checks(_scenario(args))
+    print_report(checks)
+    if args.json:
+        write_json(checks, args.json)
+    return 1 if any(c.status == "fail" for c in checks) else 0
+
+
+def add_verify(sub) -> None:
+    """The ``verify`` subparser."""
+    from .cli import _positive_float
+    p = sub.add_parser("verify", help="check the model's derivations, gains, structure and "
+                       "Lyapunov terms against the paper")
+    p.add_argument("scenario", nargs="?", default="paper",
+                   help="built-in scenario name or YAML path (default: paper)")
+    p.add_argument("--json", metavar="FILE", help="also write the report as JSON")
+    p.add_argument("--t-final", type=_positive_float, metavar="T",
+                   help="horizon override for the simulated checks (s)")
+    p.set_defaults(func=cmd_verify)
+
+
+def cmd_lyapunov(args) -> int:
+    """``auvswarm lyapunov``: print one term (or ``--list`` them)."""
+    from ..model import lyapunov as ly
+    if args.list:
+        for term in ly.TERMS:
+            print(f"{term:<20} {ly.EQUATIONS[term]:<12} {ly.DESCRIPTIONS[term]}")
+        return 0
+    if args.term is None:
+        return _error(f"lyapunov: name a term or use --list; terms: {', '.join(ly.TERMS)}")
+    if args.term not in ly.TERMS:
+        return _error(f"unknown Lyapunov term {args.term!r}; terms: {', '.join(ly.TERMS)}")
+    sc = _scenario(args)
+    text = ly.describe(args.term, model_parameters(sc), sc, latex=args.latex)
+    print(text)
+    return 0
+
+
+def add_lyapunov(sub) -> None:
+    """The ``lyapunov`` subparser."""
+    p = sub.add_parser("lyapunov", help="print a Lyapunov function of the paper as the "
+                       "model builds it")
+    p.add_argument("term", nargs="?", help="the term (see --list)")
+    p.add_argument("scenario", nargs="?", default="paper",
+                   help="built-in scenario name or YAML path (default: paper)")
+    p.add_argument("--latex", action="store_true", help="print the expressions as LaTeX")
+    p.add_argument("--list", action="store_true", help="list the terms")
+    p.set_defaults(func=cmd_lyapunov)
