@@ -30,6 +30,9 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("mag_u", 1), ("mag_theta", 1),
     # dynamic controller and compensators, Eqs. (29)-(31)
     ("c_u", 1), ("c_q", 1), ("c_r", 1), ("w1", 1), ("w2", 1), ("l1", 1), ("l2", 1),
+    # Method 3 (model/method3.py): DSC filter, gains, adaptation, RBF layout
+    ("m3_T_f", 1), ("m3_k", 3), ("m3_Gamma", 1), ("m3_sigma", 1), ("m3_width", 1),
+    ("m3_scale", 5),
 )
 
 SIZE: int = sum(n for _, n in LAYOUT)

@@ -8,6 +8,10 @@ The coupling of Eq. (12): α_i dη̂_i/dt − Σ_j a_ij dη̂_j/dt = g_i for eve
 linear system H_σ dη̂/dt = g. It is solved exactly, dη̂/dt = g H_σ⁻¹ (H_σ symmetric
 positive definite under Assumption 2), with H_σ⁻¹ an input: the topology is piecewise
 constant, so the driver factors it once per switch instead of once per step.
+
+A method without the distributed observer (Method 3, model/method3.py) has its own
+controller layout (``nxf``), takes the measured velocities, hears the leader directly
+and returns its whole controller rate; A, b and H_σ⁻¹ are then unused inputs.
 """
 from __future__ import annotations
 
@@ -21,8 +25,19 @@ ETA0: int = vehicle.NX + protocol.offset("eta_hat")
 SWARM_INPUTS = ("X", "t", "lp", "A", "b", "Hinv", "dist", "D_off", "prm")
 
 
-def _symbols(n: int) -> dict[str, ca.MX]:
-    sizes = {"X": (NXF, n), "t": (1, 1), "lp": (leader.NLP, 1), "A": (n, n), "b": (1, n),
+def nxf(law=protocol.method1) -> int:
+    """Rows of the swarm state X for a follower law: plant plus controller state."""
+    return vehicle.NX + getattr(law, "nc", protocol.NC)
+
+
+def follower_of(law) -> ca.Function:
+    """The follower Function of a law: its own, or protocol's (Methods 1, 2)."""
+    own = getattr(law, "follower_function", None)
+    return own() if own is not None else protocol.follower_function(law)
+
+
+def _symbols(n: int, rows: int = NXF) -> dict[str, ca.MX]:
+    sizes = {"X": (rows, n), "t": (1, 1), "lp": (leader.NLP, 1), "A": (n, n), "b": (1, n),
              "Hinv": (n, n), "dist": (5, n), "D_off": (3, n), "prm": (params.SIZE, 1)}
     return {k: ca.MX.sym(k, *sizes[k]) for k in SWARM_INPUTS}
 
@@ -33,17 +48,27 @@ def _closed_loop(S: dict[str, ca.MX], n: int, follower: ca.Function, plant: ca.F
     p0, _, s0, _ = lead(S["t"], S["lp"])
     Xp, C = X[0:vehicle.NX, :], X[vehicle.NX:, :]
     P = Xp[0:3, :]
+    rel0 = P - ca.repmat(p0, 1, n)
+    if "nu" in follower.name_in():
+        c_dot, tau_cmd, tau, ref = follower.map(n)(Xp[3:5, :], Xp[5:10, :], C, rel0, s0,
+                                                   S["D_off"], S["prm"])
+        return _with_plant(S, n, plant, P, p0, s0, rel0, c_dot, tau_cmd, tau, ref)
     Eta = X[ETA0:ETA0 + protocol.NETA, :]
     deg = ca.mtimes(ca.DM.ones(1, n), A)
     nbr_eta = ca.mtimes(Eta, A)                       # column i: Σ_j a_ij η̂_j (A = Aᵀ)
     nbr_rel = P * ca.repmat(deg, 3, 1) - ca.mtimes(P, A)   # Σ_j a_ij (p_i − p_j)
-    rel0 = P - ca.repmat(p0, 1, n)
     fm = follower.map(n)
     g, c_rest, tau_cmd, tau, ref = fm(Xp[3:5, :], C, nbr_eta, nbr_rel, deg, b, rel0,
                                       ca.repmat(s0, 1, n), S["D_off"], S["prm"])
-    x_dot, D, tau_applied = plant.map(n)(Xp, tau, S["dist"], S["prm"])
     eta_dot = ca.mtimes(g, S["Hinv"])                 # H_σ dη̂ = g, H_σ⁻¹ = H_σ⁻ᵀ
-    X_dot = ca.vertcat(x_dot, eta_dot, c_rest)
+    return _with_plant(S, n, plant, P, p0, s0, rel0, ca.vertcat(eta_dot, c_rest), tau_cmd,
+                       tau, ref)
+
+
+def _with_plant(S: dict[str, ca.MX], n: int, plant: ca.Function, P, p0, s0, rel0, c_dot,
+                tau_cmd, tau, ref) -> dict[str, ca.MX]:
+    x_dot, D, tau_applied = plant.map(n)(S["X"][0:vehicle.NX, :], tau, S["dist"], S["prm"])
+    X_dot = ca.vertcat(x_dot, c_dot)
     e_p = _formation_error().map(n)(P, p0, S["D_off"], s0)
     eta = ca.vertcat(rel0, ca.repmat(s0, 1, n))
     return {"X_dot": X_dot, "tau_cmd": tau_cmd, "tau": tau_applied, "ref": ref, "D": D,
@@ -61,10 +86,10 @@ def swarm_functions(n: int, law=protocol.method1) -> dict[str, ca.Function]:
     The step holds the disturbance and topology over the step: the driver chooses dt so
     that draws and switches fall on step boundaries.
     """
-    follower = protocol.follower_function(law)
+    follower = follower_of(law)
     plant = vehicle.plant_function()
     lead = leader.leader_function()
-    S = _symbols(n)
+    S = _symbols(n, nxf(law))
     args = [S[k] for k in SWARM_INPUTS]
     out = _closed_loop(S, n, follower, plant, lead)
     rhs = ca.Function("swarm_rhs", args, [out["X_dot"]], list(SWARM_INPUTS), ["X_dot"])
@@ -85,18 +110,20 @@ def swarm_functions(n: int, law=protocol.method1) -> dict[str, ca.Function]:
     return {"rhs": rhs, "step": step, "outputs": outputs}
 
 
-def initial_function(n: int) -> ca.Function:
+def initial_function(n: int, law=protocol.method1) -> ca.Function:
     """``init(pose) -> X0`` from the initial poses [x, y, z, θ, ψ] (5 × N), at rest."""
     pose = ca.SX.sym("pose", 5)
     att = pose[3:5]
-    x0 = ca.vertcat(pose, ca.SX.zeros(5), protocol.initial_state(att))
+    init = getattr(law, "initial_state", protocol.initial_state)
+    x0 = ca.vertcat(pose, ca.SX.zeros(5), init(att))
     f = ca.Function("init1", [pose], [x0])
     Pm = ca.MX.sym("pose", 5, n)
     return ca.Function("swarm_init", [Pm], [f.map(n)(Pm)], ["pose"], ["X0"])
 
 
-def state_names() -> list[str]:
+def state_names(law=protocol.method1) -> list[str]:
     """Names of the rows of X, for logs and error messages."""
     plant = ["x", "y", "z", "theta", "psi", "u", "v", "w", "q", "r"]
-    ctrl = [f"{block}[{k}]" for block, n in protocol.CTRL_LAYOUT for k in range(n)]
+    layout = getattr(law, "layout", protocol.CTRL_LAYOUT)
+    ctrl = [f"{block}[{k}]" for block, n in layout for k in range(n)]
     return plant + ctrl

@@ -207,6 +207,9 @@ _SCHEMA = _mapping({
             "magnitude": _mapping(dict.fromkeys(("u", "theta"), POSITIVE)),
         }),
         "dynamic": _mapping(dict.fromkeys(("c_u", "c_q", "c_r", "w1", "w2", "l1", "l2"), POSITIVE)),
+        "method3": _mapping({"T_f": POSITIVE, "k": _vector(3, POSITIVE), "Gamma": POSITIVE,
+                             "sigma": POSITIVE, "width": POSITIVE,
+                             "scale": _vector(5, POSITIVE)}),
     }),
 })
 
