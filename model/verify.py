@@ -370,6 +370,17 @@ def check_eq26_Delta(prm: np.ndarray) -> Check:
     return _rec("eq26-Delta_i", "(21), (26)", res, "cos ψ^d_e cos θ^d_e − 1/Δ_i")
 
 
+def check_eq69() -> Check:
+    """Eq. (69): u = U cos α cos β, so U_d = u_d/(cos α cos β) is the resultant speed that
+    the surge command of Eq. (26) asks for (α, β of guidance.attack_sideslip, u > U_ε)."""
+    nu = ca.SX.sym("nu", 3)
+    alpha, beta = guidance.attack_sideslip(nu, 0.0)
+    res = worst_residual(nu[0] - ca.norm_2(nu) * ca.cos(alpha) * ca.cos(beta), [nu],
+                         [(np.array([0.05, -4, -4]), np.array([4, 4, 4]))])
+    return _rec("eq69-surge-resultant", "(26), (69)", res,
+                "u − U cos α cos β for the implemented attack and sideslip angles (u > 0)")
+
+
 def check_eq24_25() -> Check:
     """Eqs. (24)-(25) invert Eq. (23): the body x axis of R^F_I(χ̂, υ̂) R^I_B(ψd, θd)
     equals that of R^F_B(ψ^d_e, θ^d_e); the printed component formulas agree."""
@@ -544,7 +555,8 @@ def derivation_checks(prm: np.ndarray, lp: np.ndarray) -> list[Check]:
     out = [check_eq1_Dw(prm), check_eq4(), check_eq5(lp), *check_eq7_8(lp),
            check_eq16_17(lp, prm)]
     out += [check_eso_model(w, prm, lp) for w in "qrp"]
-    out += [check_eq22_67(prm), check_eq24_25(), check_eq26_Delta(prm), check_eq36(prm),
+    out += [check_eq22_67(prm), check_eq24_25(), check_eq26_Delta(prm), check_eq69(),
+            check_eq36(prm),
             check_eq37_I6(prm), check_eq38(prm)]
     out += [check_eso_error(w, prm, lp) for w in "qrp"]
     out.append(check_table1_Kp3(prm, lp))

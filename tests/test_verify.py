@@ -66,10 +66,11 @@ def swarm_fns(sc):
     lambda prm, lp: verify.check_eq22_67(prm),
     lambda prm, lp: verify.check_eq24_25(),
     lambda prm, lp: verify.check_eq26_Delta(prm),
+    lambda prm, lp: verify.check_eq69(),
     lambda prm, lp: verify.check_eq38(prm),
     lambda prm, lp: verify.check_eso_error("q", prm, lp),
 ], ids=["eq4", "eq5", "eq7", "eq8", "eq16-17", "eq13", "eq18", "eq22-67", "eq24-25",
-        "eq26-Delta", "eq38", "eq48"])
+        "eq26-Delta", "eq69", "eq38", "eq48"])
 def test_derivation_passes(make, prm, lp):
     c = make(prm, lp)
     assert c.kind == "derivation"
