@@ -25,8 +25,8 @@ class CFunction:
     library : ctypes.CDLL
         The loaded library.
     fn : casadi.Function
-        The function it was generated from (names, shapes); every input and output
-        must be dense.
+        The function it was generated from (names, shapes); outputs must be dense. A
+        sparse input's buffer holds its nonzeros (``patterns`` gives their places).
 
     Attributes
     ----------
@@ -48,13 +48,20 @@ class CFunction:
         sizes = [_INT() for _ in range(4)]
         getattr(library, f"{name}_work")(*[ctypes.byref(s) for s in sizes])
         sz_arg, sz_res, sz_iw, sz_w = (s.value for s in sizes)
-        for kind, count, sp in (("input", fn.n_in(), fn.sparsity_in),
-                                ("output", fn.n_out(), fn.sparsity_out)):
-            for i in range(count):
-                if not sp(i).is_dense():
-                    raise ValueError(f"{name}: {kind} {i} is not dense")
-        self.inputs = {fn.name_in(i): np.zeros(fn.size_in(i), order="F")
-                       for i in range(fn.n_in())}
+        for i in range(fn.n_out()):
+            if not fn.sparsity_out(i).is_dense():
+                raise ValueError(f"{name}: output {i} is not dense")
+        self.inputs: dict[str, np.ndarray] = {}
+        #: name -> (rows, cols) of the nonzeros of a sparse input, in CasADi's order
+        self.patterns: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        for i in range(fn.n_in()):
+            sp = fn.sparsity_in(i)
+            if sp.is_dense():
+                self.inputs[fn.name_in(i)] = np.zeros(fn.size_in(i), order="F")
+            else:   # the buffer holds the nonzeros only
+                self.inputs[fn.name_in(i)] = np.zeros(sp.nnz())
+                rows, cols = sp.get_triplet()
+                self.patterns[fn.name_in(i)] = (np.array(rows), np.array(cols))
         self.outputs = {fn.name_out(i): np.zeros(fn.size_out(i), order="F")
                         for i in range(fn.n_out())}
         ptrs_in = [a.ctypes.data for a in self.inputs.values()]
@@ -73,8 +80,12 @@ class CFunction:
 
     def evaluate(self, *args: np.ndarray) -> list[np.ndarray]:
         """Convenience (tests): copy ``args`` in, call, return copies of the outputs."""
-        for buf, a in zip(self.inputs.values(), args):
-            buf[...] = np.reshape(np.asarray(a, dtype=float), buf.shape, order="F")
+        for (name, buf), a in zip(self.inputs.items(), args):
+            a = np.asarray(a, dtype=float)
+            if name in self.patterns:
+                buf[...] = a[self.patterns[name]]
+            else:
+                buf[...] = np.reshape(a, buf.shape, order="F")
         self()
         return [o.copy() for o in self.outputs.values()]
 

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Callable
 
 import casadi as ca
+import numpy as np
 
 from ..model import kernels, protocol
 
@@ -68,18 +69,56 @@ def block_length(n: int, m: int) -> int:
     return max(1, min(50, MAX_BLOCK_STEPS // max(m, 1)))
 
 
-def swarm_kernel(n: int, m: int, law: Callable = protocol.method1) -> Kernel:
+def swarm_kernel(n: int, m: int, law: Callable = protocol.method1,
+                 patterns: kernels.Patterns | None = None) -> Kernel:
     """The swarm kernel of ``law`` for N = n followers, logging every m steps.
 
-    Folder ``swarm_<law>_n{n}_m{m}_l{L}``. Holds the block (L logged intervals of m
-    steps), the single step and the outputs at one instant: the last two serve the steps
-    that do not fill a block (before a switch, at the end).
+    With ``patterns`` (A's and L_H's sparsity, ``topology_patterns``) the coupling is
+    sparse (O(N) a step) and the folder is ``swarm_<law>_n{n}_m{m}_l{L}_g<hash>``,
+    the hash naming the patterns; without, it is the model's dense coupling (O(N²)),
+    folder ``swarm_<law>_n{n}_m{m}_l{L}``. Holds the block (L logged intervals of m
+    steps), the single step and the outputs at one instant: the last two serve the
+    steps that do not fill a block (before a switch, at the end).
     """
     L = block_length(n, m)
-    fns = (kernels.block_function(n, m, L, law), kernels.step_function(n, law),
-           kernels.outputs_function(n, law))
-    return Kernel(f"swarm_{law.__name__}_n{n}_m{m}_l{L}", fns,
-                  {"law": law.__name__, "N": n, "m": m, "L": L})
+    fns = (kernels.block_function(n, m, L, law, patterns),
+           kernels.step_function(n, law, patterns),
+           kernels.outputs_function(n, law, patterns))
+    name = f"swarm_{law.__name__}_n{n}_m{m}_l{L}"
+    params = {"law": law.__name__, "N": n, "m": m, "L": L}
+    if patterns is not None:
+        params["graphs"] = pattern_hash(patterns)
+        name += f"_g{params['graphs']}"
+    return Kernel(name, fns, params)
+
+
+def topology_patterns(topologies) -> kernels.Patterns:
+    """Sparsity of A and of the Cholesky factor of H_σ, united over ``topologies``.
+
+    The factor's pattern is taken from the factors themselves (np.linalg.cholesky), so
+    it holds each graph's fill exactly; ``LH`` entries outside it are zero.
+    """
+    n = topologies[0].A.shape[0]
+    A = np.zeros((n, n), dtype=bool)
+    Lh = np.eye(n, dtype=bool)
+    for top in topologies:
+        A |= np.asarray(top.A) != 0
+        Lh |= np.linalg.cholesky(np.asarray(top.H)) != 0
+    return _sparsity(A), _sparsity(np.tril(Lh))
+
+
+def _sparsity(mask: np.ndarray) -> ca.Sparsity:
+    rows, cols = np.nonzero(mask)
+    return ca.Sparsity.triplet(mask.shape[0], mask.shape[1], rows.tolist(), cols.tolist())
+
+
+def pattern_hash(patterns: kernels.Patterns) -> str:
+    """8 hex digits naming the two sparsity patterns."""
+    h = hashlib.sha256()
+    for sp in patterns:
+        rows, cols = sp.get_triplet()
+        h.update(f"{sp.size1()}x{sp.size2()}:{rows}:{cols};".encode())
+    return h.hexdigest()[:8]
 
 
 def onboard_kernel(law: Callable = protocol.method1) -> Kernel:

@@ -1,7 +1,8 @@
 """The kernels of a scenario, and writing them to ``generated/``.
 
-The swarm kernel depends on the number of followers N and on the steps between log
-instants m; the onboard controller on neither. ``generated/`` holds the paper's
+The swarm kernel depends on the number of followers N, on the steps between log
+instants m and on the sparsity of the scenario's graphs; the onboard controller on
+none of them. ``generated/`` holds the paper's
 (N = 6, m = 2, Method 1); other scenarios build theirs on demand into the cache.
 """
 from __future__ import annotations
@@ -10,7 +11,7 @@ from pathlib import Path
 
 from ..sim.runner import METHODS
 from ..sim.scenario import Scenario
-from .generate import Kernel, onboard_kernel, swarm_kernel
+from .generate import Kernel, onboard_kernel, swarm_kernel, topology_patterns
 
 #: The scenario whose kernels are committed in ``generated/``.
 DEFAULT_SCENARIO = "paper"
@@ -24,7 +25,8 @@ def log_every(sc: Scenario) -> int:
 def scenario_kernels(sc: Scenario, method: str = "M1") -> list[Kernel]:
     """The swarm kernel of ``sc`` and the onboard controller, for ``method``."""
     law = METHODS[method]
-    return [swarm_kernel(sc.n_followers, log_every(sc), law), onboard_kernel(law)]
+    patterns = topology_patterns(sc.schedule.topologies)
+    return [swarm_kernel(sc.n_followers, log_every(sc), law, patterns), onboard_kernel(law)]
 
 
 def repo_generated() -> Path:

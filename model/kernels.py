@@ -10,75 +10,140 @@ Nothing new is modelled here: every kernel is a composition of ``swarm_functions
   Time and disturbance differ per step and are inputs (1 × L·m and 5 × N·L·m); the
   topology is constant within a block (the driver splits blocks at switches).
 * ``onboard_function()``: one follower's controller as it would run on the vehicle.
+
+Sparse coupling (``sparse_swarm_functions``). ``swarm_functions`` takes A and H_σ⁻¹
+dense, so each right-hand side costs O(N²) (≈ 15 N² flops, 6× the followers' own work
+at N = 600). The generated swarm kernel takes instead A with the sparsity of the union
+of the scenario's graphs and the Cholesky factor L_H (H_σ = L_H L_Hᵀ, union of their
+patterns) and solves H_σ dη̂/dt = g by two sparse triangular solves: O(N) for the
+graphs of the scenarios. It calls the model's own closed loop (``swarm._closed_loop``)
+with H⁻¹ replaced by the identity, so the glue is the model's, and then applies the
+solve to the η̂ rows.
 """
 from __future__ import annotations
 
 import casadi as ca
 
-from . import leader, observer, params, protocol, swarm
+from . import leader, observer, params, protocol, swarm, vehicle
 
 #: Output names of ``swarm_functions(n)["outputs"]`` in order; the block stacks each.
 LOG_OUTPUTS = ("tau_cmd", "tau", "ref", "D", "p0", "s0", "e_p", "eta")
 #: Inputs of the block and single-step kernels (``t``, ``dist`` per step).
 BLOCK_INPUTS = ("X", "t", "lp", "A", "b", "Hinv", "dist", "D_off", "prm", "dt")
+#: The same for the sparse kernels: ``LH`` (Cholesky factor of H_σ) replaces ``Hinv``.
+SPARSE_INPUTS = ("X", "t", "lp", "A", "b", "LH", "dist", "D_off", "prm", "dt")
 
 
-def _block_symbols(n: int, steps: int) -> dict[str, ca.MX]:
+def _block_symbols(n: int, steps: int, patterns: tuple[ca.Sparsity, ca.Sparsity] | None
+                   = None) -> dict[str, ca.MX]:
     sizes = {"X": (swarm.NXF, n), "t": (1, steps), "lp": (leader.NLP, 1), "A": (n, n),
              "b": (1, n), "Hinv": (n, n), "dist": (5, n * steps), "D_off": (3, n),
              "prm": (params.SIZE, 1), "dt": (1, 1)}
-    return {k: ca.MX.sym(k, *sizes[k]) for k in BLOCK_INPUTS}
+    S = {k: ca.MX.sym(k, *sizes[k]) for k in BLOCK_INPUTS}
+    if patterns is not None:
+        del S["Hinv"]
+        S["A"] = ca.MX.sym("A", patterns[0])
+        S["LH"] = ca.MX.sym("LH", patterns[1])
+    return S
 
 
-def block_function(n: int, m: int, L: int, law=protocol.method1) -> ca.Function:
-    """``swarm_block_<law>_n{n}_m{m}_l{L}``: L logged intervals of m RK4 steps each.
+def sparse_swarm_functions(n: int, A_sp: ca.Sparsity, L_sp: ca.Sparsity,
+                           law=protocol.method1) -> dict[str, ca.Function]:
+    """``rhs``, ``step`` and ``outputs`` of ``swarm_functions`` with sparse coupling.
+
+    Inputs as ``swarm_functions`` but ``A`` with sparsity ``A_sp`` and ``LH`` (lower
+    triangular, sparsity ``L_sp``, H_σ = LH LHᵀ) in place of ``Hinv``. Equal to
+    ``swarm_functions`` up to round-off (the solve instead of the product with H⁻¹).
+    """
+    if not L_sp.is_tril():
+        raise ValueError("LH must be lower triangular")
+    S = _block_symbols(n, 1, (A_sp, L_sp))
+    S["Hinv"] = ca.MX(ca.DM.eye(n))   # the model's glue then leaves g in the η̂ rows
+    out = swarm._closed_loop(S, n, protocol.follower_function(law), vehicle.plant_function(),
+                             leader.leader_function())
+    Xd = out["X_dot"]
+    e0, e1 = swarm.ETA0, swarm.ETA0 + protocol.NETA
+    g = Xd[e0:e1, :]
+    eta_dot = ca.solve(S["LH"].T, ca.solve(S["LH"], g.T)).T   # g H⁻¹, H = LH LHᵀ
+    X_dot = ca.vertcat(Xd[:e0, :], eta_dot, Xd[e1:, :])
+    ins = [k for k in SPARSE_INPUTS if k != "dt"]
+    args = [S[k] for k in ins]
+    rhs = ca.Function(f"swarm_rhs_sparse_n{n}", args, [X_dot], ins, ["X_dot"])
+    dt = S["dt"]
+    X, t, rest = S["X"], S["t"], args[2:]
+    # RK4 as in swarm_functions
+    k1 = rhs(X, t, *rest)
+    k2 = rhs(X + dt / 2 * k1, t + dt / 2, *rest)
+    k3 = rhs(X + dt / 2 * k2, t + dt / 2, *rest)
+    k4 = rhs(X + dt * k3, t + dt, *rest)
+    X_next = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    step = ca.Function(f"swarm_step_sparse_n{n}", args + [dt], [X_next], ins + ["dt"],
+                       ["X_next"])
+    outputs = ca.Function(f"swarm_outputs_sparse_n{n}", args,
+                          [ca.densify(out[k]) for k in LOG_OUTPUTS], ins, list(LOG_OUTPUTS))
+    return {"rhs": rhs, "step": step, "outputs": outputs}
+
+
+Patterns = tuple[ca.Sparsity, ca.Sparsity]
+
+
+def _functions(n: int, law, patterns: Patterns | None):
+    """(step, outputs, input names without dt, name tag) of the dense or sparse model."""
+    if patterns is None:
+        F = swarm.swarm_functions(n, law)
+        return F["step"], F["outputs"], list(swarm.SWARM_INPUTS), ""
+    F = sparse_swarm_functions(n, *patterns, law)
+    return F["step"], F["outputs"], [k for k in SPARSE_INPUTS if k != "dt"], "_sparse"
+
+
+def block_function(n: int, m: int, L: int, law=protocol.method1,
+                   patterns: Patterns | None = None) -> ca.Function:
+    """``swarm_block[_sparse]_<law>_n{n}_m{m}_l{L}``: L logged intervals of m RK4 steps.
 
     Inputs ``X`` (NXF × N), ``t`` (1 × L·m, the time of each step), ``lp``, ``A``,
-    ``b``, ``Hinv``, ``dist`` (5 × N·L·m, column block j holds step j), ``D_off``,
-    ``prm``, ``dt``. Outputs ``X_next`` (after the L·m steps), ``X_log`` (NXF × N·L,
-    the state at the start of each interval) and every name of ``LOG_OUTPUTS`` stacked
-    horizontally over the L intervals (``p0``, ``s0``: 3 × L; the others rows × N·L).
-    Every output is dense so that a binding may treat them as plain arrays.
+    ``b``, ``Hinv`` (or ``LH`` with ``patterns`` = (A's, LH's sparsity)), ``dist``
+    (5 × N·L·m, column block j holds step j), ``D_off``, ``prm``, ``dt``. Outputs
+    ``X_next`` (after the L·m steps), ``X_log`` (NXF × N·L, the state at the start of
+    each interval) and every name of ``LOG_OUTPUTS`` stacked horizontally over the L
+    intervals (``p0``, ``s0``: 3 × L; the others rows × N·L), all dense.
     """
-    F = swarm.swarm_functions(n, law)
-    step, outputs = F["step"], F["outputs"]
-    S = _block_symbols(n, m * L)
-    const = {k: S[k] for k in ("lp", "A", "b", "Hinv", "D_off", "prm")}
+    step, outputs, ins, tag = _functions(n, law, patterns)
+    S = _block_symbols(n, m * L, patterns)
     X = S["X"]
     X_log, logs = [], {k: [] for k in LOG_OUTPUTS}
     for j in range(m * L):
-        t_j = S["t"][0, j]
-        d_j = S["dist"][:, j * n:(j + 1) * n]
-        args = dict(const, X=X, t=t_j, dist=d_j)
+        args = dict(S, X=X, t=S["t"][0, j], dist=S["dist"][:, j * n:(j + 1) * n])
         if j % m == 0:  # a log instant: outputs at the state before the step
             X_log.append(X)
-            outs = outputs(*[args[k] for k in swarm.SWARM_INPUTS])
-            for k, o in zip(LOG_OUTPUTS, outs):
+            for k, o in zip(LOG_OUTPUTS, outputs(*[args[k] for k in ins])):
                 logs[k].append(o)
-        X = step(*[args[k] for k in swarm.SWARM_INPUTS], S["dt"])
+        X = step(*[args[k] for k in ins], S["dt"])
     res = [X, ca.horzcat(*X_log)] + [ca.horzcat(*logs[k]) for k in LOG_OUTPUTS]
-    return ca.Function(f"swarm_block_{law.__name__}_n{n}_m{m}_l{L}", [S[k] for k in BLOCK_INPUTS],
-                       [ca.densify(r) for r in res], list(BLOCK_INPUTS),
+    names = ins + ["dt"]
+    return ca.Function(f"swarm_block{tag}_{law.__name__}_n{n}_m{m}_l{L}",
+                       [S[k] for k in names], [ca.densify(r) for r in res], names,
                        ["X_next", "X_log", *LOG_OUTPUTS])
 
 
-def step_function(n: int, law=protocol.method1) -> ca.Function:
-    """``swarm_step_<law>_n{n}``: one RK4 step, the block kernel's inputs with L·m = 1."""
-    step = swarm.swarm_functions(n, law)["step"]
-    S = _block_symbols(n, 1)
-    X_next = step(*[S[k] for k in swarm.SWARM_INPUTS], S["dt"])
-    return ca.Function(f"swarm_step_{law.__name__}_n{n}", [S[k] for k in BLOCK_INPUTS],
-                       [ca.densify(X_next)], list(BLOCK_INPUTS), ["X_next"])
+def step_function(n: int, law=protocol.method1,
+                  patterns: Patterns | None = None) -> ca.Function:
+    """``swarm_step[_sparse]_<law>_n{n}``: one RK4 step, the block's inputs with L·m = 1."""
+    step, _, ins, tag = _functions(n, law, patterns)
+    S = _block_symbols(n, 1, patterns)
+    X_next = step(*[S[k] for k in ins], S["dt"])
+    names = ins + ["dt"]
+    return ca.Function(f"swarm_step{tag}_{law.__name__}_n{n}", [S[k] for k in names],
+                       [ca.densify(X_next)], names, ["X_next"])
 
 
-def outputs_function(n: int, law=protocol.method1) -> ca.Function:
-    """``swarm_outputs_<law>_n{n}``: the logged outputs at one instant, dense."""
-    out = swarm.swarm_functions(n, law)["outputs"]
-    S = _block_symbols(n, 1)
-    res = out(*[S[k] for k in swarm.SWARM_INPUTS])
-    return ca.Function(f"swarm_outputs_{law.__name__}_n{n}", [S[k] for k in swarm.SWARM_INPUTS],
-                       [ca.densify(r) for r in res], list(swarm.SWARM_INPUTS),
-                       list(LOG_OUTPUTS))
+def outputs_function(n: int, law=protocol.method1,
+                     patterns: Patterns | None = None) -> ca.Function:
+    """``swarm_outputs[_sparse]_<law>_n{n}``: the logged outputs at one instant, dense."""
+    _, out, ins, tag = _functions(n, law, patterns)
+    S = _block_symbols(n, 1, patterns)
+    res = out(*[S[k] for k in ins])
+    return ca.Function(f"swarm_outputs{tag}_{law.__name__}_n{n}", [S[k] for k in ins],
+                       [ca.densify(r) for r in res], ins, list(LOG_OUTPUTS))
 
 
 ONBOARD_INPUTS = ("att", "c", "nbr_eta", "nbr_eta_dot", "nbr_rel", "deg", "b", "rel0",

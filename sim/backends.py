@@ -34,11 +34,13 @@ class BackendUnavailable(RuntimeWarning):
 
 @dataclass
 class Constants:
-    """What stays fixed over a run: leader, offsets (3 × N), parameters."""
+    """What stays fixed over a run: leader, offsets (3 × N), parameters, and the graphs
+    the run may switch between (their union fixes the C kernel's sparsity)."""
 
     lp: np.ndarray
     D_off: np.ndarray
     prm: np.ndarray
+    topologies: tuple = ()
 
 
 class Backend:
@@ -87,14 +89,22 @@ class Backend:
 
 
 class CasadiBackend(Backend):
-    """The CasADi interpreter on the expanded (SX) step and outputs functions."""
+    """The CasADi interpreter on the step and outputs functions.
+
+    Expanded to SX up to ``EXPAND_MAX`` followers; beyond, the MX functions (mapped
+    per-follower SX) are interpreted as they are: expanding the dense N × N coupling
+    grows as N² and takes longer than the run at N = 600.
+    """
 
     name = "casadi"
+    EXPAND_MAX = 60
 
     def __init__(self, n: int, m: int, const: Constants, law: Callable) -> None:
         super().__init__(n, m, const, law)
         F = swarm.swarm_functions(n, law)
-        self._step, self._outputs = F["step"].expand(), F["outputs"].expand()
+        self._step, self._outputs = F["step"], F["outputs"]
+        if n <= self.EXPAND_MAX:
+            self._step, self._outputs = self._step.expand(), self._outputs.expand()
 
     def _args(self, X, t, d, topo):
         c = self.const
@@ -149,10 +159,26 @@ class CBackend(Backend):
     def _set_topo(self, topo: Topo) -> None:
         if topo is self._topo:  # the runner reuses one tuple between switches
             return
+        A, b, Hinv = topo
+        values = {"A": A, "Hinv": Hinv}
+        if "LH" in self._block.inputs:   # the sparse kernel: H = L + B = LH LHᵀ
+            values["LH"] = np.linalg.cholesky(np.diag(A.sum(axis=0) + b.ravel()) - A)
         for f in self._fns.values():
-            f.inputs["A"][...] = topo[0]
-            f.inputs["b"][...] = topo[1]
-            f.inputs["Hinv"][...] = topo[2]
+            for name in ("A", "Hinv", "LH"):
+                if name not in f.inputs:
+                    continue
+                value = values[name]
+                if name not in f.patterns:
+                    f.inputs[name][...] = value
+                    continue
+                rows, cols = f.patterns[name]
+                outside = value.copy()
+                outside[rows, cols] = 0.0
+                if np.any(outside):   # a graph the kernel was not generated for
+                    raise ValueError(f"backend 'c': {name} has entries outside the "
+                                     "kernel's sparsity; regenerate for these graphs")
+                f.inputs[name][...] = value[rows, cols]
+            f.inputs["b"][...] = b
         self._topo = topo  # held, so that `is` cannot match a recycled object
 
     def step(self, X, t, d, topo, dt):
@@ -194,7 +220,9 @@ class CBackend(Backend):
 def c_backend(n: int, m: int, const: Constants, law: Callable) -> Backend:
     """The C backend, or the CasADi one (with one warning) where no compiler is found."""
     from ..codegen import binding, build, generate
-    kernel = generate.swarm_kernel(n, m, law)
+    # sparse coupling from the run's graphs; without them, the model's dense coupling
+    patterns = generate.topology_patterns(const.topologies) if const.topologies else None
+    kernel = generate.swarm_kernel(n, m, law, patterns)
     try:
         built = build.build(kernel)
     except build.CompilerMissing as err:

@@ -6,18 +6,21 @@ numbers, switches the topology, draws the disturbance, steps and logs.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 from tqdm import tqdm
 
-from ..model import leader, params, protocol, swarm, vehicle
+from ..model import leader, method3, params, protocol, swarm, vehicle
 from . import backends
 from .disturbance import Disturbance
 from .scenario import Scenario
 
-METHODS = {"M1": protocol.method1, "M2": protocol.method2}
+METHODS = {"M1": protocol.method1, "M2": protocol.method2, "M3": method3.method3}
 BACKENDS = backends.NAMES
+#: Methods whose layout the generated and NumPy swarms do not cover: CasADi only.
+CASADI_ONLY = ("M3",)
 
 
 class RunError(RuntimeError):
@@ -69,6 +72,7 @@ def model_parameters(sc: Scenario) -> np.ndarray:
         rate_theta=cf["rate"]["theta"], rate_psi=cf["rate"]["psi"],
         mag_u=cf["magnitude"]["u"], mag_theta=cf["magnitude"]["theta"],
         **{k: g["dynamic"][k] for k in ("c_u", "c_q", "c_r", "w1", "w2", "l1", "l2")},
+        **{f"m3_{k}": v for k, v in g["method3"].items()},
     )
     return params.pack(values)
 
@@ -80,16 +84,22 @@ def leader_parameters(sc: Scenario) -> np.ndarray:
                                     for k in ("offset", "rate", "cos", "sin")], dtype=float)
 
 
-def _log_slices() -> dict[str, np.ndarray]:
-    """Rows of X behind each logged state quantity."""
+def _log_slices(method: str = "M1") -> dict[str, np.ndarray]:
+    """Rows of X behind each logged state quantity.
+
+    Method 3 has no estimator and no compensators: only the plant is logged.
+    """
     nx = vehicle.NX
+    plant = {"p": np.arange(0, 3), "theta": np.array(3), "psi": np.array(4),
+             "nu": np.arange(5, 10)}
+    if method in CASADI_ONLY:
+        return plant
 
     def rows(block: str, idx) -> np.ndarray:
         return nx + protocol.offset(block) + np.asarray(idx)
 
     return {
-        "p": np.arange(0, 3), "theta": np.array(3), "psi": np.array(4),
-        "nu": np.arange(5, 10),
+        **plant,
         "eta_hat": rows("eta_hat", range(6)),
         "nu_hat": np.concatenate([rows("eso_p", [3, 4, 5]), rows("eso_q", [1]),
                                   rows("eso_r", [1])]),
@@ -132,19 +142,27 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
         raise RunError(f"method: unknown '{method}', allowed: {', '.join(METHODS)}")
     if backend not in BACKENDS:
         raise RunError(f"backend: unknown '{backend}', allowed: {', '.join(BACKENDS)}")
+    if method in CASADI_ONLY and backend != "casadi":
+        # Method 3's controller layout is not in the generated kernels: say so, and
+        # run it on the interpreter rather than refuse a default command line.
+        warnings.warn(f"method {method} runs on the casadi backend (requested "
+                      f"'{backend}')", stacklevel=2)
+        backend = "casadi"
     t_wall = time.perf_counter()
     n = sc.n_followers
     prm, lp = model_parameters(sc), leader_parameters(sc)
     D_off = np.asarray(sc.offsets, dtype=float).T
     n_steps, log_every = _steps(sc)
-    be = backends.make(backend, n, log_every, backends.Constants(lp, D_off, prm),
+    be = backends.make(backend, n, log_every,
+                       backends.Constants(lp, D_off, prm, sc.schedule.topologies),
                        METHODS[method])
-    X = np.array(swarm.initial_function(n)(np.asarray(sc.initial, dtype=float).T))
+    X = np.array(swarm.initial_function(n, METHODS[method])(
+        np.asarray(sc.initial, dtype=float).T))
     dist = Disturbance(sigma=sc.disturbance["sigma"], bound=sc.disturbance["bound"],
                        rate_hz=sc.disturbance["rate_hz"], seed=sc.seed, n_followers=n)
     table = dist.table(sc.t_final)
-    slices = _log_slices()
-    names = swarm.state_names()
+    slices = _log_slices(method)
+    names = swarm.state_names(METHODS[method])
     rec: dict[str, list] = {k: [] for k in ("t", "sigma", *slices, "tau_cmd", "tau", "ref",
                                             "D", "p0", "s0", "e_p", "eta")}
     switches = _switch_steps(sc, n_steps)

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from auvswarm.codegen import binding, build, generate
-from auvswarm.model import swarm
+from auvswarm.model import kernels, swarm
 from auvswarm.sim import backends
 from auvswarm.sim.runner import BACKENDS, METHODS, simulate
 from auvswarm.sim.scenario import load_scenario
@@ -22,29 +22,36 @@ def cache(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def kernel(cache):
-    k = generate.swarm_kernel(6, 2)
-    return k, binding.load(build.build(k).library, k.functions)
+    """The paper's sparse swarm kernel, compiled, and the model's dense functions."""
+    sc = load_scenario("paper")
+    k = generate.swarm_kernel(6, 2, patterns=generate.topology_patterns(
+        sc.schedule.topologies))
+    L = k.params["L"]
+    dense = (kernels.block_function(6, 2, L), kernels.step_function(6),
+             kernels.outputs_function(6))
+    return k, binding.load(build.build(k).library, k.functions), dense
 
 
-def _random_inputs(f, rng):
+def _random_inputs(f, rng, topo_index=1):
     sc = load_scenario("paper")
     from auvswarm.sim.runner import leader_parameters, model_parameters
     vals = {"lp": leader_parameters(sc), "prm": model_parameters(sc),
             "D_off": sc.offsets.T, "dt": np.array(0.005)}
-    topo = sc.schedule.topologies[1]
+    topo = sc.schedule.topologies[topo_index]
     vals.update(A=topo.A, b=topo.b.reshape(1, -1), Hinv=np.linalg.inv(topo.H))
-    out = []
+    out = {}
     for i in range(f.n_in()):
         name = f.name_in(i)
         if name in vals:
-            out.append(np.asarray(vals[name], dtype=float).reshape(f.size_in(i)))
+            out[name] = np.asarray(vals[name], dtype=float).reshape(f.size_in(i))
         elif name == "t":
-            out.append(np.sort(rng.uniform(0, 100, f.size_in(i)), axis=1))
+            out[name] = np.sort(rng.uniform(0, 100, f.size_in(i)), axis=1)
         else:
             v = rng.standard_normal(f.size_in(i))
             if name == "X":
                 v[3] *= 0.4
-            out.append(0.2 * v if name == "dist" else v)
+            out[name] = 0.2 * v if name == "dist" else v
+    out["LH"] = np.linalg.cholesky(topo.H)
     return out
 
 
@@ -52,17 +59,30 @@ def _rel_err(got, ref):
     return np.max(np.abs(got - ref)) / max(np.max(np.abs(ref)), 1e-300)
 
 
-def test_c_kernels_equal_casadi_on_random_inputs(kernel):
-    k, bound = kernel
+def test_sparse_c_kernels_equal_the_model_on_random_inputs(kernel):
+    """The generated kernels (sparse coupling, C) against model/swarm.py (dense, CasADi)."""
+    k, bound, dense = kernel
     rng = np.random.default_rng(11)
-    for f in k.functions:
-        for _ in range(3):
-            args = _random_inputs(f, rng)
-            ref = [np.array(o) for o in f.call(args)]
-            got = bound[f.name()].evaluate(*args)
+    for f, ref_f in zip(k.functions, dense):
+        for topo_index in range(3):
+            vals = _random_inputs(ref_f, rng, topo_index)
+            ref = [np.array(o) for o in ref_f.call([vals[n] for n in ref_f.name_in()])]
+            got = bound[f.name()].evaluate(*[vals[n] for n in f.name_in()])
             for name, r, g in zip(f.name_out(), ref, got):
                 assert np.isfinite(r).all()
-                assert _rel_err(g, r) <= 1e-12, (f.name(), name)
+                assert _rel_err(g, r) <= 1e-12, (f.name(), name, _rel_err(g, r))
+
+
+def test_dense_c_kernel_equals_its_casadi_function(cache):
+    """Without graphs the kernel is the model's own dense step: equal to round-off."""
+    k = generate.swarm_kernel(6, 2)
+    f = k.functions[1]   # the single step: compiling the dense block is not needed here
+    c = binding.load(build.build(generate.Kernel("dense_step", (f,), {})).library, (f,))
+    rng = np.random.default_rng(2)
+    vals = _random_inputs(f, rng)
+    args = [vals[n] for n in f.name_in()]
+    ref = np.array(f.call(args)[0])
+    assert _rel_err(c[f.name()].evaluate(*args)[0], ref) <= 1e-12
 
 
 def test_onboard_kernel_equals_casadi(cache):
@@ -131,8 +151,8 @@ def test_divergence_is_located_like_step_by_step(cache):
         # NaN in the initial pitch ESO state of follower 3: every backend must stop at once
         orig = swarm.initial_function
 
-        def poisoned(n, orig=orig):
-            f = orig(n)
+        def poisoned(n, law, orig=orig):
+            f = orig(n, law)
             import casadi as ca
             P = ca.MX.sym("pose", 5, n)
             X0 = f(P)

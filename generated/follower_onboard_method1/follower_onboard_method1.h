@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_onboard_method1: generated, do not edit.
- * model content hash: sha256:ca66b03cdb4015176cddd01ae82c2d7267ce4b9e85a63cd4afa529e24dd8b125
+ * model content hash: sha256:a6ed27d3a43718d9bd064c1756d6e5195c10cac482bdb3c532fe82ad1f28f863
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1; functions: follower_onboard_method1
  * CasADi 3.8.2
