@@ -15,6 +15,8 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("m11", 1), ("m22", 1), ("m33", 1), ("m55", 1), ("m66", 1),
     ("d11", 1), ("d22", 1), ("d33", 1), ("d55", 1), ("d66", 1), ("Gh", 1),
     # limits: actuator saturation (plant) and designed bounds (Eq. (32))
+    # ocean current (model/vehicle.py; zero in the paper)
+    ("vc0", 3), ("vc_amp", 3), ("vc_omega", 1),
     ("tau_max", 1), ("u_bar", 1), ("q_bar", 1), ("r_bar", 1), ("tau_bar", 1),
     ("nu_max", 3),
     # distributed observer, Eq. (12)

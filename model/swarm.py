@@ -67,7 +67,8 @@ def _closed_loop(S: dict[str, ca.MX], n: int, follower: ca.Function, plant: ca.F
 
 def _with_plant(S: dict[str, ca.MX], n: int, plant: ca.Function, P, p0, s0, rel0, c_dot,
                 tau_cmd, tau, ref) -> dict[str, ca.MX]:
-    x_dot, D, tau_applied = plant.map(n)(S["X"][0:vehicle.NX, :], tau, S["dist"], S["prm"])
+    vc = vehicle.current(S["t"], params.unpack(S["prm"]))
+    x_dot, D, tau_applied = plant.map(n)(S["X"][0:vehicle.NX, :], tau, S["dist"], S["prm"], vc)
     X_dot = ca.vertcat(x_dot, c_dot)
     e_p = _formation_error().map(n)(P, p0, S["D_off"], s0)
     eta = ca.vertcat(rel0, ca.repmat(s0, 1, n))

@@ -1,14 +1,21 @@
 """The follower plant: 5-DOF kinematics Eq. (35) and dynamics Eqs. (1), (36).
 
 State x = [x, y, z, θ, ψ, u, v, w, q, r]; inputs τ = [τu, τq, τr] (commanded to the
-actuators) and the lumped disturbance d = [du, dv, dw, dq, dr] of Eq. (1).
+actuators), the lumped disturbance d = [du, dv, dw, dq, dr] of Eq. (1) and an ocean
+current v_c = [V_c, V̇_c] (inertial, 6; zero in the paper).
+
+With a current, [u, v, w] stays the velocity over ground (what Eq. (35) integrates and
+the ESOs estimate), the hydrodynamics act on the velocity through the water
+ν_r = ν − [R^B_I V_c; 0, 0] (Fossen 2011, Ch. 10), and ν̇ = ν̇_r + d/dt(R^B_I V_c) with
+d/dt R^B_I = S^B_I R^B_I (Eq. (17)). The current then appears as non-zero attack and
+sideslip angles, the case the improved LOS law exists for.
 """
 from __future__ import annotations
 
 import casadi as ca
 
 from . import params
-from .frames import R_IB, sat
+from .frames import R_IB, S_BI, sat
 
 NX = 10
 
@@ -41,7 +48,8 @@ def F(x: ca.SX, P: dict[str, ca.SX]) -> ca.SX:
     )
 
 
-def plant(x: ca.SX, tau_cmd: ca.SX, d: ca.SX, P: dict[str, ca.SX]) -> tuple[ca.SX, ca.SX, ca.SX]:
+def plant(x: ca.SX, tau_cmd: ca.SX, d: ca.SX, P: dict[str, ca.SX],
+          vc: ca.SX | None = None) -> tuple[ca.SX, ca.SX, ca.SX]:
     """Eqs. (1), (35) with the actuator saturation sat(τ, −τmax, τmax) of setup.md.
 
     Returns
@@ -51,7 +59,15 @@ def plant(x: ca.SX, tau_cmd: ca.SX, d: ca.SX, P: dict[str, ca.SX]) -> tuple[ca.S
     tau : the torques the actuators apply
     """
     tau = sat(tau_cmd, -P["tau_max"], P["tau_max"])
-    D = F(x, P) + d
+    if vc is None:
+        D = F(x, P) + d
+    else:
+        R_BI = R_IB(x[4], x[3]).T
+        theta, q, r = x[3], x[8], x[9]
+        vc_B = ca.mtimes(R_BI, vc[0:3])
+        x_r = ca.vertcat(x[0:5], x[5:8] - vc_B, x[8:10])
+        transport = ca.mtimes(S_BI(r, q, theta), vc_B) + ca.mtimes(R_BI, vc[3:6])
+        D = F(x_r, P) + d + ca.vertcat(transport, 0, 0)
     inv_m = ca.vertcat(1 / P["m11"], 0, 0, 1 / P["m55"], 1 / P["m66"])
     b_tau = ca.vertcat(tau[0], 0, 0, tau[1], tau[2])
     nu_dot = inv_m * b_tau + D
@@ -66,11 +82,19 @@ def energy(x: ca.SX, P: dict[str, ca.SX]) -> ca.SX:
 
 
 def plant_function() -> ca.Function:
-    """``plant(x, tau_cmd, d, prm) -> (x_dot, D, tau)`` as a CasADi Function."""
+    """``plant(x, tau_cmd, d, prm, vc) -> (x_dot, D, tau)`` as a CasADi Function."""
     x = ca.SX.sym("x", NX)
     tau_cmd = ca.SX.sym("tau_cmd", 3)
     d = ca.SX.sym("d", 5)
     prm = ca.SX.sym("prm", params.SIZE)
-    x_dot, D, tau = plant(x, tau_cmd, d, params.unpack(prm))
-    return ca.Function("plant", [x, tau_cmd, d, prm], [x_dot, D, tau],
-                       ["x", "tau_cmd", "d", "prm"], ["x_dot", "D", "tau"])
+    vc = ca.SX.sym("vc", 6)
+    x_dot, D, tau = plant(x, tau_cmd, d, params.unpack(prm), vc)
+    return ca.Function("plant", [x, tau_cmd, d, prm, vc], [x_dot, D, tau],
+                       ["x", "tau_cmd", "d", "prm", "vc"], ["x_dot", "D", "tau"])
+
+
+def current(t: ca.SX, P: dict[str, ca.SX]) -> ca.SX:
+    """Ocean current [V_c, V̇_c] (inertial): V_c = V_c0 + a_c sin(ω_c t)."""
+    w = P["vc_omega"]
+    return ca.vertcat(P["vc0"] + P["vc_amp"] * ca.sin(w * t),
+                      P["vc_amp"] * w * ca.cos(w * t))

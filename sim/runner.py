@@ -73,6 +73,7 @@ def model_parameters(sc: Scenario) -> np.ndarray:
         mag_u=cf["magnitude"]["u"], mag_theta=cf["magnitude"]["theta"],
         **{k: g["dynamic"][k] for k in ("c_u", "c_q", "c_r", "w1", "w2", "l1", "l2")},
         **{f"m3_{k}": v for k, v in g["method3"].items()},
+        vc0=sc.current["V0"], vc_amp=sc.current["amplitude"], vc_omega=sc.current["omega"],
     )
     return params.pack(values)
 

@@ -27,6 +27,11 @@ DEFAULTS: dict[str, Any] = {
     "positioning": "global",
     "time.log_dt": 0.01,
     "gains.observer.sign_eps": 0.0,
+    # ocean current (model/vehicle.py): none in the paper
+    "current": {},
+    "current.V0": [0.0, 0.0, 0.0],
+    "current.amplitude": [0.0, 0.0, 0.0],
+    "current.omega": 0.0,
 }
 
 #: Relative tolerance for "dt divides a span": spans are decimal numbers that are rarely
@@ -194,6 +199,7 @@ _SCHEMA = _mapping({
         "dwell_min": POSITIVE,
     }),
     "disturbance": _mapping({"sigma": NONNEGATIVE, "bound": POSITIVE, "rate_hz": POSITIVE}),
+    "current": _mapping({"V0": _vector(3), "amplitude": _vector(3), "omega": NONNEGATIVE}),
     "gains": _mapping({
         "observer": _mapping({"K_eta": _vector(6, POSITIVE), "beta_eta": POSITIVE, "sign_eps": NONNEGATIVE}),
         "eso": _mapping({**{key: _vector(3, POSITIVE) for key in ("kq", "kr", "Kp1", "Kp2", "Kp3")},
@@ -325,6 +331,7 @@ class Scenario:
     offsets: np.ndarray
     schedule: SwitchingSchedule
     disturbance: dict
+    current: dict
     gains: dict
     source: str
     raw: dict
@@ -385,6 +392,7 @@ def _build(raw: dict, source: str) -> Scenario:
         offsets=_frozen(np.array([f["offset"] for f in d["followers"]])),
         schedule=_schedule(d["topology"], len(d["followers"])),
         disturbance=d["disturbance"],
+        current=d["current"],
         gains=d["gains"],
         source=source,
         raw=copy.deepcopy(raw),

@@ -57,7 +57,7 @@ def test_energy_never_increases_along_unforced_trajectory():
     Ef = ca.Function("E", [x_s, p_s], [vehicle.energy(x_s, params.unpack(p_s))])
 
     def rhs(_, x):
-        return np.array(plant(x, np.zeros(3), np.zeros(5), prm)[0]).ravel()
+        return np.array(plant(x, np.zeros(3), np.zeros(5), prm, np.zeros(6))[0]).ravel()
 
     x0 = np.array([0, 0, 0, 0.3, 0.1, 1.5, 0.4, -0.3, 0.2, -0.25])
     sol = solve_ivp(rhs, (0, 20), x0, rtol=1e-10, atol=1e-12, dense_output=True)
@@ -70,7 +70,7 @@ def test_actuator_saturation_at_tau_max():
     plant = vehicle.plant_function()
     prm = _prm()
     x = np.zeros(10)
-    _, _, tau = plant(x, [2000.0, -900.0, 100.0], np.zeros(5), prm)
+    _, _, tau = plant(x, [2000.0, -900.0, 100.0], np.zeros(5), prm, np.zeros(6))
     assert np.allclose(np.array(tau).ravel(), [800.0, -800.0, 100.0])
 
 
@@ -79,7 +79,33 @@ def test_lumped_uncertainty_is_F_plus_disturbance():
     prm = _prm()
     x = np.array([0, 0, 0, 0.2, 0, 1.0, 0.1, 0.2, 0.05, -0.1])
     d = np.array([0.1, -0.1, 0.05, 0.02, -0.03])
-    x_dot, D, _ = plant(x, np.zeros(3), d, prm)
-    _, D0, _ = plant(x, np.zeros(3), np.zeros(5), prm)
+    x_dot, D, _ = plant(x, np.zeros(3), d, prm, np.zeros(6))
+    _, D0, _ = plant(x, np.zeros(3), np.zeros(5), prm, np.zeros(6))
     assert np.allclose(np.array(D - D0).ravel(), d)
     assert np.allclose(np.array(x_dot[5:10]).ravel(), np.array(D).ravel())
+
+
+def test_vehicle_at_rest_in_the_water_drifts_with_a_constant_current():
+    """ν_r = 0 and no forces: ν̇ = 0 and ṗ = V_c (model/vehicle.py)."""
+    plant = vehicle.plant_function()
+    prm = _prm()
+    psi, theta = 0.4, 0.2
+    Vc = np.array([0.3, -0.2, 0.05])
+    R = np.array(ca.DM(ca.evalf(vehicle.R_IB(psi, theta))))
+    x = np.concatenate([[1, 2, 3, theta, psi], R.T @ Vc, [0, 0]])
+    x_dot, _, _ = plant(x, np.zeros(3), np.zeros(5), prm, np.concatenate([Vc, np.zeros(3)]))
+    x_dot = np.array(x_dot).ravel()
+    assert np.allclose(x_dot[0:3], Vc)
+    assert np.allclose(x_dot[5:8], 0, atol=1e-12)
+    # pitch restoring torque still acts on θ ≠ 0: only the translational rows are zero
+    assert x_dot[8] < 0
+
+
+def test_current_turns_into_sideslip_and_attack_over_ground():
+    plant = vehicle.plant_function()
+    x = np.zeros(10)
+    x[5] = 1.0                     # surging at 1 m/s over ground, heading north
+    vc = np.array([0.0, 0.5, 0.0, 0, 0, 0])  # cross-current
+    x_dot, D, _ = plant(x, np.zeros(3), np.zeros(5), _prm(), vc)
+    # the water pushes the hull sideways back towards the current's velocity
+    assert np.array(D).ravel()[1] > 0
