@@ -95,7 +95,7 @@ _DRIVER = r"""
 #include <stdlib.h>
 #include <time.h>
 #include "{name}.h"
-/* Calls the block kernel CALLS times on inputs read from a file; prints seconds. */
+/* Calls the block kernel CALLS times from inputs read from a file; prints seconds. */
 int main(int argc, char** argv) {{
   long calls = atol(argv[2]);
   FILE* fp = fopen(argv[1], "rb");
@@ -116,7 +116,14 @@ int main(int argc, char** argv) {{
     res[i] = malloc(sizeof(double) * out_sizes[i]);
   struct timespec t0, t1;
   clock_gettime(CLOCK_MONOTONIC, &t0);
-  for (long k = 0; k < calls; ++k) {f}(arg, res, iw, w, 0);
+  /* along a trajectory, as the Python driver: X_next back into X, the clock on */
+  double* X = (double*)arg[0];
+  double* t = (double*)arg[1];
+  for (long k = 0; k < calls; ++k) {{
+    {f}(arg, res, iw, w, 0);
+    for (long i = 0; i < sizes[0]; ++i) X[i] = res[0][i];
+    for (long j = 0; j < sizes[1]; ++j) t[j] += sizes[1] * {dt!r};
+  }}
   clock_gettime(CLOCK_MONOTONIC, &t1);
   printf("%.9f\n", (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec));
   return 0;
@@ -151,11 +158,12 @@ def c_loop_seconds(sc: Scenario, workdir: Path) -> tuple[float, int]:
     folder.mkdir(exist_ok=True)
     (folder / "inputs.bin").write_bytes(blob)
     (folder / "driver.c").write_text(_DRIVER.format(
-        name=kernel.name, f=f.name(),
+        name=kernel.name, f=f.name(), dt=float(sc.dt),
         sizes=", ".join(str(f.nnz_in(i)) for i in range(f.n_in())),
         out_sizes=", ".join(str(f.nnz_out(i)) for i in range(f.n_out()))))
     cc = build.find_compiler()
     subprocess.run([cc, *[x for x in build.CFLAGS if x not in ("-fPIC", "-shared")],
+                    *kernel.cflags,
                     f"-I{src}", "driver.c", str(src / f"{kernel.name}.c"), "-o", "driver",
                     "-lm"], cwd=folder, check=True, capture_output=True)
     out = subprocess.run([str(folder / "driver"), "inputs.bin", str(calls)], cwd=folder,

@@ -86,7 +86,7 @@ def build(kernel: Kernel, root: Path | None = None, cc: str | None = None,
     if cc is None:
         raise CompilerMissing("no C compiler found (set $CC or install cc)")
     sources = kernel.sources()
-    return build_sources(kernel.name, sources, root, cc, flags)
+    return build_sources(kernel.name, sources, root, cc, flags + kernel.cflags)
 
 
 def build_sources(name: str, sources: dict[str, bytes], root: Path | None, cc: str,

@@ -20,6 +20,9 @@ from ..model import kernels, protocol
 
 #: The command recorded in the generated files (the parameters follow it).
 COMMAND = "auvswarm codegen [SCENARIO]  (or: make generate)"
+#: From this many followers on, the swarm kernel's per-follower loops use OpenMP: below,
+#: starting the threads five times a step costs more than the loop (measured, 2 cores).
+PARALLEL_MIN = 32
 #: Largest number of steps in one block call: the block is unrolled, code size ∝ L·m.
 MAX_BLOCK_STEPS = 100
 
@@ -36,11 +39,14 @@ class Kernel:
         The functions in the C file; the first is the main one.
     params : dict
         What the kernel was built for (recorded in the stamp).
+    cflags : tuple of str
+        Compiler flags the kernel needs besides the defaults (``-fopenmp``).
     """
 
     name: str
     functions: tuple[ca.Function, ...]
     params: dict
+    cflags: tuple[str, ...] = ()
 
     def sources(self) -> dict[str, bytes]:
         """``{file name: bytes}`` of the C file and header, stamped."""
@@ -70,7 +76,8 @@ def block_length(n: int, m: int) -> int:
 
 
 def swarm_kernel(n: int, m: int, law: Callable = protocol.method1,
-                 patterns: kernels.Patterns | None = None) -> Kernel:
+                 patterns: kernels.Patterns | None = None,
+                 parallel: bool | None = None) -> Kernel:
     """The swarm kernel of ``law`` for N = n followers, logging every m steps.
 
     With ``patterns`` (A's and L_H's sparsity, ``topology_patterns``) the coupling is
@@ -79,17 +86,27 @@ def swarm_kernel(n: int, m: int, law: Callable = protocol.method1,
     folder ``swarm_<law>_n{n}_m{m}_l{L}``. Holds the block (L logged intervals of m
     steps), the single step and the outputs at one instant: the last two serve the
     steps that do not fill a block (before a switch, at the end).
+
+    ``parallel`` (default: N ≥ ``PARALLEL_MIN``, sparse kernels only) makes the
+    per-follower loops OpenMP loops, compiled with -fopenmp; folder suffix ``_omp``.
     """
+    if parallel is None:
+        parallel = patterns is not None and n >= PARALLEL_MIN
     L = block_length(n, m)
-    fns = (kernels.block_function(n, m, L, law, patterns),
-           kernels.step_function(n, law, patterns),
-           kernels.outputs_function(n, law, patterns))
+    fns = (kernels.block_function(n, m, L, law, patterns, parallel),
+           kernels.step_function(n, law, patterns, parallel),
+           kernels.outputs_function(n, law, patterns, parallel))
     name = f"swarm_{law.__name__}_n{n}_m{m}_l{L}"
     params = {"law": law.__name__, "N": n, "m": m, "L": L}
     if patterns is not None:
         params["graphs"] = pattern_hash(patterns)
         name += f"_g{params['graphs']}"
-    return Kernel(name, fns, params)
+    cflags: tuple[str, ...] = ()
+    if parallel:
+        params["openmp"] = True
+        name += "_omp"
+        cflags = ("-fopenmp",)
+    return Kernel(name, fns, params, cflags)
 
 
 def topology_patterns(topologies) -> kernels.Patterns:

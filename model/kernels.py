@@ -22,6 +22,10 @@ solve to the η̂ rows.
 """
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+
 import casadi as ca
 
 from . import leader, observer, params, protocol, swarm, vehicle
@@ -47,20 +51,57 @@ def _block_symbols(n: int, steps: int, patterns: tuple[ca.Sparsity, ca.Sparsity]
     return S
 
 
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Silence file descriptor 2 (CasADi's C++ warnings) for the block's duration."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+class _MappedWith:
+    """A Function whose ``map(n)`` uses a parallelization; all else is the Function's.
+
+    ``swarm._closed_loop`` maps the follower and plant functions with ``map(n)``; this
+    wrapper makes that map an OpenMP loop without touching the model's glue.
+    """
+
+    def __init__(self, f: ca.Function, how: str) -> None:
+        self._f, self._how = f, how
+
+    def map(self, n: int) -> ca.Function:
+        with _quiet_stderr():   # the pip CasADi warns that *it* evaluates serially
+            return self._f.map(n, self._how)
+
+    def __getattr__(self, name: str):
+        return getattr(self._f, name)
+
+
 def sparse_swarm_functions(n: int, A_sp: ca.Sparsity, L_sp: ca.Sparsity,
-                           law=protocol.method1) -> dict[str, ca.Function]:
+                           law=protocol.method1,
+                           parallel: bool = False) -> dict[str, ca.Function]:
     """``rhs``, ``step`` and ``outputs`` of ``swarm_functions`` with sparse coupling.
 
     Inputs as ``swarm_functions`` but ``A`` with sparsity ``A_sp`` and ``LH`` (lower
     triangular, sparsity ``L_sp``, H_σ = LH LHᵀ) in place of ``Hinv``. Equal to
     ``swarm_functions`` up to round-off (the solve instead of the product with H⁻¹).
+    ``parallel``: the per-follower maps are OpenMP loops (compile with -fopenmp); the
+    followers are independent, so the results are the same bit for bit.
     """
     if not L_sp.is_tril():
         raise ValueError("LH must be lower triangular")
     S = _block_symbols(n, 1, (A_sp, L_sp))
     S["Hinv"] = ca.MX(ca.DM.eye(n))   # the model's glue then leaves g in the η̂ rows
-    out = swarm._closed_loop(S, n, protocol.follower_function(law), vehicle.plant_function(),
-                             leader.leader_function())
+    follower, plant = protocol.follower_function(law), vehicle.plant_function()
+    if parallel:
+        follower, plant = _MappedWith(follower, "openmp"), _MappedWith(plant, "openmp")
+    out = swarm._closed_loop(S, n, follower, plant, leader.leader_function())
     Xd = out["X_dot"]
     e0, e1 = swarm.ETA0, swarm.ETA0 + protocol.NETA
     g = Xd[e0:e1, :]
@@ -87,17 +128,18 @@ def sparse_swarm_functions(n: int, A_sp: ca.Sparsity, L_sp: ca.Sparsity,
 Patterns = tuple[ca.Sparsity, ca.Sparsity]
 
 
-def _functions(n: int, law, patterns: Patterns | None):
+def _functions(n: int, law, patterns: Patterns | None, parallel: bool = False):
     """(step, outputs, input names without dt, name tag) of the dense or sparse model."""
     if patterns is None:
         F = swarm.swarm_functions(n, law)
         return F["step"], F["outputs"], list(swarm.SWARM_INPUTS), ""
-    F = sparse_swarm_functions(n, *patterns, law)
-    return F["step"], F["outputs"], [k for k in SPARSE_INPUTS if k != "dt"], "_sparse"
+    F = sparse_swarm_functions(n, *patterns, law, parallel)
+    return (F["step"], F["outputs"], [k for k in SPARSE_INPUTS if k != "dt"],
+            "_sparse" + ("_omp" if parallel else ""))
 
 
 def block_function(n: int, m: int, L: int, law=protocol.method1,
-                   patterns: Patterns | None = None) -> ca.Function:
+                   patterns: Patterns | None = None, parallel: bool = False) -> ca.Function:
     """``swarm_block[_sparse]_<law>_n{n}_m{m}_l{L}``: L logged intervals of m RK4 steps.
 
     Inputs ``X`` (NXF × N), ``t`` (1 × L·m, the time of each step), ``lp``, ``A``,
@@ -107,7 +149,7 @@ def block_function(n: int, m: int, L: int, law=protocol.method1,
     each interval) and every name of ``LOG_OUTPUTS`` stacked horizontally over the L
     intervals (``p0``, ``s0``: 3 × L; the others rows × N·L), all dense.
     """
-    step, outputs, ins, tag = _functions(n, law, patterns)
+    step, outputs, ins, tag = _functions(n, law, patterns, parallel)
     S = _block_symbols(n, m * L, patterns)
     X = S["X"]
     X_log, logs = [], {k: [] for k in LOG_OUTPUTS}
@@ -125,10 +167,10 @@ def block_function(n: int, m: int, L: int, law=protocol.method1,
                        ["X_next", "X_log", *LOG_OUTPUTS])
 
 
-def step_function(n: int, law=protocol.method1,
-                  patterns: Patterns | None = None) -> ca.Function:
+def step_function(n: int, law=protocol.method1, patterns: Patterns | None = None,
+                  parallel: bool = False) -> ca.Function:
     """``swarm_step[_sparse]_<law>_n{n}``: one RK4 step, the block's inputs with L·m = 1."""
-    step, _, ins, tag = _functions(n, law, patterns)
+    step, _, ins, tag = _functions(n, law, patterns, parallel)
     S = _block_symbols(n, 1, patterns)
     X_next = step(*[S[k] for k in ins], S["dt"])
     names = ins + ["dt"]
@@ -136,10 +178,10 @@ def step_function(n: int, law=protocol.method1,
                        [ca.densify(X_next)], names, ["X_next"])
 
 
-def outputs_function(n: int, law=protocol.method1,
-                     patterns: Patterns | None = None) -> ca.Function:
+def outputs_function(n: int, law=protocol.method1, patterns: Patterns | None = None,
+                     parallel: bool = False) -> ca.Function:
     """``swarm_outputs[_sparse]_<law>_n{n}``: the logged outputs at one instant, dense."""
-    _, out, ins, tag = _functions(n, law, patterns)
+    _, out, ins, tag = _functions(n, law, patterns, parallel)
     S = _block_symbols(n, 1, patterns)
     res = out(*[S[k] for k in ins])
     return ca.Function(f"swarm_outputs{tag}_{law.__name__}_n{n}", [S[k] for k in ins],

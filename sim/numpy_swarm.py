@@ -84,12 +84,29 @@ def leader(t: float, lp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 # --- the plant, Eqs. (1), (35) -----------------------------------------------------
 
-def plant(x: np.ndarray, tau_cmd: np.ndarray, d: np.ndarray,
-          P: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(ẋ, D, τ applied) for plant states x (10, N), commands (3, N), d (5, N)."""
+def current(t: float, P: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Ocean current V_c = V_c0 + a_c sin(ω_c t) (inertial) and its rate."""
+    w = P["vc_omega"]
+    return P["vc0"] + P["vc_amp"] * np.sin(w * t), P["vc_amp"] * w * np.cos(w * t)
+
+
+def plant(x: np.ndarray, tau_cmd: np.ndarray, d: np.ndarray, P: dict,
+          t: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(ẋ, D, τ applied) for plant states x (10, N), commands (3, N), d (5, N).
+
+    Hydrodynamics act on the velocity through the water ν − R^B_I V_c; the velocity
+    over ground changes also by the transport term d/dt(R^B_I V_c).
+    """
     tau = _sat(tau_cmd, -P["tau_max"], P["tau_max"])
     theta, psi = x[3], x[4]
-    u, v, w, q, r = x[5:10]
+    q, r = x[8], x[9]
+    Vc, Vc_dot = current(t, P)
+    R_ib = _rzy(psi, theta)
+    vc_B = _mtv(R_ib, np.repeat(Vc[:, None], x.shape[1], axis=1))
+    u, v, w = x[5:8] - vc_B
+    omega = np.array([-r * np.tan(theta), q, r])
+    transport = -np.cross(omega, vc_B, axis=0) \
+        + _mtv(R_ib, np.repeat(Vc_dot[:, None], x.shape[1], axis=1))
     m11, m22, m33, m55, m66 = (P[k] for k in ("m11", "m22", "m33", "m55", "m66"))
     F = np.array([
         (m22 * v * r - m33 * w * q - P["d11"] * u) / m11,
@@ -98,7 +115,7 @@ def plant(x: np.ndarray, tau_cmd: np.ndarray, d: np.ndarray,
         ((m33 - m11) * u * w - P["d55"] * q - P["Gh"] * np.sin(theta)) / m55,
         ((m11 - m22) * u * v - P["d66"] * r) / m66,
     ])
-    D = F + d
+    D = F + d + np.vstack([transport, np.zeros((2, x.shape[1]))])
     nu_dot = D.copy()
     nu_dot[0] += tau[0] / m11
     nu_dot[3] += tau[1] / m55
@@ -260,7 +277,7 @@ def _closed_loop(X, t, lp, A, b, Hinv, dist, D_off, P, improved):
     rel0 = pos - p0[:, None]
     g, rest, tau_cmd, tau, ref = follower(Xp[3:5], C, nbr_eta, nbr_rel, deg, b, rel0, s0,
                                           D_off, P, improved)
-    x_dot, D, tau_applied = plant(Xp, tau, dist, P)
+    x_dot, D, tau_applied = plant(Xp, tau, dist, P, t)
     eta_dot = g @ Hinv                    # H dη̂/dt = g, solved with the given H⁻¹
     X_dot = np.vstack([x_dot, eta_dot, rest])
     return X_dot, dict(tau_cmd=tau_cmd, tau=tau_applied, ref=ref, D=D, p0=p0, s0=s0,

@@ -166,3 +166,32 @@ def test_divergence_is_located_like_step_by_step(cache):
     da, db = results["c"].divergence, results["casadi"].divergence
     assert da is not None and da == db
     assert results["c"].log["t"].shape == results["casadi"].log["t"].shape
+
+
+def test_openmp_sparse_step_equals_the_model(cache):
+    """N = 32 (OpenMP loops over followers, a chain graph): the model's dense step."""
+    n = 32
+    A = np.zeros((n, n))
+    for i in range(n - 1):
+        A[i, i + 1] = A[i + 1, i] = 1.0
+    b = np.zeros(n)
+    b[::10] = 1.0
+    H = np.diag(A.sum(axis=0) + b) - A
+    patterns = (generate._sparsity(A != 0), generate._sparsity(np.linalg.cholesky(H) != 0))
+    f = kernels.step_function(n, patterns=patterns, parallel=True)
+    c = binding.load(build.build(generate.Kernel("omp_step", (f,), {}, ("-fopenmp",))).library,
+                     (f,))[f.name()]
+    ref_f = swarm.swarm_functions(n)["step"]
+    sc = load_scenario("paper")
+    from auvswarm.sim.runner import leader_parameters, model_parameters
+    rng = np.random.default_rng(4)
+    X = rng.standard_normal((swarm.NXF, n))
+    X[3] *= 0.4
+    d = 0.2 * rng.standard_normal((5, n))
+    D_off = rng.standard_normal((3, n))
+    common = (leader_parameters(sc), A, b.reshape(1, -1))
+    ref = np.array(ref_f(X, 3.0, *common, np.linalg.inv(H), d, D_off, model_parameters(sc),
+                         0.005))
+    got = c.evaluate(X, 3.0, *common, np.linalg.cholesky(H), d, D_off, model_parameters(sc),
+                     0.005)[0]
+    assert _rel_err(got, ref) <= 1e-12

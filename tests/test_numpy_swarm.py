@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from auvswarm.model import protocol, swarm
+from auvswarm.model import params, protocol, swarm
 from auvswarm.sim import numpy_swarm as ns
 from auvswarm.sim.runner import leader_parameters, model_parameters
 from auvswarm.sim.scenario import load_scenario
@@ -23,10 +23,27 @@ def _random_args(sc, rng, k):
             np.linalg.inv(topo.H), 0.2 * rng.standard_normal((5, n)), sc.offsets.T)
 
 
-@pytest.mark.parametrize("law,improved", [(protocol.method1, True),
-                                          (protocol.method2, False)])
-def test_rhs_and_outputs_match_casadi(setup, law, improved):
+def _with_current(prm: np.ndarray) -> np.ndarray:
+    """The parameters with a non-zero, time-varying ocean current."""
+    out, k = prm.copy(), 0
+    for name, size in params.LAYOUT:
+        if name == "vc0":
+            out[k:k + size] = [0.3, -0.2, 0.05]
+        elif name == "vc_amp":
+            out[k:k + size] = [0.1, 0.05, 0.02]
+        elif name == "vc_omega":
+            out[k] = 0.2
+        k += size
+    return out
+
+
+@pytest.mark.parametrize("law,improved,current", [(protocol.method1, True, False),
+                                                  (protocol.method2, False, False),
+                                                  (protocol.method1, True, True)])
+def test_rhs_and_outputs_match_casadi(setup, law, improved, current):
     sc, prm, lp = setup
+    if current:
+        prm = _with_current(prm)
     F = swarm.swarm_functions(sc.n_followers, law)
     P = ns.unpack(prm)
     rng = np.random.default_rng(7)

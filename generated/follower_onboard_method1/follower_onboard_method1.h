@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_onboard_method1: generated, do not edit.
- * model content hash: sha256:a6ed27d3a43718d9bd064c1756d6e5195c10cac482bdb3c532fe82ad1f28f863
+ * model content hash: sha256:946cb98a8b8962c2afb6e87d636808a67bb6c60889528adc73d081c0fdc43949
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1; functions: follower_onboard_method1
  * CasADi 3.8.2

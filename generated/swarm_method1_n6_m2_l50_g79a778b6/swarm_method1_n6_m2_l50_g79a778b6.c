@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1_n6_m2_l50_g79a778b6: generated, do not edit.
- * model content hash: sha256:9713d28b1627886a23f9656541a772e5a928a1ee1a548b0ccf8c0a01565817ad
+ * model content hash: sha256:1368491c6508def7c808437ab54a6c7fb89d1d83939fa3547a96350bf3e781e2
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, N = 6, m = 2, L = 50, graphs = 79a778b6; functions: swarm_block_sparse_method1_n6_m2_l50, swarm_step_sparse_method1_n6, swarm_outputs_sparse_method1_n6
  * CasADi 3.8.2
@@ -248,7 +248,7 @@ static const casadi_int casadi_s4[3] = {13, 1, 1};
 static const casadi_int casadi_s5[3] = {1, 6, 1};
 static const casadi_int casadi_s6[3] = {5, 600, 1};
 static const casadi_int casadi_s7[3] = {3, 6, 1};
-static const casadi_int casadi_s8[3] = {75, 1, 1};
+static const casadi_int casadi_s8[3] = {82, 1, 1};
 static const casadi_int casadi_s9[3] = {1, 1, 1};
 static const casadi_int casadi_s10[3] = {43, 300, 1};
 static const casadi_int casadi_s11[3] = {3, 300, 1};
@@ -425,7 +425,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* follower:(att[2],c[33],nbr_eta[6],nbr_rel[3],deg,b,rel0[3],s0[3],d[3],prm[75])->(g[6],c_dot_rest[27],tau_cmd[3],tau[3],ref[3]) */
+/* follower:(att[2],c[33],nbr_eta[6],nbr_rel[3],deg,b,rel0[3],s0[3],d[3],prm[82])->(g[6],c_dot_rest[27],tau_cmd[3],tau[3],ref[3]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -434,7 +434,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   casadi_real a72, a73;
-  a00=arg[9]? arg[9][19] : 0;
+  a00=arg[9]? arg[9][26] : 0;
   a01=arg[4]? arg[4][0] : 0;
   a02=arg[5]? arg[5][0] : 0;
   a01=(a01+a02);
@@ -448,9 +448,9 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a02*a05);
   a04=(a04-a05);
   a00=(a00*a04);
-  a05=arg[9]? arg[9][25] : 0;
+  a05=arg[9]? arg[9][32] : 0;
   a06=0.;
-  a07=arg[9]? arg[9][26] : 0;
+  a07=arg[9]? arg[9][33] : 0;
   a06=(a06<a07);
   a08=1.0000000000000000e-300;
   a07=casadi_fmax(a07,a08);
@@ -465,7 +465,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00+a08);
   a00=(-a00);
   if (res[0]!=0) res[0][0]=a00;
-  a00=arg[9]? arg[9][20] : 0;
+  a00=arg[9]? arg[9][27] : 0;
   a08=arg[1]? arg[1][1] : 0;
   a04=(a01*a08);
   a10=arg[2]? arg[2][1] : 0;
@@ -486,7 +486,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00+a10);
   a00=(-a00);
   if (res[0]!=0) res[0][1]=a00;
-  a00=arg[9]? arg[9][21] : 0;
+  a00=arg[9]? arg[9][28] : 0;
   a10=arg[1]? arg[1][2] : 0;
   a04=(a01*a10);
   a11=arg[2]? arg[2][2] : 0;
@@ -507,7 +507,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00+a11);
   a00=(-a00);
   if (res[0]!=0) res[0][2]=a00;
-  a00=arg[9]? arg[9][22] : 0;
+  a00=arg[9]? arg[9][29] : 0;
   a11=arg[1]? arg[1][3] : 0;
   a04=(a01*a11);
   a12=arg[2]? arg[2][3] : 0;
@@ -526,7 +526,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00+a12);
   a00=(-a00);
   if (res[0]!=0) res[0][3]=a00;
-  a00=arg[9]? arg[9][23] : 0;
+  a00=arg[9]? arg[9][30] : 0;
   a12=arg[1]? arg[1][4] : 0;
   a04=(a01*a12);
   a13=arg[2]? arg[2][4] : 0;
@@ -545,7 +545,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00+a13);
   a00=(-a00);
   if (res[0]!=0) res[0][4]=a00;
-  a00=arg[9]? arg[9][24] : 0;
+  a00=arg[9]? arg[9][31] : 0;
   a13=arg[1]? arg[1][5] : 0;
   a01=(a01*a13);
   a04=arg[2]? arg[2][5] : 0;
@@ -565,7 +565,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(-a00);
   if (res[0]!=0) res[0][5]=a00;
   a00=arg[1]? arg[1][7] : 0;
-  a05=arg[9]? arg[9][27] : 0;
+  a05=arg[9]? arg[9][34] : 0;
   a06=arg[1]? arg[1][6] : 0;
   a09=arg[0]? arg[0][0] : 0;
   a06=(a06-a09);
@@ -573,9 +573,9 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a00-a05);
   if (res[1]!=0) res[1][0]=a05;
   a05=arg[9]? arg[9][3] : 0;
-  a01=arg[9]? arg[9][50] : 0;
+  a01=arg[9]? arg[9][57] : 0;
   a07=(2.*a01);
-  a02=arg[9]? arg[9][49] : 0;
+  a02=arg[9]? arg[9][56] : 0;
   a07=(a07*a02);
   a04=(2.*a01);
   a04=(a02/a04);
@@ -599,20 +599,20 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a27=(a18*a26);
   a24=(a24-a27);
   a27=arg[1]? arg[1][15] : 0;
-  a28=arg[9]? arg[9][16] : 0;
+  a28=arg[9]? arg[9][23] : 0;
   a29=(-a28);
   a29=casadi_fmax(a27,a29);
   a29=casadi_fmin(a29,a28);
   a28=casadi_sq(a29);
   a30=arg[1]? arg[1][16] : 0;
-  a31=arg[9]? arg[9][17] : 0;
+  a31=arg[9]? arg[9][24] : 0;
   a32=(-a31);
   a32=casadi_fmax(a30,a32);
   a32=casadi_fmin(a32,a31);
   a31=casadi_sq(a32);
   a28=(a28+a31);
   a31=arg[1]? arg[1][17] : 0;
-  a33=arg[9]? arg[9][18] : 0;
+  a33=arg[9]? arg[9][25] : 0;
   a34=(-a33);
   a34=casadi_fmax(a31,a34);
   a34=casadi_fmin(a34,a33);
@@ -634,18 +634,18 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a37=(a37-a39);
   a37=(a37*a34);
   a24=(a24+a37);
-  a37=arg[9]? arg[9][44] : 0;
+  a37=arg[9]? arg[9][51] : 0;
   a39=casadi_sq(a37);
   a28=(a28+a39);
   a28=sqrt(a28);
   a24=(a24/a28);
-  a39=arg[9]? arg[9][45] : 0;
+  a39=arg[9]? arg[9][52] : 0;
   a40=(-a39);
   a24=casadi_fmax(a24,a40);
   a24=casadi_fmin(a24,a39);
   a40=casadi_sq(a24);
   a41=(a17*a40);
-  a42=arg[9]? arg[9][43] : 0;
+  a42=arg[9]? arg[9][50] : 0;
   a43=casadi_sq(a42);
   a44=1.;
   a45=(a44-a40);
@@ -724,25 +724,25 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a39=casadi_fmax(a39,a46);
   a39=casadi_fmin(a39,a44);
   a39=asin(a39);
-  a44=arg[9]? arg[9][55] : 0;
+  a44=arg[9]? arg[9][62] : 0;
   a46=(-a44);
   a39=casadi_fmax(a39,a46);
   a39=casadi_fmin(a39,a44);
   a44=arg[1]? arg[1][23] : 0;
   a39=(a39-a44);
   a04=(a04*a39);
-  a39=arg[9]? arg[9][52] : 0;
+  a39=arg[9]? arg[9][59] : 0;
   a46=(-a39);
   a04=casadi_fmax(a04,a46);
   a04=casadi_fmin(a04,a39);
   a39=arg[1]? arg[1][24] : 0;
   a04=(a04-a39);
   a07=(a07*a04);
-  a04=arg[9]? arg[9][47] : 0;
+  a04=arg[9]? arg[9][54] : 0;
   a46=(a00-a39);
   a46=(a04*a46);
   a46=(a07-a46);
-  a50=arg[9]? arg[9][57] : 0;
+  a50=arg[9]? arg[9][64] : 0;
   a44=(a09-a44);
   a04=(a04*a44);
   a04=(a39-a04);
@@ -756,15 +756,15 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a50=(a50*a44);
   a46=(a46-a50);
   a50=arg[1]? arg[1][8] : 0;
-  a44=arg[9]? arg[9][42] : 0;
+  a44=arg[9]? arg[9][49] : 0;
   a53=(-a44);
   a54=casadi_fmax(a50,a53);
   a54=casadi_fmin(a54,a44);
   a46=(a46-a54);
-  a54=arg[9]? arg[9][59] : 0;
+  a54=arg[9]? arg[9][66] : 0;
   a51=(a54*a51);
-  a55=arg[9]? arg[9][60] : 0;
-  a56=arg[9]? arg[9][13] : 0;
+  a55=arg[9]? arg[9][67] : 0;
+  a56=arg[9]? arg[9][20] : 0;
   a57=(-a56);
   a57=casadi_fmax(a04,a57);
   a57=casadi_fmin(a57,a56);
@@ -773,26 +773,26 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a51=(a51+a57);
   a46=(a46+a51);
   a46=(a05*a46);
-  a57=arg[9]? arg[9][15] : 0;
+  a57=arg[9]? arg[9][22] : 0;
   a56=(-a57);
   a58=casadi_fmax(a46,a56);
   a58=casadi_fmin(a58,a57);
-  a59=arg[9]? arg[9][11] : 0;
+  a59=arg[9]? arg[9][18] : 0;
   a60=(-a59);
   a61=casadi_fmax(a58,a60);
   a61=casadi_fmin(a61,a59);
   a61=(a61/a05);
-  a62=arg[9]? arg[9][28] : 0;
+  a62=arg[9]? arg[9][35] : 0;
   a62=(a62*a06);
   a61=(a61-a62);
   a61=(a61+a50);
   if (res[1]!=0) res[1][1]=a61;
-  a61=arg[9]? arg[9][29] : 0;
+  a61=arg[9]? arg[9][36] : 0;
   a61=(a61*a06);
   a61=(-a61);
   if (res[1]!=0) res[1][2]=a61;
   a61=arg[1]? arg[1][10] : 0;
-  a06=arg[9]? arg[9][30] : 0;
+  a06=arg[9]? arg[9][37] : 0;
   a50=arg[1]? arg[1][9] : 0;
   a62=cos(a09);
   a62=(a20*a62);
@@ -838,14 +838,14 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a14=(a66*a14);
   a65=(a65-a14);
   a63=(a63*a65);
-  a65=arg[9]? arg[9][53] : 0;
+  a65=arg[9]? arg[9][60] : 0;
   a14=(-a65);
   a63=casadi_fmax(a63,a14);
   a63=casadi_fmin(a63,a65);
   a65=arg[1]? arg[1][26] : 0;
   a63=(a63-a65);
   a62=(a62*a63);
-  a63=arg[9]? arg[9][48] : 0;
+  a63=arg[9]? arg[9][55] : 0;
   a14=cos(a09);
   a14=(a61/a14);
   a14=(a14-a65);
@@ -865,7 +865,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a49=(a63*a49);
   a49=(a49*a00);
   a14=(a14-a49);
-  a49=arg[9]? arg[9][58] : 0;
+  a49=arg[9]? arg[9][65] : 0;
   a66=cos(a09);
   a63=(a63*a66);
   a66=(a61-a63);
@@ -882,7 +882,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a66=casadi_fmin(a66,a44);
   a14=(a14-a66);
   a43=(a54*a43);
-  a66=arg[9]? arg[9][14] : 0;
+  a66=arg[9]? arg[9][21] : 0;
   a41=(-a66);
   a41=casadi_fmax(a63,a41);
   a41=casadi_fmin(a41,a66);
@@ -896,12 +896,12 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a66=casadi_fmax(a41,a60);
   a66=casadi_fmin(a66,a59);
   a66=(a66/a06);
-  a40=arg[9]? arg[9][31] : 0;
+  a40=arg[9]? arg[9][38] : 0;
   a40=(a40*a50);
   a66=(a66-a40);
   a66=(a66+a49);
   if (res[1]!=0) res[1][4]=a66;
-  a66=arg[9]? arg[9][32] : 0;
+  a66=arg[9]? arg[9][39] : 0;
   a66=(a66*a50);
   a66=(-a66);
   if (res[1]!=0) res[1][5]=a66;
@@ -922,7 +922,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a67=(a67+a70);
   a70=(a00*a67);
   a49=(a49-a70);
-  a70=arg[9]? arg[9][33] : 0;
+  a70=arg[9]? arg[9][40] : 0;
   a71=arg[1]? arg[1][12] : 0;
   a72=(a66*a69);
   a03=(a72*a03);
@@ -952,7 +952,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a72=(a72+a40);
   a49=(a49-a72);
   if (res[1]!=0) res[1][6]=a49;
-  a49=arg[9]? arg[9][34] : 0;
+  a49=arg[9]? arg[9][41] : 0;
   a72=arg[1]? arg[1][13] : 0;
   a72=(a72-a50);
   a49=(a49*a72);
@@ -971,7 +971,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00*a03);
   a61=(a61*a50);
   a00=(a00+a61);
-  a61=arg[9]? arg[9][35] : 0;
+  a61=arg[9]? arg[9][42] : 0;
   a50=arg[1]? arg[1][14] : 0;
   a50=(a50-a67);
   a61=(a61*a50);
@@ -985,12 +985,12 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=(a00-a28);
   if (res[1]!=0) res[1][8]=a00;
   a00=arg[1]? arg[1][18] : 0;
-  a28=arg[9]? arg[9][36] : 0;
+  a28=arg[9]? arg[9][43] : 0;
   a28=(a28*a71);
   a28=(a00-a28);
   a69=arg[9]? arg[9][0] : 0;
   a12=arg[1]? arg[1][22] : 0;
-  a68=arg[9]? arg[9][56] : 0;
+  a68=arg[9]? arg[9][63] : 0;
   a11=arg[1]? arg[1][21] : 0;
   a27=(a29-a11);
   a31=arg[1]? arg[1][27] : 0;
@@ -1005,7 +1005,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a00=casadi_fmin(a00,a44);
   a68=(a68-a00);
   a54=(a54*a31);
-  a31=arg[9]? arg[9][12] : 0;
+  a31=arg[9]? arg[9][19] : 0;
   a00=(-a31);
   a00=casadi_fmax(a11,a00);
   a00=casadi_fmin(a00,a31);
@@ -1022,24 +1022,24 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a28=(a28+a60);
   if (res[1]!=0) res[1][9]=a28;
   a28=arg[1]? arg[1][19] : 0;
-  a60=arg[9]? arg[9][37] : 0;
+  a60=arg[9]? arg[9][44] : 0;
   a60=(a60*a72);
   a28=(a28-a60);
   if (res[1]!=0) res[1][10]=a28;
   a28=arg[1]? arg[1][20] : 0;
-  a60=arg[9]? arg[9][38] : 0;
+  a60=arg[9]? arg[9][45] : 0;
   a60=(a60*a50);
   a28=(a28-a60);
   if (res[1]!=0) res[1][11]=a28;
-  a28=arg[9]? arg[9][39] : 0;
+  a28=arg[9]? arg[9][46] : 0;
   a28=(a28*a71);
   a28=(-a28);
   if (res[1]!=0) res[1][12]=a28;
-  a28=arg[9]? arg[9][40] : 0;
+  a28=arg[9]? arg[9][47] : 0;
   a28=(a28*a72);
   a28=(-a28);
   if (res[1]!=0) res[1][13]=a28;
-  a28=arg[9]? arg[9][41] : 0;
+  a28=arg[9]? arg[9][48] : 0;
   a28=(a28*a50);
   a28=(-a28);
   if (res[1]!=0) res[1][14]=a28;
@@ -1048,7 +1048,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a28=(a28*a02);
   a01=(2.*a01);
   a02=(a02/a01);
-  a01=arg[9]? arg[9][46] : 0;
+  a01=arg[9]? arg[9][53] : 0;
   a15=(a15*a47);
   a19=(a15*a19);
   a18=(a18*a47);
@@ -1096,13 +1096,13 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a32=sqrt(a32);
   a32=(a32/a42);
   a13=(a13*a32);
-  a32=arg[9]? arg[9][54] : 0;
+  a32=arg[9]? arg[9][61] : 0;
   a42=(-a32);
   a13=casadi_fmax(a13,a42);
   a13=casadi_fmin(a13,a32);
   a13=(a13-a11);
   a02=(a02*a13);
-  a13=arg[9]? arg[9][51] : 0;
+  a13=arg[9]? arg[9][58] : 0;
   a32=(-a13);
   a02=casadi_fmax(a02,a32);
   a02=casadi_fmin(a02,a13);
@@ -1119,11 +1119,11 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][22]=a51;
   a43=(-a43);
   if (res[1]!=0) res[1][23]=a43;
-  a43=arg[9]? arg[9][62] : 0;
+  a43=arg[9]? arg[9][69] : 0;
   a51=(a56-a68);
   a51=(a43*a51);
   a51=(a51/a69);
-  a69=arg[9]? arg[9][61] : 0;
+  a69=arg[9]? arg[9][68] : 0;
   a61=(a69*a61);
   a51=(a51-a61);
   if (res[1]!=0) res[1][24]=a51;
@@ -1151,7 +1151,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* map6_follower:(att[2x6],c[33x6],nbr_eta[6x6],nbr_rel[3x6],deg[1x6],b[1x6],rel0[3x6],s0[3x6],d[3x6],prm[75x6])->(g[6x6],c_dot_rest[27x6],tau_cmd[3x6],tau[3x6],ref[3x6]) */
+/* map6_follower:(att[2x6],c[33x6],nbr_eta[6x6],nbr_rel[3x6],deg[1x6],b[1x6],rel0[3x6],s0[3x6],d[3x6],prm[82x6])->(g[6x6],c_dot_rest[27x6],tau_cmd[3x6],tau[3x6],ref[3x6]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
@@ -1171,7 +1171,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
     if (arg1[6]) arg1[6]+=3;
     if (arg1[7]) arg1[7]+=3;
     if (arg1[8]) arg1[8]+=3;
-    if (arg1[9]) arg1[9]+=75;
+    if (arg1[9]) arg1[9]+=82;
     if (res1[0]) res1[0]+=6;
     if (res1[1]) res1[1]+=27;
     if (res1[2]) res1[2]+=3;
@@ -1181,10 +1181,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* plant:(x[10],tau_cmd[3],d[5],prm[75])->(x_dot[10],D[5],tau[3]) */
+/* plant:(x[10],tau_cmd[3],d[5],prm[82],vc[6])->(x_dot[10],D[5],tau[3]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27;
   a00=arg[0]? arg[0][4] : 0;
   a01=cos(a00);
   a02=arg[0]? arg[0][3] : 0;
@@ -1192,128 +1193,188 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a01*a03);
   a05=arg[0]? arg[0][5] : 0;
   a04=(a04*a05);
-  a00=sin(a00);
-  a06=arg[0]? arg[0][6] : 0;
-  a07=(a00*a06);
-  a04=(a04-a07);
-  a07=sin(a02);
-  a08=(a01*a07);
-  a09=arg[0]? arg[0][7] : 0;
-  a08=(a08*a09);
-  a04=(a04+a08);
+  a06=sin(a00);
+  a07=arg[0]? arg[0][6] : 0;
+  a08=(a06*a07);
+  a04=(a04-a08);
+  a08=sin(a02);
+  a09=(a01*a08);
+  a10=arg[0]? arg[0][7] : 0;
+  a09=(a09*a10);
+  a04=(a04+a09);
   if (res[0]!=0) res[0][0]=a04;
-  a04=(a00*a03);
+  a04=(a06*a03);
   a04=(a04*a05);
-  a01=(a01*a06);
+  a01=(a01*a07);
   a04=(a04+a01);
-  a00=(a00*a07);
-  a00=(a00*a09);
-  a04=(a04+a00);
+  a06=(a06*a08);
+  a06=(a06*a10);
+  a04=(a04+a06);
   if (res[0]!=0) res[0][1]=a04;
-  a03=(a03*a09);
-  a07=(a07*a05);
-  a03=(a03-a07);
+  a03=(a03*a10);
+  a08=(a08*a05);
+  a03=(a03-a08);
   if (res[0]!=0) res[0][2]=a03;
   a03=arg[0]? arg[0][8] : 0;
   if (res[0]!=0) res[0][3]=a03;
-  a07=arg[0]? arg[0][9] : 0;
+  a08=arg[0]? arg[0][9] : 0;
   a04=cos(a02);
-  a04=(a07/a04);
+  a04=(a08/a04);
   if (res[0]!=0) res[0][4]=a04;
   a04=arg[1]? arg[1][0] : 0;
-  a00=arg[3]? arg[3][11] : 0;
-  a01=(-a00);
+  a06=arg[3]? arg[3][18] : 0;
+  a01=(-a06);
   a04=casadi_fmax(a04,a01);
-  a04=casadi_fmin(a04,a00);
-  a08=arg[3]? arg[3][0] : 0;
-  a10=(a04/a08);
-  a11=arg[3]? arg[3][1] : 0;
-  a12=(a11*a06);
-  a12=(a12*a07);
-  a13=arg[3]? arg[3][2] : 0;
-  a14=(a13*a09);
-  a14=(a14*a03);
-  a12=(a12-a14);
-  a14=arg[3]? arg[3][5] : 0;
-  a14=(a14*a05);
-  a12=(a12-a14);
-  a12=(a12/a08);
-  a14=arg[2]? arg[2][0] : 0;
-  a12=(a12+a14);
-  a10=(a10+a12);
-  if (res[0]!=0) res[0][5]=a10;
-  a10=arg[2]? arg[2][1] : 0;
-  a14=(a08*a05);
-  a14=(a14*a07);
-  a15=arg[3]? arg[3][6] : 0;
-  a15=(a15*a06);
-  a14=(a14+a15);
-  a14=(a14/a11);
-  a10=(a10-a14);
-  if (res[0]!=0) res[0][6]=a10;
-  a14=(a08*a05);
-  a14=(a14*a03);
-  a15=arg[3]? arg[3][7] : 0;
-  a15=(a15*a09);
-  a14=(a14-a15);
-  a14=(a14/a13);
-  a15=arg[2]? arg[2][2] : 0;
-  a14=(a14+a15);
-  if (res[0]!=0) res[0][7]=a14;
-  a15=arg[1]? arg[1][1] : 0;
-  a15=casadi_fmax(a15,a01);
-  a15=casadi_fmin(a15,a00);
-  a16=arg[3]? arg[3][3] : 0;
-  a17=(a15/a16);
-  a13=(a13-a08);
-  a13=(a13*a05);
-  a13=(a13*a09);
-  a09=arg[3]? arg[3][8] : 0;
-  a09=(a09*a03);
-  a13=(a13-a09);
-  a09=arg[3]? arg[3][10] : 0;
-  a02=sin(a02);
-  a09=(a09*a02);
-  a13=(a13-a09);
-  a13=(a13/a16);
-  a16=arg[2]? arg[2][3] : 0;
+  a04=casadi_fmin(a04,a06);
+  a09=arg[3]? arg[3][0] : 0;
+  a11=(a04/a09);
+  a12=arg[3]? arg[3][1] : 0;
+  a13=cos(a00);
+  a14=arg[4]? arg[4][1] : 0;
+  a15=(a13*a14);
+  a00=sin(a00);
+  a16=arg[4]? arg[4][0] : 0;
+  a17=(a00*a16);
+  a15=(a15-a17);
+  a07=(a07-a15);
+  a17=(a12*a07);
+  a17=(a17*a08);
+  a18=arg[3]? arg[3][2] : 0;
+  a19=sin(a02);
+  a20=(a13*a19);
+  a21=(a20*a16);
+  a22=(a00*a19);
+  a23=(a22*a14);
+  a21=(a21+a23);
+  a23=cos(a02);
+  a24=arg[4]? arg[4][2] : 0;
+  a25=(a23*a24);
+  a21=(a21+a25);
+  a10=(a10-a21);
+  a25=(a18*a10);
+  a25=(a25*a03);
+  a17=(a17-a25);
+  a25=arg[3]? arg[3][5] : 0;
+  a26=(a13*a23);
+  a16=(a26*a16);
+  a27=(a00*a23);
+  a14=(a27*a14);
+  a16=(a16+a14);
+  a24=(a19*a24);
+  a16=(a16-a24);
+  a05=(a05-a16);
+  a25=(a25*a05);
+  a17=(a17-a25);
+  a17=(a17/a09);
+  a25=arg[2]? arg[2][0] : 0;
+  a17=(a17+a25);
+  a25=(a08*a15);
+  a24=(a03*a21);
+  a25=(a25-a24);
+  a24=arg[4]? arg[4][3] : 0;
+  a26=(a26*a24);
+  a14=arg[4]? arg[4][4] : 0;
+  a27=(a27*a14);
+  a26=(a26+a27);
+  a27=arg[4]? arg[4][5] : 0;
+  a19=(a19*a27);
+  a26=(a26-a19);
+  a25=(a25+a26);
+  a17=(a17+a25);
+  a11=(a11+a17);
+  if (res[0]!=0) res[0][5]=a11;
+  a11=arg[2]? arg[2][1] : 0;
+  a25=(a09*a05);
+  a25=(a25*a08);
+  a26=arg[3]? arg[3][6] : 0;
+  a26=(a26*a07);
+  a25=(a25+a26);
+  a25=(a25/a12);
+  a11=(a11-a25);
+  a13=(a13*a14);
+  a00=(a00*a24);
+  a13=(a13-a00);
+  a00=(a08*a16);
+  a25=tan(a02);
+  a25=(a08*a25);
+  a21=(a25*a21);
+  a00=(a00+a21);
+  a13=(a13-a00);
+  a11=(a11+a13);
+  if (res[0]!=0) res[0][6]=a11;
+  a13=(a09*a05);
+  a13=(a13*a03);
+  a00=arg[3]? arg[3][7] : 0;
+  a00=(a00*a10);
+  a13=(a13-a00);
+  a13=(a13/a18);
+  a00=arg[2]? arg[2][2] : 0;
+  a13=(a13+a00);
+  a16=(a03*a16);
+  a25=(a25*a15);
+  a16=(a16+a25);
+  a20=(a20*a24);
+  a22=(a22*a14);
+  a20=(a20+a22);
+  a23=(a23*a27);
+  a20=(a20+a23);
+  a16=(a16+a20);
   a13=(a13+a16);
-  a17=(a17+a13);
-  if (res[0]!=0) res[0][8]=a17;
-  a17=arg[1]? arg[1][2] : 0;
-  a17=casadi_fmax(a17,a01);
-  a17=casadi_fmin(a17,a00);
-  a00=arg[3]? arg[3][4] : 0;
-  a01=(a17/a00);
-  a08=(a08-a11);
-  a08=(a08*a05);
-  a08=(a08*a06);
-  a06=arg[3]? arg[3][9] : 0;
-  a06=(a06*a07);
-  a08=(a08-a06);
-  a08=(a08/a00);
-  a00=arg[2]? arg[2][4] : 0;
-  a08=(a08+a00);
-  a01=(a01+a08);
+  if (res[0]!=0) res[0][7]=a13;
+  a16=arg[1]? arg[1][1] : 0;
+  a16=casadi_fmax(a16,a01);
+  a16=casadi_fmin(a16,a06);
+  a20=arg[3]? arg[3][3] : 0;
+  a23=(a16/a20);
+  a18=(a18-a09);
+  a18=(a18*a05);
+  a18=(a18*a10);
+  a10=arg[3]? arg[3][8] : 0;
+  a10=(a10*a03);
+  a18=(a18-a10);
+  a10=arg[3]? arg[3][10] : 0;
+  a02=sin(a02);
+  a10=(a10*a02);
+  a18=(a18-a10);
+  a18=(a18/a20);
+  a20=arg[2]? arg[2][3] : 0;
+  a18=(a18+a20);
+  a23=(a23+a18);
+  if (res[0]!=0) res[0][8]=a23;
+  a23=arg[1]? arg[1][2] : 0;
+  a23=casadi_fmax(a23,a01);
+  a23=casadi_fmin(a23,a06);
+  a06=arg[3]? arg[3][4] : 0;
+  a01=(a23/a06);
+  a09=(a09-a12);
+  a09=(a09*a05);
+  a09=(a09*a07);
+  a07=arg[3]? arg[3][9] : 0;
+  a07=(a07*a08);
+  a09=(a09-a07);
+  a09=(a09/a06);
+  a06=arg[2]? arg[2][4] : 0;
+  a09=(a09+a06);
+  a01=(a01+a09);
   if (res[0]!=0) res[0][9]=a01;
-  if (res[1]!=0) res[1][0]=a12;
-  if (res[1]!=0) res[1][1]=a10;
-  if (res[1]!=0) res[1][2]=a14;
-  if (res[1]!=0) res[1][3]=a13;
-  if (res[1]!=0) res[1][4]=a08;
+  if (res[1]!=0) res[1][0]=a17;
+  if (res[1]!=0) res[1][1]=a11;
+  if (res[1]!=0) res[1][2]=a13;
+  if (res[1]!=0) res[1][3]=a18;
+  if (res[1]!=0) res[1][4]=a09;
   if (res[2]!=0) res[2][0]=a04;
-  if (res[2]!=0) res[2][1]=a15;
-  if (res[2]!=0) res[2][2]=a17;
+  if (res[2]!=0) res[2][1]=a16;
+  if (res[2]!=0) res[2][2]=a23;
   return 0;
 }
 
-/* map6_plant:(x[10x6],tau_cmd[3x6],d[5x6],prm[75x6])->(x_dot[10x6],D[5x6],tau[3x6]) */
+/* map6_plant:(x[10x6],tau_cmd[3x6],d[5x6],prm[82x6],vc[6x6])->(x_dot[10x6],D[5x6],tau[3x6]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
-  arg1 = arg+4;
-  for (i=0; i<4; ++i) arg1[i]=arg[i];
+  arg1 = arg+5;
+  for (i=0; i<5; ++i) arg1[i]=arg[i];
   res1 = res+3;
   for (i=0; i<3; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
@@ -1321,7 +1382,8 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
     if (arg1[0]) arg1[0]+=10;
     if (arg1[1]) arg1[1]+=3;
     if (arg1[2]) arg1[2]+=5;
-    if (arg1[3]) arg1[3]+=75;
+    if (arg1[3]) arg1[3]+=82;
+    if (arg1[4]) arg1[4]+=6;
     if (res1[0]) res1[0]+=10;
     if (res1[1]) res1[1]+=5;
     if (res1[2]) res1[2]+=3;
@@ -1329,12 +1391,14 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* swarm_rhs_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[75])->(X_dot[43x6]) */
+/* swarm_rhs_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[82])->(X_dot[43x6]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
   casadi_real **res1=res+1, *rr, *w00=w+74, *w01=w+332, *w02=w+392, *w03=w+404, *w04=w+602, *w05=w+638, *w07=w+674, *w08=w+692, *w09=w+698, *w10=w+704;
-  casadi_real *w11=w+710, *w12=w+716, *w13=w+734, w14, *w16=w+752, *w17=w+755, *w20=w+758, *w21=w+1208, *w22=w+1370, *w24=w+1388, *w25=w+1448, *w26=w+1610;
-  const casadi_real **arg1=arg+9, *cr, *cs, *ct, *wr00, *wr06, *wr15, *wr18, *wr19, *wr23, *wr27;
+  casadi_real *w11=w+710, *w12=w+716, *w13=w+734, w14, *w16=w+752, *w17=w+755, *w20=w+758, *w21=w+1250, *w22=w+1412, w24, w25, *w26=w+1430;
+  casadi_real *w27=w+1433, *w28=w+1493, *w29=w+1655;
+  const casadi_real **arg1=arg+9, *cr, *cs, *ct, *wr00, *wr06, *wr15, *wr16, *wr17, *wr18, *wr19, *wr23;
+  const casadi_real *wr30;
   /* #0: @0 = input[0][0] */
   wr00 = arg[0] ? arg[0] : casadi_zeros;
   /* #1: @1 = @0[:258:43;:10] */
@@ -1410,7 +1474,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   wr19 = arg[8] ? arg[8] : casadi_zeros;
   /* #30: @20 = repmat(@19, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr19, 75, w20+ i*75);
+    casadi_copy(wr19, 82, w20+ i*82);
   }
   /* #31: {@5, @21, NULL, @22, NULL} = map6_follower(@2, @3, @4, @13, @8, @9, @7, @12, @18, @20) */
   arg1[0]=w02;
@@ -1433,67 +1497,99 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   wr23 = arg[6] ? arg[6] : casadi_zeros;
   /* #33: @20 = repmat(@19, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr19, 75, w20+ i*75);
+    casadi_copy(wr19, 82, w20+ i*82);
   }
-  /* #34: {@24, NULL, NULL} = map6_plant(@1, @22, @23, @20) */
+  /* #34: @17 = @19[11:14] */
+  wr17 = wr19+11;
+  /* #35: @16 = @19[14:17] */
+  wr16 = wr19+14;
+  /* #36: @24 = @19[17] */
+  w24 = wr19[17];
+  /* #37: @25 = (@24*@14) */
+  w25  = (w24*w14);
+  /* #38: @25 = sin(@25) */
+  w25 = sin( w25 );
+  /* #39: @26 = (@16*@25) */
+  for (i=0, rr=w26, cr=wr16; i<3; ++i) (*rr++)  = ((*cr++)*w25);
+  /* #40: @17 = (@17+@26) */
+  for (i=0, rr=w17, cr=wr17, cs=w26; i<3; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #41: @16 = (@16*@24) */
+  for (i=0, rr=w16, cr=wr16; i<3; ++i) (*rr++)  = ((*cr++)*w24);
+  /* #42: @24 = (@24*@14) */
+  w24 *= w14;
+  /* #43: @24 = cos(@24) */
+  w24 = cos( w24 );
+  /* #44: @16 = (@16*@24) */
+  for (i=0, rr=w16; i<3; ++i) (*rr++) *= w24;
+  /* #45: @8 = vertcat(@17, @16) */
+  rr=w08;
+  for (i=0, cs=w17; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w16; i<3; ++i) *rr++ = *cs++;
+  /* #46: @4 = repmat(@8, 6) */
+  for (i=0;i<6;++i) {
+    casadi_copy(w08, 6, w04+ i*6);
+  }
+  /* #47: {@27, NULL, NULL} = map6_plant(@1, @22, @23, @20, @4) */
   arg1[0]=w01;
   arg1[1]=w22;
   arg1[2]=wr23;
   arg1[3]=w20;
-  res1[0]=w24;
+  arg1[4]=w04;
+  res1[0]=w27;
   res1[1]=0;
   res1[2]=0;
   if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  /* #35: @1 = @24' */
-  for (i=0, rr=w01, cs=w24; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
-  /* #36: @4 = @5' */
+  /* #48: @1 = @27' */
+  for (i=0, rr=w01, cs=w27; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
+  /* #49: @4 = @5' */
   for (i=0, rr=w04, cs=w05; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
-  /* #37: @25 = @21' */
-  for (i=0, rr=w25, cs=w21; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
-  /* #38: @0 = horzcat(@1, @4, @25) */
+  /* #50: @28 = @21' */
+  for (i=0, rr=w28, cs=w21; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
+  /* #51: @0 = horzcat(@1, @4, @28) */
   rr=w00;
   for (i=0, cs=w01; i<60; ++i) *rr++ = *cs++;
   for (i=0, cs=w04; i<36; ++i) *rr++ = *cs++;
-  for (i=0, cs=w25; i<162; ++i) *rr++ = *cs++;
-  /* #39: @26 = @0' */
-  for (i=0, rr=w26, cs=w00; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
-  /* #40: @1 = @26[:258:43;:10] */
-  for (rr=w01, cs=w26+0; cs!=w26+258; cs+=43) for (ct=cs+0; ct!=cs+10; ct+=1) *rr++ = *ct;
-  /* #41: @24 = @1' */
-  for (i=0, rr=w24, cs=w01; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
-  /* #42: @4 = @26[:258:43;10:16] */
-  for (rr=w04, cs=w26+0; cs!=w26+258; cs+=43) for (ct=cs+10; ct!=cs+16; ct+=1) *rr++ = *ct;
-  /* #43: @5 = @4' */
+  for (i=0, cs=w28; i<162; ++i) *rr++ = *cs++;
+  /* #52: @29 = @0' */
+  for (i=0, rr=w29, cs=w00; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
+  /* #53: @1 = @29[:258:43;:10] */
+  for (rr=w01, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+0; ct!=cs+10; ct+=1) *rr++ = *ct;
+  /* #54: @27 = @1' */
+  for (i=0, rr=w27, cs=w01; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
+  /* #55: @4 = @29[:258:43;10:16] */
+  for (rr=w04, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+10; ct!=cs+16; ct+=1) *rr++ = *ct;
+  /* #56: @5 = @4' */
   for (i=0, rr=w05, cs=w04; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
-  /* #44: @27 = input[5][0] */
-  wr27 = arg[5] ? arg[5] : casadi_zeros;
-  /* #45: @5 = (@27\@5) */
-  casadi_trilsolve(casadi_s1, wr27, w05, 0, 0, 6);
-  /* #46: @5 = (@27'\@5) */
-  casadi_trilsolve(casadi_s1, wr27, w05, 1, 0, 6);
-  /* #47: @25 = @26[:258:43;16:43] */
-  for (rr=w25, cs=w26+0; cs!=w26+258; cs+=43) for (ct=cs+16; ct!=cs+43; ct+=1) *rr++ = *ct;
-  /* #48: @21 = @25' */
-  for (i=0, rr=w21, cs=w25; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
-  /* #49: @26 = horzcat(@24, @5, @21) */
-  rr=w26;
-  for (i=0, cs=w24; i<60; ++i) *rr++ = *cs++;
+  /* #57: @30 = input[5][0] */
+  wr30 = arg[5] ? arg[5] : casadi_zeros;
+  /* #58: @5 = (@30\@5) */
+  casadi_trilsolve(casadi_s1, wr30, w05, 0, 0, 6);
+  /* #59: @5 = (@30'\@5) */
+  casadi_trilsolve(casadi_s1, wr30, w05, 1, 0, 6);
+  /* #60: @28 = @29[:258:43;16:43] */
+  for (rr=w28, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+16; ct!=cs+43; ct+=1) *rr++ = *ct;
+  /* #61: @21 = @28' */
+  for (i=0, rr=w21, cs=w28; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
+  /* #62: @29 = horzcat(@27, @5, @21) */
+  rr=w29;
+  for (i=0, cs=w27; i<60; ++i) *rr++ = *cs++;
   for (i=0, cs=w05; i<36; ++i) *rr++ = *cs++;
   for (i=0, cs=w21; i<162; ++i) *rr++ = *cs++;
-  /* #50: @0 = @26' */
-  for (i=0, rr=w00, cs=w26; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
-  /* #51: output[0][0] = @0 */
+  /* #63: @0 = @29' */
+  for (i=0, rr=w00, cs=w29; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
+  /* #64: output[0][0] = @0 */
   casadi_copy(w00, 258, res[0]);
   return 0;
 }
 
-/* swarm_step_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[75],dt)->(X_next[43x6]) */
+/* swarm_step_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[82],dt)->(X_next[43x6]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
-  casadi_real **res1=res+1, *rr, *w00=w+2036, w01, w02, *w03=w+2294, *w04=w+2354, *w05=w+2366, *w06=w+2564, *w07=w+2600, *w09=w+2636, *w10=w+2654;
-  casadi_real *w11=w+2660, *w12=w+2666, *w13=w+2672, *w14=w+2678, *w15=w+2696, w16, *w18=w+2714, *w19=w+2717, *w22=w+2720, *w23=w+3170, *w24=w+3332, *w26=w+3350;
-  casadi_real *w27=w+3410, *w28=w+3572, *w29=w+3830, w31, *w32=w+4088;
-  const casadi_real **arg1=arg+10, *cr, *cs, *ct, *wr00, *wr08, *wr17, *wr20, *wr21, *wr25, *wr30;
+  casadi_real **res1=res+1, *rr, *w00=w+2090, w01, w02, *w03=w+2348, *w04=w+2408, *w05=w+2420, *w06=w+2618, *w07=w+2654, *w09=w+2690, *w10=w+2708;
+  casadi_real *w11=w+2714, *w12=w+2720, *w13=w+2726, *w14=w+2732, *w15=w+2750, w16, *w18=w+2768, *w19=w+2771, *w22=w+2774, *w23=w+3266, *w24=w+3428, w26;
+  casadi_real w27, *w28=w+3446, *w29=w+3449, *w30=w+3509, *w31=w+3671, *w32=w+3929, *w34=w+4187;
+  const casadi_real **arg1=arg+10, *cr, *cs, *ct, *wr00, *wr08, *wr17, *wr18, *wr19, *wr20, *wr21, *wr25;
+  const casadi_real *wr33;
   /* #0: @0 = input[0][0] */
   wr00 = arg[0] ? arg[0] : casadi_zeros;
   /* #1: @1 = input[9][0] */
@@ -1575,7 +1671,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   wr21 = arg[8] ? arg[8] : casadi_zeros;
   /* #33: @22 = repmat(@21, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr21, 75, w22+ i*75);
+    casadi_copy(wr21, 82, w22+ i*82);
   }
   /* #34: {@7, @23, NULL, @24, NULL} = map6_follower(@4, @5, @6, @15, @10, @11, @9, @14, @20, @22) */
   arg1[0]=w04;
@@ -1598,140 +1694,171 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   wr25 = arg[6] ? arg[6] : casadi_zeros;
   /* #36: @22 = repmat(@21, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr21, 75, w22+ i*75);
+    casadi_copy(wr21, 82, w22+ i*82);
   }
-  /* #37: {@26, NULL, NULL} = map6_plant(@3, @24, @25, @22) */
+  /* #37: @19 = @21[11:14] */
+  wr19 = wr21+11;
+  /* #38: @18 = @21[14:17] */
+  wr18 = wr21+14;
+  /* #39: @26 = @21[17] */
+  w26 = wr21[17];
+  /* #40: @27 = (@26*@16) */
+  w27  = (w26*w16);
+  /* #41: @27 = sin(@27) */
+  w27 = sin( w27 );
+  /* #42: @28 = (@18*@27) */
+  for (i=0, rr=w28, cr=wr18; i<3; ++i) (*rr++)  = ((*cr++)*w27);
+  /* #43: @19 = (@19+@28) */
+  for (i=0, rr=w19, cr=wr19, cs=w28; i<3; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #44: @18 = (@18*@26) */
+  for (i=0, rr=w18, cr=wr18; i<3; ++i) (*rr++)  = ((*cr++)*w26);
+  /* #45: @26 = (@26*@16) */
+  w26 *= w16;
+  /* #46: @26 = cos(@26) */
+  w26 = cos( w26 );
+  /* #47: @18 = (@18*@26) */
+  for (i=0, rr=w18; i<3; ++i) (*rr++) *= w26;
+  /* #48: @10 = vertcat(@19, @18) */
+  rr=w10;
+  for (i=0, cs=w19; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w18; i<3; ++i) *rr++ = *cs++;
+  /* #49: @6 = repmat(@10, 6) */
+  for (i=0;i<6;++i) {
+    casadi_copy(w10, 6, w06+ i*6);
+  }
+  /* #50: {@29, NULL, NULL} = map6_plant(@3, @24, @25, @22, @6) */
   arg1[0]=w03;
   arg1[1]=w24;
   arg1[2]=wr25;
   arg1[3]=w22;
-  res1[0]=w26;
+  arg1[4]=w06;
+  res1[0]=w29;
   res1[1]=0;
   res1[2]=0;
   if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  /* #38: @3 = @26' */
-  for (i=0, rr=w03, cs=w26; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
-  /* #39: @6 = @7' */
+  /* #51: @3 = @29' */
+  for (i=0, rr=w03, cs=w29; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
+  /* #52: @6 = @7' */
   for (i=0, rr=w06, cs=w07; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
-  /* #40: @27 = @23' */
-  for (i=0, rr=w27, cs=w23; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
-  /* #41: @28 = horzcat(@3, @6, @27) */
-  rr=w28;
+  /* #53: @30 = @23' */
+  for (i=0, rr=w30, cs=w23; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
+  /* #54: @31 = horzcat(@3, @6, @30) */
+  rr=w31;
   for (i=0, cs=w03; i<60; ++i) *rr++ = *cs++;
   for (i=0, cs=w06; i<36; ++i) *rr++ = *cs++;
-  for (i=0, cs=w27; i<162; ++i) *rr++ = *cs++;
-  /* #42: @29 = @28' */
-  for (i=0, rr=w29, cs=w28; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
-  /* #43: @3 = @29[:258:43;:10] */
-  for (rr=w03, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+0; ct!=cs+10; ct+=1) *rr++ = *ct;
-  /* #44: @26 = @3' */
-  for (i=0, rr=w26, cs=w03; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
-  /* #45: @6 = @29[:258:43;10:16] */
-  for (rr=w06, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+10; ct!=cs+16; ct+=1) *rr++ = *ct;
-  /* #46: @7 = @6' */
+  for (i=0, cs=w30; i<162; ++i) *rr++ = *cs++;
+  /* #55: @32 = @31' */
+  for (i=0, rr=w32, cs=w31; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
+  /* #56: @3 = @32[:258:43;:10] */
+  for (rr=w03, cs=w32+0; cs!=w32+258; cs+=43) for (ct=cs+0; ct!=cs+10; ct+=1) *rr++ = *ct;
+  /* #57: @29 = @3' */
+  for (i=0, rr=w29, cs=w03; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
+  /* #58: @6 = @32[:258:43;10:16] */
+  for (rr=w06, cs=w32+0; cs!=w32+258; cs+=43) for (ct=cs+10; ct!=cs+16; ct+=1) *rr++ = *ct;
+  /* #59: @7 = @6' */
   for (i=0, rr=w07, cs=w06; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
-  /* #47: @30 = input[5][0] */
-  wr30 = arg[5] ? arg[5] : casadi_zeros;
-  /* #48: @7 = (@30\@7) */
-  casadi_trilsolve(casadi_s1, wr30, w07, 0, 0, 6);
-  /* #49: @7 = (@30'\@7) */
-  casadi_trilsolve(casadi_s1, wr30, w07, 1, 0, 6);
-  /* #50: @27 = @29[:258:43;16:43] */
-  for (rr=w27, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+16; ct!=cs+43; ct+=1) *rr++ = *ct;
-  /* #51: @23 = @27' */
-  for (i=0, rr=w23, cs=w27; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
-  /* #52: @29 = horzcat(@26, @7, @23) */
-  rr=w29;
-  for (i=0, cs=w26; i<60; ++i) *rr++ = *cs++;
+  /* #60: @33 = input[5][0] */
+  wr33 = arg[5] ? arg[5] : casadi_zeros;
+  /* #61: @7 = (@33\@7) */
+  casadi_trilsolve(casadi_s1, wr33, w07, 0, 0, 6);
+  /* #62: @7 = (@33'\@7) */
+  casadi_trilsolve(casadi_s1, wr33, w07, 1, 0, 6);
+  /* #63: @30 = @32[:258:43;16:43] */
+  for (rr=w30, cs=w32+0; cs!=w32+258; cs+=43) for (ct=cs+16; ct!=cs+43; ct+=1) *rr++ = *ct;
+  /* #64: @23 = @30' */
+  for (i=0, rr=w23, cs=w30; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
+  /* #65: @32 = horzcat(@29, @7, @23) */
+  rr=w32;
+  for (i=0, cs=w29; i<60; ++i) *rr++ = *cs++;
   for (i=0, cs=w07; i<36; ++i) *rr++ = *cs++;
   for (i=0, cs=w23; i<162; ++i) *rr++ = *cs++;
-  /* #53: @28 = @29' */
-  for (i=0, rr=w28, cs=w29; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
-  /* #54: @31 = 2 */
-  w31 = 2.;
-  /* #55: @31 = (@1/@31) */
-  w31  = (w01/w31);
-  /* #56: @29 = (@31*@28) */
-  for (i=0, rr=w29, cs=w28; i<258; ++i) (*rr++)  = (w31*(*cs++));
-  /* #57: @29 = (@0+@29) */
-  for (i=0, rr=w29, cr=wr00, cs=w29; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  /* #58: @31 = 2 */
-  w31 = 2.;
-  /* #59: @31 = (@1/@31) */
-  w31  = (w01/w31);
-  /* #60: @31 = (@16+@31) */
-  w31  = (w16+w31);
-  /* #61: @32 = swarm_rhs_sparse_n6(@29, @31, @17, @8, @11, @30, @25, @20, @21) */
-  arg1[0]=w29;
-  arg1[1]=(&w31);
+  /* #66: @31 = @32' */
+  for (i=0, rr=w31, cs=w32; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
+  /* #67: @26 = 2 */
+  w26 = 2.;
+  /* #68: @26 = (@1/@26) */
+  w26  = (w01/w26);
+  /* #69: @32 = (@26*@31) */
+  for (i=0, rr=w32, cs=w31; i<258; ++i) (*rr++)  = (w26*(*cs++));
+  /* #70: @32 = (@0+@32) */
+  for (i=0, rr=w32, cr=wr00, cs=w32; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #71: @26 = 2 */
+  w26 = 2.;
+  /* #72: @26 = (@1/@26) */
+  w26  = (w01/w26);
+  /* #73: @26 = (@16+@26) */
+  w26  = (w16+w26);
+  /* #74: @34 = swarm_rhs_sparse_n6(@32, @26, @17, @8, @11, @33, @25, @20, @21) */
+  arg1[0]=w32;
+  arg1[1]=(&w26);
   arg1[2]=wr17;
   arg1[3]=wr08;
   arg1[4]=w11;
-  arg1[5]=wr30;
+  arg1[5]=wr33;
+  arg1[6]=wr25;
+  arg1[7]=wr20;
+  arg1[8]=wr21;
+  res1[0]=w34;
+  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  /* #75: @32 = (2.*@34) */
+  for (i=0, rr=w32, cs=w34; i<258; ++i) *rr++ = (2.* *cs++ );
+  /* #76: @31 = (@31+@32) */
+  for (i=0, rr=w31, cs=w32; i<258; ++i) (*rr++) += (*cs++);
+  /* #77: @26 = 2 */
+  w26 = 2.;
+  /* #78: @26 = (@1/@26) */
+  w26  = (w01/w26);
+  /* #79: @34 = (@26*@34) */
+  for (i=0, rr=w34, cs=w34; i<258; ++i) (*rr++)  = (w26*(*cs++));
+  /* #80: @34 = (@0+@34) */
+  for (i=0, rr=w34, cr=wr00, cs=w34; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #81: @26 = 2 */
+  w26 = 2.;
+  /* #82: @26 = (@1/@26) */
+  w26  = (w01/w26);
+  /* #83: @26 = (@16+@26) */
+  w26  = (w16+w26);
+  /* #84: @32 = swarm_rhs_sparse_n6(@34, @26, @17, @8, @11, @33, @25, @20, @21) */
+  arg1[0]=w34;
+  arg1[1]=(&w26);
+  arg1[2]=wr17;
+  arg1[3]=wr08;
+  arg1[4]=w11;
+  arg1[5]=wr33;
   arg1[6]=wr25;
   arg1[7]=wr20;
   arg1[8]=wr21;
   res1[0]=w32;
   if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  /* #62: @29 = (2.*@32) */
-  for (i=0, rr=w29, cs=w32; i<258; ++i) *rr++ = (2.* *cs++ );
-  /* #63: @28 = (@28+@29) */
-  for (i=0, rr=w28, cs=w29; i<258; ++i) (*rr++) += (*cs++);
-  /* #64: @31 = 2 */
-  w31 = 2.;
-  /* #65: @31 = (@1/@31) */
-  w31  = (w01/w31);
-  /* #66: @32 = (@31*@32) */
-  for (i=0, rr=w32, cs=w32; i<258; ++i) (*rr++)  = (w31*(*cs++));
-  /* #67: @32 = (@0+@32) */
+  /* #85: @34 = (2.*@32) */
+  for (i=0, rr=w34, cs=w32; i<258; ++i) *rr++ = (2.* *cs++ );
+  /* #86: @31 = (@31+@34) */
+  for (i=0, rr=w31, cs=w34; i<258; ++i) (*rr++) += (*cs++);
+  /* #87: @32 = (@1*@32) */
+  for (i=0, rr=w32, cs=w32; i<258; ++i) (*rr++)  = (w01*(*cs++));
+  /* #88: @32 = (@0+@32) */
   for (i=0, rr=w32, cr=wr00, cs=w32; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  /* #68: @31 = 2 */
-  w31 = 2.;
-  /* #69: @31 = (@1/@31) */
-  w31  = (w01/w31);
-  /* #70: @31 = (@16+@31) */
-  w31  = (w16+w31);
-  /* #71: @29 = swarm_rhs_sparse_n6(@32, @31, @17, @8, @11, @30, @25, @20, @21) */
-  arg1[0]=w32;
-  arg1[1]=(&w31);
-  arg1[2]=wr17;
-  arg1[3]=wr08;
-  arg1[4]=w11;
-  arg1[5]=wr30;
-  arg1[6]=wr25;
-  arg1[7]=wr20;
-  arg1[8]=wr21;
-  res1[0]=w29;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  /* #72: @32 = (2.*@29) */
-  for (i=0, rr=w32, cs=w29; i<258; ++i) *rr++ = (2.* *cs++ );
-  /* #73: @28 = (@28+@32) */
-  for (i=0, rr=w28, cs=w32; i<258; ++i) (*rr++) += (*cs++);
-  /* #74: @29 = (@1*@29) */
-  for (i=0, rr=w29, cs=w29; i<258; ++i) (*rr++)  = (w01*(*cs++));
-  /* #75: @29 = (@0+@29) */
-  for (i=0, rr=w29, cr=wr00, cs=w29; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  /* #76: @16 = (@16+@1) */
+  /* #89: @16 = (@16+@1) */
   w16 += w01;
-  /* #77: @32 = swarm_rhs_sparse_n6(@29, @16, @17, @8, @11, @30, @25, @20, @21) */
-  arg1[0]=w29;
+  /* #90: @34 = swarm_rhs_sparse_n6(@32, @16, @17, @8, @11, @33, @25, @20, @21) */
+  arg1[0]=w32;
   arg1[1]=(&w16);
   arg1[2]=wr17;
   arg1[3]=wr08;
   arg1[4]=w11;
-  arg1[5]=wr30;
+  arg1[5]=wr33;
   arg1[6]=wr25;
   arg1[7]=wr20;
   arg1[8]=wr21;
-  res1[0]=w32;
+  res1[0]=w34;
   if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  /* #78: @28 = (@28+@32) */
-  for (i=0, rr=w28, cs=w32; i<258; ++i) (*rr++) += (*cs++);
-  /* #79: @28 = (@2*@28) */
-  for (i=0, rr=w28, cs=w28; i<258; ++i) (*rr++)  = (w02*(*cs++));
-  /* #80: @0 = (@0+@28) */
-  for (i=0, rr=w00, cr=wr00, cs=w28; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  /* #81: output[0][0] = @0 */
+  /* #91: @31 = (@31+@34) */
+  for (i=0, rr=w31, cs=w34; i<258; ++i) (*rr++) += (*cs++);
+  /* #92: @31 = (@2*@31) */
+  for (i=0, rr=w31, cs=w31; i<258; ++i) (*rr++)  = (w02*(*cs++));
+  /* #93: @0 = (@0+@31) */
+  for (i=0, rr=w00, cr=wr00, cs=w31; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #94: output[0][0] = @0 */
   casadi_copy(w00, 258, res[0]);
   return 0;
 }
@@ -1803,12 +1930,13 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* swarm_outputs_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[75])->(tau_cmd[3x6],tau[3x6],ref[3x6],D[5x6],p0[3],s0[3],e_p[3x6],eta[6x6]) */
+/* swarm_outputs_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[82])->(tau_cmd[3x6],tau[3x6],ref[3x6],D[5x6],p0[3],s0[3],e_p[3x6],eta[6x6]) */
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
   casadi_real **res1=res+8, *rr, *w01=w+74, *w02=w+86, *w03=w+284, *w04=w+320, *w06=w+356, *w07=w+374, *w08=w+380, *w09=w+386, *w10=w+392, *w11=w+398;
-  casadi_real *w12=w+416, w13, *w15=w+434, *w16=w+437, *w17=w+440, *w20=w+458, *w21=w+908, *w22=w+926, *w23=w+944, *w24=w+962, *w26=w+1022;
-  const casadi_real **arg1=arg+9, *cr, *cs, *ct, *wr00, *wr05, *wr14, *wr18, *wr19, *wr25;
+  casadi_real *w12=w+416, w13, *w15=w+434, *w16=w+437, *w17=w+440, *w20=w+458, *w21=w+950, *w22=w+968, *w23=w+986, *w24=w+1004, *w26=w+1064, *w27=w+1067;
+  casadi_real w28, w29, *w30=w+1070, *w31=w+1073;
+  const casadi_real **arg1=arg+9, *cr, *cs, *ct, *wr00, *wr05, *wr14, *wr18, *wr19, *wr25, *wr26, *wr27;
   /* #0: @0 = input[0][0] */
   wr00 = arg[0] ? arg[0] : casadi_zeros;
   /* #1: @1 = @0[:258:43;3:5] */
@@ -1882,7 +2010,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   wr19 = arg[8] ? arg[8] : casadi_zeros;
   /* #29: @20 = repmat(@19, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr19, 75, w20+ i*75);
+    casadi_copy(wr19, 82, w20+ i*82);
   }
   /* #30: {NULL, NULL, @21, @22, @23} = map6_follower(@1, @2, @3, @12, @7, @8, @11, @17, @18, @20) */
   arg1[0]=w01;
@@ -1909,103 +2037,134 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   wr25 = arg[6] ? arg[6] : casadi_zeros;
   /* #34: @20 = repmat(@19, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr19, 75, w20+ i*75);
+    casadi_copy(wr19, 82, w20+ i*82);
   }
-  /* #35: {NULL, @26, @21} = map6_plant(@24, @22, @25, @20) */
+  /* #35: @26 = @19[11:14] */
+  wr26 = wr19+11;
+  /* #36: @27 = @19[14:17] */
+  wr27 = wr19+14;
+  /* #37: @28 = @19[17] */
+  w28 = wr19[17];
+  /* #38: @29 = (@28*@13) */
+  w29  = (w28*w13);
+  /* #39: @29 = sin(@29) */
+  w29 = sin( w29 );
+  /* #40: @30 = (@27*@29) */
+  for (i=0, rr=w30, cr=wr27; i<3; ++i) (*rr++)  = ((*cr++)*w29);
+  /* #41: @26 = (@26+@30) */
+  for (i=0, rr=w26, cr=wr26, cs=w30; i<3; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #42: @27 = (@27*@28) */
+  for (i=0, rr=w27, cr=wr27; i<3; ++i) (*rr++)  = ((*cr++)*w28);
+  /* #43: @28 = (@28*@13) */
+  w28 *= w13;
+  /* #44: @28 = cos(@28) */
+  w28 = cos( w28 );
+  /* #45: @27 = (@27*@28) */
+  for (i=0, rr=w27; i<3; ++i) (*rr++) *= w28;
+  /* #46: @7 = vertcat(@26, @27) */
+  rr=w07;
+  for (i=0, cs=w26; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w27; i<3; ++i) *rr++ = *cs++;
+  /* #47: @3 = repmat(@7, 6) */
+  for (i=0;i<6;++i) {
+    casadi_copy(w07, 6, w03+ i*6);
+  }
+  /* #48: {NULL, @31, @21} = map6_plant(@24, @22, @25, @20, @3) */
   arg1[0]=w24;
   arg1[1]=w22;
   arg1[2]=wr25;
   arg1[3]=w20;
+  arg1[4]=w03;
   res1[0]=0;
-  res1[1]=w26;
+  res1[1]=w31;
   res1[2]=w21;
   if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  /* #36: output[1][0] = @21 */
+  /* #49: output[1][0] = @21 */
   casadi_copy(w21, 18, res[1]);
-  /* #37: output[2][0] = @23 */
+  /* #50: output[2][0] = @23 */
   casadi_copy(w23, 18, res[2]);
-  /* #38: output[3][0] = @26 */
-  casadi_copy(w26, 30, res[3]);
-  /* #39: output[4][0] = @15 */
+  /* #51: output[3][0] = @31 */
+  casadi_copy(w31, 30, res[3]);
+  /* #52: output[4][0] = @15 */
   casadi_copy(w15, 3, res[4]);
-  /* #40: output[5][0] = @16 */
+  /* #53: output[5][0] = @16 */
   casadi_copy(w16, 3, res[5]);
-  /* #41: @23 = repmat(@15, 6) */
+  /* #54: @23 = repmat(@15, 6) */
   for (i=0;i<6;++i) {
     casadi_copy(w15, 3, w23+ i*3);
   }
-  /* #42: @21 = repmat(@16, 6) */
+  /* #55: @21 = repmat(@16, 6) */
   for (i=0;i<6;++i) {
     casadi_copy(w16, 3, w21+ i*3);
   }
-  /* #43: @22 = map6_e_p(@6, @23, @18, @21) */
+  /* #56: @22 = map6_e_p(@6, @23, @18, @21) */
   arg1[0]=w06;
   arg1[1]=w23;
   arg1[2]=wr18;
   arg1[3]=w21;
   res1[0]=w22;
   if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
-  /* #44: output[6][0] = @22 */
+  /* #57: output[6][0] = @22 */
   casadi_copy(w22, 18, res[6]);
-  /* #45: @22 = @11' */
+  /* #58: @22 = @11' */
   for (i=0, rr=w22, cs=w11; i<6; ++i) for (j=0; j<3; ++j) rr[i+j*6] = *cs++;
-  /* #46: @11 = repmat(@16, 6) */
+  /* #59: @11 = repmat(@16, 6) */
   for (i=0;i<6;++i) {
     casadi_copy(w16, 3, w11+ i*3);
   }
-  /* #47: @6 = @11' */
+  /* #60: @6 = @11' */
   for (i=0, rr=w06, cs=w11; i<6; ++i) for (j=0; j<3; ++j) rr[i+j*6] = *cs++;
-  /* #48: @3 = horzcat(@22, @6) */
+  /* #61: @3 = horzcat(@22, @6) */
   rr=w03;
   for (i=0, cs=w22; i<18; ++i) *rr++ = *cs++;
   for (i=0, cs=w06; i<18; ++i) *rr++ = *cs++;
-  /* #49: @4 = @3' */
+  /* #62: @4 = @3' */
   for (i=0, rr=w04, cs=w03; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
-  /* #50: output[7][0] = @4 */
+  /* #63: output[7][0] = @4 */
   casadi_copy(w04, 36, res[7]);
   return 0;
 }
 
-/* swarm_block_sparse_method1_n6_m2_l50:(X[43x6],t[1x100],lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x600],D_off[3x6],prm[75],dt)->(X_next[43x6],X_log[43x300],tau_cmd[3x300],tau[3x300],ref[3x300],D[5x300],p0[3x50],s0[3x50],e_p[3x300],eta[6x300]) */
+/* swarm_block_sparse_method1_n6_m2_l50:(X[43x6],t[1x100],lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x600],D_off[3x6],prm[82],dt)->(X_next[43x6],X_log[43x300],tau_cmd[3x300],tau[3x300],ref[3x300],D[5x300],p0[3x50],s0[3x50],e_p[3x300],eta[6x300]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real **res1=res+10, w002, *w005=w+4517, *w008=w+4523, w011, *w012=w+4553, w013, *w014=w+4811, *w015=w+4841, w016, *w017=w+5099, *w018=w+5129;
-  casadi_real w019, *w020=w+5387, *w021=w+5417, w022, *w023=w+5675, *w024=w+5705, w025, *w026=w+5963, *w027=w+5993, w028, *w029=w+6251, *w030=w+6281;
-  casadi_real w031, *w032=w+6539, *w033=w+6569, w034, *w035=w+6827, *w036=w+6857, w037, *w038=w+7115, *w039=w+7145, w040, *w041=w+7403, *w042=w+7433;
-  casadi_real w043, *w044=w+7691, *w045=w+7721, w046, *w047=w+7979, *w048=w+8009, w049, *w050=w+8267, *w051=w+8297, w052, *w053=w+8555, *w054=w+8585;
-  casadi_real w055, *w056=w+8843, *w057=w+8873, w058, *w059=w+9131, *w060=w+9161, w061, *w062=w+9419, *w063=w+9449, w064, *w065=w+9707, *w066=w+9737;
-  casadi_real w067, *w068=w+9995, *w069=w+10025, w070, *w071=w+10283, *w072=w+10313, w073, *w074=w+10571, *w075=w+10601, w076, *w077=w+10859, *w078=w+10889;
-  casadi_real w079, *w080=w+11147, *w081=w+11177, w082, *w083=w+11435, *w084=w+11465, w085, *w086=w+11723, *w087=w+11753, w088, *w089=w+12011, *w090=w+12041;
-  casadi_real w091, *w092=w+12299, *w093=w+12329, w094, *w095=w+12587, *w096=w+12617, w097, *w098=w+12875, *w099=w+12905, w100, *w101=w+13163, *w102=w+13193;
-  casadi_real w103, *w104=w+13451, *w105=w+13481, w106, *w107=w+13739, *w108=w+13769, w109, *w110=w+14027, *w111=w+14057, w112, *w113=w+14315, *w114=w+14345;
-  casadi_real w115, *w116=w+14603, *w117=w+14633, w118, *w119=w+14891, *w120=w+14921, w121, *w122=w+15179, *w123=w+15209, w124, *w125=w+15467, *w126=w+15497;
-  casadi_real w127, *w128=w+15755, *w129=w+15785, w130, *w131=w+16043, *w132=w+16073, w133, *w134=w+16331, *w135=w+16361, w136, *w137=w+16619, *w138=w+16649;
-  casadi_real w139, *w140=w+16907, *w141=w+16937, w142, *w143=w+17195, *w144=w+17225, w145, *w146=w+17483, *w147=w+17513, w148, *w149=w+17771, *w150=w+17801;
-  casadi_real w151, *w152=w+18059, *w153=w+18089, w154, *w155=w+18347, *w156=w+18377, w157, *w159=w+18635, w160, *w161=w+18893, *w162=w+18923, *w163=w+19181;
-  casadi_real *w164=w+19199, *w165=w+19217, *w166=w+19235, *w167=w+19238, *w168=w+19241, *w169=w+19259, *w170=w+19295, *w171=w+19313, *w172=w+19331, *w173=w+19334, *w174=w+19337, *w175=w+19355;
-  casadi_real *w176=w+19391, *w177=w+19409, *w178=w+19427, *w179=w+19430, *w180=w+19433, *w181=w+19451, *w182=w+19487, *w183=w+19505, *w184=w+19523, *w185=w+19526, *w186=w+19529, *w187=w+19547;
-  casadi_real *w188=w+19583, *w189=w+19601, *w190=w+19619, *w191=w+19622, *w192=w+19625, *w193=w+19643, *w194=w+19679, *w195=w+19697, *w196=w+19715, *w197=w+19718, *w198=w+19721, *w199=w+19739;
-  casadi_real *w200=w+19775, *w201=w+19793, *w202=w+19811, *w203=w+19814, *w204=w+19817, *w205=w+19835, *w206=w+19871, *w207=w+19889, *w208=w+19907, *w209=w+19910, *w210=w+19913, *w211=w+19931;
-  casadi_real *w212=w+19967, *w213=w+19985, *w214=w+20003, *w215=w+20006, *w216=w+20009, *w217=w+20027, *w218=w+20063, *w219=w+20081, *w220=w+20099, *w221=w+20102, *w222=w+20105, *w223=w+20123;
-  casadi_real *w224=w+20159, *w225=w+20177, *w226=w+20195, *w227=w+20198, *w228=w+20201, *w229=w+20219, *w230=w+20255, *w231=w+20273, *w232=w+20291, *w233=w+20294, *w234=w+20297, *w235=w+20315;
-  casadi_real *w236=w+20351, *w237=w+20369, *w238=w+20387, *w239=w+20390, *w240=w+20393, *w241=w+20411, *w242=w+20447, *w243=w+20465, *w244=w+20483, *w245=w+20486, *w246=w+20489, *w247=w+20507;
-  casadi_real *w248=w+20543, *w249=w+20561, *w250=w+20579, *w251=w+20582, *w252=w+20585, *w253=w+20603, *w254=w+20639, *w255=w+20657, *w256=w+20675, *w257=w+20678, *w258=w+20681, *w259=w+20699;
-  casadi_real *w260=w+20735, *w261=w+20753, *w262=w+20771, *w263=w+20774, *w264=w+20777, *w265=w+20795, *w266=w+20831, *w267=w+20849, *w268=w+20867, *w269=w+20870, *w270=w+20873, *w271=w+20891;
-  casadi_real *w272=w+20927, *w273=w+20945, *w274=w+20963, *w275=w+20966, *w276=w+20969, *w277=w+20987, *w278=w+21023, *w279=w+21041, *w280=w+21059, *w281=w+21062, *w282=w+21065, *w283=w+21083;
-  casadi_real *w284=w+21119, *w285=w+21137, *w286=w+21155, *w287=w+21158, *w288=w+21161, *w289=w+21179, *w290=w+21215, *w291=w+21233, *w292=w+21251, *w293=w+21254, *w294=w+21257, *w295=w+21275;
-  casadi_real *w296=w+21311, *w297=w+21329, *w298=w+21347, *w299=w+21350, *w300=w+21353, *w301=w+21371, *w302=w+21407, *w303=w+21425, *w304=w+21443, *w305=w+21446, *w306=w+21449, *w307=w+21467;
-  casadi_real *w308=w+21503, *w309=w+21521, *w310=w+21539, *w311=w+21542, *w312=w+21545, *w313=w+21563, *w314=w+21599, *w315=w+21617, *w316=w+21635, *w317=w+21638, *w318=w+21641, *w319=w+21659;
-  casadi_real *w320=w+21695, *w321=w+21713, *w322=w+21731, *w323=w+21734, *w324=w+21737, *w325=w+21755, *w326=w+21791, *w327=w+21809, *w328=w+21827, *w329=w+21830, *w330=w+21833, *w331=w+21851;
-  casadi_real *w332=w+21887, *w333=w+21905, *w334=w+21923, *w335=w+21926, *w336=w+21929, *w337=w+21947, *w338=w+21983, *w339=w+22001, *w340=w+22019, *w341=w+22022, *w342=w+22025, *w343=w+22043;
-  casadi_real *w344=w+22079, *w345=w+22097, *w346=w+22115, *w347=w+22118, *w348=w+22121, *w349=w+22139, *w350=w+22175, *w351=w+22193, *w352=w+22211, *w353=w+22214, *w354=w+22217, *w355=w+22235;
-  casadi_real *w356=w+22271, *w357=w+22289, *w358=w+22307, *w359=w+22310, *w360=w+22313, *w361=w+22331, *w362=w+22367, *w363=w+22385, *w364=w+22403, *w365=w+22406, *w366=w+22409, *w367=w+22427;
-  casadi_real *w368=w+22463, *w369=w+22481, *w370=w+22499, *w371=w+22502, *w372=w+22505, *w373=w+22523, *w374=w+22559, *w375=w+22577, *w376=w+22595, *w377=w+22598, *w378=w+22601, *w379=w+22619;
-  casadi_real *w380=w+22655, *w381=w+22673, *w382=w+22691, *w383=w+22694, *w384=w+22697, *w385=w+22715, *w386=w+22751, *w387=w+22769, *w388=w+22787, *w389=w+22790, *w390=w+22793, *w391=w+22811;
-  casadi_real *w392=w+22847, *w393=w+22865, *w394=w+22883, *w395=w+22886, *w396=w+22889, *w397=w+22907, *w398=w+22943, *w399=w+22961, *w400=w+22979, *w401=w+22982, *w402=w+22985, *w403=w+23003;
-  casadi_real *w404=w+23039, *w405=w+23057, *w406=w+23075, *w407=w+23078, *w408=w+23081, *w409=w+23099, *w410=w+23135, *w411=w+23153, *w412=w+23171, *w413=w+23174, *w414=w+23177, *w415=w+23195;
-  casadi_real *w416=w+23231, *w417=w+23249, *w418=w+23267, *w419=w+23270, *w420=w+23273, *w421=w+23291, *w422=w+23327, *w423=w+23345, *w424=w+23363, *w425=w+23366, *w426=w+23369, *w427=w+23387;
-  casadi_real *w428=w+23423, *w429=w+23441, *w430=w+23459, *w431=w+23462, *w432=w+23465, *w433=w+23483, *w434=w+23519, *w435=w+23537, *w436=w+23555, *w437=w+23558, *w438=w+23561, *w439=w+23579;
-  casadi_real *w440=w+23615, *w441=w+23633, *w442=w+23651, *w443=w+23654, *w444=w+23657, *w445=w+23675, *w446=w+23711, *w447=w+23729, *w448=w+23747, *w449=w+23750, *w450=w+23753, *w451=w+23771;
-  casadi_real *w452=w+23807, *w453=w+23825, *w454=w+23843, *w455=w+23846, *w456=w+23849, *w457=w+23867, *w458=w+23903, *w459=w+23921, *w460=w+23939, *w461=w+23942, *w462=w+23945, *w463=w+23963;
+  casadi_real **res1=res+10, w002, *w005=w+4624, *w008=w+4630, w011, *w012=w+4660, w013, *w014=w+4918, *w015=w+4948, w016, *w017=w+5206, *w018=w+5236;
+  casadi_real w019, *w020=w+5494, *w021=w+5524, w022, *w023=w+5782, *w024=w+5812, w025, *w026=w+6070, *w027=w+6100, w028, *w029=w+6358, *w030=w+6388;
+  casadi_real w031, *w032=w+6646, *w033=w+6676, w034, *w035=w+6934, *w036=w+6964, w037, *w038=w+7222, *w039=w+7252, w040, *w041=w+7510, *w042=w+7540;
+  casadi_real w043, *w044=w+7798, *w045=w+7828, w046, *w047=w+8086, *w048=w+8116, w049, *w050=w+8374, *w051=w+8404, w052, *w053=w+8662, *w054=w+8692;
+  casadi_real w055, *w056=w+8950, *w057=w+8980, w058, *w059=w+9238, *w060=w+9268, w061, *w062=w+9526, *w063=w+9556, w064, *w065=w+9814, *w066=w+9844;
+  casadi_real w067, *w068=w+10102, *w069=w+10132, w070, *w071=w+10390, *w072=w+10420, w073, *w074=w+10678, *w075=w+10708, w076, *w077=w+10966, *w078=w+10996;
+  casadi_real w079, *w080=w+11254, *w081=w+11284, w082, *w083=w+11542, *w084=w+11572, w085, *w086=w+11830, *w087=w+11860, w088, *w089=w+12118, *w090=w+12148;
+  casadi_real w091, *w092=w+12406, *w093=w+12436, w094, *w095=w+12694, *w096=w+12724, w097, *w098=w+12982, *w099=w+13012, w100, *w101=w+13270, *w102=w+13300;
+  casadi_real w103, *w104=w+13558, *w105=w+13588, w106, *w107=w+13846, *w108=w+13876, w109, *w110=w+14134, *w111=w+14164, w112, *w113=w+14422, *w114=w+14452;
+  casadi_real w115, *w116=w+14710, *w117=w+14740, w118, *w119=w+14998, *w120=w+15028, w121, *w122=w+15286, *w123=w+15316, w124, *w125=w+15574, *w126=w+15604;
+  casadi_real w127, *w128=w+15862, *w129=w+15892, w130, *w131=w+16150, *w132=w+16180, w133, *w134=w+16438, *w135=w+16468, w136, *w137=w+16726, *w138=w+16756;
+  casadi_real w139, *w140=w+17014, *w141=w+17044, w142, *w143=w+17302, *w144=w+17332, w145, *w146=w+17590, *w147=w+17620, w148, *w149=w+17878, *w150=w+17908;
+  casadi_real w151, *w152=w+18166, *w153=w+18196, w154, *w155=w+18454, *w156=w+18484, w157, *w159=w+18742, w160, *w161=w+19000, *w162=w+19030, *w163=w+19288;
+  casadi_real *w164=w+19306, *w165=w+19324, *w166=w+19342, *w167=w+19345, *w168=w+19348, *w169=w+19366, *w170=w+19402, *w171=w+19420, *w172=w+19438, *w173=w+19441, *w174=w+19444, *w175=w+19462;
+  casadi_real *w176=w+19498, *w177=w+19516, *w178=w+19534, *w179=w+19537, *w180=w+19540, *w181=w+19558, *w182=w+19594, *w183=w+19612, *w184=w+19630, *w185=w+19633, *w186=w+19636, *w187=w+19654;
+  casadi_real *w188=w+19690, *w189=w+19708, *w190=w+19726, *w191=w+19729, *w192=w+19732, *w193=w+19750, *w194=w+19786, *w195=w+19804, *w196=w+19822, *w197=w+19825, *w198=w+19828, *w199=w+19846;
+  casadi_real *w200=w+19882, *w201=w+19900, *w202=w+19918, *w203=w+19921, *w204=w+19924, *w205=w+19942, *w206=w+19978, *w207=w+19996, *w208=w+20014, *w209=w+20017, *w210=w+20020, *w211=w+20038;
+  casadi_real *w212=w+20074, *w213=w+20092, *w214=w+20110, *w215=w+20113, *w216=w+20116, *w217=w+20134, *w218=w+20170, *w219=w+20188, *w220=w+20206, *w221=w+20209, *w222=w+20212, *w223=w+20230;
+  casadi_real *w224=w+20266, *w225=w+20284, *w226=w+20302, *w227=w+20305, *w228=w+20308, *w229=w+20326, *w230=w+20362, *w231=w+20380, *w232=w+20398, *w233=w+20401, *w234=w+20404, *w235=w+20422;
+  casadi_real *w236=w+20458, *w237=w+20476, *w238=w+20494, *w239=w+20497, *w240=w+20500, *w241=w+20518, *w242=w+20554, *w243=w+20572, *w244=w+20590, *w245=w+20593, *w246=w+20596, *w247=w+20614;
+  casadi_real *w248=w+20650, *w249=w+20668, *w250=w+20686, *w251=w+20689, *w252=w+20692, *w253=w+20710, *w254=w+20746, *w255=w+20764, *w256=w+20782, *w257=w+20785, *w258=w+20788, *w259=w+20806;
+  casadi_real *w260=w+20842, *w261=w+20860, *w262=w+20878, *w263=w+20881, *w264=w+20884, *w265=w+20902, *w266=w+20938, *w267=w+20956, *w268=w+20974, *w269=w+20977, *w270=w+20980, *w271=w+20998;
+  casadi_real *w272=w+21034, *w273=w+21052, *w274=w+21070, *w275=w+21073, *w276=w+21076, *w277=w+21094, *w278=w+21130, *w279=w+21148, *w280=w+21166, *w281=w+21169, *w282=w+21172, *w283=w+21190;
+  casadi_real *w284=w+21226, *w285=w+21244, *w286=w+21262, *w287=w+21265, *w288=w+21268, *w289=w+21286, *w290=w+21322, *w291=w+21340, *w292=w+21358, *w293=w+21361, *w294=w+21364, *w295=w+21382;
+  casadi_real *w296=w+21418, *w297=w+21436, *w298=w+21454, *w299=w+21457, *w300=w+21460, *w301=w+21478, *w302=w+21514, *w303=w+21532, *w304=w+21550, *w305=w+21553, *w306=w+21556, *w307=w+21574;
+  casadi_real *w308=w+21610, *w309=w+21628, *w310=w+21646, *w311=w+21649, *w312=w+21652, *w313=w+21670, *w314=w+21706, *w315=w+21724, *w316=w+21742, *w317=w+21745, *w318=w+21748, *w319=w+21766;
+  casadi_real *w320=w+21802, *w321=w+21820, *w322=w+21838, *w323=w+21841, *w324=w+21844, *w325=w+21862, *w326=w+21898, *w327=w+21916, *w328=w+21934, *w329=w+21937, *w330=w+21940, *w331=w+21958;
+  casadi_real *w332=w+21994, *w333=w+22012, *w334=w+22030, *w335=w+22033, *w336=w+22036, *w337=w+22054, *w338=w+22090, *w339=w+22108, *w340=w+22126, *w341=w+22129, *w342=w+22132, *w343=w+22150;
+  casadi_real *w344=w+22186, *w345=w+22204, *w346=w+22222, *w347=w+22225, *w348=w+22228, *w349=w+22246, *w350=w+22282, *w351=w+22300, *w352=w+22318, *w353=w+22321, *w354=w+22324, *w355=w+22342;
+  casadi_real *w356=w+22378, *w357=w+22396, *w358=w+22414, *w359=w+22417, *w360=w+22420, *w361=w+22438, *w362=w+22474, *w363=w+22492, *w364=w+22510, *w365=w+22513, *w366=w+22516, *w367=w+22534;
+  casadi_real *w368=w+22570, *w369=w+22588, *w370=w+22606, *w371=w+22609, *w372=w+22612, *w373=w+22630, *w374=w+22666, *w375=w+22684, *w376=w+22702, *w377=w+22705, *w378=w+22708, *w379=w+22726;
+  casadi_real *w380=w+22762, *w381=w+22780, *w382=w+22798, *w383=w+22801, *w384=w+22804, *w385=w+22822, *w386=w+22858, *w387=w+22876, *w388=w+22894, *w389=w+22897, *w390=w+22900, *w391=w+22918;
+  casadi_real *w392=w+22954, *w393=w+22972, *w394=w+22990, *w395=w+22993, *w396=w+22996, *w397=w+23014, *w398=w+23050, *w399=w+23068, *w400=w+23086, *w401=w+23089, *w402=w+23092, *w403=w+23110;
+  casadi_real *w404=w+23146, *w405=w+23164, *w406=w+23182, *w407=w+23185, *w408=w+23188, *w409=w+23206, *w410=w+23242, *w411=w+23260, *w412=w+23278, *w413=w+23281, *w414=w+23284, *w415=w+23302;
+  casadi_real *w416=w+23338, *w417=w+23356, *w418=w+23374, *w419=w+23377, *w420=w+23380, *w421=w+23398, *w422=w+23434, *w423=w+23452, *w424=w+23470, *w425=w+23473, *w426=w+23476, *w427=w+23494;
+  casadi_real *w428=w+23530, *w429=w+23548, *w430=w+23566, *w431=w+23569, *w432=w+23572, *w433=w+23590, *w434=w+23626, *w435=w+23644, *w436=w+23662, *w437=w+23665, *w438=w+23668, *w439=w+23686;
+  casadi_real *w440=w+23722, *w441=w+23740, *w442=w+23758, *w443=w+23761, *w444=w+23764, *w445=w+23782, *w446=w+23818, *w447=w+23836, *w448=w+23854, *w449=w+23857, *w450=w+23860, *w451=w+23878;
+  casadi_real *w452=w+23914, *w453=w+23932, *w454=w+23950, *w455=w+23953, *w456=w+23956, *w457=w+23974, *w458=w+24010, *w459=w+24028, *w460=w+24046, *w461=w+24049, *w462=w+24052, *w463=w+24070;
   const casadi_real **arg1=arg+10, *wr000, *wr001, *wr003, *wr004, *wr006, *wr007, *wr008, *wr009, *wr010, *wr014, *wr017;
   const casadi_real *wr020, *wr023, *wr026, *wr029, *wr032, *wr035, *wr038, *wr041, *wr044, *wr047, *wr050, *wr053;
   const casadi_real *wr056, *wr059, *wr062, *wr065, *wr068, *wr071, *wr074, *wr077, *wr080, *wr083, *wr086, *wr089;
@@ -5681,7 +5840,7 @@ CASADI_SYMBOL_EXPORT int swarm_block_sparse_method1_n6_m2_l50_work(casadi_int *s
   if (sz_arg) *sz_arg = 49;
   if (sz_res) *sz_res = 28;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 23999;
+  if (sz_w) *sz_w = 24106;
   return 0;
 }
 
@@ -5689,7 +5848,7 @@ CASADI_SYMBOL_EXPORT int swarm_block_sparse_method1_n6_m2_l50_work_bytes(casadi_
   if (sz_arg) *sz_arg = 49*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 28*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 23999*sizeof(casadi_real);
+  if (sz_w) *sz_w = 24106*sizeof(casadi_real);
   return 0;
 }
 
@@ -5856,7 +6015,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* follower:(att[2],c[33],nbr_eta[6],nbr_rel[3],deg,b,rel0[3],s0[3],d[3],prm[75])->(g[6],c_dot_rest[27],tau_cmd[3],tau[3],ref[3]) */
+/* follower:(att[2],c[33],nbr_eta[6],nbr_rel[3],deg,b,rel0[3],s0[3],d[3],prm[82])->(g[6],c_dot_rest[27],tau_cmd[3],tau[3],ref[3]) */
 static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -5865,7 +6024,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   casadi_real a72, a73;
-  a00=arg[9]? arg[9][19] : 0;
+  a00=arg[9]? arg[9][26] : 0;
   a01=arg[4]? arg[4][0] : 0;
   a02=arg[5]? arg[5][0] : 0;
   a01=(a01+a02);
@@ -5879,9 +6038,9 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a05=(a02*a05);
   a04=(a04-a05);
   a00=(a00*a04);
-  a05=arg[9]? arg[9][25] : 0;
+  a05=arg[9]? arg[9][32] : 0;
   a06=0.;
-  a07=arg[9]? arg[9][26] : 0;
+  a07=arg[9]? arg[9][33] : 0;
   a06=(a06<a07);
   a08=1.0000000000000000e-300;
   a07=casadi_fmax(a07,a08);
@@ -5896,7 +6055,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00+a08);
   a00=(-a00);
   if (res[0]!=0) res[0][0]=a00;
-  a00=arg[9]? arg[9][20] : 0;
+  a00=arg[9]? arg[9][27] : 0;
   a08=arg[1]? arg[1][1] : 0;
   a04=(a01*a08);
   a10=arg[2]? arg[2][1] : 0;
@@ -5917,7 +6076,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00+a10);
   a00=(-a00);
   if (res[0]!=0) res[0][1]=a00;
-  a00=arg[9]? arg[9][21] : 0;
+  a00=arg[9]? arg[9][28] : 0;
   a10=arg[1]? arg[1][2] : 0;
   a04=(a01*a10);
   a11=arg[2]? arg[2][2] : 0;
@@ -5938,7 +6097,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00+a11);
   a00=(-a00);
   if (res[0]!=0) res[0][2]=a00;
-  a00=arg[9]? arg[9][22] : 0;
+  a00=arg[9]? arg[9][29] : 0;
   a11=arg[1]? arg[1][3] : 0;
   a04=(a01*a11);
   a12=arg[2]? arg[2][3] : 0;
@@ -5957,7 +6116,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00+a12);
   a00=(-a00);
   if (res[0]!=0) res[0][3]=a00;
-  a00=arg[9]? arg[9][23] : 0;
+  a00=arg[9]? arg[9][30] : 0;
   a12=arg[1]? arg[1][4] : 0;
   a04=(a01*a12);
   a13=arg[2]? arg[2][4] : 0;
@@ -5976,7 +6135,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00+a13);
   a00=(-a00);
   if (res[0]!=0) res[0][4]=a00;
-  a00=arg[9]? arg[9][24] : 0;
+  a00=arg[9]? arg[9][31] : 0;
   a13=arg[1]? arg[1][5] : 0;
   a01=(a01*a13);
   a04=arg[2]? arg[2][5] : 0;
@@ -5996,7 +6155,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(-a00);
   if (res[0]!=0) res[0][5]=a00;
   a00=arg[1]? arg[1][7] : 0;
-  a05=arg[9]? arg[9][27] : 0;
+  a05=arg[9]? arg[9][34] : 0;
   a06=arg[1]? arg[1][6] : 0;
   a09=arg[0]? arg[0][0] : 0;
   a06=(a06-a09);
@@ -6004,9 +6163,9 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a05=(a00-a05);
   if (res[1]!=0) res[1][0]=a05;
   a05=arg[9]? arg[9][3] : 0;
-  a01=arg[9]? arg[9][50] : 0;
+  a01=arg[9]? arg[9][57] : 0;
   a07=(2.*a01);
-  a02=arg[9]? arg[9][49] : 0;
+  a02=arg[9]? arg[9][56] : 0;
   a07=(a07*a02);
   a04=(2.*a01);
   a04=(a02/a04);
@@ -6030,20 +6189,20 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a27=(a18*a26);
   a24=(a24-a27);
   a27=arg[1]? arg[1][15] : 0;
-  a28=arg[9]? arg[9][16] : 0;
+  a28=arg[9]? arg[9][23] : 0;
   a29=(-a28);
   a29=casadi_fmax(a27,a29);
   a29=casadi_fmin(a29,a28);
   a28=casadi_sq(a29);
   a30=arg[1]? arg[1][16] : 0;
-  a31=arg[9]? arg[9][17] : 0;
+  a31=arg[9]? arg[9][24] : 0;
   a32=(-a31);
   a32=casadi_fmax(a30,a32);
   a32=casadi_fmin(a32,a31);
   a31=casadi_sq(a32);
   a28=(a28+a31);
   a31=arg[1]? arg[1][17] : 0;
-  a33=arg[9]? arg[9][18] : 0;
+  a33=arg[9]? arg[9][25] : 0;
   a34=(-a33);
   a34=casadi_fmax(a31,a34);
   a34=casadi_fmin(a34,a33);
@@ -6065,18 +6224,18 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a37=(a37-a39);
   a37=(a37*a34);
   a24=(a24+a37);
-  a37=arg[9]? arg[9][44] : 0;
+  a37=arg[9]? arg[9][51] : 0;
   a39=casadi_sq(a37);
   a28=(a28+a39);
   a28=sqrt(a28);
   a24=(a24/a28);
-  a39=arg[9]? arg[9][45] : 0;
+  a39=arg[9]? arg[9][52] : 0;
   a40=(-a39);
   a24=casadi_fmax(a24,a40);
   a24=casadi_fmin(a24,a39);
   a40=casadi_sq(a24);
   a41=(a17*a40);
-  a42=arg[9]? arg[9][43] : 0;
+  a42=arg[9]? arg[9][50] : 0;
   a43=casadi_sq(a42);
   a44=1.;
   a45=(a44-a40);
@@ -6155,25 +6314,25 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a39=casadi_fmax(a39,a46);
   a39=casadi_fmin(a39,a44);
   a39=asin(a39);
-  a44=arg[9]? arg[9][55] : 0;
+  a44=arg[9]? arg[9][62] : 0;
   a46=(-a44);
   a39=casadi_fmax(a39,a46);
   a39=casadi_fmin(a39,a44);
   a44=arg[1]? arg[1][23] : 0;
   a39=(a39-a44);
   a04=(a04*a39);
-  a39=arg[9]? arg[9][52] : 0;
+  a39=arg[9]? arg[9][59] : 0;
   a46=(-a39);
   a04=casadi_fmax(a04,a46);
   a04=casadi_fmin(a04,a39);
   a39=arg[1]? arg[1][24] : 0;
   a04=(a04-a39);
   a07=(a07*a04);
-  a04=arg[9]? arg[9][47] : 0;
+  a04=arg[9]? arg[9][54] : 0;
   a46=(a00-a39);
   a46=(a04*a46);
   a46=(a07-a46);
-  a50=arg[9]? arg[9][57] : 0;
+  a50=arg[9]? arg[9][64] : 0;
   a44=(a09-a44);
   a04=(a04*a44);
   a04=(a39-a04);
@@ -6187,15 +6346,15 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a50=(a50*a44);
   a46=(a46-a50);
   a50=arg[1]? arg[1][8] : 0;
-  a44=arg[9]? arg[9][42] : 0;
+  a44=arg[9]? arg[9][49] : 0;
   a53=(-a44);
   a54=casadi_fmax(a50,a53);
   a54=casadi_fmin(a54,a44);
   a46=(a46-a54);
-  a54=arg[9]? arg[9][59] : 0;
+  a54=arg[9]? arg[9][66] : 0;
   a51=(a54*a51);
-  a55=arg[9]? arg[9][60] : 0;
-  a56=arg[9]? arg[9][13] : 0;
+  a55=arg[9]? arg[9][67] : 0;
+  a56=arg[9]? arg[9][20] : 0;
   a57=(-a56);
   a57=casadi_fmax(a04,a57);
   a57=casadi_fmin(a57,a56);
@@ -6204,26 +6363,26 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a51=(a51+a57);
   a46=(a46+a51);
   a46=(a05*a46);
-  a57=arg[9]? arg[9][15] : 0;
+  a57=arg[9]? arg[9][22] : 0;
   a56=(-a57);
   a58=casadi_fmax(a46,a56);
   a58=casadi_fmin(a58,a57);
-  a59=arg[9]? arg[9][11] : 0;
+  a59=arg[9]? arg[9][18] : 0;
   a60=(-a59);
   a61=casadi_fmax(a58,a60);
   a61=casadi_fmin(a61,a59);
   a61=(a61/a05);
-  a62=arg[9]? arg[9][28] : 0;
+  a62=arg[9]? arg[9][35] : 0;
   a62=(a62*a06);
   a61=(a61-a62);
   a61=(a61+a50);
   if (res[1]!=0) res[1][1]=a61;
-  a61=arg[9]? arg[9][29] : 0;
+  a61=arg[9]? arg[9][36] : 0;
   a61=(a61*a06);
   a61=(-a61);
   if (res[1]!=0) res[1][2]=a61;
   a61=arg[1]? arg[1][10] : 0;
-  a06=arg[9]? arg[9][30] : 0;
+  a06=arg[9]? arg[9][37] : 0;
   a50=arg[1]? arg[1][9] : 0;
   a62=cos(a09);
   a62=(a20*a62);
@@ -6269,14 +6428,14 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a14=(a66*a14);
   a65=(a65-a14);
   a63=(a63*a65);
-  a65=arg[9]? arg[9][53] : 0;
+  a65=arg[9]? arg[9][60] : 0;
   a14=(-a65);
   a63=casadi_fmax(a63,a14);
   a63=casadi_fmin(a63,a65);
   a65=arg[1]? arg[1][26] : 0;
   a63=(a63-a65);
   a62=(a62*a63);
-  a63=arg[9]? arg[9][48] : 0;
+  a63=arg[9]? arg[9][55] : 0;
   a14=cos(a09);
   a14=(a61/a14);
   a14=(a14-a65);
@@ -6296,7 +6455,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a49=(a63*a49);
   a49=(a49*a00);
   a14=(a14-a49);
-  a49=arg[9]? arg[9][58] : 0;
+  a49=arg[9]? arg[9][65] : 0;
   a66=cos(a09);
   a63=(a63*a66);
   a66=(a61-a63);
@@ -6313,7 +6472,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a66=casadi_fmin(a66,a44);
   a14=(a14-a66);
   a43=(a54*a43);
-  a66=arg[9]? arg[9][14] : 0;
+  a66=arg[9]? arg[9][21] : 0;
   a41=(-a66);
   a41=casadi_fmax(a63,a41);
   a41=casadi_fmin(a41,a66);
@@ -6327,12 +6486,12 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a66=casadi_fmax(a41,a60);
   a66=casadi_fmin(a66,a59);
   a66=(a66/a06);
-  a40=arg[9]? arg[9][31] : 0;
+  a40=arg[9]? arg[9][38] : 0;
   a40=(a40*a50);
   a66=(a66-a40);
   a66=(a66+a49);
   if (res[1]!=0) res[1][4]=a66;
-  a66=arg[9]? arg[9][32] : 0;
+  a66=arg[9]? arg[9][39] : 0;
   a66=(a66*a50);
   a66=(-a66);
   if (res[1]!=0) res[1][5]=a66;
@@ -6353,7 +6512,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a67=(a67+a70);
   a70=(a00*a67);
   a49=(a49-a70);
-  a70=arg[9]? arg[9][33] : 0;
+  a70=arg[9]? arg[9][40] : 0;
   a71=arg[1]? arg[1][12] : 0;
   a72=(a66*a69);
   a03=(a72*a03);
@@ -6383,7 +6542,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a72=(a72+a40);
   a49=(a49-a72);
   if (res[1]!=0) res[1][6]=a49;
-  a49=arg[9]? arg[9][34] : 0;
+  a49=arg[9]? arg[9][41] : 0;
   a72=arg[1]? arg[1][13] : 0;
   a72=(a72-a50);
   a49=(a49*a72);
@@ -6402,7 +6561,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00*a03);
   a61=(a61*a50);
   a00=(a00+a61);
-  a61=arg[9]? arg[9][35] : 0;
+  a61=arg[9]? arg[9][42] : 0;
   a50=arg[1]? arg[1][14] : 0;
   a50=(a50-a67);
   a61=(a61*a50);
@@ -6416,12 +6575,12 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00-a28);
   if (res[1]!=0) res[1][8]=a00;
   a00=arg[1]? arg[1][18] : 0;
-  a28=arg[9]? arg[9][36] : 0;
+  a28=arg[9]? arg[9][43] : 0;
   a28=(a28*a71);
   a28=(a00-a28);
   a69=arg[9]? arg[9][0] : 0;
   a12=arg[1]? arg[1][22] : 0;
-  a68=arg[9]? arg[9][56] : 0;
+  a68=arg[9]? arg[9][63] : 0;
   a11=arg[1]? arg[1][21] : 0;
   a27=(a29-a11);
   a31=arg[1]? arg[1][27] : 0;
@@ -6436,7 +6595,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=casadi_fmin(a00,a44);
   a68=(a68-a00);
   a54=(a54*a31);
-  a31=arg[9]? arg[9][12] : 0;
+  a31=arg[9]? arg[9][19] : 0;
   a00=(-a31);
   a00=casadi_fmax(a11,a00);
   a00=casadi_fmin(a00,a31);
@@ -6453,24 +6612,24 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a28=(a28+a60);
   if (res[1]!=0) res[1][9]=a28;
   a28=arg[1]? arg[1][19] : 0;
-  a60=arg[9]? arg[9][37] : 0;
+  a60=arg[9]? arg[9][44] : 0;
   a60=(a60*a72);
   a28=(a28-a60);
   if (res[1]!=0) res[1][10]=a28;
   a28=arg[1]? arg[1][20] : 0;
-  a60=arg[9]? arg[9][38] : 0;
+  a60=arg[9]? arg[9][45] : 0;
   a60=(a60*a50);
   a28=(a28-a60);
   if (res[1]!=0) res[1][11]=a28;
-  a28=arg[9]? arg[9][39] : 0;
+  a28=arg[9]? arg[9][46] : 0;
   a28=(a28*a71);
   a28=(-a28);
   if (res[1]!=0) res[1][12]=a28;
-  a28=arg[9]? arg[9][40] : 0;
+  a28=arg[9]? arg[9][47] : 0;
   a28=(a28*a72);
   a28=(-a28);
   if (res[1]!=0) res[1][13]=a28;
-  a28=arg[9]? arg[9][41] : 0;
+  a28=arg[9]? arg[9][48] : 0;
   a28=(a28*a50);
   a28=(-a28);
   if (res[1]!=0) res[1][14]=a28;
@@ -6479,7 +6638,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a28=(a28*a02);
   a01=(2.*a01);
   a02=(a02/a01);
-  a01=arg[9]? arg[9][46] : 0;
+  a01=arg[9]? arg[9][53] : 0;
   a15=(a15*a47);
   a19=(a15*a19);
   a18=(a18*a47);
@@ -6527,13 +6686,13 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a32=sqrt(a32);
   a32=(a32/a42);
   a13=(a13*a32);
-  a32=arg[9]? arg[9][54] : 0;
+  a32=arg[9]? arg[9][61] : 0;
   a42=(-a32);
   a13=casadi_fmax(a13,a42);
   a13=casadi_fmin(a13,a32);
   a13=(a13-a11);
   a02=(a02*a13);
-  a13=arg[9]? arg[9][51] : 0;
+  a13=arg[9]? arg[9][58] : 0;
   a32=(-a13);
   a02=casadi_fmax(a02,a32);
   a02=casadi_fmin(a02,a13);
@@ -6550,11 +6709,11 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[1]!=0) res[1][22]=a51;
   a43=(-a43);
   if (res[1]!=0) res[1][23]=a43;
-  a43=arg[9]? arg[9][62] : 0;
+  a43=arg[9]? arg[9][69] : 0;
   a51=(a56-a68);
   a51=(a43*a51);
   a51=(a51/a69);
-  a69=arg[9]? arg[9][61] : 0;
+  a69=arg[9]? arg[9][68] : 0;
   a61=(a69*a61);
   a51=(a51-a61);
   if (res[1]!=0) res[1][24]=a51;
@@ -6582,7 +6741,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* map6_follower:(att[2x6],c[33x6],nbr_eta[6x6],nbr_rel[3x6],deg[1x6],b[1x6],rel0[3x6],s0[3x6],d[3x6],prm[75x6])->(g[6x6],c_dot_rest[27x6],tau_cmd[3x6],tau[3x6],ref[3x6]) */
+/* map6_follower:(att[2x6],c[33x6],nbr_eta[6x6],nbr_rel[3x6],deg[1x6],b[1x6],rel0[3x6],s0[3x6],d[3x6],prm[82x6])->(g[6x6],c_dot_rest[27x6],tau_cmd[3x6],tau[3x6],ref[3x6]) */
 static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
@@ -6602,7 +6761,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
     if (arg1[6]) arg1[6]+=3;
     if (arg1[7]) arg1[7]+=3;
     if (arg1[8]) arg1[8]+=3;
-    if (arg1[9]) arg1[9]+=75;
+    if (arg1[9]) arg1[9]+=82;
     if (res1[0]) res1[0]+=6;
     if (res1[1]) res1[1]+=27;
     if (res1[2]) res1[2]+=3;
@@ -6612,10 +6771,11 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* plant:(x[10],tau_cmd[3],d[5],prm[75])->(x_dot[10],D[5],tau[3]) */
+/* plant:(x[10],tau_cmd[3],d[5],prm[82],vc[6])->(x_dot[10],D[5],tau[3]) */
 static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27;
   a00=arg[0]? arg[0][4] : 0;
   a01=cos(a00);
   a02=arg[0]? arg[0][3] : 0;
@@ -6623,128 +6783,188 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a04=(a01*a03);
   a05=arg[0]? arg[0][5] : 0;
   a04=(a04*a05);
-  a00=sin(a00);
-  a06=arg[0]? arg[0][6] : 0;
-  a07=(a00*a06);
-  a04=(a04-a07);
-  a07=sin(a02);
-  a08=(a01*a07);
-  a09=arg[0]? arg[0][7] : 0;
-  a08=(a08*a09);
-  a04=(a04+a08);
+  a06=sin(a00);
+  a07=arg[0]? arg[0][6] : 0;
+  a08=(a06*a07);
+  a04=(a04-a08);
+  a08=sin(a02);
+  a09=(a01*a08);
+  a10=arg[0]? arg[0][7] : 0;
+  a09=(a09*a10);
+  a04=(a04+a09);
   if (res[0]!=0) res[0][0]=a04;
-  a04=(a00*a03);
+  a04=(a06*a03);
   a04=(a04*a05);
-  a01=(a01*a06);
+  a01=(a01*a07);
   a04=(a04+a01);
-  a00=(a00*a07);
-  a00=(a00*a09);
-  a04=(a04+a00);
+  a06=(a06*a08);
+  a06=(a06*a10);
+  a04=(a04+a06);
   if (res[0]!=0) res[0][1]=a04;
-  a03=(a03*a09);
-  a07=(a07*a05);
-  a03=(a03-a07);
+  a03=(a03*a10);
+  a08=(a08*a05);
+  a03=(a03-a08);
   if (res[0]!=0) res[0][2]=a03;
   a03=arg[0]? arg[0][8] : 0;
   if (res[0]!=0) res[0][3]=a03;
-  a07=arg[0]? arg[0][9] : 0;
+  a08=arg[0]? arg[0][9] : 0;
   a04=cos(a02);
-  a04=(a07/a04);
+  a04=(a08/a04);
   if (res[0]!=0) res[0][4]=a04;
   a04=arg[1]? arg[1][0] : 0;
-  a00=arg[3]? arg[3][11] : 0;
-  a01=(-a00);
+  a06=arg[3]? arg[3][18] : 0;
+  a01=(-a06);
   a04=casadi_fmax(a04,a01);
-  a04=casadi_fmin(a04,a00);
-  a08=arg[3]? arg[3][0] : 0;
-  a10=(a04/a08);
-  a11=arg[3]? arg[3][1] : 0;
-  a12=(a11*a06);
-  a12=(a12*a07);
-  a13=arg[3]? arg[3][2] : 0;
-  a14=(a13*a09);
-  a14=(a14*a03);
-  a12=(a12-a14);
-  a14=arg[3]? arg[3][5] : 0;
-  a14=(a14*a05);
-  a12=(a12-a14);
-  a12=(a12/a08);
-  a14=arg[2]? arg[2][0] : 0;
-  a12=(a12+a14);
-  a10=(a10+a12);
-  if (res[0]!=0) res[0][5]=a10;
-  a10=arg[2]? arg[2][1] : 0;
-  a14=(a08*a05);
-  a14=(a14*a07);
-  a15=arg[3]? arg[3][6] : 0;
-  a15=(a15*a06);
-  a14=(a14+a15);
-  a14=(a14/a11);
-  a10=(a10-a14);
-  if (res[0]!=0) res[0][6]=a10;
-  a14=(a08*a05);
-  a14=(a14*a03);
-  a15=arg[3]? arg[3][7] : 0;
-  a15=(a15*a09);
-  a14=(a14-a15);
-  a14=(a14/a13);
-  a15=arg[2]? arg[2][2] : 0;
-  a14=(a14+a15);
-  if (res[0]!=0) res[0][7]=a14;
-  a15=arg[1]? arg[1][1] : 0;
-  a15=casadi_fmax(a15,a01);
-  a15=casadi_fmin(a15,a00);
-  a16=arg[3]? arg[3][3] : 0;
-  a17=(a15/a16);
-  a13=(a13-a08);
-  a13=(a13*a05);
-  a13=(a13*a09);
-  a09=arg[3]? arg[3][8] : 0;
-  a09=(a09*a03);
-  a13=(a13-a09);
-  a09=arg[3]? arg[3][10] : 0;
-  a02=sin(a02);
-  a09=(a09*a02);
-  a13=(a13-a09);
-  a13=(a13/a16);
-  a16=arg[2]? arg[2][3] : 0;
+  a04=casadi_fmin(a04,a06);
+  a09=arg[3]? arg[3][0] : 0;
+  a11=(a04/a09);
+  a12=arg[3]? arg[3][1] : 0;
+  a13=cos(a00);
+  a14=arg[4]? arg[4][1] : 0;
+  a15=(a13*a14);
+  a00=sin(a00);
+  a16=arg[4]? arg[4][0] : 0;
+  a17=(a00*a16);
+  a15=(a15-a17);
+  a07=(a07-a15);
+  a17=(a12*a07);
+  a17=(a17*a08);
+  a18=arg[3]? arg[3][2] : 0;
+  a19=sin(a02);
+  a20=(a13*a19);
+  a21=(a20*a16);
+  a22=(a00*a19);
+  a23=(a22*a14);
+  a21=(a21+a23);
+  a23=cos(a02);
+  a24=arg[4]? arg[4][2] : 0;
+  a25=(a23*a24);
+  a21=(a21+a25);
+  a10=(a10-a21);
+  a25=(a18*a10);
+  a25=(a25*a03);
+  a17=(a17-a25);
+  a25=arg[3]? arg[3][5] : 0;
+  a26=(a13*a23);
+  a16=(a26*a16);
+  a27=(a00*a23);
+  a14=(a27*a14);
+  a16=(a16+a14);
+  a24=(a19*a24);
+  a16=(a16-a24);
+  a05=(a05-a16);
+  a25=(a25*a05);
+  a17=(a17-a25);
+  a17=(a17/a09);
+  a25=arg[2]? arg[2][0] : 0;
+  a17=(a17+a25);
+  a25=(a08*a15);
+  a24=(a03*a21);
+  a25=(a25-a24);
+  a24=arg[4]? arg[4][3] : 0;
+  a26=(a26*a24);
+  a14=arg[4]? arg[4][4] : 0;
+  a27=(a27*a14);
+  a26=(a26+a27);
+  a27=arg[4]? arg[4][5] : 0;
+  a19=(a19*a27);
+  a26=(a26-a19);
+  a25=(a25+a26);
+  a17=(a17+a25);
+  a11=(a11+a17);
+  if (res[0]!=0) res[0][5]=a11;
+  a11=arg[2]? arg[2][1] : 0;
+  a25=(a09*a05);
+  a25=(a25*a08);
+  a26=arg[3]? arg[3][6] : 0;
+  a26=(a26*a07);
+  a25=(a25+a26);
+  a25=(a25/a12);
+  a11=(a11-a25);
+  a13=(a13*a14);
+  a00=(a00*a24);
+  a13=(a13-a00);
+  a00=(a08*a16);
+  a25=tan(a02);
+  a25=(a08*a25);
+  a21=(a25*a21);
+  a00=(a00+a21);
+  a13=(a13-a00);
+  a11=(a11+a13);
+  if (res[0]!=0) res[0][6]=a11;
+  a13=(a09*a05);
+  a13=(a13*a03);
+  a00=arg[3]? arg[3][7] : 0;
+  a00=(a00*a10);
+  a13=(a13-a00);
+  a13=(a13/a18);
+  a00=arg[2]? arg[2][2] : 0;
+  a13=(a13+a00);
+  a16=(a03*a16);
+  a25=(a25*a15);
+  a16=(a16+a25);
+  a20=(a20*a24);
+  a22=(a22*a14);
+  a20=(a20+a22);
+  a23=(a23*a27);
+  a20=(a20+a23);
+  a16=(a16+a20);
   a13=(a13+a16);
-  a17=(a17+a13);
-  if (res[0]!=0) res[0][8]=a17;
-  a17=arg[1]? arg[1][2] : 0;
-  a17=casadi_fmax(a17,a01);
-  a17=casadi_fmin(a17,a00);
-  a00=arg[3]? arg[3][4] : 0;
-  a01=(a17/a00);
-  a08=(a08-a11);
-  a08=(a08*a05);
-  a08=(a08*a06);
-  a06=arg[3]? arg[3][9] : 0;
-  a06=(a06*a07);
-  a08=(a08-a06);
-  a08=(a08/a00);
-  a00=arg[2]? arg[2][4] : 0;
-  a08=(a08+a00);
-  a01=(a01+a08);
+  if (res[0]!=0) res[0][7]=a13;
+  a16=arg[1]? arg[1][1] : 0;
+  a16=casadi_fmax(a16,a01);
+  a16=casadi_fmin(a16,a06);
+  a20=arg[3]? arg[3][3] : 0;
+  a23=(a16/a20);
+  a18=(a18-a09);
+  a18=(a18*a05);
+  a18=(a18*a10);
+  a10=arg[3]? arg[3][8] : 0;
+  a10=(a10*a03);
+  a18=(a18-a10);
+  a10=arg[3]? arg[3][10] : 0;
+  a02=sin(a02);
+  a10=(a10*a02);
+  a18=(a18-a10);
+  a18=(a18/a20);
+  a20=arg[2]? arg[2][3] : 0;
+  a18=(a18+a20);
+  a23=(a23+a18);
+  if (res[0]!=0) res[0][8]=a23;
+  a23=arg[1]? arg[1][2] : 0;
+  a23=casadi_fmax(a23,a01);
+  a23=casadi_fmin(a23,a06);
+  a06=arg[3]? arg[3][4] : 0;
+  a01=(a23/a06);
+  a09=(a09-a12);
+  a09=(a09*a05);
+  a09=(a09*a07);
+  a07=arg[3]? arg[3][9] : 0;
+  a07=(a07*a08);
+  a09=(a09-a07);
+  a09=(a09/a06);
+  a06=arg[2]? arg[2][4] : 0;
+  a09=(a09+a06);
+  a01=(a01+a09);
   if (res[0]!=0) res[0][9]=a01;
-  if (res[1]!=0) res[1][0]=a12;
-  if (res[1]!=0) res[1][1]=a10;
-  if (res[1]!=0) res[1][2]=a14;
-  if (res[1]!=0) res[1][3]=a13;
-  if (res[1]!=0) res[1][4]=a08;
+  if (res[1]!=0) res[1][0]=a17;
+  if (res[1]!=0) res[1][1]=a11;
+  if (res[1]!=0) res[1][2]=a13;
+  if (res[1]!=0) res[1][3]=a18;
+  if (res[1]!=0) res[1][4]=a09;
   if (res[2]!=0) res[2][0]=a04;
-  if (res[2]!=0) res[2][1]=a15;
-  if (res[2]!=0) res[2][2]=a17;
+  if (res[2]!=0) res[2][1]=a16;
+  if (res[2]!=0) res[2][2]=a23;
   return 0;
 }
 
-/* map6_plant:(x[10x6],tau_cmd[3x6],d[5x6],prm[75x6])->(x_dot[10x6],D[5x6],tau[3x6]) */
+/* map6_plant:(x[10x6],tau_cmd[3x6],d[5x6],prm[82x6],vc[6x6])->(x_dot[10x6],D[5x6],tau[3x6]) */
 static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
-  arg1 = arg+4;
-  for (i=0; i<4; ++i) arg1[i]=arg[i];
+  arg1 = arg+5;
+  for (i=0; i<5; ++i) arg1[i]=arg[i];
   res1 = res+3;
   for (i=0; i<3; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
@@ -6752,7 +6972,8 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
     if (arg1[0]) arg1[0]+=10;
     if (arg1[1]) arg1[1]+=3;
     if (arg1[2]) arg1[2]+=5;
-    if (arg1[3]) arg1[3]+=75;
+    if (arg1[3]) arg1[3]+=82;
+    if (arg1[4]) arg1[4]+=6;
     if (res1[0]) res1[0]+=10;
     if (res1[1]) res1[1]+=5;
     if (res1[2]) res1[2]+=3;
@@ -6760,12 +6981,14 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* swarm_rhs_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[75])->(X_dot[43x6]) */
+/* swarm_rhs_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[82])->(X_dot[43x6]) */
 static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
   casadi_real **res1=res+1, *rr, *w00=w+74, *w01=w+332, *w02=w+392, *w03=w+404, *w04=w+602, *w05=w+638, *w07=w+674, *w08=w+692, *w09=w+698, *w10=w+704;
-  casadi_real *w11=w+710, *w12=w+716, *w13=w+734, w14, *w16=w+752, *w17=w+755, *w20=w+758, *w21=w+1208, *w22=w+1370, *w24=w+1388, *w25=w+1448, *w26=w+1610;
-  const casadi_real **arg1=arg+9, *cr, *cs, *ct, *wr00, *wr06, *wr15, *wr18, *wr19, *wr23, *wr27;
+  casadi_real *w11=w+710, *w12=w+716, *w13=w+734, w14, *w16=w+752, *w17=w+755, *w20=w+758, *w21=w+1250, *w22=w+1412, w24, w25, *w26=w+1430;
+  casadi_real *w27=w+1433, *w28=w+1493, *w29=w+1655;
+  const casadi_real **arg1=arg+9, *cr, *cs, *ct, *wr00, *wr06, *wr15, *wr16, *wr17, *wr18, *wr19, *wr23;
+  const casadi_real *wr30;
   /* #0: @0 = input[0][0] */
   wr00 = arg[0] ? arg[0] : casadi_zeros;
   /* #1: @1 = @0[:258:43;:10] */
@@ -6841,7 +7064,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   wr19 = arg[8] ? arg[8] : casadi_zeros;
   /* #30: @20 = repmat(@19, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr19, 75, w20+ i*75);
+    casadi_copy(wr19, 82, w20+ i*82);
   }
   /* #31: {@5, @21, NULL, @22, NULL} = map6_follower(@2, @3, @4, @13, @8, @9, @7, @12, @18, @20) */
   arg1[0]=w02;
@@ -6864,67 +7087,99 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   wr23 = arg[6] ? arg[6] : casadi_zeros;
   /* #33: @20 = repmat(@19, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr19, 75, w20+ i*75);
+    casadi_copy(wr19, 82, w20+ i*82);
   }
-  /* #34: {@24, NULL, NULL} = map6_plant(@1, @22, @23, @20) */
+  /* #34: @17 = @19[11:14] */
+  wr17 = wr19+11;
+  /* #35: @16 = @19[14:17] */
+  wr16 = wr19+14;
+  /* #36: @24 = @19[17] */
+  w24 = wr19[17];
+  /* #37: @25 = (@24*@14) */
+  w25  = (w24*w14);
+  /* #38: @25 = sin(@25) */
+  w25 = sin( w25 );
+  /* #39: @26 = (@16*@25) */
+  for (i=0, rr=w26, cr=wr16; i<3; ++i) (*rr++)  = ((*cr++)*w25);
+  /* #40: @17 = (@17+@26) */
+  for (i=0, rr=w17, cr=wr17, cs=w26; i<3; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #41: @16 = (@16*@24) */
+  for (i=0, rr=w16, cr=wr16; i<3; ++i) (*rr++)  = ((*cr++)*w24);
+  /* #42: @24 = (@24*@14) */
+  w24 *= w14;
+  /* #43: @24 = cos(@24) */
+  w24 = cos( w24 );
+  /* #44: @16 = (@16*@24) */
+  for (i=0, rr=w16; i<3; ++i) (*rr++) *= w24;
+  /* #45: @8 = vertcat(@17, @16) */
+  rr=w08;
+  for (i=0, cs=w17; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w16; i<3; ++i) *rr++ = *cs++;
+  /* #46: @4 = repmat(@8, 6) */
+  for (i=0;i<6;++i) {
+    casadi_copy(w08, 6, w04+ i*6);
+  }
+  /* #47: {@27, NULL, NULL} = map6_plant(@1, @22, @23, @20, @4) */
   arg1[0]=w01;
   arg1[1]=w22;
   arg1[2]=wr23;
   arg1[3]=w20;
-  res1[0]=w24;
+  arg1[4]=w04;
+  res1[0]=w27;
   res1[1]=0;
   res1[2]=0;
   if (casadi_f16(arg1, res1, iw, w, 0)) return 1;
-  /* #35: @1 = @24' */
-  for (i=0, rr=w01, cs=w24; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
-  /* #36: @4 = @5' */
+  /* #48: @1 = @27' */
+  for (i=0, rr=w01, cs=w27; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
+  /* #49: @4 = @5' */
   for (i=0, rr=w04, cs=w05; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
-  /* #37: @25 = @21' */
-  for (i=0, rr=w25, cs=w21; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
-  /* #38: @0 = horzcat(@1, @4, @25) */
+  /* #50: @28 = @21' */
+  for (i=0, rr=w28, cs=w21; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
+  /* #51: @0 = horzcat(@1, @4, @28) */
   rr=w00;
   for (i=0, cs=w01; i<60; ++i) *rr++ = *cs++;
   for (i=0, cs=w04; i<36; ++i) *rr++ = *cs++;
-  for (i=0, cs=w25; i<162; ++i) *rr++ = *cs++;
-  /* #39: @26 = @0' */
-  for (i=0, rr=w26, cs=w00; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
-  /* #40: @1 = @26[:258:43;:10] */
-  for (rr=w01, cs=w26+0; cs!=w26+258; cs+=43) for (ct=cs+0; ct!=cs+10; ct+=1) *rr++ = *ct;
-  /* #41: @24 = @1' */
-  for (i=0, rr=w24, cs=w01; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
-  /* #42: @4 = @26[:258:43;10:16] */
-  for (rr=w04, cs=w26+0; cs!=w26+258; cs+=43) for (ct=cs+10; ct!=cs+16; ct+=1) *rr++ = *ct;
-  /* #43: @5 = @4' */
+  for (i=0, cs=w28; i<162; ++i) *rr++ = *cs++;
+  /* #52: @29 = @0' */
+  for (i=0, rr=w29, cs=w00; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
+  /* #53: @1 = @29[:258:43;:10] */
+  for (rr=w01, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+0; ct!=cs+10; ct+=1) *rr++ = *ct;
+  /* #54: @27 = @1' */
+  for (i=0, rr=w27, cs=w01; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
+  /* #55: @4 = @29[:258:43;10:16] */
+  for (rr=w04, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+10; ct!=cs+16; ct+=1) *rr++ = *ct;
+  /* #56: @5 = @4' */
   for (i=0, rr=w05, cs=w04; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
-  /* #44: @27 = input[5][0] */
-  wr27 = arg[5] ? arg[5] : casadi_zeros;
-  /* #45: @5 = (@27\@5) */
-  casadi_trilsolve(casadi_s1, wr27, w05, 0, 0, 6);
-  /* #46: @5 = (@27'\@5) */
-  casadi_trilsolve(casadi_s1, wr27, w05, 1, 0, 6);
-  /* #47: @25 = @26[:258:43;16:43] */
-  for (rr=w25, cs=w26+0; cs!=w26+258; cs+=43) for (ct=cs+16; ct!=cs+43; ct+=1) *rr++ = *ct;
-  /* #48: @21 = @25' */
-  for (i=0, rr=w21, cs=w25; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
-  /* #49: @26 = horzcat(@24, @5, @21) */
-  rr=w26;
-  for (i=0, cs=w24; i<60; ++i) *rr++ = *cs++;
+  /* #57: @30 = input[5][0] */
+  wr30 = arg[5] ? arg[5] : casadi_zeros;
+  /* #58: @5 = (@30\@5) */
+  casadi_trilsolve(casadi_s1, wr30, w05, 0, 0, 6);
+  /* #59: @5 = (@30'\@5) */
+  casadi_trilsolve(casadi_s1, wr30, w05, 1, 0, 6);
+  /* #60: @28 = @29[:258:43;16:43] */
+  for (rr=w28, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+16; ct!=cs+43; ct+=1) *rr++ = *ct;
+  /* #61: @21 = @28' */
+  for (i=0, rr=w21, cs=w28; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
+  /* #62: @29 = horzcat(@27, @5, @21) */
+  rr=w29;
+  for (i=0, cs=w27; i<60; ++i) *rr++ = *cs++;
   for (i=0, cs=w05; i<36; ++i) *rr++ = *cs++;
   for (i=0, cs=w21; i<162; ++i) *rr++ = *cs++;
-  /* #50: @0 = @26' */
-  for (i=0, rr=w00, cs=w26; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
-  /* #51: output[0][0] = @0 */
+  /* #63: @0 = @29' */
+  for (i=0, rr=w00, cs=w29; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
+  /* #64: output[0][0] = @0 */
   casadi_copy(w00, 258, res[0]);
   return 0;
 }
 
-/* swarm_step_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[75],dt)->(X_next[43x6]) */
+/* swarm_step_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[82],dt)->(X_next[43x6]) */
 static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
-  casadi_real **res1=res+1, *rr, *w00=w+2036, w01, w02, *w03=w+2294, *w04=w+2354, *w05=w+2366, *w06=w+2564, *w07=w+2600, *w09=w+2636, *w10=w+2654;
-  casadi_real *w11=w+2660, *w12=w+2666, *w13=w+2672, *w14=w+2678, *w15=w+2696, w16, *w18=w+2714, *w19=w+2717, *w22=w+2720, *w23=w+3170, *w24=w+3332, *w26=w+3350;
-  casadi_real *w27=w+3410, *w28=w+3572, *w29=w+3830, w31, *w32=w+4088;
-  const casadi_real **arg1=arg+10, *cr, *cs, *ct, *wr00, *wr08, *wr17, *wr20, *wr21, *wr25, *wr30;
+  casadi_real **res1=res+1, *rr, *w00=w+2090, w01, w02, *w03=w+2348, *w04=w+2408, *w05=w+2420, *w06=w+2618, *w07=w+2654, *w09=w+2690, *w10=w+2708;
+  casadi_real *w11=w+2714, *w12=w+2720, *w13=w+2726, *w14=w+2732, *w15=w+2750, w16, *w18=w+2768, *w19=w+2771, *w22=w+2774, *w23=w+3266, *w24=w+3428, w26;
+  casadi_real w27, *w28=w+3446, *w29=w+3449, *w30=w+3509, *w31=w+3671, *w32=w+3929, *w34=w+4187;
+  const casadi_real **arg1=arg+10, *cr, *cs, *ct, *wr00, *wr08, *wr17, *wr18, *wr19, *wr20, *wr21, *wr25;
+  const casadi_real *wr33;
   /* #0: @0 = input[0][0] */
   wr00 = arg[0] ? arg[0] : casadi_zeros;
   /* #1: @1 = input[9][0] */
@@ -7006,7 +7261,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   wr21 = arg[8] ? arg[8] : casadi_zeros;
   /* #33: @22 = repmat(@21, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr21, 75, w22+ i*75);
+    casadi_copy(wr21, 82, w22+ i*82);
   }
   /* #34: {@7, @23, NULL, @24, NULL} = map6_follower(@4, @5, @6, @15, @10, @11, @9, @14, @20, @22) */
   arg1[0]=w04;
@@ -7029,147 +7284,178 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   wr25 = arg[6] ? arg[6] : casadi_zeros;
   /* #36: @22 = repmat(@21, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr21, 75, w22+ i*75);
+    casadi_copy(wr21, 82, w22+ i*82);
   }
-  /* #37: {@26, NULL, NULL} = map6_plant(@3, @24, @25, @22) */
+  /* #37: @19 = @21[11:14] */
+  wr19 = wr21+11;
+  /* #38: @18 = @21[14:17] */
+  wr18 = wr21+14;
+  /* #39: @26 = @21[17] */
+  w26 = wr21[17];
+  /* #40: @27 = (@26*@16) */
+  w27  = (w26*w16);
+  /* #41: @27 = sin(@27) */
+  w27 = sin( w27 );
+  /* #42: @28 = (@18*@27) */
+  for (i=0, rr=w28, cr=wr18; i<3; ++i) (*rr++)  = ((*cr++)*w27);
+  /* #43: @19 = (@19+@28) */
+  for (i=0, rr=w19, cr=wr19, cs=w28; i<3; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #44: @18 = (@18*@26) */
+  for (i=0, rr=w18, cr=wr18; i<3; ++i) (*rr++)  = ((*cr++)*w26);
+  /* #45: @26 = (@26*@16) */
+  w26 *= w16;
+  /* #46: @26 = cos(@26) */
+  w26 = cos( w26 );
+  /* #47: @18 = (@18*@26) */
+  for (i=0, rr=w18; i<3; ++i) (*rr++) *= w26;
+  /* #48: @10 = vertcat(@19, @18) */
+  rr=w10;
+  for (i=0, cs=w19; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w18; i<3; ++i) *rr++ = *cs++;
+  /* #49: @6 = repmat(@10, 6) */
+  for (i=0;i<6;++i) {
+    casadi_copy(w10, 6, w06+ i*6);
+  }
+  /* #50: {@29, NULL, NULL} = map6_plant(@3, @24, @25, @22, @6) */
   arg1[0]=w03;
   arg1[1]=w24;
   arg1[2]=wr25;
   arg1[3]=w22;
-  res1[0]=w26;
+  arg1[4]=w06;
+  res1[0]=w29;
   res1[1]=0;
   res1[2]=0;
   if (casadi_f16(arg1, res1, iw, w, 0)) return 1;
-  /* #38: @3 = @26' */
-  for (i=0, rr=w03, cs=w26; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
-  /* #39: @6 = @7' */
+  /* #51: @3 = @29' */
+  for (i=0, rr=w03, cs=w29; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
+  /* #52: @6 = @7' */
   for (i=0, rr=w06, cs=w07; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
-  /* #40: @27 = @23' */
-  for (i=0, rr=w27, cs=w23; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
-  /* #41: @28 = horzcat(@3, @6, @27) */
-  rr=w28;
+  /* #53: @30 = @23' */
+  for (i=0, rr=w30, cs=w23; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
+  /* #54: @31 = horzcat(@3, @6, @30) */
+  rr=w31;
   for (i=0, cs=w03; i<60; ++i) *rr++ = *cs++;
   for (i=0, cs=w06; i<36; ++i) *rr++ = *cs++;
-  for (i=0, cs=w27; i<162; ++i) *rr++ = *cs++;
-  /* #42: @29 = @28' */
-  for (i=0, rr=w29, cs=w28; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
-  /* #43: @3 = @29[:258:43;:10] */
-  for (rr=w03, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+0; ct!=cs+10; ct+=1) *rr++ = *ct;
-  /* #44: @26 = @3' */
-  for (i=0, rr=w26, cs=w03; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
-  /* #45: @6 = @29[:258:43;10:16] */
-  for (rr=w06, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+10; ct!=cs+16; ct+=1) *rr++ = *ct;
-  /* #46: @7 = @6' */
+  for (i=0, cs=w30; i<162; ++i) *rr++ = *cs++;
+  /* #55: @32 = @31' */
+  for (i=0, rr=w32, cs=w31; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
+  /* #56: @3 = @32[:258:43;:10] */
+  for (rr=w03, cs=w32+0; cs!=w32+258; cs+=43) for (ct=cs+0; ct!=cs+10; ct+=1) *rr++ = *ct;
+  /* #57: @29 = @3' */
+  for (i=0, rr=w29, cs=w03; i<6; ++i) for (j=0; j<10; ++j) rr[i+j*6] = *cs++;
+  /* #58: @6 = @32[:258:43;10:16] */
+  for (rr=w06, cs=w32+0; cs!=w32+258; cs+=43) for (ct=cs+10; ct!=cs+16; ct+=1) *rr++ = *ct;
+  /* #59: @7 = @6' */
   for (i=0, rr=w07, cs=w06; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
-  /* #47: @30 = input[5][0] */
-  wr30 = arg[5] ? arg[5] : casadi_zeros;
-  /* #48: @7 = (@30\@7) */
-  casadi_trilsolve(casadi_s1, wr30, w07, 0, 0, 6);
-  /* #49: @7 = (@30'\@7) */
-  casadi_trilsolve(casadi_s1, wr30, w07, 1, 0, 6);
-  /* #50: @27 = @29[:258:43;16:43] */
-  for (rr=w27, cs=w29+0; cs!=w29+258; cs+=43) for (ct=cs+16; ct!=cs+43; ct+=1) *rr++ = *ct;
-  /* #51: @23 = @27' */
-  for (i=0, rr=w23, cs=w27; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
-  /* #52: @29 = horzcat(@26, @7, @23) */
-  rr=w29;
-  for (i=0, cs=w26; i<60; ++i) *rr++ = *cs++;
+  /* #60: @33 = input[5][0] */
+  wr33 = arg[5] ? arg[5] : casadi_zeros;
+  /* #61: @7 = (@33\@7) */
+  casadi_trilsolve(casadi_s1, wr33, w07, 0, 0, 6);
+  /* #62: @7 = (@33'\@7) */
+  casadi_trilsolve(casadi_s1, wr33, w07, 1, 0, 6);
+  /* #63: @30 = @32[:258:43;16:43] */
+  for (rr=w30, cs=w32+0; cs!=w32+258; cs+=43) for (ct=cs+16; ct!=cs+43; ct+=1) *rr++ = *ct;
+  /* #64: @23 = @30' */
+  for (i=0, rr=w23, cs=w30; i<6; ++i) for (j=0; j<27; ++j) rr[i+j*6] = *cs++;
+  /* #65: @32 = horzcat(@29, @7, @23) */
+  rr=w32;
+  for (i=0, cs=w29; i<60; ++i) *rr++ = *cs++;
   for (i=0, cs=w07; i<36; ++i) *rr++ = *cs++;
   for (i=0, cs=w23; i<162; ++i) *rr++ = *cs++;
-  /* #53: @28 = @29' */
-  for (i=0, rr=w28, cs=w29; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
-  /* #54: @31 = 2 */
-  w31 = 2.;
-  /* #55: @31 = (@1/@31) */
-  w31  = (w01/w31);
-  /* #56: @29 = (@31*@28) */
-  for (i=0, rr=w29, cs=w28; i<258; ++i) (*rr++)  = (w31*(*cs++));
-  /* #57: @29 = (@0+@29) */
-  for (i=0, rr=w29, cr=wr00, cs=w29; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  /* #58: @31 = 2 */
-  w31 = 2.;
-  /* #59: @31 = (@1/@31) */
-  w31  = (w01/w31);
-  /* #60: @31 = (@16+@31) */
-  w31  = (w16+w31);
-  /* #61: @32 = swarm_rhs_sparse_n6(@29, @31, @17, @8, @11, @30, @25, @20, @21) */
-  arg1[0]=w29;
-  arg1[1]=(&w31);
+  /* #66: @31 = @32' */
+  for (i=0, rr=w31, cs=w32; i<43; ++i) for (j=0; j<6; ++j) rr[i+j*43] = *cs++;
+  /* #67: @26 = 2 */
+  w26 = 2.;
+  /* #68: @26 = (@1/@26) */
+  w26  = (w01/w26);
+  /* #69: @32 = (@26*@31) */
+  for (i=0, rr=w32, cs=w31; i<258; ++i) (*rr++)  = (w26*(*cs++));
+  /* #70: @32 = (@0+@32) */
+  for (i=0, rr=w32, cr=wr00, cs=w32; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #71: @26 = 2 */
+  w26 = 2.;
+  /* #72: @26 = (@1/@26) */
+  w26  = (w01/w26);
+  /* #73: @26 = (@16+@26) */
+  w26  = (w16+w26);
+  /* #74: @34 = swarm_rhs_sparse_n6(@32, @26, @17, @8, @11, @33, @25, @20, @21) */
+  arg1[0]=w32;
+  arg1[1]=(&w26);
   arg1[2]=wr17;
   arg1[3]=wr08;
   arg1[4]=w11;
-  arg1[5]=wr30;
+  arg1[5]=wr33;
+  arg1[6]=wr25;
+  arg1[7]=wr20;
+  arg1[8]=wr21;
+  res1[0]=w34;
+  if (casadi_f18(arg1, res1, iw, w, 0)) return 1;
+  /* #75: @32 = (2.*@34) */
+  for (i=0, rr=w32, cs=w34; i<258; ++i) *rr++ = (2.* *cs++ );
+  /* #76: @31 = (@31+@32) */
+  for (i=0, rr=w31, cs=w32; i<258; ++i) (*rr++) += (*cs++);
+  /* #77: @26 = 2 */
+  w26 = 2.;
+  /* #78: @26 = (@1/@26) */
+  w26  = (w01/w26);
+  /* #79: @34 = (@26*@34) */
+  for (i=0, rr=w34, cs=w34; i<258; ++i) (*rr++)  = (w26*(*cs++));
+  /* #80: @34 = (@0+@34) */
+  for (i=0, rr=w34, cr=wr00, cs=w34; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #81: @26 = 2 */
+  w26 = 2.;
+  /* #82: @26 = (@1/@26) */
+  w26  = (w01/w26);
+  /* #83: @26 = (@16+@26) */
+  w26  = (w16+w26);
+  /* #84: @32 = swarm_rhs_sparse_n6(@34, @26, @17, @8, @11, @33, @25, @20, @21) */
+  arg1[0]=w34;
+  arg1[1]=(&w26);
+  arg1[2]=wr17;
+  arg1[3]=wr08;
+  arg1[4]=w11;
+  arg1[5]=wr33;
   arg1[6]=wr25;
   arg1[7]=wr20;
   arg1[8]=wr21;
   res1[0]=w32;
   if (casadi_f18(arg1, res1, iw, w, 0)) return 1;
-  /* #62: @29 = (2.*@32) */
-  for (i=0, rr=w29, cs=w32; i<258; ++i) *rr++ = (2.* *cs++ );
-  /* #63: @28 = (@28+@29) */
-  for (i=0, rr=w28, cs=w29; i<258; ++i) (*rr++) += (*cs++);
-  /* #64: @31 = 2 */
-  w31 = 2.;
-  /* #65: @31 = (@1/@31) */
-  w31  = (w01/w31);
-  /* #66: @32 = (@31*@32) */
-  for (i=0, rr=w32, cs=w32; i<258; ++i) (*rr++)  = (w31*(*cs++));
-  /* #67: @32 = (@0+@32) */
+  /* #85: @34 = (2.*@32) */
+  for (i=0, rr=w34, cs=w32; i<258; ++i) *rr++ = (2.* *cs++ );
+  /* #86: @31 = (@31+@34) */
+  for (i=0, rr=w31, cs=w34; i<258; ++i) (*rr++) += (*cs++);
+  /* #87: @32 = (@1*@32) */
+  for (i=0, rr=w32, cs=w32; i<258; ++i) (*rr++)  = (w01*(*cs++));
+  /* #88: @32 = (@0+@32) */
   for (i=0, rr=w32, cr=wr00, cs=w32; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  /* #68: @31 = 2 */
-  w31 = 2.;
-  /* #69: @31 = (@1/@31) */
-  w31  = (w01/w31);
-  /* #70: @31 = (@16+@31) */
-  w31  = (w16+w31);
-  /* #71: @29 = swarm_rhs_sparse_n6(@32, @31, @17, @8, @11, @30, @25, @20, @21) */
-  arg1[0]=w32;
-  arg1[1]=(&w31);
-  arg1[2]=wr17;
-  arg1[3]=wr08;
-  arg1[4]=w11;
-  arg1[5]=wr30;
-  arg1[6]=wr25;
-  arg1[7]=wr20;
-  arg1[8]=wr21;
-  res1[0]=w29;
-  if (casadi_f18(arg1, res1, iw, w, 0)) return 1;
-  /* #72: @32 = (2.*@29) */
-  for (i=0, rr=w32, cs=w29; i<258; ++i) *rr++ = (2.* *cs++ );
-  /* #73: @28 = (@28+@32) */
-  for (i=0, rr=w28, cs=w32; i<258; ++i) (*rr++) += (*cs++);
-  /* #74: @29 = (@1*@29) */
-  for (i=0, rr=w29, cs=w29; i<258; ++i) (*rr++)  = (w01*(*cs++));
-  /* #75: @29 = (@0+@29) */
-  for (i=0, rr=w29, cr=wr00, cs=w29; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  /* #76: @16 = (@16+@1) */
+  /* #89: @16 = (@16+@1) */
   w16 += w01;
-  /* #77: @32 = swarm_rhs_sparse_n6(@29, @16, @17, @8, @11, @30, @25, @20, @21) */
-  arg1[0]=w29;
+  /* #90: @34 = swarm_rhs_sparse_n6(@32, @16, @17, @8, @11, @33, @25, @20, @21) */
+  arg1[0]=w32;
   arg1[1]=(&w16);
   arg1[2]=wr17;
   arg1[3]=wr08;
   arg1[4]=w11;
-  arg1[5]=wr30;
+  arg1[5]=wr33;
   arg1[6]=wr25;
   arg1[7]=wr20;
   arg1[8]=wr21;
-  res1[0]=w32;
+  res1[0]=w34;
   if (casadi_f18(arg1, res1, iw, w, 0)) return 1;
-  /* #78: @28 = (@28+@32) */
-  for (i=0, rr=w28, cs=w32; i<258; ++i) (*rr++) += (*cs++);
-  /* #79: @28 = (@2*@28) */
-  for (i=0, rr=w28, cs=w28; i<258; ++i) (*rr++)  = (w02*(*cs++));
-  /* #80: @0 = (@0+@28) */
-  for (i=0, rr=w00, cr=wr00, cs=w28; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
-  /* #81: output[0][0] = @0 */
+  /* #91: @31 = (@31+@34) */
+  for (i=0, rr=w31, cs=w34; i<258; ++i) (*rr++) += (*cs++);
+  /* #92: @31 = (@2*@31) */
+  for (i=0, rr=w31, cs=w31; i<258; ++i) (*rr++)  = (w02*(*cs++));
+  /* #93: @0 = (@0+@31) */
+  for (i=0, rr=w00, cr=wr00, cs=w31; i<258; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #94: output[0][0] = @0 */
   casadi_copy(w00, 258, res[0]);
   return 0;
 }
 
-/* swarm_step_sparse_method1_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[75],dt)->(X_next[43x6]) */
+/* swarm_step_sparse_method1_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[82],dt)->(X_next[43x6]) */
 static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real **res1=res+1, w01, *w04=w+4517, w09, *w10=w+4523;
+  casadi_real **res1=res+1, w01, *w04=w+4624, w09, *w10=w+4630;
   const casadi_real **arg1=arg+10, *wr00, *wr02, *wr03, *wr05, *wr06, *wr07, *wr08;
   /* #0: @0 = input[0][0] */
   wr00 = arg[0] ? arg[0] : casadi_zeros;
@@ -7286,7 +7572,7 @@ CASADI_SYMBOL_EXPORT int swarm_step_sparse_method1_n6_work(casadi_int *sz_arg, c
   if (sz_arg) *sz_arg = 49;
   if (sz_res) *sz_res = 13;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 4781;
+  if (sz_w) *sz_w = 4888;
   return 0;
 }
 
@@ -7294,7 +7580,7 @@ CASADI_SYMBOL_EXPORT int swarm_step_sparse_method1_n6_work_bytes(casadi_int *sz_
   if (sz_arg) *sz_arg = 49*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 13*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 4781*sizeof(casadi_real);
+  if (sz_w) *sz_w = 4888*sizeof(casadi_real);
   return 0;
 }
 
@@ -7461,7 +7747,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* follower:(att[2],c[33],nbr_eta[6],nbr_rel[3],deg,b,rel0[3],s0[3],d[3],prm[75])->(g[6],c_dot_rest[27],tau_cmd[3],tau[3],ref[3]) */
+/* follower:(att[2],c[33],nbr_eta[6],nbr_rel[3],deg,b,rel0[3],s0[3],d[3],prm[82])->(g[6],c_dot_rest[27],tau_cmd[3],tau[3],ref[3]) */
 static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -7470,7 +7756,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
   casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
   casadi_real a72, a73;
-  a00=arg[9]? arg[9][19] : 0;
+  a00=arg[9]? arg[9][26] : 0;
   a01=arg[4]? arg[4][0] : 0;
   a02=arg[5]? arg[5][0] : 0;
   a01=(a01+a02);
@@ -7484,9 +7770,9 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a05=(a02*a05);
   a04=(a04-a05);
   a00=(a00*a04);
-  a05=arg[9]? arg[9][25] : 0;
+  a05=arg[9]? arg[9][32] : 0;
   a06=0.;
-  a07=arg[9]? arg[9][26] : 0;
+  a07=arg[9]? arg[9][33] : 0;
   a06=(a06<a07);
   a08=1.0000000000000000e-300;
   a07=casadi_fmax(a07,a08);
@@ -7501,7 +7787,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00+a08);
   a00=(-a00);
   if (res[0]!=0) res[0][0]=a00;
-  a00=arg[9]? arg[9][20] : 0;
+  a00=arg[9]? arg[9][27] : 0;
   a08=arg[1]? arg[1][1] : 0;
   a04=(a01*a08);
   a10=arg[2]? arg[2][1] : 0;
@@ -7522,7 +7808,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00+a10);
   a00=(-a00);
   if (res[0]!=0) res[0][1]=a00;
-  a00=arg[9]? arg[9][21] : 0;
+  a00=arg[9]? arg[9][28] : 0;
   a10=arg[1]? arg[1][2] : 0;
   a04=(a01*a10);
   a11=arg[2]? arg[2][2] : 0;
@@ -7543,7 +7829,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00+a11);
   a00=(-a00);
   if (res[0]!=0) res[0][2]=a00;
-  a00=arg[9]? arg[9][22] : 0;
+  a00=arg[9]? arg[9][29] : 0;
   a11=arg[1]? arg[1][3] : 0;
   a04=(a01*a11);
   a12=arg[2]? arg[2][3] : 0;
@@ -7562,7 +7848,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00+a12);
   a00=(-a00);
   if (res[0]!=0) res[0][3]=a00;
-  a00=arg[9]? arg[9][23] : 0;
+  a00=arg[9]? arg[9][30] : 0;
   a12=arg[1]? arg[1][4] : 0;
   a04=(a01*a12);
   a13=arg[2]? arg[2][4] : 0;
@@ -7581,7 +7867,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00+a13);
   a00=(-a00);
   if (res[0]!=0) res[0][4]=a00;
-  a00=arg[9]? arg[9][24] : 0;
+  a00=arg[9]? arg[9][31] : 0;
   a13=arg[1]? arg[1][5] : 0;
   a01=(a01*a13);
   a04=arg[2]? arg[2][5] : 0;
@@ -7601,7 +7887,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(-a00);
   if (res[0]!=0) res[0][5]=a00;
   a00=arg[1]? arg[1][7] : 0;
-  a05=arg[9]? arg[9][27] : 0;
+  a05=arg[9]? arg[9][34] : 0;
   a06=arg[1]? arg[1][6] : 0;
   a09=arg[0]? arg[0][0] : 0;
   a06=(a06-a09);
@@ -7609,9 +7895,9 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a05=(a00-a05);
   if (res[1]!=0) res[1][0]=a05;
   a05=arg[9]? arg[9][3] : 0;
-  a01=arg[9]? arg[9][50] : 0;
+  a01=arg[9]? arg[9][57] : 0;
   a07=(2.*a01);
-  a02=arg[9]? arg[9][49] : 0;
+  a02=arg[9]? arg[9][56] : 0;
   a07=(a07*a02);
   a04=(2.*a01);
   a04=(a02/a04);
@@ -7635,20 +7921,20 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a27=(a18*a26);
   a24=(a24-a27);
   a27=arg[1]? arg[1][15] : 0;
-  a28=arg[9]? arg[9][16] : 0;
+  a28=arg[9]? arg[9][23] : 0;
   a29=(-a28);
   a29=casadi_fmax(a27,a29);
   a29=casadi_fmin(a29,a28);
   a28=casadi_sq(a29);
   a30=arg[1]? arg[1][16] : 0;
-  a31=arg[9]? arg[9][17] : 0;
+  a31=arg[9]? arg[9][24] : 0;
   a32=(-a31);
   a32=casadi_fmax(a30,a32);
   a32=casadi_fmin(a32,a31);
   a31=casadi_sq(a32);
   a28=(a28+a31);
   a31=arg[1]? arg[1][17] : 0;
-  a33=arg[9]? arg[9][18] : 0;
+  a33=arg[9]? arg[9][25] : 0;
   a34=(-a33);
   a34=casadi_fmax(a31,a34);
   a34=casadi_fmin(a34,a33);
@@ -7670,18 +7956,18 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a37=(a37-a39);
   a37=(a37*a34);
   a24=(a24+a37);
-  a37=arg[9]? arg[9][44] : 0;
+  a37=arg[9]? arg[9][51] : 0;
   a39=casadi_sq(a37);
   a28=(a28+a39);
   a28=sqrt(a28);
   a24=(a24/a28);
-  a39=arg[9]? arg[9][45] : 0;
+  a39=arg[9]? arg[9][52] : 0;
   a40=(-a39);
   a24=casadi_fmax(a24,a40);
   a24=casadi_fmin(a24,a39);
   a40=casadi_sq(a24);
   a41=(a17*a40);
-  a42=arg[9]? arg[9][43] : 0;
+  a42=arg[9]? arg[9][50] : 0;
   a43=casadi_sq(a42);
   a44=1.;
   a45=(a44-a40);
@@ -7760,25 +8046,25 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a39=casadi_fmax(a39,a46);
   a39=casadi_fmin(a39,a44);
   a39=asin(a39);
-  a44=arg[9]? arg[9][55] : 0;
+  a44=arg[9]? arg[9][62] : 0;
   a46=(-a44);
   a39=casadi_fmax(a39,a46);
   a39=casadi_fmin(a39,a44);
   a44=arg[1]? arg[1][23] : 0;
   a39=(a39-a44);
   a04=(a04*a39);
-  a39=arg[9]? arg[9][52] : 0;
+  a39=arg[9]? arg[9][59] : 0;
   a46=(-a39);
   a04=casadi_fmax(a04,a46);
   a04=casadi_fmin(a04,a39);
   a39=arg[1]? arg[1][24] : 0;
   a04=(a04-a39);
   a07=(a07*a04);
-  a04=arg[9]? arg[9][47] : 0;
+  a04=arg[9]? arg[9][54] : 0;
   a46=(a00-a39);
   a46=(a04*a46);
   a46=(a07-a46);
-  a50=arg[9]? arg[9][57] : 0;
+  a50=arg[9]? arg[9][64] : 0;
   a44=(a09-a44);
   a04=(a04*a44);
   a04=(a39-a04);
@@ -7792,15 +8078,15 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a50=(a50*a44);
   a46=(a46-a50);
   a50=arg[1]? arg[1][8] : 0;
-  a44=arg[9]? arg[9][42] : 0;
+  a44=arg[9]? arg[9][49] : 0;
   a53=(-a44);
   a54=casadi_fmax(a50,a53);
   a54=casadi_fmin(a54,a44);
   a46=(a46-a54);
-  a54=arg[9]? arg[9][59] : 0;
+  a54=arg[9]? arg[9][66] : 0;
   a51=(a54*a51);
-  a55=arg[9]? arg[9][60] : 0;
-  a56=arg[9]? arg[9][13] : 0;
+  a55=arg[9]? arg[9][67] : 0;
+  a56=arg[9]? arg[9][20] : 0;
   a57=(-a56);
   a57=casadi_fmax(a04,a57);
   a57=casadi_fmin(a57,a56);
@@ -7809,26 +8095,26 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a51=(a51+a57);
   a46=(a46+a51);
   a46=(a05*a46);
-  a57=arg[9]? arg[9][15] : 0;
+  a57=arg[9]? arg[9][22] : 0;
   a56=(-a57);
   a58=casadi_fmax(a46,a56);
   a58=casadi_fmin(a58,a57);
-  a59=arg[9]? arg[9][11] : 0;
+  a59=arg[9]? arg[9][18] : 0;
   a60=(-a59);
   a61=casadi_fmax(a58,a60);
   a61=casadi_fmin(a61,a59);
   a61=(a61/a05);
-  a62=arg[9]? arg[9][28] : 0;
+  a62=arg[9]? arg[9][35] : 0;
   a62=(a62*a06);
   a61=(a61-a62);
   a61=(a61+a50);
   if (res[1]!=0) res[1][1]=a61;
-  a61=arg[9]? arg[9][29] : 0;
+  a61=arg[9]? arg[9][36] : 0;
   a61=(a61*a06);
   a61=(-a61);
   if (res[1]!=0) res[1][2]=a61;
   a61=arg[1]? arg[1][10] : 0;
-  a06=arg[9]? arg[9][30] : 0;
+  a06=arg[9]? arg[9][37] : 0;
   a50=arg[1]? arg[1][9] : 0;
   a62=cos(a09);
   a62=(a20*a62);
@@ -7874,14 +8160,14 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a14=(a66*a14);
   a65=(a65-a14);
   a63=(a63*a65);
-  a65=arg[9]? arg[9][53] : 0;
+  a65=arg[9]? arg[9][60] : 0;
   a14=(-a65);
   a63=casadi_fmax(a63,a14);
   a63=casadi_fmin(a63,a65);
   a65=arg[1]? arg[1][26] : 0;
   a63=(a63-a65);
   a62=(a62*a63);
-  a63=arg[9]? arg[9][48] : 0;
+  a63=arg[9]? arg[9][55] : 0;
   a14=cos(a09);
   a14=(a61/a14);
   a14=(a14-a65);
@@ -7901,7 +8187,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a49=(a63*a49);
   a49=(a49*a00);
   a14=(a14-a49);
-  a49=arg[9]? arg[9][58] : 0;
+  a49=arg[9]? arg[9][65] : 0;
   a66=cos(a09);
   a63=(a63*a66);
   a66=(a61-a63);
@@ -7918,7 +8204,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a66=casadi_fmin(a66,a44);
   a14=(a14-a66);
   a43=(a54*a43);
-  a66=arg[9]? arg[9][14] : 0;
+  a66=arg[9]? arg[9][21] : 0;
   a41=(-a66);
   a41=casadi_fmax(a63,a41);
   a41=casadi_fmin(a41,a66);
@@ -7932,12 +8218,12 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a66=casadi_fmax(a41,a60);
   a66=casadi_fmin(a66,a59);
   a66=(a66/a06);
-  a40=arg[9]? arg[9][31] : 0;
+  a40=arg[9]? arg[9][38] : 0;
   a40=(a40*a50);
   a66=(a66-a40);
   a66=(a66+a49);
   if (res[1]!=0) res[1][4]=a66;
-  a66=arg[9]? arg[9][32] : 0;
+  a66=arg[9]? arg[9][39] : 0;
   a66=(a66*a50);
   a66=(-a66);
   if (res[1]!=0) res[1][5]=a66;
@@ -7958,7 +8244,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a67=(a67+a70);
   a70=(a00*a67);
   a49=(a49-a70);
-  a70=arg[9]? arg[9][33] : 0;
+  a70=arg[9]? arg[9][40] : 0;
   a71=arg[1]? arg[1][12] : 0;
   a72=(a66*a69);
   a03=(a72*a03);
@@ -7988,7 +8274,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a72=(a72+a40);
   a49=(a49-a72);
   if (res[1]!=0) res[1][6]=a49;
-  a49=arg[9]? arg[9][34] : 0;
+  a49=arg[9]? arg[9][41] : 0;
   a72=arg[1]? arg[1][13] : 0;
   a72=(a72-a50);
   a49=(a49*a72);
@@ -8007,7 +8293,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00*a03);
   a61=(a61*a50);
   a00=(a00+a61);
-  a61=arg[9]? arg[9][35] : 0;
+  a61=arg[9]? arg[9][42] : 0;
   a50=arg[1]? arg[1][14] : 0;
   a50=(a50-a67);
   a61=(a61*a50);
@@ -8021,12 +8307,12 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=(a00-a28);
   if (res[1]!=0) res[1][8]=a00;
   a00=arg[1]? arg[1][18] : 0;
-  a28=arg[9]? arg[9][36] : 0;
+  a28=arg[9]? arg[9][43] : 0;
   a28=(a28*a71);
   a28=(a00-a28);
   a69=arg[9]? arg[9][0] : 0;
   a12=arg[1]? arg[1][22] : 0;
-  a68=arg[9]? arg[9][56] : 0;
+  a68=arg[9]? arg[9][63] : 0;
   a11=arg[1]? arg[1][21] : 0;
   a27=(a29-a11);
   a31=arg[1]? arg[1][27] : 0;
@@ -8041,7 +8327,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a00=casadi_fmin(a00,a44);
   a68=(a68-a00);
   a54=(a54*a31);
-  a31=arg[9]? arg[9][12] : 0;
+  a31=arg[9]? arg[9][19] : 0;
   a00=(-a31);
   a00=casadi_fmax(a11,a00);
   a00=casadi_fmin(a00,a31);
@@ -8058,24 +8344,24 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a28=(a28+a60);
   if (res[1]!=0) res[1][9]=a28;
   a28=arg[1]? arg[1][19] : 0;
-  a60=arg[9]? arg[9][37] : 0;
+  a60=arg[9]? arg[9][44] : 0;
   a60=(a60*a72);
   a28=(a28-a60);
   if (res[1]!=0) res[1][10]=a28;
   a28=arg[1]? arg[1][20] : 0;
-  a60=arg[9]? arg[9][38] : 0;
+  a60=arg[9]? arg[9][45] : 0;
   a60=(a60*a50);
   a28=(a28-a60);
   if (res[1]!=0) res[1][11]=a28;
-  a28=arg[9]? arg[9][39] : 0;
+  a28=arg[9]? arg[9][46] : 0;
   a28=(a28*a71);
   a28=(-a28);
   if (res[1]!=0) res[1][12]=a28;
-  a28=arg[9]? arg[9][40] : 0;
+  a28=arg[9]? arg[9][47] : 0;
   a28=(a28*a72);
   a28=(-a28);
   if (res[1]!=0) res[1][13]=a28;
-  a28=arg[9]? arg[9][41] : 0;
+  a28=arg[9]? arg[9][48] : 0;
   a28=(a28*a50);
   a28=(-a28);
   if (res[1]!=0) res[1][14]=a28;
@@ -8084,7 +8370,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a28=(a28*a02);
   a01=(2.*a01);
   a02=(a02/a01);
-  a01=arg[9]? arg[9][46] : 0;
+  a01=arg[9]? arg[9][53] : 0;
   a15=(a15*a47);
   a19=(a15*a19);
   a18=(a18*a47);
@@ -8132,13 +8418,13 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a32=sqrt(a32);
   a32=(a32/a42);
   a13=(a13*a32);
-  a32=arg[9]? arg[9][54] : 0;
+  a32=arg[9]? arg[9][61] : 0;
   a42=(-a32);
   a13=casadi_fmax(a13,a42);
   a13=casadi_fmin(a13,a32);
   a13=(a13-a11);
   a02=(a02*a13);
-  a13=arg[9]? arg[9][51] : 0;
+  a13=arg[9]? arg[9][58] : 0;
   a32=(-a13);
   a02=casadi_fmax(a02,a32);
   a02=casadi_fmin(a02,a13);
@@ -8155,11 +8441,11 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[1]!=0) res[1][22]=a51;
   a43=(-a43);
   if (res[1]!=0) res[1][23]=a43;
-  a43=arg[9]? arg[9][62] : 0;
+  a43=arg[9]? arg[9][69] : 0;
   a51=(a56-a68);
   a51=(a43*a51);
   a51=(a51/a69);
-  a69=arg[9]? arg[9][61] : 0;
+  a69=arg[9]? arg[9][68] : 0;
   a61=(a69*a61);
   a51=(a51-a61);
   if (res[1]!=0) res[1][24]=a51;
@@ -8187,7 +8473,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* map6_follower:(att[2x6],c[33x6],nbr_eta[6x6],nbr_rel[3x6],deg[1x6],b[1x6],rel0[3x6],s0[3x6],d[3x6],prm[75x6])->(g[6x6],c_dot_rest[27x6],tau_cmd[3x6],tau[3x6],ref[3x6]) */
+/* map6_follower:(att[2x6],c[33x6],nbr_eta[6x6],nbr_rel[3x6],deg[1x6],b[1x6],rel0[3x6],s0[3x6],d[3x6],prm[82x6])->(g[6x6],c_dot_rest[27x6],tau_cmd[3x6],tau[3x6],ref[3x6]) */
 static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
@@ -8207,7 +8493,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
     if (arg1[6]) arg1[6]+=3;
     if (arg1[7]) arg1[7]+=3;
     if (arg1[8]) arg1[8]+=3;
-    if (arg1[9]) arg1[9]+=75;
+    if (arg1[9]) arg1[9]+=82;
     if (res1[0]) res1[0]+=6;
     if (res1[1]) res1[1]+=27;
     if (res1[2]) res1[2]+=3;
@@ -8217,10 +8503,11 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* plant:(x[10],tau_cmd[3],d[5],prm[75])->(x_dot[10],D[5],tau[3]) */
+/* plant:(x[10],tau_cmd[3],d[5],prm[82],vc[6])->(x_dot[10],D[5],tau[3]) */
 static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13, a14, a15, a16, a17;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27;
   a00=arg[0]? arg[0][4] : 0;
   a01=cos(a00);
   a02=arg[0]? arg[0][3] : 0;
@@ -8228,128 +8515,188 @@ static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a04=(a01*a03);
   a05=arg[0]? arg[0][5] : 0;
   a04=(a04*a05);
-  a00=sin(a00);
-  a06=arg[0]? arg[0][6] : 0;
-  a07=(a00*a06);
-  a04=(a04-a07);
-  a07=sin(a02);
-  a08=(a01*a07);
-  a09=arg[0]? arg[0][7] : 0;
-  a08=(a08*a09);
-  a04=(a04+a08);
+  a06=sin(a00);
+  a07=arg[0]? arg[0][6] : 0;
+  a08=(a06*a07);
+  a04=(a04-a08);
+  a08=sin(a02);
+  a09=(a01*a08);
+  a10=arg[0]? arg[0][7] : 0;
+  a09=(a09*a10);
+  a04=(a04+a09);
   if (res[0]!=0) res[0][0]=a04;
-  a04=(a00*a03);
+  a04=(a06*a03);
   a04=(a04*a05);
-  a01=(a01*a06);
+  a01=(a01*a07);
   a04=(a04+a01);
-  a00=(a00*a07);
-  a00=(a00*a09);
-  a04=(a04+a00);
+  a06=(a06*a08);
+  a06=(a06*a10);
+  a04=(a04+a06);
   if (res[0]!=0) res[0][1]=a04;
-  a03=(a03*a09);
-  a07=(a07*a05);
-  a03=(a03-a07);
+  a03=(a03*a10);
+  a08=(a08*a05);
+  a03=(a03-a08);
   if (res[0]!=0) res[0][2]=a03;
   a03=arg[0]? arg[0][8] : 0;
   if (res[0]!=0) res[0][3]=a03;
-  a07=arg[0]? arg[0][9] : 0;
+  a08=arg[0]? arg[0][9] : 0;
   a04=cos(a02);
-  a04=(a07/a04);
+  a04=(a08/a04);
   if (res[0]!=0) res[0][4]=a04;
   a04=arg[1]? arg[1][0] : 0;
-  a00=arg[3]? arg[3][11] : 0;
-  a01=(-a00);
+  a06=arg[3]? arg[3][18] : 0;
+  a01=(-a06);
   a04=casadi_fmax(a04,a01);
-  a04=casadi_fmin(a04,a00);
-  a08=arg[3]? arg[3][0] : 0;
-  a10=(a04/a08);
-  a11=arg[3]? arg[3][1] : 0;
-  a12=(a11*a06);
-  a12=(a12*a07);
-  a13=arg[3]? arg[3][2] : 0;
-  a14=(a13*a09);
-  a14=(a14*a03);
-  a12=(a12-a14);
-  a14=arg[3]? arg[3][5] : 0;
-  a14=(a14*a05);
-  a12=(a12-a14);
-  a12=(a12/a08);
-  a14=arg[2]? arg[2][0] : 0;
-  a12=(a12+a14);
-  a10=(a10+a12);
-  if (res[0]!=0) res[0][5]=a10;
-  a10=arg[2]? arg[2][1] : 0;
-  a14=(a08*a05);
-  a14=(a14*a07);
-  a15=arg[3]? arg[3][6] : 0;
-  a15=(a15*a06);
-  a14=(a14+a15);
-  a14=(a14/a11);
-  a10=(a10-a14);
-  if (res[0]!=0) res[0][6]=a10;
-  a14=(a08*a05);
-  a14=(a14*a03);
-  a15=arg[3]? arg[3][7] : 0;
-  a15=(a15*a09);
-  a14=(a14-a15);
-  a14=(a14/a13);
-  a15=arg[2]? arg[2][2] : 0;
-  a14=(a14+a15);
-  if (res[0]!=0) res[0][7]=a14;
-  a15=arg[1]? arg[1][1] : 0;
-  a15=casadi_fmax(a15,a01);
-  a15=casadi_fmin(a15,a00);
-  a16=arg[3]? arg[3][3] : 0;
-  a17=(a15/a16);
-  a13=(a13-a08);
-  a13=(a13*a05);
-  a13=(a13*a09);
-  a09=arg[3]? arg[3][8] : 0;
-  a09=(a09*a03);
-  a13=(a13-a09);
-  a09=arg[3]? arg[3][10] : 0;
-  a02=sin(a02);
-  a09=(a09*a02);
-  a13=(a13-a09);
-  a13=(a13/a16);
-  a16=arg[2]? arg[2][3] : 0;
+  a04=casadi_fmin(a04,a06);
+  a09=arg[3]? arg[3][0] : 0;
+  a11=(a04/a09);
+  a12=arg[3]? arg[3][1] : 0;
+  a13=cos(a00);
+  a14=arg[4]? arg[4][1] : 0;
+  a15=(a13*a14);
+  a00=sin(a00);
+  a16=arg[4]? arg[4][0] : 0;
+  a17=(a00*a16);
+  a15=(a15-a17);
+  a07=(a07-a15);
+  a17=(a12*a07);
+  a17=(a17*a08);
+  a18=arg[3]? arg[3][2] : 0;
+  a19=sin(a02);
+  a20=(a13*a19);
+  a21=(a20*a16);
+  a22=(a00*a19);
+  a23=(a22*a14);
+  a21=(a21+a23);
+  a23=cos(a02);
+  a24=arg[4]? arg[4][2] : 0;
+  a25=(a23*a24);
+  a21=(a21+a25);
+  a10=(a10-a21);
+  a25=(a18*a10);
+  a25=(a25*a03);
+  a17=(a17-a25);
+  a25=arg[3]? arg[3][5] : 0;
+  a26=(a13*a23);
+  a16=(a26*a16);
+  a27=(a00*a23);
+  a14=(a27*a14);
+  a16=(a16+a14);
+  a24=(a19*a24);
+  a16=(a16-a24);
+  a05=(a05-a16);
+  a25=(a25*a05);
+  a17=(a17-a25);
+  a17=(a17/a09);
+  a25=arg[2]? arg[2][0] : 0;
+  a17=(a17+a25);
+  a25=(a08*a15);
+  a24=(a03*a21);
+  a25=(a25-a24);
+  a24=arg[4]? arg[4][3] : 0;
+  a26=(a26*a24);
+  a14=arg[4]? arg[4][4] : 0;
+  a27=(a27*a14);
+  a26=(a26+a27);
+  a27=arg[4]? arg[4][5] : 0;
+  a19=(a19*a27);
+  a26=(a26-a19);
+  a25=(a25+a26);
+  a17=(a17+a25);
+  a11=(a11+a17);
+  if (res[0]!=0) res[0][5]=a11;
+  a11=arg[2]? arg[2][1] : 0;
+  a25=(a09*a05);
+  a25=(a25*a08);
+  a26=arg[3]? arg[3][6] : 0;
+  a26=(a26*a07);
+  a25=(a25+a26);
+  a25=(a25/a12);
+  a11=(a11-a25);
+  a13=(a13*a14);
+  a00=(a00*a24);
+  a13=(a13-a00);
+  a00=(a08*a16);
+  a25=tan(a02);
+  a25=(a08*a25);
+  a21=(a25*a21);
+  a00=(a00+a21);
+  a13=(a13-a00);
+  a11=(a11+a13);
+  if (res[0]!=0) res[0][6]=a11;
+  a13=(a09*a05);
+  a13=(a13*a03);
+  a00=arg[3]? arg[3][7] : 0;
+  a00=(a00*a10);
+  a13=(a13-a00);
+  a13=(a13/a18);
+  a00=arg[2]? arg[2][2] : 0;
+  a13=(a13+a00);
+  a16=(a03*a16);
+  a25=(a25*a15);
+  a16=(a16+a25);
+  a20=(a20*a24);
+  a22=(a22*a14);
+  a20=(a20+a22);
+  a23=(a23*a27);
+  a20=(a20+a23);
+  a16=(a16+a20);
   a13=(a13+a16);
-  a17=(a17+a13);
-  if (res[0]!=0) res[0][8]=a17;
-  a17=arg[1]? arg[1][2] : 0;
-  a17=casadi_fmax(a17,a01);
-  a17=casadi_fmin(a17,a00);
-  a00=arg[3]? arg[3][4] : 0;
-  a01=(a17/a00);
-  a08=(a08-a11);
-  a08=(a08*a05);
-  a08=(a08*a06);
-  a06=arg[3]? arg[3][9] : 0;
-  a06=(a06*a07);
-  a08=(a08-a06);
-  a08=(a08/a00);
-  a00=arg[2]? arg[2][4] : 0;
-  a08=(a08+a00);
-  a01=(a01+a08);
+  if (res[0]!=0) res[0][7]=a13;
+  a16=arg[1]? arg[1][1] : 0;
+  a16=casadi_fmax(a16,a01);
+  a16=casadi_fmin(a16,a06);
+  a20=arg[3]? arg[3][3] : 0;
+  a23=(a16/a20);
+  a18=(a18-a09);
+  a18=(a18*a05);
+  a18=(a18*a10);
+  a10=arg[3]? arg[3][8] : 0;
+  a10=(a10*a03);
+  a18=(a18-a10);
+  a10=arg[3]? arg[3][10] : 0;
+  a02=sin(a02);
+  a10=(a10*a02);
+  a18=(a18-a10);
+  a18=(a18/a20);
+  a20=arg[2]? arg[2][3] : 0;
+  a18=(a18+a20);
+  a23=(a23+a18);
+  if (res[0]!=0) res[0][8]=a23;
+  a23=arg[1]? arg[1][2] : 0;
+  a23=casadi_fmax(a23,a01);
+  a23=casadi_fmin(a23,a06);
+  a06=arg[3]? arg[3][4] : 0;
+  a01=(a23/a06);
+  a09=(a09-a12);
+  a09=(a09*a05);
+  a09=(a09*a07);
+  a07=arg[3]? arg[3][9] : 0;
+  a07=(a07*a08);
+  a09=(a09-a07);
+  a09=(a09/a06);
+  a06=arg[2]? arg[2][4] : 0;
+  a09=(a09+a06);
+  a01=(a01+a09);
   if (res[0]!=0) res[0][9]=a01;
-  if (res[1]!=0) res[1][0]=a12;
-  if (res[1]!=0) res[1][1]=a10;
-  if (res[1]!=0) res[1][2]=a14;
-  if (res[1]!=0) res[1][3]=a13;
-  if (res[1]!=0) res[1][4]=a08;
+  if (res[1]!=0) res[1][0]=a17;
+  if (res[1]!=0) res[1][1]=a11;
+  if (res[1]!=0) res[1][2]=a13;
+  if (res[1]!=0) res[1][3]=a18;
+  if (res[1]!=0) res[1][4]=a09;
   if (res[2]!=0) res[2][0]=a04;
-  if (res[2]!=0) res[2][1]=a15;
-  if (res[2]!=0) res[2][2]=a17;
+  if (res[2]!=0) res[2][1]=a16;
+  if (res[2]!=0) res[2][2]=a23;
   return 0;
 }
 
-/* map6_plant:(x[10x6],tau_cmd[3x6],d[5x6],prm[75x6])->(x_dot[10x6],D[5x6],tau[3x6]) */
+/* map6_plant:(x[10x6],tau_cmd[3x6],d[5x6],prm[82x6],vc[6x6])->(x_dot[10x6],D[5x6],tau[3x6]) */
 static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
-  arg1 = arg+4;
-  for (i=0; i<4; ++i) arg1[i]=arg[i];
+  arg1 = arg+5;
+  for (i=0; i<5; ++i) arg1[i]=arg[i];
   res1 = res+3;
   for (i=0; i<3; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
@@ -8357,7 +8704,8 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
     if (arg1[0]) arg1[0]+=10;
     if (arg1[1]) arg1[1]+=3;
     if (arg1[2]) arg1[2]+=5;
-    if (arg1[3]) arg1[3]+=75;
+    if (arg1[3]) arg1[3]+=82;
+    if (arg1[4]) arg1[4]+=6;
     if (res1[0]) res1[0]+=10;
     if (res1[1]) res1[1]+=5;
     if (res1[2]) res1[2]+=3;
@@ -8432,12 +8780,13 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* swarm_outputs_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[75])->(tau_cmd[3x6],tau[3x6],ref[3x6],D[5x6],p0[3],s0[3],e_p[3x6],eta[6x6]) */
+/* swarm_outputs_sparse_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[82])->(tau_cmd[3x6],tau[3x6],ref[3x6],D[5x6],p0[3],s0[3],e_p[3x6],eta[6x6]) */
 static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
   casadi_real **res1=res+8, *rr, *w01=w+74, *w02=w+86, *w03=w+284, *w04=w+320, *w06=w+356, *w07=w+374, *w08=w+380, *w09=w+386, *w10=w+392, *w11=w+398;
-  casadi_real *w12=w+416, w13, *w15=w+434, *w16=w+437, *w17=w+440, *w20=w+458, *w21=w+908, *w22=w+926, *w23=w+944, *w24=w+962, *w26=w+1022;
-  const casadi_real **arg1=arg+9, *cr, *cs, *ct, *wr00, *wr05, *wr14, *wr18, *wr19, *wr25;
+  casadi_real *w12=w+416, w13, *w15=w+434, *w16=w+437, *w17=w+440, *w20=w+458, *w21=w+950, *w22=w+968, *w23=w+986, *w24=w+1004, *w26=w+1064, *w27=w+1067;
+  casadi_real w28, w29, *w30=w+1070, *w31=w+1073;
+  const casadi_real **arg1=arg+9, *cr, *cs, *ct, *wr00, *wr05, *wr14, *wr18, *wr19, *wr25, *wr26, *wr27;
   /* #0: @0 = input[0][0] */
   wr00 = arg[0] ? arg[0] : casadi_zeros;
   /* #1: @1 = @0[:258:43;3:5] */
@@ -8511,7 +8860,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   wr19 = arg[8] ? arg[8] : casadi_zeros;
   /* #29: @20 = repmat(@19, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr19, 75, w20+ i*75);
+    casadi_copy(wr19, 82, w20+ i*82);
   }
   /* #30: {NULL, NULL, @21, @22, @23} = map6_follower(@1, @2, @3, @12, @7, @8, @11, @17, @18, @20) */
   arg1[0]=w01;
@@ -8538,66 +8887,97 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   wr25 = arg[6] ? arg[6] : casadi_zeros;
   /* #34: @20 = repmat(@19, 6) */
   for (i=0;i<6;++i) {
-    casadi_copy(wr19, 75, w20+ i*75);
+    casadi_copy(wr19, 82, w20+ i*82);
   }
-  /* #35: {NULL, @26, @21} = map6_plant(@24, @22, @25, @20) */
+  /* #35: @26 = @19[11:14] */
+  wr26 = wr19+11;
+  /* #36: @27 = @19[14:17] */
+  wr27 = wr19+14;
+  /* #37: @28 = @19[17] */
+  w28 = wr19[17];
+  /* #38: @29 = (@28*@13) */
+  w29  = (w28*w13);
+  /* #39: @29 = sin(@29) */
+  w29 = sin( w29 );
+  /* #40: @30 = (@27*@29) */
+  for (i=0, rr=w30, cr=wr27; i<3; ++i) (*rr++)  = ((*cr++)*w29);
+  /* #41: @26 = (@26+@30) */
+  for (i=0, rr=w26, cr=wr26, cs=w30; i<3; ++i) (*rr++)  = ((*cr++)+(*cs++));
+  /* #42: @27 = (@27*@28) */
+  for (i=0, rr=w27, cr=wr27; i<3; ++i) (*rr++)  = ((*cr++)*w28);
+  /* #43: @28 = (@28*@13) */
+  w28 *= w13;
+  /* #44: @28 = cos(@28) */
+  w28 = cos( w28 );
+  /* #45: @27 = (@27*@28) */
+  for (i=0, rr=w27; i<3; ++i) (*rr++) *= w28;
+  /* #46: @7 = vertcat(@26, @27) */
+  rr=w07;
+  for (i=0, cs=w26; i<3; ++i) *rr++ = *cs++;
+  for (i=0, cs=w27; i<3; ++i) *rr++ = *cs++;
+  /* #47: @3 = repmat(@7, 6) */
+  for (i=0;i<6;++i) {
+    casadi_copy(w07, 6, w03+ i*6);
+  }
+  /* #48: {NULL, @31, @21} = map6_plant(@24, @22, @25, @20, @3) */
   arg1[0]=w24;
   arg1[1]=w22;
   arg1[2]=wr25;
   arg1[3]=w20;
+  arg1[4]=w03;
   res1[0]=0;
-  res1[1]=w26;
+  res1[1]=w31;
   res1[2]=w21;
   if (casadi_f24(arg1, res1, iw, w, 0)) return 1;
-  /* #36: output[1][0] = @21 */
+  /* #49: output[1][0] = @21 */
   casadi_copy(w21, 18, res[1]);
-  /* #37: output[2][0] = @23 */
+  /* #50: output[2][0] = @23 */
   casadi_copy(w23, 18, res[2]);
-  /* #38: output[3][0] = @26 */
-  casadi_copy(w26, 30, res[3]);
-  /* #39: output[4][0] = @15 */
+  /* #51: output[3][0] = @31 */
+  casadi_copy(w31, 30, res[3]);
+  /* #52: output[4][0] = @15 */
   casadi_copy(w15, 3, res[4]);
-  /* #40: output[5][0] = @16 */
+  /* #53: output[5][0] = @16 */
   casadi_copy(w16, 3, res[5]);
-  /* #41: @23 = repmat(@15, 6) */
+  /* #54: @23 = repmat(@15, 6) */
   for (i=0;i<6;++i) {
     casadi_copy(w15, 3, w23+ i*3);
   }
-  /* #42: @21 = repmat(@16, 6) */
+  /* #55: @21 = repmat(@16, 6) */
   for (i=0;i<6;++i) {
     casadi_copy(w16, 3, w21+ i*3);
   }
-  /* #43: @22 = map6_e_p(@6, @23, @18, @21) */
+  /* #56: @22 = map6_e_p(@6, @23, @18, @21) */
   arg1[0]=w06;
   arg1[1]=w23;
   arg1[2]=wr18;
   arg1[3]=w21;
   res1[0]=w22;
   if (casadi_f26(arg1, res1, iw, w, 0)) return 1;
-  /* #44: output[6][0] = @22 */
+  /* #57: output[6][0] = @22 */
   casadi_copy(w22, 18, res[6]);
-  /* #45: @22 = @11' */
+  /* #58: @22 = @11' */
   for (i=0, rr=w22, cs=w11; i<6; ++i) for (j=0; j<3; ++j) rr[i+j*6] = *cs++;
-  /* #46: @11 = repmat(@16, 6) */
+  /* #59: @11 = repmat(@16, 6) */
   for (i=0;i<6;++i) {
     casadi_copy(w16, 3, w11+ i*3);
   }
-  /* #47: @6 = @11' */
+  /* #60: @6 = @11' */
   for (i=0, rr=w06, cs=w11; i<6; ++i) for (j=0; j<3; ++j) rr[i+j*6] = *cs++;
-  /* #48: @3 = horzcat(@22, @6) */
+  /* #61: @3 = horzcat(@22, @6) */
   rr=w03;
   for (i=0, cs=w22; i<18; ++i) *rr++ = *cs++;
   for (i=0, cs=w06; i<18; ++i) *rr++ = *cs++;
-  /* #49: @4 = @3' */
+  /* #62: @4 = @3' */
   for (i=0, rr=w04, cs=w03; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
-  /* #50: output[7][0] = @4 */
+  /* #63: output[7][0] = @4 */
   casadi_copy(w04, 36, res[7]);
   return 0;
 }
 
-/* swarm_outputs_sparse_method1_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[75])->(tau_cmd[3x6],tau[3x6],ref[3x6],D[5x6],p0[3],s0[3],e_p[3x6],eta[6x6]) */
+/* swarm_outputs_sparse_method1_n6:(X[43x6],t,lp[13],A[6x6,14nz],b[1x6],LH[6x6,17nz],dist[5x6],D_off[3x6],prm[82])->(tau_cmd[3x6],tau[3x6],ref[3x6],D[5x6],p0[3],s0[3],e_p[3x6],eta[6x6]) */
 static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real **res1=res+8, w01, *w04=w+1461, *w09=w+1467, *w10=w+1485, *w11=w+1503, *w12=w+1521, *w13=w+1551, *w14=w+1554, *w15=w+1557, *w16=w+1575;
+  casadi_real **res1=res+8, w01, *w04=w+1521, *w09=w+1527, *w10=w+1545, *w11=w+1563, *w12=w+1581, *w13=w+1611, *w14=w+1614, *w15=w+1617, *w16=w+1635;
   const casadi_real **arg1=arg+9, *wr00, *wr02, *wr03, *wr05, *wr06, *wr07, *wr08;
   /* #0: @0 = input[0][0] */
   wr00 = arg[0] ? arg[0] : casadi_zeros;
@@ -8744,7 +9124,7 @@ CASADI_SYMBOL_EXPORT int swarm_outputs_sparse_method1_n6_work(casadi_int *sz_arg
   if (sz_arg) *sz_arg = 38;
   if (sz_res) *sz_res = 26;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 1611;
+  if (sz_w) *sz_w = 1671;
   return 0;
 }
 
@@ -8752,7 +9132,7 @@ CASADI_SYMBOL_EXPORT int swarm_outputs_sparse_method1_n6_work_bytes(casadi_int *
   if (sz_arg) *sz_arg = 38*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 26*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 1611*sizeof(casadi_real);
+  if (sz_w) *sz_w = 1671*sizeof(casadi_real);
   return 0;
 }
 

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1_n6_m2_l50_g79a778b6: generated, do not edit.
- * model content hash: sha256:9713d28b1627886a23f9656541a772e5a928a1ee1a548b0ccf8c0a01565817ad
+ * model content hash: sha256:1368491c6508def7c808437ab54a6c7fb89d1d83939fa3547a96350bf3e781e2
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, N = 6, m = 2, L = 50, graphs = 79a778b6; functions: swarm_block_sparse_method1_n6_m2_l50, swarm_step_sparse_method1_n6, swarm_outputs_sparse_method1_n6
  * CasADi 3.8.2
@@ -40,7 +40,7 @@ int swarm_block_sparse_method1_n6_m2_l50_work_bytes(casadi_int *sz_arg, casadi_i
 #define swarm_block_sparse_method1_n6_m2_l50_SZ_ARG 49
 #define swarm_block_sparse_method1_n6_m2_l50_SZ_RES 28
 #define swarm_block_sparse_method1_n6_m2_l50_SZ_IW 0
-#define swarm_block_sparse_method1_n6_m2_l50_SZ_W 23999
+#define swarm_block_sparse_method1_n6_m2_l50_SZ_W 24106
 int swarm_step_sparse_method1_n6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int swarm_step_sparse_method1_n6_checkout(void);
 void swarm_step_sparse_method1_n6_release(int mem);
@@ -58,7 +58,7 @@ int swarm_step_sparse_method1_n6_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 #define swarm_step_sparse_method1_n6_SZ_ARG 49
 #define swarm_step_sparse_method1_n6_SZ_RES 13
 #define swarm_step_sparse_method1_n6_SZ_IW 0
-#define swarm_step_sparse_method1_n6_SZ_W 4781
+#define swarm_step_sparse_method1_n6_SZ_W 4888
 int swarm_outputs_sparse_method1_n6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int swarm_outputs_sparse_method1_n6_checkout(void);
 void swarm_outputs_sparse_method1_n6_release(int mem);
@@ -76,7 +76,7 @@ int swarm_outputs_sparse_method1_n6_work_bytes(casadi_int *sz_arg, casadi_int* s
 #define swarm_outputs_sparse_method1_n6_SZ_ARG 38
 #define swarm_outputs_sparse_method1_n6_SZ_RES 26
 #define swarm_outputs_sparse_method1_n6_SZ_IW 0
-#define swarm_outputs_sparse_method1_n6_SZ_W 1611
+#define swarm_outputs_sparse_method1_n6_SZ_W 1671
 void swarm_method1_n6_m2_l50_g79a778b6_casadi_version(int* major, int* minor, int* patch);
 int swarm_method1_n6_m2_l50_g79a778b6_casadi_int_size(void);
 int swarm_method1_n6_m2_l50_g79a778b6_casadi_real_size(void);
