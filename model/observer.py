@@ -47,5 +47,10 @@ def drive(mu_: ca.SX, K_eta: ca.SX, beta: ca.SX, eps: ca.SX) -> ca.SX:
 
 
 def eta_hat_dot_local(g: ca.SX, nbr_eta_dot: ca.SX, deg: ca.SX, b: ca.SX) -> ca.SX:
-    """Eq. (12) as printed, for one vehicle: (g_i + Σ a_ij dη̂_j/dt) / α_i."""
-    return (g + nbr_eta_dot) / (deg + b)
+    """Eq. (12) as printed, for one vehicle: (g_i + Σ a_ij dη̂_j/dt) / α_i.
+
+    An isolated follower (α_i = 0: no neighbour, no leader link, Assumption 2 broken)
+    has g_i = 0 and no neighbour rates, so it holds its estimate; the floor on α_i only
+    keeps that 0/0 finite.
+    """
+    return (g + nbr_eta_dot) / ca.fmax(deg + b, 1e-9)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import leader, params, protocol, vehicle
+from . import leader, observer, params, protocol, vehicle
 
 NXF: int = vehicle.NX + protocol.NC
 ETA0: int = vehicle.NX + protocol.offset("eta_hat")
@@ -81,6 +81,15 @@ def _formation_error() -> ca.Function:
     return ca.Function("e_p", [p, p0, d, s0], [leader.formation_error(p, p0, d, s0)])
 
 
+def rk4(rhs: ca.Function, X: ca.MX, t: ca.MX, rest: list, dt: ca.MX) -> ca.MX:
+    """One classical Runge–Kutta step of ``rhs(X, t, *rest)``, ``rest`` held."""
+    k1 = rhs(X, t, *rest)
+    k2 = rhs(X + dt / 2 * k1, t + dt / 2, *rest)
+    k3 = rhs(X + dt / 2 * k2, t + dt / 2, *rest)
+    k4 = rhs(X + dt * k3, t + dt, *rest)
+    return X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def swarm_functions(n: int, law=protocol.method1) -> dict[str, ca.Function]:
     """``rhs`` (X_dot), ``step`` (one RK4 step of size dt) and ``outputs`` for N = n.
 
@@ -96,13 +105,7 @@ def swarm_functions(n: int, law=protocol.method1) -> dict[str, ca.Function]:
     rhs = ca.Function("swarm_rhs", args, [out["X_dot"]], list(SWARM_INPUTS), ["X_dot"])
 
     dt = ca.MX.sym("dt")
-    X, t = S["X"], S["t"]
-    rest = args[2:]
-    k1 = rhs(X, t, *rest)
-    k2 = rhs(X + dt / 2 * k1, t + dt / 2, *rest)
-    k3 = rhs(X + dt / 2 * k2, t + dt / 2, *rest)
-    k4 = rhs(X + dt * k3, t + dt, *rest)
-    X_next = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    X_next = rk4(rhs, S["X"], S["t"], args[2:], dt)
     step = ca.Function("swarm_step", args + [dt], [X_next], list(SWARM_INPUTS) + ["dt"],
                        ["X_next"])
     names = ["tau_cmd", "tau", "ref", "D", "p0", "s0", "e_p", "eta"]
@@ -128,3 +131,53 @@ def state_names(law=protocol.method1) -> list[str]:
     layout = getattr(law, "layout", protocol.CTRL_LAYOUT)
     ctrl = [f"{block}[{k}]" for block, n in layout for k in range(n)]
     return plant + ctrl
+
+
+LOCAL_INPUTS = ("X", "t", "lp", "nbr_eta", "nbr_eta_dot", "nbr_rel", "deg", "b", "rel0",
+                "s0_rx", "dist", "D_off", "prm")
+
+
+def local_functions(n: int, law=protocol.method1) -> dict[str, ca.Function]:
+    """The swarm with message-based coupling: Eq. (12) as printed, on each vehicle.
+
+    Each follower uses what its messages and sensors give it (sim/network.py): the
+    neighbour sums of η̂_j, dη̂_j/dt and p_i − p_j, its degree, its leader link with
+    p_i − p0 and the received s0 (``s0_rx``; one column a follower, held over a step).
+    There is no N × N coupling inside, so the cost is linear in N.
+
+    Returns ``step`` (one RK4 step, messages held) and ``outputs`` (the logged outputs
+    plus ``eta_hat_dot``, what each follower transmits).
+    """
+    follower = protocol.follower_function(law)
+    plant = vehicle.plant_function()
+    lead = leader.leader_function()
+    rows = nxf(law)
+    sizes = {"X": (rows, n), "t": (1, 1), "lp": (leader.NLP, 1), "nbr_eta": (6, n),
+             "nbr_eta_dot": (6, n), "nbr_rel": (3, n), "deg": (1, n), "b": (1, n),
+             "rel0": (3, n), "s0_rx": (3, n), "dist": (5, n), "D_off": (3, n),
+             "prm": (params.SIZE, 1)}
+    S = {k: ca.MX.sym(k, *sizes[k]) for k in LOCAL_INPUTS}
+    X = S["X"]
+    Xp, C = X[0:vehicle.NX, :], X[vehicle.NX:, :]
+    g, c_rest, tau_cmd, tau, ref = follower.map(n)(
+        Xp[3:5, :], C, S["nbr_eta"], S["nbr_rel"], S["deg"], S["b"], S["rel0"], S["s0_rx"],
+        S["D_off"], S["prm"])
+    g_s, nd_s, deg_s, b_s = (ca.SX.sym(k, m) for k, m in
+                             (("g", 6), ("nd", 6), ("deg", 1), ("b", 1)))
+    local = ca.Function("eta_dot_local", [g_s, nd_s, deg_s, b_s],
+                        [observer.eta_hat_dot_local(g_s, nd_s, deg_s, b_s)])
+    eta_dot = local.map(n)(g, S["nbr_eta_dot"], S["deg"], S["b"])
+    p0, _, s0_true, _ = lead(S["t"], S["lp"])
+    rel0_true = Xp[0:3, :] - ca.repmat(p0, 1, n)
+    out = _with_plant(S, n, plant, Xp[0:3, :], p0, s0_true, rel0_true,
+                      ca.vertcat(eta_dot, c_rest), tau_cmd, tau, ref)
+    args = [S[k] for k in LOCAL_INPUTS]
+    rhs = ca.Function("swarm_rhs_local", args, [out["X_dot"]], list(LOCAL_INPUTS), ["X_dot"])
+    dt = ca.MX.sym("dt")
+    step = ca.Function("swarm_step_local", args + [dt], [rk4(rhs, X, S["t"], args[2:], dt)],
+                       list(LOCAL_INPUTS) + ["dt"], ["X_next"])
+    names = ["tau_cmd", "tau", "ref", "D", "p0", "s0", "e_p", "eta"]
+    outputs = ca.Function("swarm_outputs_local", args,
+                          [out[k] for k in names] + [eta_dot], list(LOCAL_INPUTS),
+                          names + ["eta_hat_dot"])
+    return {"step": step, "outputs": outputs}

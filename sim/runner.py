@@ -152,6 +152,8 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
     t_wall = time.perf_counter()
     n = sc.n_followers
     prm, lp = model_parameters(sc), leader_parameters(sc)
+    if sc.comms is not None:
+        return _simulate_networked(sc, method, prm, lp, progress, t_wall)
     D_off = np.asarray(sc.offsets, dtype=float).T
     n_steps, log_every = _steps(sc)
     be = backends.make(backend, n, log_every,
@@ -234,3 +236,20 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
             "graphs": list(sc.schedule.names)}
     return SimResult(log=log, meta=meta, wall_time_s=time.perf_counter() - t_wall,
                      divergence=divergence)
+
+
+def _simulate_networked(sc: Scenario, method: str, prm: np.ndarray, lp: np.ndarray,
+                        progress: bool, t_wall: float) -> SimResult:
+    """A scenario with a ``comms`` section: messages instead of the prescribed σ(t)."""
+    from . import networked
+    if method in CASADI_ONLY:
+        raise RunError(f"method: {method} hears the leader directly; the comms model "
+                       "(section comms) applies to M1 and M2")
+    law = METHODS[method]
+    log, report, div = networked.run(sc, method, law, prm, lp, _log_slices(method),
+                                     swarm.state_names(law), progress)
+    meta = {"scenario": sc.name, "method": method, "backend": "casadi", "seed": sc.seed,
+            "dt": sc.dt, "t_final": sc.t_final, "n_followers": sc.n_followers,
+            "graphs": ["comms"], "comms": report}
+    return SimResult(log=log, meta=meta, wall_time_s=time.perf_counter() - t_wall,
+                     divergence=None if div is None else Divergence(*div))

@@ -1,0 +1,18 @@
+# The paper's six followers with realistic acoustic links (sim/network.py): range-limited,
+# lossy, delayed 1 Hz messages, and an ocean current that makes the attack and sideslip
+# angles really non-zero (the case the improved LOS law exists for).
+base: paper-dy2
+name: range-comms
+description: >-
+  paper-dy2 with range-limited (12 m), lossy (10 %), delayed (0.3 s) 1 Hz links instead
+  of the prescribed switching graphs, and a 0.2 m/s cross-current.
+comms:
+  range: 12.0           # m, follower-follower acoustic range (assumed)
+  leader_range: 12.0    # m
+  drop: 0.1             # probability a link loses a message period
+  period: 1.0           # s: acoustic modems talk at about 1 Hz
+  delay: 0.3            # s, delivery delay
+current:
+  V0: [0.0, 0.2, 0.0]        # m/s, inertial (north, east, down)
+  amplitude: [0.05, 0.05, 0.0]
+  omega: 0.05                # rad/s: slowly varying

@@ -1,0 +1,109 @@
+"""The communication model (sim/network.py): links, delays, modes, Assumption 2."""
+import numpy as np
+import pytest
+
+from auvswarm.sim.network import CommsModel, Mode, Network, assumption2, modes_at
+from auvswarm.sim.runner import simulate
+from auvswarm.sim.scenario import ScenarioError, load_scenario
+
+
+def _net(n=3, rng=10.0, drop=0.0, period=1.0, delay=0.3, modes=None):
+    model = CommsModel(range=rng, leader_range=rng, drop=drop, period=period, delay=delay,
+                       seed=0)
+    return Network(model, modes or (Mode(0.0, "global", "distributed"),), n)
+
+
+def _send(net, t, P, p0=np.zeros(3)):
+    n = P.shape[1]
+    eta = np.arange(6 * n, dtype=float).reshape(6, n)
+    return net.broadcast(t, eta, np.ones((6, n)), P, p0, np.array([0.0, 0.0, 0.5]))
+
+
+def test_links_exist_exactly_within_range():
+    net = _net(rng=10.0)
+    P = np.array([[0.0, 9.999, 20.0], [0, 0, 0], [0, 0, 0]])
+    msg = _send(net, 0.0, P, p0=np.array([0.0, 0.0, 0.0]))
+    assert msg.A[0, 1] == msg.A[1, 0] == 1
+    assert msg.A[1, 2] == 0 and msg.A[0, 2] == 0     # 10.001 and 20 m: out of range
+    assert list(msg.b) == [1, 1, 0]
+
+
+def test_links_reform_when_vehicles_come_back_in_range():
+    net = _net(rng=5.0)
+    far = np.array([[0.0, 8.0, 16.0], [0, 0, 0], [0, 0, 0]])
+    near = np.array([[0.0, 4.0, 8.0], [0, 0, 0], [0, 0, 0]])
+    assert _send(net, 0.0, far).A.sum() == 0
+    assert _send(net, 1.0, near).A.sum() == 4        # two undirected links
+
+
+def test_messages_arrive_exactly_after_the_delay():
+    net = _net(delay=0.3)
+    P = np.array([[0.0, 1.0, 2.0], [0, 0, 0], [0, 0, 0]])
+    _send(net, 0.0, P)
+    assert net.delivered(0.299) is None
+    assert net.delivered(0.3).t == 0.0
+    _send(net, 1.0, P)
+    assert net.delivered(1.299).t == 0.0
+    assert net.delivered(1.3).t == 1.0
+
+
+def test_received_estimates_are_extrapolated_with_their_rates():
+    net = _net(delay=0.3)
+    P = np.array([[0.0, 1.0, 2.0], [0, 0, 0], [0, 0, 0]])
+    msg = _send(net, 0.0, P)
+    inp = net.inputs(0.5, P, np.zeros(3))
+    # follower 2 (index 1) hears 1 and 3: Σ (η̂_j + 0.5 · 1)
+    expected = (msg.eta[:, 0] + 0.5) + (msg.eta[:, 2] + 0.5)
+    assert np.allclose(inp["nbr_eta"][:, 1], expected)
+    assert np.allclose(inp["nbr_eta_dot"][:, 1], 2.0)
+    assert inp["deg"][0, 1] == 2
+
+
+def test_drop_probability_is_respected():
+    net = _net(n=40, rng=1e6, drop=0.3)
+    P = np.random.default_rng(0).normal(size=(3, 40))
+    kept = np.mean([_send(net, float(k), P).A[np.triu_indices(40, 1)].mean()
+                    for k in range(20)])
+    assert kept == pytest.approx(0.7, abs=0.02)
+
+
+def test_decentralization_schedule_switches_at_the_right_times():
+    modes = (Mode(0.0, "global", "distributed"), Mode(30.0, "relative", "star"),
+             Mode(60.0, "global", "distributed", followers=(1,)))
+    rel, star = modes_at(modes, 29.999, 3)
+    assert not rel.any() and not star.any()
+    rel, star = modes_at(modes, 30.0, 3)
+    assert rel.all() and star.all()
+    rel, star = modes_at(modes, 61.0, 3)
+    assert list(rel) == [True, False, True] and list(star) == [True, False, True]
+
+
+def test_star_mode_links_every_follower_to_the_leader_out_of_range():
+    net = _net(rng=1.0, modes=(Mode(0.0, "global", "star"),))
+    msg = _send(net, 0.0, np.array([[0.0, 50.0, 100.0], [0, 0, 0], [0, 0, 0]]))
+    assert msg.b.tolist() == [1, 1, 1] and msg.A.sum() == 0
+
+
+def test_assumption2_monitor():
+    A = np.array([[0, 1, 0], [1, 0, 1], [0, 1, 0]], dtype=float)
+    assert assumption2(A, np.array([1.0, 0, 0]))
+    assert not assumption2(A, np.zeros(3))
+    A[1, 2] = A[2, 1] = 0
+    assert not assumption2(A, np.ones(3))
+
+
+def test_comms_timing_must_fit_the_step(tmp_path):
+    p = tmp_path / "bad.yaml"
+    p.write_text("base: range-comms\nname: bad\ncomms: {period: 0.0031}\n")
+    with pytest.raises(ScenarioError, match="comms.period"):
+        load_scenario(str(p))
+
+
+def test_range_comms_runs_and_reports_assumption2():
+    sc = load_scenario("range-comms").with_overrides(t_final=6.0)
+    r = simulate(sc, progress=False)
+    rep = r.meta["comms"]
+    assert rep["periods"] == 7
+    assert 0.0 <= rep["assumption2_broken_s"] <= 7.0
+    assert r.log["comms_A"].shape == (7, 6, 6)
+    assert np.isfinite(r.log["e_p"]).all()
