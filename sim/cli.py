@@ -13,6 +13,8 @@ import sys
 from collections.abc import Sequence
 
 from auvswarm.codegen.cli import add_bench, add_codegen
+from auvswarm.sim.animate import add_animate
+from auvswarm.sim.compare import add_compare
 from auvswarm.sim.results import run_dir, write_run
 from auvswarm.sim.runner import RunError, simulate
 from auvswarm.sim.scenario import ScenarioError, list_scenarios, load_scenario
@@ -105,7 +107,8 @@ def _add_scenarios(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_scenarios)
 
 
-COMMANDS = (_add_run, _add_scenarios, add_codegen, add_bench, add_verify, add_lyapunov)
+COMMANDS = (_add_run, _add_scenarios, add_codegen, add_bench, add_verify, add_lyapunov,
+            add_compare, add_animate)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -30,6 +30,9 @@ DPI = 120
 # Fig. 6's insets start at 40 s of the paper's 100 s run.
 ESTIMATION_INSET = (40.0, 100.0)
 _TIME = "Time (s)"
+#: Line styles of the bounds drawn on Fig. 5.
+LIMIT_STYLES = {"physical": dict(color="k", ls="--", lw=1.0),
+                "designed": dict(color="0.55", ls="--", lw=1.0)}
 
 
 def follower_colors(n: int) -> list[tuple[float, float, float, float]]:
@@ -87,6 +90,30 @@ def _outline_order(offsets: np.ndarray) -> np.ndarray:
     return np.argsort(np.arctan2(xy[:, 1], xy[:, 0]))
 
 
+def draw_trajectories(
+    ax: Axes, log: dict[str, np.ndarray], offsets: np.ndarray, instants: Sequence[float]
+) -> None:
+    """Fig. 4a's content on a 3D axes: paths, formation polygons, labelled axes.
+
+    The lines carry the labels ``Leader``, ``F1``..``FN`` and ``Formation`` for a legend.
+    """
+    t, p0, p = log["t"], log["p0"], log["p"]
+    ax.plot(*p0.T, color="k", lw=1.5, label="Leader")
+    for i, c in enumerate(follower_colors(p.shape[1])):
+        ax.plot(*p[:, i].T, color=c, lw=1.0, label=f"F{i + 1}")
+    order = _outline_order(offsets)
+    closed = np.append(order, order[0])
+    for n, k in enumerate(sorted({int(np.argmin(np.abs(t - s))) for s in instants})):
+        pts = np.vstack([p0[k], p[k]])[closed]
+        ax.plot(*pts.T, color="0.35", lw=0.8, ls="--", marker=".",
+                label="Formation" if n == 0 else None)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    # Eq. (35): z points down, so depth increases downwards on the plot.
+    ax.invert_zaxis()
+
+
 def trajectories_figure(
     log: dict[str, np.ndarray], offsets: np.ndarray, instants: Sequence[float]
 ) -> Figure:
@@ -106,36 +133,28 @@ def trajectories_figure(
     -------
     Figure
     """
-    t, p0, p = log["t"], log["p0"], log["p"]
     fig = _figure(7.0, 6.0)
     ax = fig.add_subplot(projection="3d")
-    ax.plot(*p0.T, color="k", lw=1.5, label="Leader")
-    for i, c in enumerate(follower_colors(p.shape[1])):
-        ax.plot(*p[:, i].T, color=c, lw=1.0, label=f"F{i + 1}")
-    order = _outline_order(offsets)
-    closed = np.append(order, order[0])
-    for n, k in enumerate(sorted({int(np.argmin(np.abs(t - s))) for s in instants})):
-        pts = np.vstack([p0[k], p[k]])[closed]
-        ax.plot(*pts.T, color="0.35", lw=0.8, ls="--", marker=".",
-                label="Formation" if n == 0 else None)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
-    # Eq. (35): z points down, so depth increases downwards on the plot.
-    ax.invert_zaxis()
+    draw_trajectories(ax, log, offsets, instants)
     _legend(fig, ax.get_legend_handles_labels()[0])
     return fig
+
+
+def draw_tracking_error(ax: Axes, t: np.ndarray, E_P: np.ndarray,
+                        window: Sequence[float]) -> None:
+    """Fig. 4d's content on an axes: E_Pi over time with an inset on the steady window."""
+    _plot_followers(ax, t, E_P)
+    ax.set_xlabel(_TIME)
+    ax.set_ylabel(r"Total tracking error $E_{Pi}$ (m)")
+    ax.set_ylim(bottom=0.0)
+    _inset(ax, t, E_P, window)
 
 
 def tracking_error_figure(t: np.ndarray, E_P: np.ndarray, window: Sequence[float]) -> Figure:
     """Fig. 4d: E_Pi over time with an inset on the steady window."""
     fig = _figure(7.0, 4.5)
     ax = fig.add_subplot()
-    _plot_followers(ax, t, E_P)
-    ax.set_xlabel(_TIME)
-    ax.set_ylabel(r"Total tracking error $E_{Pi}$ (m)")
-    ax.set_ylim(bottom=0.0)
-    _inset(ax, t, E_P, window)
+    draw_tracking_error(ax, t, E_P, window)
     _follower_legend(fig, E_P.shape[1])
     return fig
 
@@ -157,23 +176,33 @@ def pitch_figure(log: dict[str, np.ndarray], limits: dict) -> Figure:
     t = log["t"]
     fig = _figure(7.0, 6.5)
     ax_q, ax_tau = fig.subplots(2, 1, sharex=True)
-    styles = {"physical": dict(color="k", ls="--", lw=1.0),
-              "designed": dict(color="0.55", ls="--", lw=1.0)}
-    for ax, Y, key, label in (
-        (ax_q, log["nu"][..., 3], "q", r"$q_i$ (rad/s)"),
-        (ax_tau, log["tau"][..., 1], "tau", r"Applied $\tau_{qi}$ (N m)"),
-    ):
+    for ax, (Y, key, label) in zip((ax_q, ax_tau), pitch_signals(log)):
         _plot_followers(ax, t, Y)
-        for kind, style in styles.items():
-            for sign in (-1.0, 1.0):
-                ax.axhline(sign * limits[kind][key], **style)
+        draw_limits(ax, limits, key)
         ax.set_ylabel(label)
     ax_q.set_title("(a)", loc="left")
     ax_tau.set_title("(d)", loc="left")
     ax_tau.set_xlabel(_TIME)
-    bounds = [Line2D([], [], label=f"{kind} limit", **style) for kind, style in styles.items()]
-    _follower_legend(fig, log["nu"].shape[1], bounds)
+    _follower_legend(fig, log["nu"].shape[1], limit_handles())
     return fig
+
+
+def pitch_signals(log: dict[str, np.ndarray]) -> list[tuple[np.ndarray, str, str]]:
+    """Fig. 5's two signals: (values (T, N), limit key, axis label) for q_i and tau_qi."""
+    return [(log["nu"][..., 3], "q", r"$q_i$ (rad/s)"),
+            (log["tau"][..., 1], "tau", r"Applied $\tau_{qi}$ (N m)")]
+
+
+def draw_limits(ax: Axes, limits: dict, key: str) -> None:
+    """Dashed horizontal lines at +- the physical and designed bounds ``key``."""
+    for kind, style in LIMIT_STYLES.items():
+        for sign in (-1.0, 1.0):
+            ax.axhline(sign * limits[kind][key], **style)
+
+
+def limit_handles() -> list[Line2D]:
+    """Legend entries for the lines of ``draw_limits``."""
+    return [Line2D([], [], label=f"{kind} limit", **style) for kind, style in LIMIT_STYLES.items()]
 
 
 def estimation_figure(
@@ -205,6 +234,12 @@ def estimation_figure(
     return fig
 
 
+def estimation_window(t: np.ndarray, steady_window: Sequence[float]) -> Sequence[float]:
+    """Fig. 6's inset window: ``ESTIMATION_INSET`` if the run covers it, else the steady one."""
+    in_run = (t >= ESTIMATION_INSET[0]) & (t <= ESTIMATION_INSET[1])
+    return ESTIMATION_INSET if in_run.sum() >= 2 else steady_window
+
+
 def make_figures(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike) -> list[Path]:
     """Write the run's figures as PNGs into ``out_dir``.
 
@@ -233,11 +268,144 @@ def make_figures(result: SimResult, scenario: Scenario, out_dir: str | os.PathLi
         "fig5_pitch.png": pitch_figure(log, scenario.limits),
     }
     if any(E[k] is not None for k in ("E_eta", "E_V", "E_D")):
-        in_run = (t >= ESTIMATION_INSET[0]) & (t <= ESTIMATION_INSET[1])
-        window = ESTIMATION_INSET if in_run.sum() >= 2 else scenario.steady_window
-        figures["fig6_estimation.png"] = estimation_figure(t, E, window)
+        figures["fig6_estimation.png"] = estimation_figure(
+            t, E, estimation_window(t, scenario.steady_window))
     paths = []
     for name, fig in figures.items():
         atomic_savefig(fig, out / name, dpi=DPI)
         paths.append(out / name)
     return paths
+
+
+# --- Several methods side by side (auvswarm compare). ---
+
+_LETTERS = "abcdefghijklmnopqrstuvwxyz"
+# A panel whose peak is below this fraction of its row's peak gets an inset at its own
+# scale; one whose steady-window amplitude is below the second fraction, an inset on it.
+_SMALL_PEAK, _SMALL_STEADY = 0.35, 0.1
+
+
+def method_label(method: str) -> str:
+    """``"M1"`` -> ``"Method 1"``; other names unchanged."""
+    return f"Method {method[1:]}" if method[:1] == "M" and method[1:].isdigit() else method
+
+
+def _finite_max(Y: np.ndarray) -> float:
+    Y = np.abs(np.asarray(Y, dtype=float))
+    Y = Y[np.isfinite(Y)]
+    return float(Y.max()) if Y.size else 0.0
+
+
+def comparison_tracking_figure(
+    logs: dict[str, dict[str, np.ndarray]], offsets: np.ndarray,
+    instants: Sequence[float], window: Sequence[float],
+) -> Figure:
+    """Fig. 4 for several methods: trajectories on top (a-c), E_Pi below (d-f).
+
+    The E_Pi panels share their y-axis, so the methods compare at a glance; each has
+    an inset on the steady ``window`` at its own scale.
+
+    Parameters
+    ----------
+    logs : dict of str to dict of ndarray
+        Simulation logs keyed by method, in panel order.
+    offsets : ndarray, shape (N, 3)
+        Desired offsets d_i.
+    instants : sequence of float
+        Times at which the formation polygon is drawn.
+    window : sequence of float
+        Steady window (s) of the insets.
+
+    Returns
+    -------
+    Figure
+    """
+    n = len(logs)
+    fig = _figure(4.8 * n, 9.0)
+    top = [fig.add_subplot(2, n, j + 1, projection="3d") for j in range(n)]
+    bottom = [fig.add_subplot(2, n, n + j + 1) for j in range(n)]
+    errors = {m: tracking_errors(log)["E_P"] for m, log in logs.items()}
+    ymax = max(_finite_max(E) for E in errors.values()) or 1.0
+    for j, (method, log) in enumerate(logs.items()):
+        draw_trajectories(top[j], log, offsets, instants)
+        top[j].set_box_aspect(None, zoom=0.85)  # room for the z label beside the next panel
+        top[j].set_title(f"({_LETTERS[j]}) {method_label(method)}", loc="left")
+        draw_tracking_error(bottom[j], log["t"], errors[method], window)
+        bottom[j].set_ylim(0.0, 1.05 * ymax)
+        bottom[j].set_title(f"({_LETTERS[n + j]}) {method_label(method)}", loc="left")
+    _legend(fig, top[0].get_legend_handles_labels()[0])
+    return fig
+
+
+def _signed_inset(ax: Axes, t: np.ndarray, Y: np.ndarray, window: Sequence[float],
+                  half_range: float, limits: dict | None, key: str) -> Axes | None:
+    """Inset of signed signals on ``window`` with y in +-half_range (and the limits)."""
+    m = (t >= window[0]) & (t <= window[1])
+    if m.sum() < 2 or not half_range > 0:
+        return None
+    ins = ax.inset_axes([0.42, 0.56, 0.55, 0.40])
+    _plot_followers(ins, t[m], Y[m], lw=0.8)
+    if limits is not None:
+        draw_limits(ins, limits, key)
+    ins.set_xlim(t[m][0], t[m][-1])
+    ins.set_ylim(-half_range, half_range)
+    ins.tick_params(labelsize=7)
+    return ins
+
+
+def comparison_pitch_figure(
+    logs: dict[str, dict[str, np.ndarray]], limits: dict, window: Sequence[float]
+) -> Figure:
+    """Fig. 5 for several methods: q_i on top (a-c), applied tau_qi below (d-f).
+
+    Each row shares its y-range (the largest peak of the row, at least the physical
+    bound), with the designed and physical bounds drawn. Where a method's scale
+    differs from the row's, an inset shows it at its own scale: the whole run with the
+    bounds when its peak is below 35 % of the row's, else the steady ``window`` when the
+    signal there is below 10 % of the row's peak.
+
+    Parameters
+    ----------
+    logs : dict of str to dict of ndarray
+        Simulation logs keyed by method, in panel order.
+    limits : dict
+        ``{'physical': {...}, 'designed': {...}}`` with ``q`` and ``tau``.
+    window : sequence of float
+        Steady window (s).
+
+    Returns
+    -------
+    Figure
+    """
+    n = len(logs)
+    fig = _figure(4.8 * n, 7.0)
+    axes = np.asarray(fig.subplots(2, n, sharex=True, squeeze=False))
+    signals = {m: pitch_signals(log) for m, log in logs.items()}
+    for row in range(2):
+        key = signals[next(iter(logs))][row][1]
+        peaks = {m: _finite_max(s[row][0]) for m, s in signals.items()}
+        span = 1.08 * max(max(peaks.values()), limits["physical"][key])
+        for j, (method, log) in enumerate(logs.items()):
+            ax = axes[row, j]
+            t = log["t"]
+            Y, _, label = signals[method][row]
+            _plot_followers(ax, t, Y)
+            draw_limits(ax, limits, key)
+            ax.set_ylim(-span, span)
+            ax.set_ylabel(label)
+            ax.set_title(f"({_LETTERS[row * n + j]}) {method_label(method)}", loc="left")
+            if row == 1:
+                ax.set_xlabel(_TIME)
+            if peaks[method] < _SMALL_PEAK * span:
+                # The bounds are in the inset when the signal comes near them.
+                near = peaks[method] >= 0.5 * limits["designed"][key]
+                own = (1.1 * max(peaks[method], limits["physical"][key]) if near
+                       else 1.2 * peaks[method])
+                _signed_inset(ax, t, Y, (t[0], t[-1]), own, limits, key)
+            else:
+                m = (t >= window[0]) & (t <= window[1])
+                steady = _finite_max(Y[m]) if m.any() else 0.0
+                if steady < _SMALL_STEADY * span:
+                    _signed_inset(ax, t, Y, window, 1.2 * steady, None, key)
+    _follower_legend(fig, next(iter(logs.values()))["nu"].shape[1], limit_handles())
+    return fig
