@@ -97,3 +97,15 @@ def test_method2_shares_the_observer_and_eso_functions(monkeypatch):
     protocol.follower_function(protocol.method1)
     protocol.follower_function(protocol.method2)
     assert sorted(calls) == sorted(["drive", "eso_translational", "eso_pitch"] * 2)
+
+
+def test_under_a_cross_current_method1_compensates_the_sideslip_method2_cannot(tmp_path):
+    """Sec. IV-B: the improved LOS law exists for non-zero attack and sideslip angles."""
+    path = tmp_path / "current.yaml"
+    path.write_text("base: paper-dy2\nname: paper-dy2-current\n"
+                    "current: {V0: [0.0, 0.2, 0.0], amplitude: [0.05, 0.05, 0.0], omega: 0.05}\n")
+    sc = load_scenario(str(path))
+    s1 = summarize(simulate(sc, method="M1", progress=False), sc)
+    s2 = summarize(simulate(sc, method="M2", progress=False), sc)
+    assert max(s1["EP_steady_max"]) <= 0.1
+    assert min(s2["EP_steady_max"]) > 5 * max(s1["EP_steady_max"])
