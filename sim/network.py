@@ -67,6 +67,8 @@ class Broadcast:
     s0: np.ndarray         # (3,)
     A: np.ndarray          # (N, N) 0/1
     b: np.ndarray          # (N,) 0/1
+    v: np.ndarray          # (3, N) sender velocity implied by its estimates
+    v0: np.ndarray         # (3,) leader velocity implied by s0
 
 
 def assumption2(A: np.ndarray, b: np.ndarray) -> bool:
@@ -120,7 +122,11 @@ class Network:
         b = ((np.linalg.norm(P - p0[:, None], axis=0) <= m.leader_range) & leader_up)
         _, star = modes_at(self.schedule, t, n)
         b = (b | star).astype(float)
-        msg = Broadcast(t, eta.copy(), eta_dot.copy(), P.copy(), p0.copy(), s0.copy(), A, b)
+        # p_j = p_ej + p0: the sender's own rates give the velocity to extrapolate with
+        v = eta_dot[0:3] + np.array(self._p0_dot(eta[3:6]))
+        v0 = np.array(self._p0_dot_1(s0)).ravel()
+        msg = Broadcast(t, eta.copy(), eta_dot.copy(), P.copy(), p0.copy(), s0.copy(), A, b,
+                        v, v0)
         self.sent.append(msg)
         return msg
 
@@ -146,9 +152,8 @@ class Network:
         age = t - msg.t
         A, b = msg.A, msg.b
         eta_now = msg.eta + age * msg.eta_dot
-        v_sender = msg.eta_dot[0:3] + np.array(self._p0_dot(msg.eta[3:6]))
-        p_rx = msg.p + age * v_sender
-        p0_rx = msg.p0 + age * np.array(self._p0_dot_1(msg.s0)).ravel()
+        p_rx = msg.p + age * msg.v
+        p0_rx = msg.p0 + age * msg.v0
         relative, _ = modes_at(self.schedule, t, n)
         # column i: Σ_j a_ij (p_i − p_j); measured under relative positioning
         p_nbr = np.where(relative[None, :], P @ A, p_rx @ A)
