@@ -35,3 +35,9 @@ bench: setup
 c-example: setup
 	$(PY) -m auvswarm.codegen.example build/c_example/inputs.h
 	$(MAKE) -C c_example run OUT=../build/c_example
+
+# The paper's comparison (Methods 1-3, Figs. 4-6) on SCENARIO, and on `paper` beside it.
+.PHONY: compare
+compare: setup
+	.venv/bin/auvswarm compare $(SCENARIO) --out runs/compare-$(SCENARIO)
+	.venv/bin/auvswarm compare paper --out runs/compare-paper

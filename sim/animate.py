@@ -65,6 +65,8 @@ def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
     for f in (npz, js):
         if not f.is_file():
             raise AnimateError(f"{f}: missing (not a run directory written by auvswarm run)")
+    if not zipfile.is_zipfile(npz):
+        raise AnimateError(f"{npz}: unreadable (not an .npz archive)")
     try:
         with np.load(npz, allow_pickle=False) as data:
             missing = [k for k in _KEYS if k not in data.files]
