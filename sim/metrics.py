@@ -21,6 +21,8 @@ _ETA_ANGLES = (3, 4)
 # nu = [u, v, w, q, r]
 _NU_INDEX = {"u": 0, "q": 3, "r": 4}
 _TAU_AXES = ("u", "q", "r")
+#: Safety distance (m) of the encounter count when the scenario sets none.
+DEFAULT_SAFETY_DISTANCE = 0.5
 
 
 def wrap_angle(x: np.ndarray) -> np.ndarray:
@@ -95,6 +97,94 @@ def convergence_time(t: np.ndarray, E_P: np.ndarray, threshold: float = 0.5) -> 
     return out
 
 
+#: Above this many followers the pairwise distances come from a k-d tree per sample
+#: (measured crossover near 150 followers).
+_DENSE_MAX_FOLLOWERS = 160
+#: Pair-samples per chunk of the dense path (about 1 MB: cache-sized).
+_CHUNK_PAIR_SAMPLES = 1 << 17
+
+
+def proximity(p: np.ndarray, safety_distance: float) -> tuple[np.ndarray, int]:
+    """Minimum inter-follower distance and encounters below a safety distance.
+
+    Parameters
+    ----------
+    p : ndarray, shape (T, N, 3)
+        Follower positions per sample.
+    safety_distance : float
+        An encounter starts at a sample where a pair is closer than this and was not
+        at the previous sample (a pair already closer at the first sample counts once).
+
+    Returns
+    -------
+    min_distance : ndarray, shape (N,)
+        Per follower, the smallest distance to any other follower over the samples
+        (NaN with a single follower). Non-finite samples are ignored.
+    encounters : int
+        Number of (pair, onset) events.
+    """
+    p = np.asarray(p, dtype=float)
+    n = p.shape[1]
+    if n < 2 or p.shape[0] == 0:
+        return np.full(n, np.nan), 0
+    if n > _DENSE_MAX_FOLLOWERS:
+        return _proximity_tree(p, safety_distance)
+    i, j = np.triu_indices(n, k=1)
+    axes = [np.ascontiguousarray(p[..., k]) for k in range(3)]
+    pair_min = np.full(i.size, np.inf)   # squared distances until the end
+    below_prev = np.zeros(i.size, dtype=bool)
+    limit = safety_distance**2
+    encounters = 0
+    # Small chunks over time: each is a few vector ops on (step, pairs) arrays that stay
+    # in cache, which is several times faster than one pass over (T, pairs, 3).
+    step = max(1, _CHUNK_PAIR_SAMPLES // i.size)
+    for start in range(0, p.shape[0], step):
+        d2 = np.zeros((min(step, p.shape[0] - start), i.size))
+        for x in axes:
+            chunk = x[start:start + step]
+            diff = chunk[:, i] - chunk[:, j]
+            d2 += diff * diff
+        pair_min = np.fmin(pair_min, np.fmin.reduce(d2, axis=0))
+        below = d2 < limit
+        onset = below.copy()
+        onset[1:] &= ~below[:-1]
+        onset[0] &= ~below_prev
+        encounters += int(np.count_nonzero(onset))
+        below_prev = below[-1]
+    full = np.full((n, n), np.inf)
+    full[i, j] = full[j, i] = pair_min
+    out = np.sqrt(full.min(axis=1))
+    out[~np.isfinite(out)] = np.nan
+    return out, encounters
+
+
+def _proximity_tree(p: np.ndarray, safety_distance: float) -> tuple[np.ndarray, int]:
+    """``proximity`` for large swarms: O(N log N) per sample instead of O(N^2)."""
+    from scipy.spatial import cKDTree
+
+    n = p.shape[1]
+    best = np.full(n, np.inf)
+    prev = np.empty(0, dtype=np.int64)
+    encounters = 0
+    # query_pairs keeps pairs at distance <= r; the metric is strictly below.
+    radius = np.nextafter(safety_distance, 0.0)
+    for frame in p:
+        ok = np.isfinite(frame).all(axis=1)
+        index = np.flatnonzero(ok)
+        if index.size < 2:
+            prev = np.empty(0, dtype=np.int64)
+            continue
+        tree = cKDTree(frame[index])
+        dist, _ = tree.query(frame[index], k=2)
+        best[index] = np.minimum(best[index], dist[:, 1])
+        pairs = index[tree.query_pairs(radius, output_type="ndarray")]
+        codes = np.sort(pairs, axis=1) @ np.array([n, 1], dtype=np.int64) if pairs.size else prev[:0]
+        encounters += int(np.setdiff1d(codes, prev, assume_unique=True).size)
+        prev = codes
+    best[~np.isfinite(best)] = np.nan
+    return best, encounters
+
+
 def _floats(x: Any) -> Any:
     """Plain Python floats (lists for arrays) with NaN and Inf as None."""
     if x is None:
@@ -143,7 +233,9 @@ def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
         JSON-serialisable summary: per-follower lists of steady-window maxima and
         RMS of E_P, E_eta, E_V, E_D (null when not estimated), convergence times,
         peak velocities and torques, E_P at the steady window's ends, time spent
-        outside the physical bounds, wall time and divergence.
+        outside the physical bounds, the minimum distance of each follower to any other
+        and the number of encounters closer than the safety distance (``proximity``),
+        wall time and divergence.
     """
     log = result.log
     t = np.asarray(log["t"], dtype=float)
@@ -161,6 +253,9 @@ def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
 
     outside = {k: np.abs(nu[..., _NU_INDEX[k]]) > phys[k] for k in ("q", "r", "u")}
     outside["tau"] = np.any(np.abs(tau) > phys["tau"], axis=-1)
+    # Scenarios validated before safety.distance existed (and test doubles) lack it.
+    safety = float(getattr(scenario, "safety_distance", DEFAULT_SAFETY_DISTANCE))
+    min_distance, encounters = proximity(log["p"], safety)
 
     div = result.divergence
     return {
@@ -182,6 +277,9 @@ def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
         "max_abs": max_abs,
         "EP_at": {str(w): _floats(E["E_P"][np.argmin(np.abs(t - w))]) for w in (lo, hi)},
         "time_outside": {k: _time_outside(t, v) for k, v in outside.items()},
+        "min_distance": _floats(min_distance),
+        "encounters": encounters,
+        "safety_distance": safety,
         "wall_time_s": _floats(result.wall_time_s),
         "diverged": None if div is None else {
             "t": _floats(div.t), "follower": int(div.follower), "quantity": str(div.quantity)},

@@ -9,7 +9,11 @@ every key of the schema is required except those in ``DEFAULTS``; unknown keys a
 from __future__ import annotations
 
 import copy
+import difflib
+import inspect
 import math
+import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -18,6 +22,7 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
+from . import formations
 from .topology import FieldError, SwitchingSchedule, Topology, TopologyError
 
 #: Optional keys (dotted paths) and their defaults.
@@ -32,6 +37,20 @@ DEFAULTS: dict[str, Any] = {
     "current.V0": [0.0, 0.0, 0.0],
     "current.amplitude": [0.0, 0.0, 0.0],
     "current.omega": 0.0,
+    # minimum-distance metrics (sim/metrics.py)
+    "safety": {},
+    "safety.distance": 0.5,
+    # generated followers (sim/formations.py)
+    "followers.initial": {},
+    "followers.initial.spread": 1.0,
+    "followers.initial.seed": 0,
+    "followers.initial.theta": [0.0, 0.0],
+    "followers.initial.psi": [0.0, 0.0],
+    # communication model (sim/network.py): absent = the prescribed topology schedule
+    # with perfect messages, as in the paper
+    "comms": None,
+    "comms.seed": None,
+    "decentralization": [],
 }
 
 #: Relative tolerance for "dt divides a span": spans are decimal numbers that are rarely
@@ -110,6 +129,14 @@ def _choice(*options: str) -> Checker:
     return check
 
 
+def _optional(item: Checker) -> Checker:
+    """``None`` (the YAML ``null`` or an absent key with a None default) or ``item``."""
+    def check(path: str, value: Any) -> Any:
+        return None if value is None else item(path, value)
+
+    return check
+
+
 def _sequence(item: Checker, length: int | None = None, min_len: int = 0, what: str = "numbers") -> Checker:
     def check(path: str, value: Any) -> tuple:
         count = f"{length} " if length is not None else ""
@@ -166,6 +193,74 @@ def _vector(n: int, item: Checker = REAL) -> Checker:
     return _sequence(item, length=n)
 
 
+# Parameters of each formation shape; every one but n is optional, with the generator's
+# own default (formations.py is the single source of those).
+_SHAPE_PARAMS: dict[str, dict[str, Checker]] = {
+    "wedge": {"spacing": POSITIVE, "start": _optional(NONNEGATIVE),
+              "half_angle": _number(lambda x: 0 < x < math.pi / 2, "an angle in (0, pi/2) rad"),
+              "plane": _choice(*formations.PLANES)},
+    "line_abreast": {"spacing": POSITIVE, "behind": _optional(NONNEGATIVE),
+                     "plane": _choice(*formations.PLANES)},
+    "grid": {"spacing": POSITIVE, "rows": _optional(_integer(minimum=1)),
+             "behind": _optional(NONNEGATIVE), "plane": _choice(*formations.PLANES)},
+    "sphere_shell": {"spacing": POSITIVE, "radius": _optional(POSITIVE),
+                     "behind": _optional(NONNEGATIVE)},
+}
+
+
+def _formation(path: str, value: Any) -> dict:
+    if not isinstance(value, dict):
+        raise _invalid(path, "a mapping {shape: ..., n: ..., ...}", value)
+    shape = _choice(*_SHAPE_PARAMS)(_join(path, "shape"), value.get("shape"))
+    params = _SHAPE_PARAMS[shape]
+    signature = inspect.signature(formations.SHAPES[shape]).parameters
+    defaults = {k: p.default for k, p in signature.items() if k in params}
+    return _mapping({"shape": _text, "n": _integer(minimum=1), **params})(path, {**defaults, **value})
+
+
+_GENERATED_FOLLOWERS = _mapping({
+    "formation": _formation,
+    "initial": _mapping({"spread": NONNEGATIVE, "seed": _integer(minimum=0),
+                         "theta": _vector(2), "psi": _vector(2)}),
+})
+_LISTED_FOLLOWERS = _sequence(
+    _mapping({"initial": _vector(5), "offset": _vector(3)}), min_len=1, what="followers")
+
+
+def _followers(path: str, value: Any) -> Any:
+    """The explicit list of Table II, or a ``{formation, initial}`` generator mapping."""
+    if isinstance(value, dict):
+        return _GENERATED_FOLLOWERS(path, value)
+    if not isinstance(value, list):
+        raise _invalid(path, "a list of {initial, offset} or a mapping {formation, initial}", value)
+    return _LISTED_FOLLOWERS(path, value)
+
+
+_LEADER_LINKS = _sequence(_integer(), what="follower indices")
+_LISTED_GRAPH = _mapping({
+    "leader": _LEADER_LINKS,
+    "edges": _sequence(_sequence(_integer(), length=2, what="follower indices"), what="edges"),
+})
+_GENERATED_GRAPH = _mapping({
+    "generator": _choice(*formations.GRAPHS), "k": _integer(minimum=1), "leader": _LEADER_LINKS})
+
+
+def _graph(path: str, value: Any) -> dict:
+    """Explicit ``{leader, edges}`` or ``{generator, k, leader}`` (k: nearest only, default 2).
+
+    A generated graph over a base scenario's explicit one of the same name inherits its
+    ``edges`` in the merge: ``edges: null`` drops them.
+    """
+    if isinstance(value, dict) and "generator" in value:
+        value = dict(value)
+        if "edges" in value:
+            if value.pop("edges") is not None:
+                raise ScenarioError(_join(path, "edges"), "a generated graph takes no edges (over a "
+                                    "base scenario's graph of the same name, write edges: null)")
+        return _GENERATED_GRAPH(path, {"k": 2, **value})
+    return _LISTED_GRAPH(path, value)
+
+
 _AXIS = _mapping(dict.fromkeys(("offset", "rate", "cos", "sin"), REAL))
 
 _SCHEMA = _mapping({
@@ -186,13 +281,10 @@ _SCHEMA = _mapping({
         "designed": _mapping(dict.fromkeys(("u", "q", "r", "tau"), POSITIVE)),
     }),
     "leader": _mapping({"omega": NONNEGATIVE, "x": _AXIS, "y": _AXIS, "z": _AXIS}),
-    "followers": _sequence(
-        _mapping({"initial": _vector(5), "offset": _vector(3)}), min_len=1, what="followers"),
+    "followers": _followers,
+    "safety": _mapping({"distance": POSITIVE}),
     "topology": _mapping({
-        "graphs": _named(_mapping({
-            "leader": _sequence(_integer(), what="follower indices"),
-            "edges": _sequence(_sequence(_integer(), length=2, what="follower indices"), what="edges"),
-        })),
+        "graphs": _named(_graph),
         "schedule": _sequence(
             _mapping({"graph": _text, "duration": POSITIVE}), min_len=1, what="schedule entries"),
         "repeat": _flag,
@@ -200,6 +292,15 @@ _SCHEMA = _mapping({
     }),
     "disturbance": _mapping({"sigma": NONNEGATIVE, "bound": POSITIVE, "rate_hz": POSITIVE}),
     "current": _mapping({"V0": _vector(3), "amplitude": _vector(3), "omega": NONNEGATIVE}),
+    "comms": _optional(_mapping({
+        "range": POSITIVE, "leader_range": POSITIVE,
+        "drop": _number(lambda x: 0 <= x < 1, "a number in [0, 1)"),
+        "period": POSITIVE, "delay": NONNEGATIVE, "seed": _optional(_integer(0))})),
+    "decentralization": _sequence(_mapping({
+        "t": NONNEGATIVE, "positioning": _choice("global", "relative"),
+        "leader": _choice("distributed", "star"),
+        "followers": _optional(_sequence(_integer(1), what="follower indices"))}),
+        what="modes"),
     "gains": _mapping({
         "observer": _mapping({"K_eta": _vector(6, POSITIVE), "beta_eta": POSITIVE, "sign_eps": NONNEGATIVE}),
         "eso": _mapping({**{key: _vector(3, POSITIVE) for key in ("kq", "kr", "Kp1", "Kp2", "Kp3")},
@@ -281,12 +382,49 @@ def _check_pitch(followers: tuple[dict, ...]) -> None:
                                 f"(Eq. (1) divides by cos theta), got {theta:g}")
 
 
-def _schedule(topology: dict, n: int) -> SwitchingSchedule:
+def _generated_followers(spec: dict, leader: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Initial states and offsets of a ``{formation, initial}`` mapping.
+
+    Each follower starts at its desired position at t = 0 (leader position plus offset)
+    plus uniform noise of +-spread per axis; theta and psi are uniform in their ranges.
+    """
+    form, init = dict(spec["formation"]), spec["initial"]
+    shape, n = form.pop("shape"), form.pop("n")
+    offsets = formations.generate(shape, n, **form)
+    for key in ("theta", "psi"):
+        lo, hi = init[key]
+        if not lo <= hi:
+            raise ScenarioError(f"followers.initial.{key}",
+                                f"must be [low, high] with low <= high, got [{lo:g}, {hi:g}]")
+    lo, hi = init["theta"]
+    if not (-math.pi / 2 < lo and hi < math.pi / 2):
+        raise ScenarioError("followers.initial.theta", "pitch range must lie inside (-pi/2, pi/2) "
+                            f"(Eq. (1) divides by cos theta), got [{lo:g}, {hi:g}]")
+    # Leader path c0 + c1 t + a cos(omega t) + b sin(omega t) (Sec. VI) at t = 0.
+    p0 = np.array([leader[axis]["offset"] + leader[axis]["cos"] for axis in "xyz"])
+    rng = np.random.default_rng(init["seed"])
+    spread = init["spread"]
+    # The draw order is part of the file format: positions, then theta, then psi.
+    position = p0 + offsets + rng.uniform(-spread, spread, size=(n, 3))
+    theta = rng.uniform(*init["theta"], size=n)
+    psi = rng.uniform(*init["psi"], size=n)
+    return np.column_stack([position, theta, psi]), offsets
+
+
+def _schedule(topology: dict, offsets: np.ndarray) -> SwitchingSchedule:
     """Build the graphs and sigma(t); TopologyError fields are relative to ``topology``."""
+    n = offsets.shape[0]
     try:
         graphs = []
         for name, graph in topology["graphs"].items():
-            top = Topology.from_edges(name, n, graph["leader"], graph["edges"])
+            if "generator" in graph:
+                try:
+                    edges = formations.edges(graph["generator"], offsets, graph["k"])
+                except ValueError as err:
+                    raise TopologyError(f"{name}.k", str(err)) from None
+            else:
+                edges = graph["edges"]
+            top = Topology.from_edges(name, n, graph["leader"], edges)
             top.check_assumption2()
             graphs.append(top)
     except TopologyError as err:
@@ -332,9 +470,33 @@ class Scenario:
     schedule: SwitchingSchedule
     disturbance: dict
     current: dict
+    comms: dict | None
+    decentralization: tuple
     gains: dict
     source: str
     raw: dict
+    safety_distance: float = 0.5
+
+    def settings(self) -> dict[str, Any]:
+        """Every setting by dotted path, defaults filled in: e.g. ``"gains.kinematic.b_x"``,
+        ``"gains.eso.kq"`` and ``"gains.eso.kq[0]"``, ``"followers[2].initial[3]"``."""
+        return dict(_leaves("", _SCHEMA("", self.raw)))
+
+    def with_settings(self, settings: Mapping[str, Any]) -> Scenario:
+        """A copy with settings replaced by dotted path (see ``settings``), validated again.
+
+        Raises
+        ------
+        ScenarioError
+            Naming the path if it is not a setting of this scenario (with the nearest
+            valid paths), or if a new value is invalid.
+        """
+        known = self.settings()
+        raw = copy.deepcopy(self.raw)
+        for path, value in settings.items():
+            check_setting_path(path, known)
+            _assign(raw, _tokens(path), value, known)
+        return _build(raw, self.source)
 
     @property
     def n_followers(self) -> int:
@@ -374,7 +536,13 @@ def _build(raw: dict, source: str) -> Scenario:
     _check_time(d)
     _check_limits(d["limits"])
     _check_gains(d["gains"]["eso"])
-    _check_pitch(d["followers"])
+    if isinstance(d["followers"], dict):
+        initial, offsets = _generated_followers(d["followers"], d["leader"])
+    else:
+        _check_pitch(d["followers"])
+        initial = np.array([f["initial"] for f in d["followers"]])
+        offsets = np.array([f["offset"] for f in d["followers"]])
+    n = offsets.shape[0]
     time = d["time"]
     return Scenario(
         name=d["name"],
@@ -388,15 +556,119 @@ def _build(raw: dict, source: str) -> Scenario:
         vehicle=d["vehicle"],
         limits=d["limits"],
         leader=d["leader"],
-        initial=_frozen(np.array([f["initial"] for f in d["followers"]])),
-        offsets=_frozen(np.array([f["offset"] for f in d["followers"]])),
-        schedule=_schedule(d["topology"], len(d["followers"])),
+        initial=_frozen(initial),
+        offsets=_frozen(offsets),
+        schedule=_schedule(d["topology"], offsets),
         disturbance=d["disturbance"],
         current=d["current"],
+        comms=_comms(d, n),
+        decentralization=tuple(d["decentralization"]),
         gains=d["gains"],
         source=source,
         raw=copy.deepcopy(raw),
+        safety_distance=d["safety"]["distance"],
     )
+
+
+def build_scenario(raw: Mapping[str, Any], source: str = "<memory>") -> Scenario:
+    """Validate a merged scenario mapping (no ``base``), e.g. another scenario's ``raw``.
+
+    Raises
+    ------
+    ScenarioError
+        As ``load_scenario``.
+    """
+    if "base" in raw:
+        raise ScenarioError("base", "build_scenario takes a merged mapping; use load_scenario for files")
+    return _build(copy.deepcopy(dict(raw)), source)
+
+
+# --- Settings by dotted path. ---
+
+_TOKEN = re.compile(r"\[(\d+)\]|([^.\[\]]+)")
+
+
+def _tokens(path: str) -> list[str | int]:
+    """``"a.b[2].c"`` -> ``["a", "b", 2, "c"]``."""
+    return [int(index) if index else key for index, key in _TOKEN.findall(path)]
+
+
+def _leaves(prefix: str, value: Any) -> list[tuple[str, Any]]:
+    """(path, value) of every leaf; a list of scalars is a leaf and so is each item."""
+    if isinstance(value, dict):
+        return [leaf for key, item in value.items() for leaf in _leaves(_join(prefix, key), item)]
+    if isinstance(value, (list, tuple)):
+        items = [leaf for k, item in enumerate(value) for leaf in _leaves(f"{prefix}[{k}]", item)]
+        scalars = all(not isinstance(item, (dict, list, tuple)) for item in value)
+        return ([(prefix, _plain(value))] if scalars else []) + items
+    return [(prefix, value)]
+
+
+def _plain(value: Any) -> Any:
+    """Validated values back to YAML's types: tuples as lists."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def check_setting_path(path: str, known: Mapping[str, Any]) -> None:
+    """Raise ScenarioError naming ``path`` and the nearest of ``known`` if it is not one.
+
+    Parameters
+    ----------
+    path : str
+        A dotted path, e.g. ``"gains.kinematic.b_x"``.
+    known : mapping
+        The valid paths, e.g. ``Scenario.settings()``.
+    """
+    if path in known:
+        return
+    near = difflib.get_close_matches(path, list(known), n=5, cutoff=0.6)
+    if not near:
+        # Nothing spelled alike: offer the settings under the longest valid prefix.
+        parts = path.split(".")
+        for cut in range(len(parts) - 1, 0, -1):
+            stem = ".".join(parts[:cut]) + "."
+            near = [key for key in known if key.startswith(stem) and "[" not in key[len(stem):]]
+            if near:
+                break
+    top = sorted({key.split(".")[0].split("[")[0] for key in known})
+    hint = f"nearby: {', '.join(near[:8])}" if near else f"top-level keys: {', '.join(top)}"
+    raise ScenarioError(path, f"not a setting of this scenario; {hint}")
+
+
+def _assign(raw: dict, tokens: list[str | int], value: Any, known: Mapping[str, Any]) -> None:
+    """Set raw[tokens] = value, filling a missing parent from its default in ``known``."""
+    node: Any = raw
+    path = ""
+    for token in tokens[:-1]:
+        path = f"{path}[{token}]" if isinstance(token, int) else _join(path, token)
+        if isinstance(node, dict) and token not in node:
+            # A section left to its defaults (e.g. ``safety``): write it out in full.
+            node[token] = _plain(known[path]) if path in known else {}
+        node = node[token]
+    node[tokens[-1]] = copy.deepcopy(value)
+
+
+def _comms(d: dict, n: int) -> dict | None:
+    """Check the message timing against the step and the modes against N."""
+    c, dt = d["comms"], d["time"]["dt"]
+    for k, m in enumerate(d["decentralization"]):
+        for j, i in enumerate(m["followers"] or ()):
+            if i > n:
+                raise ScenarioError(f"decentralization[{k}].followers[{j}]",
+                                    f"follower index {i} out of range 1..{n}")
+    if c is None:
+        if d["decentralization"]:
+            raise ScenarioError("decentralization", "needs a comms section (messages)")
+        return None
+    for key in ("period", "delay"):
+        if c[key] > 0 and not _multiple(c[key], dt):
+            raise ScenarioError(f"comms.{key}", f"must be a multiple of time.dt = {dt} "
+                                f"(the integrator is fixed-step), got {c[key]}")
+    return {**c, "seed": d["seed"] + 1 if c["seed"] is None else c["seed"]}
 
 
 # --- Files. ---
