@@ -39,5 +39,4 @@ c-example: setup
 # The paper's comparison (Methods 1-3, Figs. 4-6) on SCENARIO, and on `paper` beside it.
 .PHONY: compare
 compare: setup
-	.venv/bin/auvswarm compare $(SCENARIO) --out runs/compare-$(SCENARIO)
-	.venv/bin/auvswarm compare paper --out runs/compare-paper
+	for s in $(sort $(SCENARIO) paper); do .venv/bin/auvswarm compare $$s --out runs/compare-$$s || exit $$?; done

@@ -185,8 +185,41 @@ def findings(comp: dict[str, dict]) -> dict[str, Any]:
             "within_ranges": within}
 
 
-def table_markdown(comp: dict[str, dict]) -> str:
-    """``comparison.md``: the per-follower table, a per-method summary and the findings."""
+_DESCRIPTIONS = {
+    "M1": "the paper's method: distributed observer (Eq. (12)), cascaded ESOs, improved 3D "
+          "LOS with delta and f-hat compensation, dynamic controller with the two "
+          "anti-windup compensators",
+    "M2": "same observer and ESOs as M1, conventional 3D LOS (no delta, no f-hat in u_d), "
+          "no compensators (phi = 0), torques only clipped at the actuator; it keeps M1's "
+          "rate-limited command filter",
+    "M3": "centralized RBF-NN dynamic surface control with sigma-modification (B = I, "
+          "measured body velocities, no observer/ESO): the project's stand-in for the "
+          "paper's reference [20], which is not available",
+}
+
+
+def notes_markdown(scenario: Scenario, methods: Sequence[str]) -> str:
+    """What each method is; Method 3's gains and how they were chosen."""
+    lines = ["## Methods", ""]
+    lines += [f"- {m}: {_DESCRIPTIONS.get(m, '')}" for m in methods]
+    if "M3" in methods:
+        g = scenario.gains.get("method3", {})
+        gains = ", ".join(f"{k} = {v}" for k, v in g.items())
+        lines += [
+            "",
+            f"Method 3's gains (scenario `gains.method3`): {gains}. They were tuned by hand, "
+            "and only lightly: T_f, k (as c_u, c_q, c_r of Table I), Gamma and sigma were "
+            "chosen once for a stable, converging run, not optimised; the RBF layout "
+            "(centres at the origin and the corners of the scaled velocity cube [-1, 1]^5, "
+            "width, input scaling) was fixed a priori. Its ranking against Methods 1 and "
+            "2 is the ranking of this stand-in, not of [20].",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None) -> str:
+    """``comparison.md``: the per-follower table, a per-method summary and the findings,
+    then (given the scenario) what each method is and Method 3's gains."""
     first = next(iter(comp.values()))
     lim = first["constraints"]["limits"]
     lo, hi = first["steady_window"]
@@ -209,11 +242,14 @@ def table_markdown(comp: dict[str, dict]) -> str:
     for m, s in comp.items():
         c = s["constraints"]
         for i in range(s["n_followers"]):
-            cells = [s["EP_steady_max"][i], s["EP_steady_rms"][i], s["convergence_time"][i],
-                     c["max_q"][i], c["t_q_above_designed"][i], c["t_q_above_physical"][i],
-                     c["max_tau_q"][i], c["max_tau_q_cmd"][i], c["t_tau_q_above_designed"][i],
-                     c["t_tau_q_saturated"][i]]
-            lines.append(f"| {m} | F{i + 1} | " + " | ".join(_num(x) for x in cells) + " |")
+            tc = s["convergence_time"][i]
+            cells = [_num(s["EP_steady_max"][i]), _num(s["EP_steady_rms"][i]),
+                     "never" if tc is None else _num(tc)]
+            cells += [_num(x) for x in (
+                c["max_q"][i], c["t_q_above_designed"][i], c["t_q_above_physical"][i],
+                c["max_tau_q"][i], c["max_tau_q_cmd"][i], c["t_tau_q_above_designed"][i],
+                c["t_tau_q_saturated"][i])]
+            lines.append(f"| {m} | F{i + 1} | " + " | ".join(cells) + " |")
     lines += [
         "",
         "Per method (worst follower; convergence: median and slowest):",
@@ -240,14 +276,21 @@ def table_markdown(comp: dict[str, dict]) -> str:
         f"{m}: q {'within' if w['q'] else 'outside'}, tau_q "
         f"{'never saturated' if w['tau_q'] else 'saturated'}"
         for m, w in f["within_ranges"].items())
+    conv = "; ".join(
+        f"{m} {_num(_median(s['convergence_time']))} s"
+        + (f", {n_never}/{len(s['convergence_time'])} never"
+           if (n_never := sum(x is None for x in s["convergence_time"])) else "")
+        for m, s in comp.items())
     lines += [
         "",
         f"- Lowest steady tracking error: {f['lowest_steady_EP']}.",
-        f"- Fastest convergence (median over followers): {f['fastest_convergence']}.",
+        f"- Fastest convergence (median over followers): {f['fastest_convergence']} "
+        f"({conv}; followers that never converge rank a method last).",
         f"- Physical ranges over the run: {within}.",
         "",
     ]
-    return "\n".join(lines)
+    text = "\n".join(lines)
+    return text if scenario is None else text + "\n" + notes_markdown(scenario, list(comp))
 
 
 # --- Everything. ---
@@ -271,7 +314,7 @@ def write_comparison(results: dict[str, SimResult], scenario: Scenario,
                           {k: v for k, v in comp[m].items() if k not in ("constraints",
                                                                          "backend")})
     atomic_write_json(out / "comparison.json", comp)
-    atomic_write_bytes(out / "comparison.md", table_markdown(comp).encode())
+    atomic_write_bytes(out / "comparison.md", table_markdown(comp, scenario).encode())
     for name, fig in figures(results, scenario).items():
         atomic_savefig(fig, out / name, dpi=plots.DPI)
     return comp
@@ -314,7 +357,7 @@ def _cmd_compare(args) -> int:
         results = run_methods(scenario, methods, progress=not args.no_progress)
     out = compare_dir(args.out, scenario)
     comp = write_comparison(results, scenario, out)
-    print(table_markdown(comp))
+    print(table_markdown(comp, scenario))
     print(f"wrote {out}")
     diverged = [(m, r.divergence) for m, r in results.items() if r.divergence is not None]
     for m, div in diverged:

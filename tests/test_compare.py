@@ -118,7 +118,7 @@ def test_markdown_table_rows(paper_dy2):
     per_method = [ln for ln in md.splitlines() if re.match(r"\| M\d \| (c|casadi) \|", ln)]
     assert len(per_method) == 3
     assert "- Lowest steady tracking error: M1." in md
-    assert "- Fastest convergence (median over followers): M3." in md
+    assert "- Fastest convergence (median over followers): M3 (M1 18.5 s;" in md
 
 
 def test_constraints_on_fake_run():
@@ -181,3 +181,21 @@ def test_bad_input_exits_2(tmp_path, capsys, argv, message):
     assert code == 2
     assert err.startswith("auvswarm: error:") and message in err and "Traceback" not in err
     assert not out.exists()
+
+
+def test_markdown_names_method3_tuning(paper_dy2):
+    md = (paper_dy2[2] / "comparison.md").read_text()
+    assert "## Methods" in md and "T_f = 0.3" in md and "tuned by hand" in md
+    assert "stand-in" in md
+
+
+def test_findings_rank_unconverged_last():
+    comp = {m: {"EP_steady_max": [0.1, 0.2], "convergence_time": tc,
+                "constraints": {"limits": {"physical": {"q": 0.5}}, "max_q": [0.1, 0.6],
+                                "t_tau_q_saturated": [0.0, sat]}}
+            for m, tc, sat in (("M1", [10.0, None], 0.0), ("M2", [30.0, 40.0], 1.0))}
+    comp["M2"]["EP_steady_max"] = [0.3, 0.05]
+    f = compare.findings(comp)
+    assert f["fastest_convergence"] == "M2" and f["lowest_steady_EP"] == "M1"
+    assert f["within_ranges"] == {"M1": {"q": False, "tau_q": True},
+                                  "M2": {"q": False, "tau_q": False}}
