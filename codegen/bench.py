@@ -30,7 +30,7 @@ from ..sim.scenario import Scenario, load_scenario
 from . import build, generate, targets
 
 #: Default simulated seconds per point (N -> T): a few seconds, fewer at large N.
-DEFAULT_SIM_S = {6: 10.0, 60: 2.5, 600: 1.0}
+DEFAULT_SIM_S = {6: 5.0, 60: 2.5, 600: 1.0}
 
 
 def swarm_scenario(n: int, workdir: Path) -> Scenario:
@@ -67,26 +67,32 @@ def _block_span(sc: Scenario) -> int:
     return generate.block_length(sc.n_followers, m) * m
 
 
-def _time_run(sc: Scenario, backend: str) -> dict:
-    """Time a logged run; the loop's time is the difference to a shorter run.
+def _time_run(sc: Scenario, backend: str, repeats: int = 1) -> dict:
+    """Time a logged run of whole C blocks; the loop is the run less the backend setup.
 
-    The difference removes the setup (code generation, loading, expansion) that does
-    not grow with the horizon; ``setup_s`` is what is left. Both horizons are whole
-    numbers of C blocks, so that both runs step the same way.
+    A short warm-up run first (imports, caches), then the setup (code generation,
+    loading, expansion: what ``simulate`` does before stepping) is timed on its own and
+    subtracted from the run's wall time; each the fastest of ``repeats``.
     """
-    n, T = sc.n_followers, sc.t_final
+    n = sc.n_followers
     span = _block_span(sc)
-    blocks = max(2, int(round(T / sc.dt)) // span)
-    steps = blocks * span
-    T = steps * sc.dt
-    T_short = max(1, blocks // 5) * span * sc.dt
-    short = simulate(sc.with_overrides(t_final=T_short), backend=backend, progress=False)
-    res = simulate(sc.with_overrides(t_final=T), backend=backend, progress=False)
-    loop_s = max((res.wall_time_s - short.wall_time_s) * T / (T - T_short), 1e-9)
+    steps = max(2, int(round(sc.t_final / sc.dt)) // span) * span
+    sc = sc.with_overrides(t_final=steps * sc.dt)
+    simulate(sc.with_overrides(t_final=span * sc.dt), backend=backend, progress=False)
+    const = backends.Constants(leader_parameters(sc), sc.offsets.T, model_parameters(sc),
+                               sc.schedule.topologies)
+    setup_s = wall_s = float("inf")
+    for _ in range(repeats):   # the fastest of a few: other processes only slow it down
+        t0 = time.perf_counter()
+        backends.make(backend, n, targets.log_every(sc), const, METHODS["M1"])
+        setup_s = min(setup_s, time.perf_counter() - t0)
+        res = simulate(sc, backend=backend, progress=False)
+        wall_s = min(wall_s, res.wall_time_s)
+    loop_s = max(wall_s - setup_s, 1e-9)
+    T = sc.t_final
     return {"backend": backend, "n_followers": n, "sim_s": T, "steps": steps,
-            "wall_s": res.wall_time_s, "setup_s": res.wall_time_s - loop_s,
-            "loop_s": loop_s, "wall_s_per_sim_s": loop_s / T,
-            "vehicle_steps_per_s": steps * n / loop_s,
+            "wall_s": wall_s, "setup_s": setup_s, "loop_s": loop_s,
+            "wall_s_per_sim_s": loop_s / T, "vehicle_steps_per_s": steps * n / loop_s,
             "diverged": res.divergence is not None}
 
 
@@ -131,7 +137,7 @@ int main(int argc, char** argv) {{
 """
 
 
-def c_loop_seconds(sc: Scenario, workdir: Path) -> tuple[float, int]:
+def c_loop_seconds(sc: Scenario, workdir: Path, repeats: int = 1) -> tuple[float, int]:
     """Seconds for the block kernel driven by C over the run's steps; steps per block."""
     n, m = sc.n_followers, targets.log_every(sc)
     kernel = generate.swarm_kernel(n, m, METHODS["M1"],
@@ -166,9 +172,12 @@ def c_loop_seconds(sc: Scenario, workdir: Path) -> tuple[float, int]:
                     *kernel.cflags,
                     f"-I{src}", "driver.c", str(src / f"{kernel.name}.c"), "-o", "driver",
                     "-lm"], cwd=folder, check=True, capture_output=True)
-    out = subprocess.run([str(folder / "driver"), "inputs.bin", str(calls)], cwd=folder,
-                         check=True, capture_output=True, text=True)
-    return float(out.stdout.strip()), calls * span
+    best = float("inf")
+    for _ in range(repeats):
+        out = subprocess.run([str(folder / "driver"), "inputs.bin", str(calls)],
+                             cwd=folder, check=True, capture_output=True, text=True)
+        best = min(best, float(out.stdout.strip()))
+    return best, calls * span
 
 
 def compile_stats(sc: Scenario, workdir: Path) -> dict:
@@ -203,34 +212,43 @@ def _table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def run(sizes: list[int], names: list[str], sim_s: float | None) -> dict:
+def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 3) -> dict:
     """All measurements as the JSON object (``rows`` and the rest)."""
     rows, extra = [], {}
     with tempfile.TemporaryDirectory(prefix="auvswarm-bench-") as tmp:
         work = Path(tmp)
         for n in sizes:
             sc = swarm_scenario(n, work)
-            T = sim_s if sim_s is not None else DEFAULT_SIM_S.get(n, 0.5)
+            T = sim_s if sim_s is not None else DEFAULT_SIM_S.get(n, 1.0)
             sc = sc.with_overrides(t_final=T)
             if "c" in names:   # compile first: the first C run must not pay for it
                 build.build(targets.scenario_kernels(sc)[0])
-            point = {b: _time_run(sc, b) for b in names}
+            # the slow backends once at the largest size: they take minutes otherwise
+            point = {b: _time_run(sc, b, repeats if (b == "c" or n <= 60) else 1)
+                     for b in names}
             if "c" in point:
                 c = point["c"]
                 for b, r in point.items():
                     r["c_speedup"] = r["loop_s"] / c["loop_s"]
-                c_loop, steps = c_loop_seconds(sc, work)
+                c_loop, steps = c_loop_seconds(sc.with_overrides(t_final=c["sim_s"]), work,
+                                               repeats)
                 c_loop *= c["steps"] / steps   # same number of steps as the run
                 extra[f"n{n}"] = {"c_loop_s": c_loop,
                                   "python_driver_share": 1 - c_loop / c["loop_s"]}
             rows.extend(point.values())
-        stats = compile_stats(load_scenario("paper"), work)
+        paper = load_scenario("paper-dy2")
+        stats = compile_stats(paper, work)
+        if "c" in names:   # the issue's first target: the whole paper run, setup included
+            stats["paper_run_wall_s"] = min(
+                simulate(paper, backend="c", progress=False).wall_time_s
+                for _ in range(repeats))
     per_step = instructions_per_vehicle_step(6)
     for r in rows:
         if r["backend"] == "c":
             r["ops_per_s"] = per_step * r["vehicle_steps_per_s"]
     return {"rows": rows, "driver": extra, "paper_kernels": stats,
             "instructions_per_vehicle_step": per_step,
+            "load_average": os.getloadavg(),
             "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
                         "python": platform.python_version()}}
 
@@ -240,7 +258,7 @@ def main(args: argparse.Namespace) -> int:
     if "c" in args.backends and build.find_compiler() is None:
         print("auvswarm bench: no C compiler; timing the other backends only")
         args.backends = [b for b in args.backends if b != "c"]
-    result = run(args.sizes, args.backends, args.sim_seconds)
+    result = run(args.sizes, args.backends, args.sim_seconds, args.repeats)
     print(_table(result["rows"]))
     for key, d in result["driver"].items():
         print(f"{key}: same kernel from a C loop {d['c_loop_s']:.3f} s; "
@@ -249,6 +267,9 @@ def main(args: argparse.Namespace) -> int:
     print(f"paper kernels: codegen {st['codegen_s']:.2f} s, compile {st['compile_s']:.2f} s, "
           f"C source {sum(st['code_bytes'].values()) / 1e3:.0f} kB")
     print(f"instructions per vehicle-step (SX, RK4): {result['instructions_per_vehicle_step']}")
+    if "paper_run_wall_s" in st:
+        print(f"paper-dy2, 100 s, backend c: {st['paper_run_wall_s']:.2f} s wall (setup included)")
+    print(f"load average during the bench: {result['load_average'][0]:.2f}")
     if args.json:
         path = Path(args.json)
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -49,6 +49,8 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
                    help="numbers of followers (default: 6 60 600)")
     p.add_argument("--sim-seconds", type=float, default=None, metavar="T",
                    help="simulated seconds per point (default: shorter for larger N)")
+    p.add_argument("--repeats", type=int, default=3,
+                   help="keep the fastest of this many runs (default: 3)")
     p.add_argument("--backends", nargs="+", default=["c", "casadi", "numpy"],
                    choices=("c", "casadi", "numpy"), help="backends to time")
     p.set_defaults(func=_cmd_bench)

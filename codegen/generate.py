@@ -8,6 +8,7 @@ stamp puts that hash and the command in front of both files.
 from __future__ import annotations
 
 import hashlib
+import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,8 +21,8 @@ from ..model import kernels, protocol
 
 #: The command recorded in the generated files (the parameters follow it).
 COMMAND = "auvswarm codegen [SCENARIO]  (or: make generate)"
-#: From this many followers on, the swarm kernel's per-follower loops use OpenMP: below,
-#: starting the threads five times a step costs more than the loop (measured, 2 cores).
+#: From this many followers on, the swarm kernel's per-follower loops may use OpenMP:
+#: below, starting the threads five times a step costs more than the loop (2 cores).
 PARALLEL_MIN = 32
 #: Largest number of steps in one block call: the block is unrolled, code size ∝ L·m.
 MAX_BLOCK_STEPS = 100
@@ -87,11 +88,15 @@ def swarm_kernel(n: int, m: int, law: Callable = protocol.method1,
     steps), the single step and the outputs at one instant: the last two serve the
     steps that do not fill a block (before a switch, at the end).
 
-    ``parallel`` (default: N ≥ ``PARALLEL_MIN``, sparse kernels only) makes the
-    per-follower loops OpenMP loops, compiled with -fopenmp; folder suffix ``_omp``.
+    ``parallel`` makes the per-follower loops OpenMP loops, compiled with -fopenmp;
+    folder suffix ``_omp``. Default: only with ``AUVSWARM_OPENMP=1``, N ≥
+    ``PARALLEL_MIN`` and a sparse kernel. Not by default: 1.4× on an idle 2-core machine
+    at N = 60-600, but 10× *slower* when another process holds a core (each of the
+    five parallel loops of a step then waits for a descheduled thread).
     """
     if parallel is None:
-        parallel = patterns is not None and n >= PARALLEL_MIN
+        parallel = (patterns is not None and n >= PARALLEL_MIN
+                    and os.environ.get("AUVSWARM_OPENMP") == "1")
     L = block_length(n, m)
     fns = (kernels.block_function(n, m, L, law, patterns, parallel),
            kernels.step_function(n, law, patterns, parallel),

@@ -194,11 +194,11 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
                 # chunks with a leading time axis, joined once at the end
                 rec["t"].append(ts[::log_every])
                 rec["sigma"].append(np.full(be.intervals, idx))
+                X_tn = X_log.transpose(1, 2, 0)     # (L, N, NXF): rows last, as logged
                 for key, rows in slices.items():
-                    rec[key].append(np.moveaxis(X_log[rows], 0, -1) if rows.ndim
-                                    else X_log[rows])
+                    rec[key].append(X_tn[:, :, rows])
                 for key in ("tau_cmd", "tau", "ref", "D", "e_p", "eta"):
-                    rec[key].append(np.moveaxis(out[key], 0, -1))
+                    rec[key].append(out[key].transpose(1, 2, 0))
                 rec["p0"].append(out["p0"].T)
                 rec["s0"].append(out["s0"].T)
                 X = X_next
