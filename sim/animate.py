@@ -36,6 +36,9 @@ DEFAULT_FRAMES = 100
 DEFAULT_FPS = 10
 TRAIL_S = 10.0           # seconds of path drawn behind each vehicle
 _KEYS = ("t", "sigma", "p", "p0")
+#: Logged by runs under a communication model (sim/networked.py): the graph of each
+#: message round, at its time.
+_COMMS_KEYS = ("comms_t", "comms_A", "comms_b")
 #: Methods without a communication graph: every follower hears the leader (setup.md,
 #: Method 3), so the animation draws all leader links and no follower edges.
 CENTRALIZED = ("M3",)
@@ -73,6 +76,8 @@ def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
             if missing:
                 raise AnimateError(f"{npz}: no array {', '.join(missing)}")
             log = {k: np.asarray(data[k]) for k in _KEYS}
+            if all(k in data.files for k in _COMMS_KEYS):
+                log |= {k: np.asarray(data[k]) for k in _COMMS_KEYS}
     except AnimateError:
         raise
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
@@ -117,6 +122,26 @@ def _set(line, pts: np.ndarray) -> None:
     line.set_data_3d(pts[:, 0], pts[:, 1], pts[:, 2])
 
 
+def topology_at(log: dict[str, np.ndarray], scenario: Scenario, j: int,
+                centralized: bool = False) -> tuple[np.ndarray, np.ndarray, str]:
+    """(A, b, name) of the links active at sample ``j``.
+
+    Centralized methods: every leader link, no follower edge. Runs under a
+    communication model: the graph of the last message round at or before t. Otherwise
+    the scenario's graph ``sigma[j]``.
+    """
+    n = log["p"].shape[1]
+    if centralized:
+        return np.zeros((n, n)), np.ones(n), "centralized (B = I)"
+    if "comms_t" in log and len(log["comms_t"]):
+        r = int(np.searchsorted(log["comms_t"], log["t"][j], side="right")) - 1
+        if r < 0:
+            return np.zeros((n, n)), np.zeros(n), "comms: no message yet"
+        return log["comms_A"][r], log["comms_b"][r], "comms: links in range"
+    g = scenario.schedule.topologies[int(log["sigma"][j])]
+    return g.A, g.b, f"graph {g.name}"
+
+
 def build_animation(log: dict[str, np.ndarray], scenario: Scenario, idx: np.ndarray,
                     title: str = "", centralized: bool = False) -> tuple[Figure, callable]:
     """The figure and its ``update(k)`` drawing sample ``idx[k]``.
@@ -141,7 +166,7 @@ def build_animation(log: dict[str, np.ndarray], scenario: Scenario, idx: np.ndar
         raise AnimateError(f"scenario {scenario.name} has {offsets.shape[0]} followers, "
                            f"the run {n}")
     graphs = scenario.schedule.topologies
-    if sigma.min() < 0 or sigma.max() >= len(graphs):
+    if "comms_t" not in log and (sigma.min() < 0 or sigma.max() >= len(graphs)):
         raise AnimateError(f"run's graph index {int(sigma.max())} is not a graph of "
                            f"scenario {scenario.name} ({len(graphs)} graphs)")
     colors = follower_colors(n)
@@ -196,13 +221,9 @@ def build_animation(log: dict[str, np.ndarray], scenario: Scenario, idx: np.ndar
             _set(trails[i], p[lo:j + 1, i])
             _set(gaps[i], np.vstack([pi, di]))
         _set(des_outline, np.vstack([c0, desired[j]])[closed])
-        g = graphs[int(sigma[j])]
-        if centralized:
-            edges, heard, name = [], range(n), "centralized (B = I)"
-        else:
-            edges = [(p[j, a], p[j, b]) for a in range(n) for b in range(a + 1, n)
-                     if g.A[a, b]]
-            heard, name = [i for i in range(n) if g.b[i]], f"graph {g.name}"
+        A, b, name = topology_at(log, scenario, j, centralized)
+        edges = [(p[j, a], p[j, c]) for a in range(n) for c in range(a + 1, n) if A[a, c]]
+        heard = [i for i in range(n) if b[i]]
         _set(f_links, _nan_segments(edges))
         _set(l_links, _nan_segments([(c0, p[j, i]) for i in heard]))
         # A cube about the leader holding every vehicle and desired place of the frame.

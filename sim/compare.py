@@ -84,10 +84,26 @@ def compare_dir(base: str | os.PathLike | None, scenario: Scenario | str) -> Pat
 
 
 def run_methods(scenario: Scenario, methods: Sequence[str] = DEFAULT_METHODS,
-                progress: bool = False) -> dict[str, SimResult]:
-    """Simulate ``scenario`` with each method, on its backend (``backend_for``)."""
-    return {m: simulate(scenario, method=m, backend=backend_for(m), progress=progress)
-            for m in methods}
+                progress: bool = False,
+                skipped: dict[str, str] | None = None) -> dict[str, SimResult]:
+    """Simulate ``scenario`` with each method, on its backend (``backend_for``).
+
+    A method the scenario does not allow (``RunError``, e.g. Method 3 under a
+    communication model) raises, unless ``skipped`` is given: then its reason is put
+    there and the others still run. ``RunError`` also if no method could run.
+    """
+    results = {}
+    for m in methods:
+        try:
+            results[m] = simulate(scenario, method=m, backend=backend_for(m), progress=progress)
+        except RunError as exc:
+            if skipped is None:
+                raise
+            skipped[m] = str(exc)
+    if not results:
+        raise RunError("; ".join(f"{m}: {why}" for m, why in (skipped or {}).items())
+                       or "methods: none given")
+    return results
 
 
 def constraints(result: SimResult, scenario: Scenario) -> dict[str, Any]:
@@ -217,7 +233,8 @@ def notes_markdown(scenario: Scenario, methods: Sequence[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None) -> str:
+def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
+                   skipped: dict[str, str] | None = None) -> str:
     """``comparison.md``: the per-follower table, a per-method summary and the findings,
     then (given the scenario) what each method is and Method 3's gains."""
     first = next(iter(comp.values()))
@@ -287,6 +304,7 @@ def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None) -> s
         f"- Fastest convergence (median over followers): {f['fastest_convergence']} "
         f"({conv}; followers that never converge rank a method last).",
         f"- Physical ranges over the run: {within}.",
+        *[f"- {m} not run: {why}." for m, why in (skipped or {}).items()],
         "",
     ]
     text = "\n".join(lines)
@@ -296,7 +314,8 @@ def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None) -> s
 # --- Everything. ---
 
 def write_comparison(results: dict[str, SimResult], scenario: Scenario,
-                     out_dir: str | os.PathLike) -> dict[str, dict]:
+                     out_dir: str | os.PathLike,
+                     skipped: dict[str, str] | None = None) -> dict[str, dict]:
     """Write the runs, ``comparison.json``, ``comparison.md`` and Figs. 4-6 into ``out_dir``.
 
     Returns
@@ -314,7 +333,8 @@ def write_comparison(results: dict[str, SimResult], scenario: Scenario,
                           {k: v for k, v in comp[m].items() if k not in ("constraints",
                                                                          "backend")})
     atomic_write_json(out / "comparison.json", comp)
-    atomic_write_bytes(out / "comparison.md", table_markdown(comp, scenario).encode())
+    atomic_write_bytes(out / "comparison.md",
+                       table_markdown(comp, scenario, skipped).encode())
     for name, fig in figures(results, scenario).items():
         atomic_savefig(fig, out / name, dpi=plots.DPI)
     return comp
@@ -354,11 +374,15 @@ def _cmd_compare(args) -> int:
     scenario = load_scenario(args.scenario).with_overrides(t_final=args.t_final, seed=args.seed)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)   # each method is on its own backend
-        results = run_methods(scenario, methods, progress=not args.no_progress)
+        skipped: dict[str, str] = {}
+        results = run_methods(scenario, methods, progress=not args.no_progress,
+                              skipped=skipped)
     out = compare_dir(args.out, scenario)
-    comp = write_comparison(results, scenario, out)
-    print(table_markdown(comp, scenario))
+    comp = write_comparison(results, scenario, out, skipped)
+    print(table_markdown(comp, scenario, skipped))
     print(f"wrote {out}")
+    for m, why in skipped.items():
+        print(f"{PROG}: {m} not run: {why}", file=sys.stderr)
     diverged = [(m, r.divergence) for m, r in results.items() if r.divergence is not None]
     for m, div in diverged:
         print(f"{PROG}: {m} diverged: {div.message}", file=sys.stderr)

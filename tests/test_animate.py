@@ -137,3 +137,20 @@ def test_bad_output_names(short_run, tmp_path, capsys, monkeypatch):
     assert code == 2 and "ffmpeg" in err
     code, _, err = _main(capsys, "animate", str(short_run), "--every", "0")
     assert code == 2 and "--every" in err
+
+
+def test_comms_run_draws_the_last_message_round():
+    sc = load_scenario("paper-dy2")
+    log = _fake_log(sc, np.array([0.5, 1.5, 2.5]))
+    A1 = np.zeros((6, 6), dtype=np.uint8)
+    A1[0, 1] = A1[1, 0] = 1
+    log |= {"comms_t": np.array([1.0, 2.0]),
+            "comms_A": np.stack([A1, np.ones((6, 6), np.uint8) - np.eye(6, dtype=np.uint8)]),
+            "comms_b": np.array([[1, 0, 0, 0, 0, 0], [1, 1, 1, 0, 0, 0]], np.uint8)}
+    fig, update = animate.build_animation(log, sc, np.arange(3))
+    counts = []
+    for k in range(3):
+        update(k)
+        counts.append((_links(fig, "Follower link (A)"), _links(fig, "Leader link (b)")))
+    assert counts == [(0, 0), (1, 1), (15, 3)]
+    assert "comms" in fig._suptitle.get_text()

@@ -199,3 +199,23 @@ def test_findings_rank_unconverged_last():
     assert f["fastest_convergence"] == "M2" and f["lowest_steady_EP"] == "M1"
     assert f["within_ranges"] == {"M1": {"q": False, "tau_q": True},
                                   "M2": {"q": False, "tau_q": False}}
+
+
+def test_method_the_scenario_refuses_is_skipped(tmp_path, monkeypatch, capsys):
+    def simulate(sc, method, backend, progress):
+        if method == "M3":
+            raise compare.RunError("method: M3 hears the leader directly")
+        return fake_result(method=method)
+
+    monkeypatch.setattr(compare, "simulate", simulate)
+    monkeypatch.setattr("auvswarm.sim.scenario.load_scenario", lambda name: FakeScenario())
+    code = cli.main(["compare", "fake", "--out", str(tmp_path / "c"), "--no-progress"])
+    _, err = capsys.readouterr()
+    assert code == 0 and "M3 not run: method: M3 hears the leader directly" in err
+    comp = json.loads((tmp_path / "c" / "comparison.json").read_text())
+    assert list(comp) == ["M1", "M2"]
+    md = (tmp_path / "c" / "comparison.md").read_text()
+    assert "- M3 not run: method: M3 hears the leader directly." in md
+    # Nothing can run: a clean error.
+    with pytest.raises(compare.RunError, match="M3 hears"):
+        compare.run_methods(FakeScenario(), ["M3"], skipped={})
