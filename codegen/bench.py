@@ -30,7 +30,7 @@ from ..sim.scenario import Scenario, load_scenario
 from . import build, generate, targets
 
 #: Default simulated seconds per point (N -> T): a few seconds, fewer at large N.
-DEFAULT_SIM_S = {6: 5.0, 60: 2.5, 600: 1.0}
+DEFAULT_SIM_S = {6: 20.0, 60: 2.5, 600: 1.0}
 
 
 def swarm_scenario(n: int, workdir: Path) -> Scenario:
@@ -223,9 +223,9 @@ def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 
             sc = sc.with_overrides(t_final=T)
             if "c" in names:   # compile first: the first C run must not pay for it
                 build.build(targets.scenario_kernels(sc)[0])
-            # the slow backends once at the largest size: they take minutes otherwise
-            point = {b: _time_run(sc, b, repeats if (b == "c" or n <= 60) else 1)
-                     for b in names}
+            # repeats for C only: its run is short, so a load spike would dominate it;
+            # the interpreters run for seconds to minutes
+            point = {b: _time_run(sc, b, repeats if b == "c" else 1) for b in names}
             if "c" in point:
                 c = point["c"]
                 for b, r in point.items():
@@ -238,7 +238,8 @@ def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 
             rows.extend(point.values())
         paper = load_scenario("paper-dy2")
         stats = compile_stats(paper, work)
-        if "c" in names:   # the first target: the whole paper run, setup included
+        if "c" in names and 6 in sizes and sim_s is None:
+            # the first target: the whole paper run, setup included
             stats["paper_run_wall_s"] = min(
                 simulate(paper, backend="c", progress=False).wall_time_s
                 for _ in range(repeats))
