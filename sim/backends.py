@@ -147,8 +147,7 @@ class CBackend(Backend):
     def __init__(self, n: int, m: int, const: Constants, law: Callable, bound: dict) -> None:
         super().__init__(n, m, const, law)
         self._fns = bound
-        names = list(bound)
-        self._block, self._step, self._out = (bound[k] for k in names)
+        self._block, self._step, self._out = bound.values()   # generate.swarm_kernel order
         self.intervals = self._block.inputs["t"].shape[1] // m
         for f in bound.values():  # the constants are written once
             f.inputs["lp"][:, 0] = const.lp
@@ -220,15 +219,15 @@ class CBackend(Backend):
 def c_backend(n: int, m: int, const: Constants, law: Callable) -> Backend:
     """The C backend, or the CasADi one (with one warning) where no compiler is found."""
     from ..codegen import binding, build, generate
+    cc = build.find_compiler()
+    if cc is None:
+        warnings.warn("backend 'c': no C compiler found (set $CC or install cc); using "
+                      "the CasADi interpreter instead", BackendUnavailable, stacklevel=3)
+        return CasadiBackend(n, m, const, law)
     # sparse coupling from the run's graphs; without them, the model's dense coupling
     patterns = generate.topology_patterns(const.topologies) if const.topologies else None
     kernel = generate.swarm_kernel(n, m, law, patterns)
-    try:
-        built = build.build(kernel)
-    except build.CompilerMissing as err:
-        warnings.warn(f"backend 'c': {err}; using the CasADi interpreter instead",
-                      BackendUnavailable, stacklevel=3)
-        return CasadiBackend(n, m, const, law)
+    built = build.build(kernel, cc=cc)
     return CBackend(n, m, const, law, binding.load(built.library, kernel.functions))
 
 
