@@ -40,3 +40,11 @@ c-example: setup
 .PHONY: compare
 compare: setup
 	for s in $(sort $(SCENARIO) paper); do .venv/bin/auvswarm compare $$s --out runs/compare-$$s || exit $$?; done
+
+# Monte Carlo campaign (sim/sweep.py): make sweep SCENARIO=range-comms RUNS=100
+# SWEEP_ARGS='--vary gains.kinematic.b_x=0.1:0.3 --workers 4'
+.PHONY: sweep
+RUNS ?= 20
+SWEEP_ARGS ?=
+sweep: setup
+	.venv/bin/auvswarm sweep $(SCENARIO) --runs $(RUNS) $(SWEEP_ARGS)

@@ -18,6 +18,7 @@ from auvswarm.sim.compare import add_compare
 from auvswarm.sim.results import run_dir, write_run
 from auvswarm.sim.runner import RunError, simulate
 from auvswarm.sim.scenario import ScenarioError, list_scenarios, load_scenario
+from auvswarm.sim.sweep import add_sweep
 from auvswarm.sim.verify_cmd import add_lyapunov, add_verify
 
 PROG = "auvswarm"
@@ -108,7 +109,7 @@ def _add_scenarios(sub: argparse._SubParsersAction) -> None:
 
 
 COMMANDS = (_add_run, _add_scenarios, add_codegen, add_bench, add_verify, add_lyapunov,
-            add_compare, add_animate)
+            add_compare, add_animate, add_sweep)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,211 @@
+"""Monte Carlo campaigns (sim/sweep.py): arguments, determinism, pool vs Dask, resume."""
+from __future__ import annotations
+
+import csv
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from auvswarm.sim import cli, sweep
+from auvswarm.sim.sweep import Campaign, SweepError, make_campaign, parse_vary, run_campaign
+
+T_FINAL = 4.0    # steady window becomes [2.8, 4] s: inside the run
+VARY = ("gains.kinematic.b_x=0.1:0.3", "positioning=global,relative")
+
+
+def _campaign(runs: int = 4, vary=VARY) -> Campaign:
+    return make_campaign("paper-dy2", runs, vary, t_final=T_FINAL)
+
+
+def _rows(out: Path) -> dict[int, dict]:
+    rows = {}
+    for path in sorted((out / "rows").glob("run-*.json")):
+        row = json.loads(path.read_text())
+        row["metrics"].pop("wall_time_s", None)    # the only field that is not reproducible
+        rows[row["run"]] = row
+    return rows
+
+
+def _mtimes(out: Path) -> dict[str, int]:
+    return {p.name: p.stat().st_mtime_ns for p in (out / "rows").glob("*.json")}
+
+
+@pytest.fixture(scope="module")
+def local_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "local"
+    return out, run_campaign(_campaign(), out, workers=2, progress=False)
+
+
+# --- Arguments. ---
+
+def test_parse_vary_kinds():
+    assert parse_vary("gains.kinematic.b_x=0.1:0.3") == sweep.Vary("gains.kinematic.b_x", "uniform", (0.1, 0.3))
+    assert parse_vary("followers.initial.seed=1:5") == sweep.Vary("followers.initial.seed", "integers", (1, 5))
+    assert parse_vary("positioning = global, relative") == sweep.Vary(
+        "positioning", "choice", ("global", "relative"))
+    assert parse_vary("gains.guidance.Delta_y=2.0,5,20.0").values == (2.0, 5, 20.0)
+    assert parse_vary("time.dt=-1e-3:2.5e-3").values == (-1e-3, 2.5e-3)
+
+
+@pytest.mark.parametrize("text, match", [
+    ("gains.kinematic.b_x", "expected KEY=RANGE"),
+    ("=0.1:0.3", "expected KEY=RANGE"),
+    ("gains.kinematic.b_x=", "expected KEY=RANGE"),
+    ("gains.kinematic.b_x=0.3:0.1", "low > high"),
+    ("gains.kinematic.b_x=0.1:x", "not a range"),
+    ("positioning=global,,relative", "empty item"),
+])
+def test_bad_vary_syntax(text, match):
+    with pytest.raises(SweepError, match=match):
+        parse_vary(text)
+
+
+@pytest.mark.parametrize("vary, match", [
+    ("gains.kinematic.bx=0.1:0.3", r"gains.kinematic.bx: not a setting.*nearby: gains.kinematic.b_x"),
+    ("gains.eso.kq=1:2", r"is a list; vary one item, e.g. gains.eso.kq\[0\]"),
+    ("gains.kinematic.b_x=-0.1:0.3", r"value -0.1 gives an invalid scenario: gains.kinematic.b_x"),
+    ("positioning=global,sideways", r"'sideways' gives an invalid scenario"),
+    ("seed=1:4", "already uses the scenario's seed"),
+    ("followers.initial.spread=0:2", "not a setting"),      # paper-dy2 lists its followers
+])
+def test_bad_vary_against_the_scenario(vary, match):
+    with pytest.raises(SweepError, match=match):
+        _campaign(vary=[vary])
+
+
+def test_integer_ranges_follow_the_setting_type():
+    c = make_campaign("swarm-100", 2, ["followers.initial.seed=1:5", "gains.kinematic.b_x=1:2"])
+    kinds = {v.key: v.kind for v in c.varies}
+    assert kinds == {"followers.initial.seed": "integers", "gains.kinematic.b_x": "uniform"}
+    assert all(isinstance(c.settings(r)["vary"]["followers.initial.seed"], int) for r in range(5))
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--runs", "0"], "must be >= 1"),
+    (["--runs", "2", "--vary", "gains.kinematic.bx=0.1:0.2"], "nearby: gains.kinematic.b_x"),
+    (["--runs", "2", "--vary", "gains.kinematic.b_x=0.3:0.1"], "low > high"),
+    (["--runs", "2", "--method", "M9"], "unknown 'M9'"),
+    (["--runs", "2", "--workers", "x"], "not an integer"),
+])
+def test_cli_bad_arguments_exit_2(argv, match, capsys, tmp_path):
+    assert cli.main(["sweep", "paper-dy2", "--out", str(tmp_path / "c"), *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("auvswarm: error:") and match in err
+    assert not (tmp_path / "c" / "rows").exists()         # nothing ran
+
+
+# --- Determinism of the varied settings. ---
+
+def test_varied_values_are_deterministic_and_independent_of_r_and_order():
+    a, b = _campaign(4), _campaign(10, vary=VARY[::-1])
+    for r in range(4):
+        assert a.settings(r) == b.settings(r)
+    values = [a.settings(r)["vary"]["gains.kinematic.b_x"] for r in range(4)]
+    assert all(0.1 <= v <= 0.3 for v in values) and len(set(values)) == 4
+    assert [a.settings(r)["seed"] for r in range(4)] == [1, 2, 3, 4]     # paper seed 1 + r
+    other = make_campaign("paper-dy2", 4, VARY, t_final=T_FINAL, seed=99)
+    assert other.settings(0)["vary"] != a.settings(0)["vary"]
+
+
+# --- Campaigns. ---
+
+def test_local_campaign_writes_rows_table_and_summary(local_run):
+    out, res = local_run
+    assert res.computed == [0, 1, 2, 3] and res.failed == [] and res.skipped == []
+    with open(out / "runs.csv", newline="") as f:
+        table = list(csv.DictReader(f))
+    assert [int(row["run"]) for row in table] == [0, 1, 2, 3]
+    head = list(table[0])
+    assert head[:6] == ["run", "status", "seed", "error", "gains.kinematic.b_x", "positioning"]
+    for col in ("EP_steady_max.F1", "EP_steady_max.F6", "EP_steady_max.max",
+                "convergence_time.max", "min_distance.min", "encounters", "max_abs.tau_q.max"):
+        assert col in head
+    row = json.loads((out / "rows" / "run-00002.json").read_text())
+    assert float(table[2]["EP_steady_max.max"]) == row["metrics"]["EP_steady_max.max"]
+    assert float(table[2]["gains.kinematic.b_x"]) == row["settings"]["vary"]["gains.kinematic.b_x"]
+    summary = json.loads((out / "summary.json").read_text())
+    ep = summary["key_metrics"]["EP_steady_max.max"]
+    assert ep["n"] == 4 and ep["median"] <= ep["p95"] <= ep["worst"] == ep["max"]
+    assert summary["metrics"]["min_distance.min"]["worst"] == summary["metrics"]["min_distance.min"]["min"]
+    assert not any(".F" in k for k in summary["metrics"])
+    assert (out / "hist-EP_steady_max.max.png").stat().st_size > 1000
+    assert not list(out.rglob("*.tmp"))
+
+
+def test_table_opens_in_pandas(local_run):
+    pd = pytest.importorskip("pandas")
+    df = pd.read_csv(local_run[0] / "runs.csv")
+    assert len(df) == 4 and df["EP_steady_max.max"].notna().all()
+
+
+def test_dask_local_cluster_gives_the_same_rows(local_run, tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster:
+        res = run_campaign(_campaign(), tmp_path / "dask", scheduler=cluster.scheduler_address,
+                           progress=False)
+    assert res.computed == [0, 1, 2, 3]
+    assert _rows(tmp_path / "dask") == _rows(local_run[0])
+
+
+def test_resumed_campaign_recomputes_nothing(local_run, tmp_path):
+    src, _ = local_run
+    out = tmp_path / "resume"
+    (out / "rows").mkdir(parents=True)
+    for path in (src / "rows").glob("*.json"):
+        (out / "rows" / path.name).write_bytes(path.read_bytes())
+    before = _mtimes(out)
+    res = run_campaign(_campaign(), out, progress=False)
+    assert res.computed == [] and res.skipped == [0, 1, 2, 3]
+    assert _mtimes(out) == before
+    # A half-written (corrupt) row and one from other settings are redone, nothing else.
+    (out / "rows" / "run-00001.json").write_text('{"run": 1, "status": "o')
+    res = run_campaign(_campaign(5), out, workers=1, progress=False)
+    assert res.computed == [1, 4] and res.skipped == [0, 2, 3]
+    after = _mtimes(out)
+    assert all(after[name] == before[name] for name in ("run-00000.json", "run-00002.json", "run-00003.json"))
+    assert _rows(out)[1] == _rows(src)[1]
+    assert len(res.rows) == 5
+
+
+def test_failed_run_records_a_failed_row_and_is_retried(tmp_path):
+    c = _campaign(2)
+    task = c.task(0)
+    task["settings"] = {**task["settings"], "vary": {"gains.kinematic.b_x": -1.0}}
+    row = sweep.run_one(task)
+    assert row["status"] == "failed" and "gains.kinematic.b_x" in row["error"] and row["metrics"] == {}
+    # A failed row on disk does not count as finished.
+    out = tmp_path / "c"
+    (out / "rows").mkdir(parents=True)
+    sweep._write_row(out, {**row, "settings": c.settings(0)})
+    assert sweep.pending_runs(c, out) == [0, 1]
+
+
+def crash_on_run_1(task: dict) -> dict:
+    """A worker that dies (as if killed) on run 1 and finishes the others."""
+    if task["run"] == 1:
+        os._exit(13)
+    return {"run": task["run"], "status": "ok", "settings": task["settings"], "metrics": {}, "error": None}
+
+
+def test_a_killed_worker_loses_only_its_run():
+    tasks = [{"run": r, "settings": {"seed": r}} for r in range(4)]
+    rows = {row["run"]: row for row in sweep._local(tasks, 2, fn=crash_on_run_1)}
+    assert sorted(rows) == [0, 1, 2, 3]
+    assert rows[1]["status"] == "failed" and "worker process died" in rows[1]["error"]
+    assert all(rows[r]["status"] == "ok" for r in (0, 2, 3))
+
+
+def test_flatten():
+    s = {"seed": 3, "n_followers": 2, "steady_window": [1.0, 2.0], "EP": [0.5, 0.25],
+         "conv": [1.0, None], "max_abs": {"q": [0.1, 0.3]}, "diverged": None, "encounters": 2}
+    flat = sweep.flatten(s)
+    assert flat == {"n_followers": 2, "steady_window[0]": 1.0, "steady_window[1]": 2.0,
+                    "EP.F1": 0.5, "EP.F2": 0.25, "EP.max": 0.5, "EP.min": 0.25, "EP.mean": 0.375,
+                    "conv.F1": 1.0, "conv.F2": None, "conv.max": None, "conv.min": None,
+                    "conv.mean": None, "max_abs.q.F1": 0.1, "max_abs.q.F2": 0.3,
+                    "max_abs.q.max": 0.3, "max_abs.q.min": 0.1, "max_abs.q.mean": 0.2,
+                    "diverged": False, "encounters": 2}
+    div = sweep.flatten({**s, "diverged": {"t": 1.5, "follower": 2, "quantity": "nu"}})
+    assert div["diverged"] is True and div["diverged.t"] == 1.5
