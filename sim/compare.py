@@ -269,12 +269,13 @@ def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
             lines.append(f"| {m} | F{i + 1} | " + " | ".join(cells) + " |")
     lines += [
         "",
-        "Per method (worst follower; convergence: median and slowest):",
+        "Per method (worst follower; convergence: median and slowest; 'any tau sat': "
+        "any of tau_u, tau_q, tau_r at the actuator bound):",
         "",
         "| method | backend | E_P max (m) | E_P rms (m) | t_conv median (s) | t_conv max (s) "
         "| max abs q (rad/s) | max abs tau_q (N m) | t q>physical (s) | t tau_q sat (s) "
-        "| diverged |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        "| t any tau sat (s) | diverged |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for m, s in comp.items():
         c = s["constraints"]
@@ -283,7 +284,8 @@ def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
         cells = [_num(_worst(s["EP_steady_max"])), _num(_worst(s["EP_steady_rms"])),
                  _num(_median(tc)), slowest, _num(_worst(c["max_q"])),
                  _num(_worst(c["max_tau_q"])), _num(_worst(c["t_q_above_physical"])),
-                 _num(_worst(c["t_tau_q_saturated"]))]
+                 _num(_worst(c["t_tau_q_saturated"])),
+                 _num(_worst(c["t_tau_any_saturated"]))]
         div = s["diverged"]
         div_text = "no" if div is None else f"t = {_num(div['t'])} s, F{div['follower']}"
         lines.append(f"| {m} | {s.get('backend') or '-'} | " + " | ".join(cells)
