@@ -4,6 +4,13 @@ A scenario is a YAML mapping; ``sim/scenarios/paper.yaml`` defines the schema. A
 name a ``base`` scenario (a built-in name or a path relative to the file): the file is
 deep-merged over it (mappings merge recursively, lists and scalars replace). After merging
 every key of the schema is required except those in ``DEFAULTS``; unknown keys are errors.
+
+``followers`` is either Table II's explicit list or a generator mapping
+``{formation: {shape, n, spacing, ...}, initial: {spread, seed, theta, psi}}``
+(sim/formations.py; see ``sim/scenarios/swarm-100.yaml``), and a graph of
+``topology.graphs`` either ``{leader, edges}`` or ``{generator: chain|ring|nearest, k,
+leader}``. ``Scenario.settings`` lists every setting by dotted path and
+``Scenario.with_settings`` replaces some (what ``auvswarm sweep --vary`` uses).
 """
 
 from __future__ import annotations

@@ -49,8 +49,6 @@ KEY_METRICS = ("EP_steady_max.max", "convergence_time.max", "min_distance.min")
 HEAD = ("run", "status", "seed", "error")
 #: Summary keys that describe the run rather than measure it (already in the head).
 _NOT_METRICS = ("seed", "scenario", "method")
-#: Tasks a worker pool that died is given again before its run is recorded as failed.
-MAX_ATTEMPTS = 2
 
 
 class SweepError(ValueError):
@@ -317,33 +315,34 @@ def _jsonable(x: Any) -> Any:
 # --- Executors: each yields rows as the runs finish. ---
 
 def _local(tasks: list[dict], workers: int, fn: Callable[[dict], dict] = run_one) -> Iterator[dict]:
-    """A process pool; a pool whose worker died is replaced and the lost runs redone,
-    the suspects one at a time so that only the run that kills its worker fails."""
-    queue = list(tasks)
-    attempts: dict[int, int] = {}
-    suspects: list[dict] = []
+    """A process pool. When a worker dies the pool breaks and every run in flight is
+    lost: those runs are redone one at a time in fresh pools, so only the run that
+    kills its worker is recorded as failed."""
+    queue, suspects = list(tasks), []
     while queue or suspects:
-        batch, isolated = (suspects[:1], True) if suspects else (queue, False)
-        if isolated:
-            suspects = suspects[1:]
-        else:
+        isolated = bool(suspects)
+        batch = [suspects.pop(0)] if isolated else queue
+        if not isolated:
             queue = []
         # forkserver: a fork of the (threaded) parent could inherit a held lock.
-        with cf.ProcessPoolExecutor(max_workers=1 if isolated else workers,
-                                    mp_context=mp.get_context("forkserver")) as pool:
+        pool = cf.ProcessPoolExecutor(max_workers=1 if isolated else workers,
+                                      mp_context=mp.get_context("forkserver"))
+        try:
             futures = {pool.submit(fn, t): t for t in batch}
             for fut in cf.as_completed(futures):
                 task = futures[fut]
                 try:
-                    yield fut.result()
+                    row = fut.result()
                 except cf.process.BrokenProcessPool:
-                    r = task["run"]
-                    attempts[r] = attempts.get(r, 0) + 1
-                    if isolated or attempts[r] >= MAX_ATTEMPTS:
-                        yield {"run": r, "status": "failed", "settings": task["settings"],
-                               "metrics": {}, "error": "worker process died during the run"}
-                    else:
+                    if not isolated:
                         suspects.append(task)
+                        continue
+                    row = {"run": task["run"], "status": "failed", "settings": task["settings"],
+                           "metrics": {}, "error": "worker process died during the run"}
+                yield row
+        finally:
+            # Also on Ctrl-C or an abandoned iteration: drop the runs not yet started.
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _dask(tasks: list[dict], address: str) -> Iterator[dict]:
@@ -515,7 +514,7 @@ def run_campaign(campaign: Campaign, out: str | Path, workers: int = 2, schedule
     (out / "rows").mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "campaign.json", campaign.describe())
     todo = pending_runs(campaign, out)
-    skipped = [r for r in range(campaign.runs) if r not in set(todo)]
+    skipped = sorted(set(range(campaign.runs)) - set(todo))
     tasks = [campaign.task(r) for r in todo]
     computed, failed = [], []
     if tasks:
