@@ -61,24 +61,16 @@ def swarm_scenario(n: int, workdir: Path) -> Scenario:
     return load_scenario(str(path))
 
 
-def _block_span(sc: Scenario) -> int:
-    """Steps of one C block call for this scenario."""
-    m = targets.log_every(sc)
-    return generate.block_length(sc.n_followers, m) * m
-
-
 def _time_run(sc: Scenario, backend: str, repeats: int = 1) -> dict:
-    """Time a logged run of whole C blocks; the loop is the run less the backend setup.
+    """Time a logged run; the loop is the run less the backend setup.
 
     A short warm-up run first (imports, caches), then the setup (code generation,
     loading, expansion: what ``simulate`` does before stepping) is timed on its own and
     subtracted from the run's wall time; each the fastest of ``repeats``.
     """
     n = sc.n_followers
-    span = _block_span(sc)
-    steps = max(2, int(round(sc.t_final / sc.dt)) // span) * span
-    sc = sc.with_overrides(t_final=steps * sc.dt)
-    simulate(sc.with_overrides(t_final=span * sc.dt), backend=backend, progress=False)
+    steps = int(round(sc.t_final / sc.dt))
+    simulate(sc.with_overrides(t_final=10 * sc.dt), backend=backend, progress=False)
     const = backends.Constants(leader_parameters(sc), sc.offsets.T, model_parameters(sc),
                                sc.schedule.topologies)
     setup_s = wall_s = float("inf")
@@ -202,13 +194,14 @@ def instructions_per_vehicle_step(n: int) -> int:
 
 def _table(rows: list[dict]) -> str:
     lines = [f"{'N':>5} {'backend':>7} {'sim s':>6} {'loop s':>8} {'s/sim s':>9} "
-             f"{'veh-steps/s':>12} {'C speed-up':>10}"]
+             f"{'veh-steps/s':>12} {'C speed-up':>10} {'Gop/s':>6}"]
     for r in rows:
-        ratio = r.get("c_speedup")
+        ratio, ops = r.get("c_speedup"), r.get("ops_per_s")
         lines.append(f"{r['n_followers']:>5} {r['backend']:>7} {r['sim_s']:>6g} "
                      f"{r['loop_s']:>8.3f} {r['wall_s_per_sim_s']:>9.4f} "
                      f"{r['vehicle_steps_per_s']:>12.4g} "
-                     f"{'-' if ratio is None else format(ratio, '.1f') + 'x':>10}")
+                     f"{'-' if ratio is None else format(ratio, '.1f') + 'x':>10} "
+                     f"{'-' if ops is None else format(ops / 1e9, '.2f'):>6}")
     return "\n".join(lines)
 
 
@@ -237,7 +230,7 @@ def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 
                                   "python_driver_share": 1 - c_loop / c["loop_s"]}
             rows.extend(point.values())
         paper = load_scenario("paper-dy2")
-        stats = compile_stats(paper, work)
+        stats = compile_stats(paper, work) if "c" in names else {}
         if "c" in names and 6 in sizes and sim_s is None:
             # the issue's first target: the whole paper run, setup included
             stats["paper_run_wall_s"] = min(
@@ -265,8 +258,9 @@ def main(args: argparse.Namespace) -> int:
         print(f"{key}: same kernel from a C loop {d['c_loop_s']:.3f} s; "
               f"Python driver share {100 * d['python_driver_share']:.0f} %")
     st = result["paper_kernels"]
-    print(f"paper kernels: codegen {st['codegen_s']:.2f} s, compile {st['compile_s']:.2f} s, "
-          f"C source {sum(st['code_bytes'].values()) / 1e3:.0f} kB")
+    if st:
+        print(f"paper kernels: codegen {st['codegen_s']:.2f} s, compile "
+              f"{st['compile_s']:.2f} s, C source {sum(st['code_bytes'].values()) / 1e3:.0f} kB")
     print(f"instructions per vehicle-step (SX, RK4): {result['instructions_per_vehicle_step']}")
     if "paper_run_wall_s" in st:
         print(f"paper-dy2, 100 s, backend c: {st['paper_run_wall_s']:.2f} s wall (setup included)")

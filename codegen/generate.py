@@ -17,15 +17,17 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from ..model import kernels, protocol
+from ..model import kernels, protocol, swarm
 
 #: The command recorded in the generated files (the parameters follow it).
 COMMAND = "auvswarm codegen [SCENARIO]  (or: make generate)"
 #: From this many followers on, the swarm kernel's per-follower loops may use OpenMP:
 #: below, starting the threads five times a step costs more than the loop (2 cores).
 PARALLEL_MIN = 32
-#: Largest number of steps in one block call: the block is unrolled, code size ∝ L·m.
-MAX_BLOCK_STEPS = 100
+#: Largest number of steps in one block call (the paper's dwell: 5 s at dt = 5 ms).
+MAX_BLOCK_STEPS = 1000
+#: Largest number of logged values a block returns (16 MB of doubles).
+MAX_LOG_VALUES = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -71,9 +73,17 @@ class Kernel:
         return out
 
 
-def block_length(n: int, m: int) -> int:
-    """Intervals per block call L: as many as fit in ``MAX_BLOCK_STEPS`` steps, ≤ 50."""
-    return max(1, min(50, MAX_BLOCK_STEPS // max(m, 1)))
+def block_lengths(n: int, m: int) -> tuple[int, ...]:
+    """Intervals per block call, largest first: L_max and the powers of ten below it.
+
+    L_max·m ≤ ``MAX_BLOCK_STEPS`` (a block never crosses a switch, so longer ones would
+    rarely be used) and the logged values of a block stay under ``MAX_LOG_VALUES``; the
+    smaller blocks fill what is left before a switch or the end in few calls.
+    """
+    per_interval = n * (swarm.NXF + 23) + 6      # X_log and the outputs of one instant
+    L_max = max(1, min(MAX_BLOCK_STEPS // max(m, 1), MAX_LOG_VALUES // per_interval))
+    sizes = [L_max] + [10**k for k in range(4, -1, -1) if 10**k < L_max]
+    return tuple(sizes)
 
 
 def swarm_kernel(n: int, m: int, law: Callable = protocol.method1,
@@ -84,9 +94,9 @@ def swarm_kernel(n: int, m: int, law: Callable = protocol.method1,
     With ``patterns`` (A's and L_H's sparsity, ``topology_patterns``) the coupling is
     sparse (O(N) a step) and the folder is ``swarm_<law>_n{n}_m{m}_l{L}_g<hash>``,
     the hash naming the patterns; without, it is the model's dense coupling (O(N²)),
-    folder ``swarm_<law>_n{n}_m{m}_l{L}``. Holds the block (L logged intervals of m
-    steps), the single step and the outputs at one instant: the last two serve the
-    steps that do not fill a block (before a switch, at the end).
+    folder ``swarm_<law>_n{n}_m{m}_l{L}``. Holds the blocks (L logged intervals of m
+    steps, for each L of ``block_lengths``), the single step and the outputs at one
+    instant: the last two serve the steps that are not a whole number of intervals.
 
     ``parallel`` makes the per-follower loops OpenMP loops, compiled with -fopenmp;
     folder suffix ``_omp``. Default: only with ``AUVSWARM_OPENMP=1``, N ≥
@@ -97,12 +107,10 @@ def swarm_kernel(n: int, m: int, law: Callable = protocol.method1,
     if parallel is None:
         parallel = (patterns is not None and n >= PARALLEL_MIN
                     and os.environ.get("AUVSWARM_OPENMP") == "1")
-    L = block_length(n, m)
-    fns = (kernels.block_function(n, m, L, law, patterns, parallel),
-           kernels.step_function(n, law, patterns, parallel),
-           kernels.outputs_function(n, law, patterns, parallel))
-    name = f"swarm_{law.__name__}_n{n}_m{m}_l{L}"
-    params = {"law": law.__name__, "N": n, "m": m, "L": L}
+    Ls = block_lengths(n, m)
+    fns = kernels.swarm_kernel_functions(n, m, Ls, law, patterns, parallel)
+    name = f"swarm_{law.__name__}_n{n}_m{m}_l{Ls[0]}"
+    params = {"law": law.__name__, "N": n, "m": m, "L": list(Ls)}
     if patterns is not None:
         params["graphs"] = pattern_hash(patterns)
         name += f"_g{params['graphs']}"

@@ -138,8 +138,32 @@ def _functions(n: int, law, patterns: Patterns | None, parallel: bool = False):
             "_sparse" + ("_omp" if parallel else ""))
 
 
+def interval_function(n: int, m: int, law=protocol.method1,
+                      patterns: Patterns | None = None, parallel: bool = False,
+                      model: tuple | None = None) -> ca.Function:
+    """One logged interval: the outputs at its first instant, then m RK4 steps.
+
+    Inputs as the block's with L = 1; outputs ``X_end``, ``X_start`` and the names of
+    ``LOG_OUTPUTS`` (dense). ``model``: a ``_functions`` result to share.
+    """
+    step, outputs, ins, tag = model or _functions(n, law, patterns, parallel)
+    S = _block_symbols(n, m, patterns)
+    X = S["X"]
+    first = dict(S, t=S["t"][0, 0], dist=S["dist"][:, 0:n])
+    outs = outputs(*[first[k] for k in ins])
+    for j in range(m):
+        args = dict(S, X=X, t=S["t"][0, j], dist=S["dist"][:, j * n:(j + 1) * n])
+        X = step(*[args[k] for k in ins], S["dt"])
+    names = ins + ["dt"]
+    return ca.Function(f"swarm_interval{tag}_{law.__name__}_n{n}_m{m}",
+                       [S[k] for k in names],
+                       [ca.densify(r) for r in (X, S["X"], *outs)], names,
+                       ["X_end", "X_start", *LOG_OUTPUTS])
+
+
 def block_function(n: int, m: int, L: int, law=protocol.method1,
-                   patterns: Patterns | None = None, parallel: bool = False) -> ca.Function:
+                   patterns: Patterns | None = None, parallel: bool = False,
+                   interval: ca.Function | None = None) -> ca.Function:
     """``swarm_block[_sparse]_<law>_n{n}_m{m}_l{L}``: L logged intervals of m RK4 steps.
 
     Inputs ``X`` (NXF × N), ``t`` (1 × L·m, the time of each step), ``lp``, ``A``,
@@ -148,29 +172,30 @@ def block_function(n: int, m: int, L: int, law=protocol.method1,
     ``X_next`` (after the L·m steps), ``X_log`` (NXF × N·L, the state at the start of
     each interval) and every name of ``LOG_OUTPUTS`` stacked horizontally over the L
     intervals (``p0``, ``s0``: 3 × L; the others rows × N·L), all dense.
+
+    The intervals are chained by ``mapaccum``: CasADi nests it in groups of ten, so the
+    generated code grows as log L, not as L. ``mapaccum`` maps every input that is not
+    accumulated; the per-interval ones (``t``, ``dist``) are stacked already and the
+    constants are repeated explicitly (a time argument left unstacked would be repeated
+    silently).
     """
-    step, outputs, ins, tag = _functions(n, law, patterns, parallel)
+    interval = interval or interval_function(n, m, law, patterns, parallel)
+    names = interval.name_in()
     S = _block_symbols(n, m * L, patterns)
-    X = S["X"]
-    X_log, logs = [], {k: [] for k in LOG_OUTPUTS}
-    for j in range(m * L):
-        args = dict(S, X=X, t=S["t"][0, j], dist=S["dist"][:, j * n:(j + 1) * n])
-        if j % m == 0:  # a log instant: outputs at the state before the step
-            X_log.append(X)
-            for k, o in zip(LOG_OUTPUTS, outputs(*[args[k] for k in ins])):
-                logs[k].append(o)
-        X = step(*[args[k] for k in ins], S["dt"])
-    res = [X, ca.horzcat(*X_log)] + [ca.horzcat(*logs[k]) for k in LOG_OUTPUTS]
-    names = ins + ["dt"]
+    acc = interval.mapaccum(f"{interval.name()}_acc{L}", L, [0], [0])
+    args = [S[k] if k in ("X", "t", "dist") else ca.repmat(S[k], 1, L) for k in names]
+    X_ends, X_starts, *outs = acc(*args)
+    res = [X_ends[:, (L - 1) * n:], X_starts, *outs]
+    tag = interval.name()[len("swarm_interval"):-len(f"_{law.__name__}_n{n}_m{m}")]
     return ca.Function(f"swarm_block{tag}_{law.__name__}_n{n}_m{m}_l{L}",
                        [S[k] for k in names], [ca.densify(r) for r in res], names,
                        ["X_next", "X_log", *LOG_OUTPUTS])
 
 
 def step_function(n: int, law=protocol.method1, patterns: Patterns | None = None,
-                  parallel: bool = False) -> ca.Function:
+                  parallel: bool = False, model: tuple | None = None) -> ca.Function:
     """``swarm_step[_sparse]_<law>_n{n}``: one RK4 step, the block's inputs with L·m = 1."""
-    step, _, ins, tag = _functions(n, law, patterns, parallel)
+    step, _, ins, tag = model or _functions(n, law, patterns, parallel)
     S = _block_symbols(n, 1, patterns)
     X_next = step(*[S[k] for k in ins], S["dt"])
     names = ins + ["dt"]
@@ -179,13 +204,26 @@ def step_function(n: int, law=protocol.method1, patterns: Patterns | None = None
 
 
 def outputs_function(n: int, law=protocol.method1, patterns: Patterns | None = None,
-                     parallel: bool = False) -> ca.Function:
+                     parallel: bool = False, model: tuple | None = None) -> ca.Function:
     """``swarm_outputs[_sparse]_<law>_n{n}``: the logged outputs at one instant, dense."""
-    _, out, ins, tag = _functions(n, law, patterns, parallel)
+    _, out, ins, tag = model or _functions(n, law, patterns, parallel)
     S = _block_symbols(n, 1, patterns)
     res = out(*[S[k] for k in ins])
     return ca.Function(f"swarm_outputs{tag}_{law.__name__}_n{n}", [S[k] for k in ins],
                        [ca.densify(r) for r in res], ins, list(LOG_OUTPUTS))
+
+
+def swarm_kernel_functions(n: int, m: int, Ls: tuple[int, ...], law=protocol.method1,
+                           patterns: Patterns | None = None,
+                           parallel: bool = False) -> tuple[ca.Function, ...]:
+    """The blocks for each L of ``Ls``, the single step and the outputs, sharing one
+    model and one interval function (the code generator writes each Function object
+    once: functions built separately would each carry their own copy of the model)."""
+    model = _functions(n, law, patterns, parallel)
+    interval = interval_function(n, m, law, patterns, parallel, model)
+    return (*(block_function(n, m, L, law, patterns, parallel, interval) for L in Ls),
+            step_function(n, law, patterns, parallel, model),
+            outputs_function(n, law, patterns, parallel, model))
 
 
 ONBOARD_INPUTS = ("att", "c", "nbr_eta", "nbr_eta_dot", "nbr_rel", "deg", "b", "rel0",

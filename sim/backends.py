@@ -59,8 +59,8 @@ class Backend:
     """
 
     name = ""
-    #: L of ``block``: intervals per call; 0 when the backend has no block.
-    intervals = 0
+    #: The L that ``block`` accepts (intervals per call), largest first; none: no block.
+    block_sizes: tuple[int, ...] = ()
 
     def __init__(self, n: int, m: int, const: Constants, law: Callable) -> None:
         self.n, self.m, self.const, self.law = n, m, const, law
@@ -77,7 +77,7 @@ class Backend:
 
     def block(self, X: np.ndarray, ts: np.ndarray, ds: np.ndarray, topo: Topo,
               dt: float) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """``intervals`` · m steps at times ``ts`` with disturbances ``ds`` (L·m, 5, N).
+        """L·m steps (L in ``block_sizes``) at times ``ts``, disturbances ``ds`` (L·m, 5, N).
 
         Returns
         -------
@@ -147,8 +147,10 @@ class CBackend(Backend):
     def __init__(self, n: int, m: int, const: Constants, law: Callable, bound: dict) -> None:
         super().__init__(n, m, const, law)
         self._fns = bound
-        self._block, self._step, self._out = bound.values()   # generate.swarm_kernel order
-        self.intervals = self._block.inputs["t"].shape[1] // m
+        *blocks, self._step, self._out = bound.values()   # generate.swarm_kernel's order
+        self._blocks = {f.inputs["t"].shape[1] // m: f for f in blocks}
+        self.block_sizes = tuple(sorted(self._blocks, reverse=True))
+        self._block = blocks[0]
         for f in bound.values():  # the constants are written once
             f.inputs["lp"][:, 0] = const.lp
             f.inputs["D_off"][...] = const.D_off
@@ -200,7 +202,8 @@ class CBackend(Backend):
         return {k: v.copy() for k, v in f.outputs.items()}
 
     def block(self, X, ts, ds, topo, dt):
-        f, n, L = self._block, self.n, self.intervals
+        L, n = len(ts) // self.m, self.n
+        f = self._blocks[L]
         self._set_topo(topo)
         f.inputs["X"][...] = X
         f.inputs["t"][0, :] = ts

@@ -169,7 +169,6 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
     rec: dict[str, list] = {k: [] for k in ("t", "sigma", *slices, "tau_cmd", "tau", "ref",
                                             "D", "p0", "s0", "e_p", "eta")}
     switches = _switch_steps(sc, n_steps)
-    span = be.intervals * log_every   # steps per block call, 0 without a block
     single_until = -1                 # replay step by step up to here (a non-finite block)
     topo_idx, topo_args = None, None
     divergence = None
@@ -183,8 +182,14 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
             topo = sc.schedule.active(t)
             topo_idx = idx
             topo_args = (topo.A, topo.b.reshape(1, -1), np.linalg.inv(topo.H))
-        if (span and k % log_every == 0 and k >= single_until and k + span <= n_steps
-                and not np.any((switches > k) & (switches < k + span))):
+        # the largest block that ends before the next switch and the end, if any
+        span = 0
+        if be.block_sizes and k % log_every == 0 and k >= single_until:
+            nxt = switches[switches > k]
+            room = min(n_steps, nxt[0] if nxt.size else n_steps) - k
+            span = next((L * log_every for L in be.block_sizes if L * log_every <= room), 0)
+        if span:
+            L = span // log_every
             ks = range(k, k + span)
             ts = np.array([j * sc.dt for j in ks])
             ds = table[np.minimum([dist.index(j * sc.dt) for j in ks], len(table) - 1)]
@@ -193,7 +198,7 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
             if np.isfinite(X_next).all() and np.isfinite(X_log).all():
                 # chunks with a leading time axis, joined once at the end
                 rec["t"].append(ts[::log_every])
-                rec["sigma"].append(np.full(be.intervals, idx))
+                rec["sigma"].append(np.full(L, idx))
                 X_tn = X_log.transpose(1, 2, 0)     # (L, N, NXF): rows last, as logged
                 for key, rows in slices.items():
                     rec[key].append(X_tn[:, :, rows])

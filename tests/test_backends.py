@@ -26,10 +26,13 @@ def kernel(cache):
     sc = load_scenario("paper")
     k = generate.swarm_kernel(6, 2, patterns=generate.topology_patterns(
         sc.schedule.topologies))
-    L = k.params["L"]
-    dense = (kernels.block_function(6, 2, L), kernels.step_function(6),
-             kernels.outputs_function(6))
-    return k, binding.load(build.build(k).library, k.functions), dense
+    # random states do not stay finite for 1000 steps: the blocks up to L = 10 (the
+    # larger ones chain the same interval function; the runs below cover them)
+    pairs = [(f, kernels.block_function(6, 2, L)) for f, L in zip(k.functions, k.params["L"])
+             if L <= 10]
+    pairs += [(k.functions[-2], kernels.step_function(6)),
+              (k.functions[-1], kernels.outputs_function(6))]
+    return k, binding.load(build.build(k).library, k.functions), pairs
 
 
 def _random_inputs(f, rng, topo_index=1):
@@ -61,9 +64,9 @@ def _rel_err(got, ref):
 
 def test_sparse_c_kernels_equal_the_model_on_random_inputs(kernel):
     """The generated kernels (sparse coupling, C) against model/swarm.py (dense, CasADi)."""
-    k, bound, dense = kernel
+    k, bound, pairs = kernel
     rng = np.random.default_rng(11)
-    for f, ref_f in zip(k.functions, dense):
+    for f, ref_f in pairs:
         for topo_index in range(3):
             vals = _random_inputs(ref_f, rng, topo_index)
             ref = [np.array(o) for o in ref_f.call([vals[n] for n in ref_f.name_in()])]
@@ -75,8 +78,7 @@ def test_sparse_c_kernels_equal_the_model_on_random_inputs(kernel):
 
 def test_dense_c_kernel_equals_its_casadi_function(cache):
     """Without graphs the kernel is the model's own dense step: equal to round-off."""
-    k = generate.swarm_kernel(6, 2)
-    f = k.functions[1]   # the single step: compiling the dense block is not needed here
+    f = kernels.step_function(6)   # the single step: the dense blocks are not needed
     c = binding.load(build.build(generate.Kernel("dense_step", (f,), {})).library, (f,))
     rng = np.random.default_rng(2)
     vals = _random_inputs(f, rng)

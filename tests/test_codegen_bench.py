@@ -1,24 +1,20 @@
 """``auvswarm bench``: a smoke run of its JSON (the timings themselves are not tested)."""
 import json
 
-import pytest
-
-from auvswarm.codegen import build
 from auvswarm.sim import cli
 
 
-@pytest.mark.skipif(build.find_compiler() is None, reason="no C compiler")
-def test_bench_writes_rows(tmp_path, monkeypatch, capsys):
-    monkeypatch.setenv("AUVSWARM_CACHE", str(tmp_path / "cache"))
+def test_bench_writes_rows(tmp_path, capsys):
+    """Interpreters only (compiling is covered elsewhere and takes seconds)."""
     out = tmp_path / "bench.json"
-    code = cli.main(["bench", "--sizes", "6", "--sim-seconds", "0.5", "--repeats", "1",
-                     "--backends", "c", "numpy", "--json", str(out)])
+    code = cli.main(["bench", "--sizes", "6", "--sim-seconds", "0.2", "--repeats", "1",
+                     "--backends", "casadi", "numpy", "--json", str(out)])
     assert code == 0
     data = json.loads(out.read_text())
     rows = {(r["backend"], r["n_followers"]): r for r in data["rows"]}
-    assert set(rows) == {("c", 6), ("numpy", 6)}
+    assert set(rows) == {("casadi", 6), ("numpy", 6)}
     for r in rows.values():
-        assert r["vehicle_steps_per_s"] > 0 and r["wall_s_per_sim_s"] > 0
-    assert rows["numpy", 6]["c_speedup"] > 0
-    assert data["paper_kernels"]["compile_s"] > 0
-    assert "C speed-up" in capsys.readouterr().out
+        for key in ("vehicle_steps_per_s", "wall_s_per_sim_s"):
+            assert r[key] > 0
+    assert data["instructions_per_vehicle_step"] > 0
+    assert "veh-steps/s" in capsys.readouterr().out
