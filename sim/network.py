@@ -11,9 +11,11 @@ limited range and lose messages, so here:
 * the broadcast is delivered ``delay`` s after it was sent. A(t), b(t) are the links
   that delivered the latest broadcast: a follower runs on that information until the
   next one, and with no link at all it holds its estimate (model/observer.py);
-* received values are extrapolated to the present with the rates they carry
-  (η̂_j + τ dη̂_j/dt, p_j and p0 with the velocity implied by the sender's estimates):
-  transmitting dη̂_j/dt is what Eq. (12) needs anyway;
+* received values are extrapolated to the present with the sender's velocity over
+  ground R_j ν̂_j (from its ESO; it travels with the message): p_j + τ R_j ν̂_j, and
+  p̂_ej + τ (R_j ν̂_j − ṗ^e_0(ŝ_j)); p0 with the velocity implied by s0. Extrapolating
+  with the transmitted dη̂_j/dt instead — the observer's own correction rate, large
+  in its transient — made the 100-follower swarm diverge;
 * relative positions are the received ones under global positioning, measured (exact,
   at the present) under relative positioning (Sec. III);
 * a decentralization schedule switches followers between global and relative
@@ -67,7 +69,8 @@ class Broadcast:
     s0: np.ndarray         # (3,)
     A: np.ndarray          # (N, N) 0/1
     b: np.ndarray          # (N,) 0/1
-    v: np.ndarray          # (3, N) sender velocity implied by its estimates
+    v: np.ndarray          # (3, N) sender's velocity over ground, R_j ν̂_j
+    v_e: np.ndarray        # (3, N) rate of p̂_ej implied by it: R_j ν̂_j − ṗ^e_0(ŝ_j)
     v0: np.ndarray         # (3,) leader velocity implied by s0
 
 
@@ -109,8 +112,11 @@ class Network:
         self._p0_dot_1 = _p0_dot_function()
 
     def broadcast(self, t: float, eta: np.ndarray, eta_dot: np.ndarray, P: np.ndarray,
-                  p0: np.ndarray, s0: np.ndarray) -> Broadcast:
-        """Send one period's messages; the links are drawn now (range at send time)."""
+                  v: np.ndarray, p0: np.ndarray, s0: np.ndarray) -> Broadcast:
+        """Send one period's messages; the links are drawn now (range at send time).
+
+        ``v`` (3 × N) is each sender's estimated velocity over ground.
+        """
         m, n = self.model, self.n
         dist = np.linalg.norm(P[:, :, None] - P[:, None, :], axis=0)
         keep = self.rng.random((n, n)) >= m.drop
@@ -122,11 +128,10 @@ class Network:
         b = ((np.linalg.norm(P - p0[:, None], axis=0) <= m.leader_range) & leader_up)
         _, star = modes_at(self.schedule, t, n)
         b = (b | star).astype(float)
-        # p_j = p_ej + p0: the sender's own rates give the velocity to extrapolate with
-        v = eta_dot[0:3] + np.array(self._p0_dot(eta[3:6]))
+        v_e = v - np.array(self._p0_dot(eta[3:6]))
         v0 = np.array(self._p0_dot_1(s0)).ravel()
         msg = Broadcast(t, eta.copy(), eta_dot.copy(), P.copy(), p0.copy(), s0.copy(), A, b,
-                        v, v0)
+                        v.copy(), v_e, v0)
         self.sent.append(msg)
         return msg
 
@@ -151,7 +156,8 @@ class Network:
                     "b": np.zeros((1, n)), "rel0": z3, "s0_rx": z3}
         age = t - msg.t
         A, b = msg.A, msg.b
-        eta_now = msg.eta + age * msg.eta_dot
+        eta_now = msg.eta.copy()
+        eta_now[0:3] += age * msg.v_e
         p_rx = msg.p + age * msg.v
         p0_rx = msg.p0 + age * msg.v0
         relative, _ = modes_at(self.schedule, t, n)

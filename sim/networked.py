@@ -11,7 +11,9 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from ..model import leader, swarm
+import casadi as ca
+
+from ..model import frames, leader, swarm
 from .disturbance import Disturbance
 from .network import CommsModel, Mode, Network
 from .scenario import Scenario
@@ -44,6 +46,7 @@ def run(sc: Scenario, method: str, law, prm: np.ndarray, lp: np.ndarray,
     F = swarm.local_functions(n, law)
     step, outputs = F["step"], F["outputs"]
     lead = leader.leader_function()
+    ground = _ground_velocity().map(n)
     if n <= EXPAND_MAX:
         step, outputs = step.expand(), outputs.expand()
     net = network_of(sc)
@@ -72,7 +75,8 @@ def run(sc: Scenario, method: str, law, prm: np.ndarray, lp: np.ndarray,
         if need_out:
             out = dict(zip(outputs.name_out(), (np.array(o) for o in outputs(*args))))
         if k % per_msg == 0:
-            net.broadcast(t, X[eta_rows], out["eta_hat_dot"], X[0:3], out["p0"].ravel(),
+            v = np.array(ground(X[4:5], X[3:4], X[slices["nu_hat"][0:3]]))
+            net.broadcast(t, X[eta_rows], out["eta_hat_dot"], X[0:3], v, out["p0"].ravel(),
                           out["s0"].ravel())
             if net.model.delay == 0:   # delivered at once: use it from this step on
                 inp = net.inputs(t, X[0:3], p0_true)
@@ -106,3 +110,8 @@ def run(sc: Scenario, method: str, law, prm: np.ndarray, lp: np.ndarray,
     log["comms_b"] = np.array([m.b for m in net.sent], dtype=np.uint8)
     return log, net.report(sc.t_final), divergence
 
+
+def _ground_velocity() -> ca.Function:
+    """R^I_B(ψ, θ) ν̂: a follower's estimated velocity over ground (Eq. (6))."""
+    psi, theta, nu = ca.SX.sym("psi"), ca.SX.sym("theta"), ca.SX.sym("nu", 3)
+    return ca.Function("ground", [psi, theta, nu], [ca.mtimes(frames.R_IB(psi, theta), nu)])

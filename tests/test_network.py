@@ -13,10 +13,12 @@ def _net(n=3, rng=10.0, drop=0.0, period=1.0, delay=0.3, modes=None):
     return Network(model, modes or (Mode(0.0, "global", "distributed"),), n)
 
 
-def _send(net, t, P, p0=np.zeros(3)):
+def _send(net, t, P, p0=np.zeros(3), v=None):
     n = P.shape[1]
     eta = np.arange(6 * n, dtype=float).reshape(6, n)
-    return net.broadcast(t, eta, np.ones((6, n)), P, p0, np.array([0.0, 0.0, 0.5]))
+    eta[3:6] = [[0.0], [0.0], [0.5]]          # χ̂ = υ̂ = 0, Û0 = 0.5: ṗ^e_0 = [0.5, 0, 0]
+    v = np.zeros((3, n)) if v is None else v
+    return net.broadcast(t, eta, np.ones((6, n)), P, v, p0, np.array([0.0, 0.0, 0.5]))
 
 
 def test_links_exist_exactly_within_range():
@@ -47,15 +49,19 @@ def test_messages_arrive_exactly_after_the_delay():
     assert net.delivered(1.3).t == 1.0
 
 
-def test_received_estimates_are_extrapolated_with_their_rates():
+def test_received_estimates_are_extrapolated_with_the_senders_velocity():
     net = _net(delay=0.3)
     P = np.array([[0.0, 1.0, 2.0], [0, 0, 0], [0, 0, 0]])
-    msg = _send(net, 0.0, P)
+    v = np.full((3, 3), 0.2)
+    msg = _send(net, 0.0, P, v=v)
     inp = net.inputs(0.5, P, np.zeros(3))
-    # follower 2 (index 1) hears 1 and 3: Σ (η̂_j + 0.5 · 1)
-    expected = (msg.eta[:, 0] + 0.5) + (msg.eta[:, 2] + 0.5)
+    # follower 2 (index 1) hears 1 and 3; p̂_ej moves at R_j ν̂_j − ṗ^e_0 = v − [0.5, 0, 0]
+    rate = np.array([0.2 - 0.5, 0.2, 0.2, 0, 0, 0])
+    expected = (msg.eta[:, 0] + 0.5 * rate) + (msg.eta[:, 2] + 0.5 * rate)
     assert np.allclose(inp["nbr_eta"][:, 1], expected)
-    assert np.allclose(inp["nbr_eta_dot"][:, 1], 2.0)
+    assert np.allclose(inp["nbr_eta_dot"][:, 1], 2.0)       # the transmitted rates, summed
+    # Σ_j (p_i − p_j(t)) with p_j extrapolated by 0.5 v
+    assert np.allclose(inp["nbr_rel"][:, 1], 2 * P[:, 1] - (P[:, 0] + P[:, 2]) - 2 * 0.5 * 0.2)
     assert inp["deg"][0, 1] == 2
 
 
