@@ -252,7 +252,10 @@ def main(args: argparse.Namespace) -> int:
     if "c" in args.backends and build.find_compiler() is None:
         print("auvswarm bench: no C compiler; timing the other backends only")
         args.backends = [b for b in args.backends if b != "c"]
+    if args.openmp:   # read by generate.swarm_kernel; this process only
+        os.environ["AUVSWARM_OPENMP"] = "1"
     result = run(args.sizes, args.backends, args.sim_seconds, args.repeats)
+    result["openmp"] = os.environ.get("AUVSWARM_OPENMP") == "1"
     print(_table(result["rows"]))
     for key, d in result["driver"].items():
         print(f"{key}: same kernel from a C loop {d['c_loop_s']:.3f} s; "

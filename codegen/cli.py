@@ -51,6 +51,8 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
                    help="simulated seconds per point (default: shorter for larger N)")
     p.add_argument("--repeats", type=int, default=3,
                    help="keep the fastest of this many runs (default: 3)")
+    p.add_argument("--openmp", action="store_true",
+                   help="C kernels with OpenMP loops from N = 32 (as AUVSWARM_OPENMP=1)")
     p.add_argument("--backends", nargs="+", default=["c", "casadi", "numpy"],
                    choices=("c", "casadi", "numpy"), help="backends to time")
     p.set_defaults(func=_cmd_bench)
