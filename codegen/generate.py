@@ -37,7 +37,7 @@ class Kernel:
     Parameters
     ----------
     name : str
-        Folder and file stem, e.g. ``swarm_n6_m2_l50``.
+        Folder and file stem, e.g. ``swarm_method1_n6_m2_l500_g79a778b6``.
     functions : tuple of casadi.Function
         The functions in the C file; the first is the main one.
     params : dict

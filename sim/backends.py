@@ -156,6 +156,7 @@ class CBackend(Backend):
             f.inputs["D_off"][...] = const.D_off
             f.inputs["prm"][:, 0] = const.prm
         self._topo: Topo | None = None
+        self._factors: dict[tuple[bytes, bytes], np.ndarray] = {}   # per graph, this run
 
     def _set_topo(self, topo: Topo) -> None:
         if topo is self._topo:  # the runner reuses one tuple between switches
@@ -163,7 +164,7 @@ class CBackend(Backend):
         A, b, Hinv = topo
         values = {"A": A, "Hinv": Hinv}
         if "LH" in self._block.inputs:   # the sparse kernel: H = L + B = LH LHᵀ
-            values["LH"] = np.linalg.cholesky(np.diag(A.sum(axis=0) + b.ravel()) - A)
+            values["LH"] = self._factor(A, b)
         for f in self._fns.values():
             for name in ("A", "Hinv", "LH"):
                 if name not in f.inputs:
@@ -181,6 +182,13 @@ class CBackend(Backend):
                 f.inputs[name][...] = value[rows, cols]
             f.inputs["b"][...] = b
         self._topo = topo  # held, so that `is` cannot match a recycled object
+
+    def _factor(self, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Cholesky factor of H = diag(deg + b) − A, once per graph of the run."""
+        key = (A.tobytes(), np.asarray(b).tobytes())
+        if key not in self._factors:
+            self._factors[key] = np.linalg.cholesky(np.diag(A.sum(axis=0) + b.ravel()) - A)
+        return self._factors[key]
 
     def step(self, X, t, d, topo, dt):
         f = self._step

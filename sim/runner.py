@@ -171,6 +171,7 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
     switches = _switch_steps(sc, n_steps)
     single_until = -1                 # replay step by step up to here (a non-finite block)
     topo_idx, topo_args = None, None
+    topo_cache: dict[int, tuple] = {}
     divergence = None
     bar = tqdm(total=n_steps, disable=not progress, unit="step", mininterval=0.5,
                desc=f"{sc.name} {method}", leave=False)
@@ -179,9 +180,11 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
         t = k * sc.dt
         idx = sc.schedule.index_at(t)
         if idx != topo_idx:
-            topo = sc.schedule.active(t)
+            if idx not in topo_cache:   # H⁻¹ once per graph, not once per switch
+                topo = sc.schedule.active(t)
+                topo_cache[idx] = (topo.A, topo.b.reshape(1, -1), np.linalg.inv(topo.H))
             topo_idx = idx
-            topo_args = (topo.A, topo.b.reshape(1, -1), np.linalg.inv(topo.H))
+            topo_args = topo_cache[idx]
         # the largest block that ends before the next switch and the end, if any
         span = 0
         if be.block_sizes and k % log_every == 0 and k >= single_until:
