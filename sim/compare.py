@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
-from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -29,7 +28,7 @@ import numpy as np
 from auvswarm.sim import backends, plots
 from auvswarm.sim.metrics import _floats, _time_outside, summarize, tracking_errors
 from auvswarm.sim.results import (atomic_savefig, atomic_write_bytes, atomic_write_json,
-                                  atomic_write_npz)
+                                  atomic_write_npz, run_dir)
 from auvswarm.sim.runner import CASADI_ONLY, METHODS, RunError, SimResult, simulate
 
 if TYPE_CHECKING:
@@ -63,24 +62,6 @@ def parse_methods(text: str | Sequence[str]) -> tuple[str, ...]:
 def backend_for(method: str) -> str:
     """The backend a method runs on: CasADi for Method 3, the default (C) otherwise."""
     return "casadi" if method in CASADI_ONLY else backends.DEFAULT
-
-
-def compare_dir(base: str | os.PathLike | None, scenario: Scenario | str) -> Path:
-    """Create and return the output directory: ``base``, or ``runs/<scenario>-compare-<time>``."""
-    if base is not None:
-        path = Path(base)
-        path.mkdir(parents=True, exist_ok=True)
-        return path
-    name = getattr(scenario, "name", scenario)
-    stem = Path("runs") / f"{name}-compare-{datetime.now():%Y%m%d-%H%M%S}"
-    path, n = stem, 1
-    while True:
-        try:
-            path.mkdir(parents=True)
-            return path
-        except FileExistsError:
-            n += 1
-            path = stem.with_name(f"{stem.name}-{n}")
 
 
 def run_methods(scenario: Scenario, methods: Sequence[str] = DEFAULT_METHODS,
@@ -379,7 +360,7 @@ def _cmd_compare(args) -> int:
         skipped: dict[str, str] = {}
         results = run_methods(scenario, methods, progress=not args.no_progress,
                               skipped=skipped)
-    out = compare_dir(args.out, scenario)
+    out = run_dir(args.out, scenario, "compare")   # runs/<scenario>-compare-<time>
     comp = write_comparison(results, scenario, out, skipped)
     print(table_markdown(comp, scenario, skipped))
     print(f"wrote {out}")
