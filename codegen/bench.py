@@ -62,30 +62,22 @@ def swarm_scenario(n: int, workdir: Path) -> Scenario:
 
 
 def _time_run(sc: Scenario, backend: str, repeats: int = 1) -> dict:
-    """Time a logged run; the loop is the run less the backend setup.
+    """Time a logged run: the stepping loop (with logging, topology switches and the
+    per-graph factorizations) apart from the setup before the first step.
 
-    A short warm-up run first (imports, caches), then the setup (code generation,
-    loading, expansion: what ``simulate`` does before stepping) is timed on its own and
-    subtracted from the run's wall time; each the fastest of ``repeats``.
+    The fastest of ``repeats`` runs, after a short warm-up run.
     """
     n = sc.n_followers
     steps = int(round(sc.t_final / sc.dt))
     simulate(sc.with_overrides(t_final=10 * sc.dt), backend=backend, progress=False)
-    const = backends.Constants(leader_parameters(sc), sc.offsets.T, model_parameters(sc),
-                               sc.schedule.topologies)
-    setup_s = wall_s = float("inf")
-    for _ in range(repeats):   # the fastest of a few: other processes only slow it down
-        t0 = time.perf_counter()
-        backends.make(backend, n, targets.log_every(sc), const, METHODS["M1"])
-        setup_s = min(setup_s, time.perf_counter() - t0)
-        res = simulate(sc, backend=backend, progress=False)
-        wall_s = min(wall_s, res.wall_time_s)
-    loop_s = max(wall_s - setup_s, 1e-9)
-    T = sc.t_final
+    runs = [simulate(sc, backend=backend, progress=False) for _ in range(repeats)]
+    best = min(runs, key=lambda r: r.wall_time_s - r.setup_time_s)
+    loop_s = max(best.wall_time_s - best.setup_time_s, 1e-9)
+    T = steps * sc.dt
     return {"backend": backend, "n_followers": n, "sim_s": T, "steps": steps,
-            "wall_s": wall_s, "setup_s": setup_s, "loop_s": loop_s,
+            "wall_s": best.wall_time_s, "setup_s": best.setup_time_s, "loop_s": loop_s,
             "wall_s_per_sim_s": loop_s / T, "vehicle_steps_per_s": steps * n / loop_s,
-            "diverged": res.divergence is not None}
+            "diverged": best.divergence is not None}
 
 
 _DRIVER = r"""

@@ -122,18 +122,26 @@ def swarm_kernel(n: int, m: int, law: Callable = protocol.method1,
     return Kernel(name, fns, params, cflags)
 
 
-def topology_patterns(topologies) -> kernels.Patterns:
+def topology_factors(topologies) -> list[np.ndarray]:
+    """The Cholesky factor L_H of H_σ = L_σ + B_σ of each graph (lower triangular)."""
+    return [np.linalg.cholesky(np.asarray(top.H)) for top in topologies]
+
+
+def topology_patterns(topologies, factors: list[np.ndarray] | None = None
+                      ) -> kernels.Patterns:
     """Sparsity of A and of the Cholesky factor of H_σ, united over ``topologies``.
 
-    The factor's pattern is taken from the factors themselves (np.linalg.cholesky), so
-    it holds each graph's fill exactly; ``LH`` entries outside it are zero.
+    The factor's pattern is taken from the factors themselves (``topology_factors``,
+    or ``factors`` when given), so it holds each graph's fill exactly; ``LH`` entries
+    outside it are zero.
     """
+    factors = topology_factors(topologies) if factors is None else factors
     n = topologies[0].A.shape[0]
     A = np.zeros((n, n), dtype=bool)
     Lh = np.eye(n, dtype=bool)
-    for top in topologies:
+    for top, LH in zip(topologies, factors):
         A |= np.asarray(top.A) != 0
-        Lh |= np.linalg.cholesky(np.asarray(top.H)) != 0
+        Lh |= LH != 0
     return _sparsity(A), _sparsity(np.tril(Lh))
 
 

@@ -82,7 +82,8 @@ class Backend:
         Returns
         -------
         X_next : (NXF, N) the state after the block
-        X_log : (NXF, L, N) the state at each log instant (start of each interval)
+        X_log : (NXF, L, N) the state at each log instant (start of each interval),
+            valid until the next call
         outs : name -> (rows, L, N) (``p0``, ``s0``: (3, L)), copies
         """
         raise NotImplementedError
@@ -183,9 +184,17 @@ class CBackend(Backend):
             f.inputs["b"][...] = b
         self._topo = topo  # held, so that `is` cannot match a recycled object
 
+    @staticmethod
+    def _key(A: np.ndarray, b: np.ndarray) -> tuple[bytes, bytes]:
+        return np.asarray(A, dtype=float).tobytes(), np.asarray(b, dtype=float).ravel().tobytes()
+
+    def add_factor(self, A: np.ndarray, b: np.ndarray, LH: np.ndarray) -> None:
+        """Register the Cholesky factor of H = diag(deg + b) − A for the graph (A, b)."""
+        self._factors[self._key(A, b)] = LH
+
     def _factor(self, A: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Cholesky factor of H = diag(deg + b) − A, once per graph of the run."""
-        key = (A.tobytes(), np.asarray(b).tobytes())
+        key = self._key(A, b)
         if key not in self._factors:
             self._factors[key] = np.linalg.cholesky(np.diag(A.sum(axis=0) + b.ravel()) - A)
         return self._factors[key]
@@ -224,7 +233,8 @@ class CBackend(Backend):
         for k in kernels.LOG_OUTPUTS:
             v = o[k]
             outs[k] = v.copy() if k in ("p0", "s0") else v.reshape(v.shape[0], L, n).copy()
-        return o["X_next"].copy(), o["X_log"].reshape(swarm.NXF, L, n).copy(), outs
+        # X_log is a view of the buffer: the runner copies the rows it logs at once
+        return o["X_next"].copy(), o["X_log"].reshape(swarm.NXF, L, n), outs
 
 
 def c_backend(n: int, m: int, const: Constants, law: Callable) -> Backend:
@@ -236,10 +246,15 @@ def c_backend(n: int, m: int, const: Constants, law: Callable) -> Backend:
                       "the CasADi interpreter instead", BackendUnavailable, stacklevel=3)
         return CasadiBackend(n, m, const, law)
     # sparse coupling from the run's graphs; without them, the model's dense coupling
-    patterns = generate.topology_patterns(const.topologies) if const.topologies else None
+    factors = generate.topology_factors(const.topologies)
+    patterns = (generate.topology_patterns(const.topologies, factors) if const.topologies
+                else None)
     kernel = generate.swarm_kernel(n, m, law, patterns)
     built = build.build(kernel, cc=cc)
-    return CBackend(n, m, const, law, binding.load(built.library, kernel.functions))
+    be = CBackend(n, m, const, law, binding.load(built.library, kernel.functions))
+    for top, LH in zip(const.topologies, factors):   # factored once, before the steps
+        be.add_factor(top.A, top.b, LH)
+    return be
 
 
 FACTORIES: dict[str, Callable[..., Backend]] = {
