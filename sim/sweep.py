@@ -471,7 +471,14 @@ def plot_histograms(rows: list[dict], summary: dict, out: Path) -> list[Path]:
         if not vals:
             continue
         fig, ax = plt.subplots(figsize=(5.0, 3.2))
-        ax.hist(vals, bins=min(30, max(5, len(vals) // 3)), color="0.55", edgecolor="0.2")
+        nbins = min(30, max(5, len(vals) // 3))
+        lo, hi = min(vals), max(vals)
+        if lo > 0 and hi > 100 * stats["median"]:
+            # A few lost runs orders of magnitude off: log bins keep the bulk visible.
+            ax.hist(vals, bins=np.geomspace(lo, hi, nbins + 1), color="0.55", edgecolor="0.2")
+            ax.set_xscale("log")
+        else:
+            ax.hist(vals, bins=nbins, color="0.55", edgecolor="0.2")
         for name, style in (("median", "-"), ("p95", "--"), ("worst", ":")):
             ax.axvline(stats[name], color="C3", linestyle=style, label=f"{name} {stats[name]:.3g}")
         ax.set_xlabel(col)
