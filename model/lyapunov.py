@@ -523,10 +523,8 @@ def _form(term: str, prm: np.ndarray) -> dict:
         Vdot = ca.simplify(s * s_dot + phi * phi_dot + phit * phit_dot)
         for cc in conditions.theorem3(prm)[j:j + 1]:
             conds.append((cc.detail, cc.status == "pass"))
-        lm = gain_matrix_min(term, prm)
         mats["L_rho"] = np.diag([float(ca.DM(c)), Pn["w1"][0] - (Pn["w2"][0] + float(ca.DM(c))) / 2,
                                  Pn["l1"][0] - (Pn["l2"][0] + float(ca.DM(c))) / 2])
-        del lm
         syms = ("s = ρ − ρ_d + φ (Eq. (27)), φ, φτ, ρ̃ = ρ̂ − ρ, D̃ = D̂ − D, ρ_d, ρ̇_d, D, "
                 "the designed bounds ρ̄, τ̄ (Eq. (32))")
     elif term == "kinematic-angle":

@@ -306,18 +306,6 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None,
 
 # --- Command line: ``auvswarm animate``. ---
 
-def _positive_int(text: str) -> int:
-    import argparse
-
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
-
-
 def _cmd_animate(args) -> int:
     from auvswarm.sim.cli import UsageError
     from auvswarm.sim.scenario import load_scenario
@@ -334,15 +322,15 @@ def _cmd_animate(args) -> int:
 
 def add_animate(sub) -> None:
     """The ``animate`` subcommand (sim/cli.py lists it in ``COMMANDS``)."""
-    from auvswarm.sim.cli import _positive_float
+    from auvswarm.sim.cli import positive_float, positive_int
 
     p = sub.add_parser("animate", help="animated GIF (or MP4) of a run directory")
     p.add_argument("run_dir", metavar="RUN_DIR", help="directory written by auvswarm run")
     p.add_argument("--out", metavar="FILE",
                    help="output .gif, or .mp4 with ffmpeg (default: RUN_DIR/animation.gif)")
-    p.add_argument("--fps", type=_positive_float, default=DEFAULT_FPS,
+    p.add_argument("--fps", type=positive_float, default=DEFAULT_FPS,
                    help=f"frames per second (default: {DEFAULT_FPS})")
-    p.add_argument("--every", type=_positive_int, metavar="K",
+    p.add_argument("--every", type=positive_int, metavar="K",
                    help=f"every K-th logged sample (default: about {DEFAULT_FRAMES} frames)")
     p.add_argument("--scenario", help="scenario of the run, if not the one named in "
                    "summary.json (e.g. a YAML file run from another directory)")

@@ -33,13 +33,25 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def _positive_float(text: str) -> float:
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
 
 
@@ -89,8 +101,8 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", default="M1", help="control method (default: M1)")
     p.add_argument("--out", metavar="DIR",
                    help="run directory (default: runs/<scenario>-<method>-<time>)")
-    p.add_argument("--t-final", type=_positive_float, metavar="T", help="horizon override (s)")
-    p.add_argument("--dt", type=_positive_float, help="integration step override (s)")
+    p.add_argument("--t-final", type=positive_float, metavar="T", help="horizon override (s)")
+    p.add_argument("--dt", type=positive_float, help="integration step override (s)")
     p.add_argument("--seed", type=int, help="disturbance seed override")
     p.add_argument("--backend", default="c", help="dynamics backend: c, casadi or numpy (default: c)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")

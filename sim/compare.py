@@ -374,13 +374,13 @@ def _cmd_compare(args) -> int:
 
 def add_compare(sub) -> None:
     """The ``compare`` subcommand (sim/cli.py lists it in ``COMMANDS``)."""
-    from auvswarm.sim.cli import _positive_float
+    from auvswarm.sim.cli import positive_float
 
     p = sub.add_parser("compare", help="run several methods on one scenario: table and Figs. 4-6")
     p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
     p.add_argument("--out", metavar="DIR",
                    help="output directory (default: runs/<scenario>-compare-<time>)")
-    p.add_argument("--t-final", type=_positive_float, metavar="T", help="horizon override (s)")
+    p.add_argument("--t-final", type=positive_float, metavar="T", help="horizon override (s)")
     p.add_argument("--seed", type=int, help="disturbance seed override")
     p.add_argument("--methods", default=",".join(DEFAULT_METHODS), metavar="M1,M2,M3",
                    help="comma-separated methods, in panel order (default: M1,M2,M3)")

@@ -6,7 +6,6 @@ the network delivers and the cost per step is linear in N.
 """
 from __future__ import annotations
 
-import time
 
 import numpy as np
 from tqdm import tqdm

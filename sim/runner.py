@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
-from ..model import leader, method3, params, protocol, swarm, vehicle
+from ..model import method3, params, protocol, swarm, vehicle
 from . import backends
 from .disturbance import Disturbance
 from .scenario import Scenario

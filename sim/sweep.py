@@ -23,7 +23,6 @@ import argparse
 import concurrent.futures as cf
 import hashlib
 import json
-import math
 import multiprocessing as mp
 import re
 import sys
@@ -545,26 +544,6 @@ def run_campaign(campaign: Campaign, out: str | Path, workers: int = 2, schedule
 
 # --- Command line. ---
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
-    return value
-
-
 def make_campaign(scenario: str, runs: int, vary: Iterable[str] = (), method: str = "M1",
                   backend: str = "c", t_final: float | None = None,
                   seed: int | None = None) -> Campaign:
@@ -615,17 +594,18 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 def add_sweep(sub: argparse._SubParsersAction) -> None:
     """The ``sweep`` subcommand (listed in ``auvswarm.sim.cli.COMMANDS``)."""
+    from auvswarm.sim.cli import positive_float, positive_int   # cli imports this module
     p = sub.add_parser("sweep", help="Monte Carlo campaign: R seeded variations of a scenario")
     p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
-    p.add_argument("--runs", type=_positive_int, required=True, metavar="R", help="number of runs")
+    p.add_argument("--runs", type=positive_int, required=True, metavar="R", help="number of runs")
     p.add_argument("--vary", action="append", default=[], metavar="KEY=RANGE",
                    help="vary a setting per run: KEY=lo:hi (uniform) or KEY=a,b,c (choice); "
                         "KEY is a dotted scenario path, e.g. gains.kinematic.b_x (repeatable)")
     p.add_argument("--out", metavar="DIR", help="campaign directory (default: runs/sweep-<scenario>-<method>)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask distributed scheduler address")
-    p.add_argument("--workers", type=_positive_int, default=2, metavar="W",
+    p.add_argument("--workers", type=positive_int, default=2, metavar="W",
                    help="local process pool size (default: 2)")
-    p.add_argument("--t-final", type=_positive_float, metavar="T", help="horizon override (s)")
+    p.add_argument("--t-final", type=positive_float, metavar="T", help="horizon override (s)")
     p.add_argument("--method", default="M1", help="control method (default: M1)")
     p.add_argument("--backend", default="c", help="dynamics backend (default: c)")
     p.add_argument("--seed", type=int, metavar="S",

@@ -177,13 +177,13 @@ def cmd_verify(args) -> int:
 
 def add_verify(sub) -> None:
     """The ``verify`` subparser."""
-    from .cli import _positive_float
+    from .cli import positive_float
     p = sub.add_parser("verify", help="check the model's derivations, gains, structure and "
                        "Lyapunov terms against the paper")
     p.add_argument("scenario", nargs="?", default="paper",
                    help="built-in scenario name or YAML path (default: paper)")
     p.add_argument("--json", metavar="FILE", help="also write the report as JSON")
-    p.add_argument("--t-final", type=_positive_float, metavar="T",
+    p.add_argument("--t-final", type=positive_float, metavar="T",
                    help="horizon override for the simulated checks (s)")
     p.set_defaults(func=cmd_verify)
 
