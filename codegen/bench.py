@@ -24,7 +24,6 @@ import numpy as np
 import yaml
 
 from ..model import swarm
-from ..sim import backends
 from ..sim.runner import METHODS, leader_parameters, model_parameters, simulate
 from ..sim.scenario import Scenario, load_scenario
 from . import build, generate, targets

@@ -4,8 +4,7 @@ import pytest
 
 from auvswarm.codegen import binding, build, generate
 from auvswarm.model import kernels, swarm
-from auvswarm.sim import backends
-from auvswarm.sim.runner import BACKENDS, METHODS, simulate
+from auvswarm.sim.runner import BACKENDS, simulate
 from auvswarm.sim.scenario import load_scenario
 
 pytestmark = pytest.mark.skipif(build.find_compiler() is None, reason="no C compiler")
