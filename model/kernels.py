@@ -111,13 +111,7 @@ def sparse_swarm_functions(n: int, A_sp: ca.Sparsity, L_sp: ca.Sparsity,
     args = [S[k] for k in ins]
     rhs = ca.Function(f"swarm_rhs_sparse_n{n}", args, [X_dot], ins, ["X_dot"])
     dt = S["dt"]
-    X, t, rest = S["X"], S["t"], args[2:]
-    # RK4 as in swarm_functions
-    k1 = rhs(X, t, *rest)
-    k2 = rhs(X + dt / 2 * k1, t + dt / 2, *rest)
-    k3 = rhs(X + dt / 2 * k2, t + dt / 2, *rest)
-    k4 = rhs(X + dt * k3, t + dt, *rest)
-    X_next = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    X_next = swarm.rk4(rhs, S["X"], S["t"], args[2:], dt)
     step = ca.Function(f"swarm_step_sparse_n{n}", args + [dt], [X_next], ins + ["dt"],
                        ["X_next"])
     outputs = ca.Function(f"swarm_outputs_sparse_n{n}", args,
