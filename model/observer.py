@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import casadi as ca
 
+from .eso import p0_dot_hat
+from .frames import R_IB
+
 
 def mu(eta_hat: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
        rel0: ca.SX, s0: ca.SX) -> ca.SX:
@@ -54,3 +57,16 @@ def eta_hat_dot_local(g: ca.SX, nbr_eta_dot: ca.SX, deg: ca.SX, b: ca.SX) -> ca.
     keeps that 0/0 finite.
     """
     return (g + nbr_eta_dot) / ca.fmax(deg + b, 1e-9)
+
+
+def prediction(psi: ca.SX, theta: ca.SX, nu_hat: ca.SX, s_hat: ca.SX) -> ca.SX:
+    """The drift of η_i that follower i can predict alone: [R^I_B ν̂ − ṗ^e_0(ŝ); 0].
+
+    Not in the paper. η_i = [p_i − p0; s0] moves with the vehicle's own velocity
+    (Eq. (6), from its ESO) minus the leader's (Eq. (19), from its own estimate ŝ).
+    Under delayed, lossy messages (sim/network.py) the observer integrates this
+    prediction and lets the consensus of Eq. (12) correct it: an isolated follower, or a
+    group that has lost the leader, then dead-reckons with the last known leader motion
+    instead of holding a position estimate that the leader has left behind.
+    """
+    return ca.vertcat(ca.mtimes(R_IB(psi, theta), nu_hat) - p0_dot_hat(s_hat), ca.SX.zeros(3))

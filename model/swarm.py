@@ -137,8 +137,14 @@ LOCAL_INPUTS = ("X", "t", "lp", "nbr_eta", "nbr_eta_dot", "nbr_rel", "deg", "b",
                 "s0_rx", "dist", "D_off", "prm")
 
 
-def local_functions(n: int, law=protocol.method1) -> dict[str, ca.Function]:
+def local_functions(n: int, law=protocol.method1, predict: bool = False
+                    ) -> dict[str, ca.Function]:
     """The swarm with message-based coupling: Eq. (12) as printed, on each vehicle.
+
+    With ``predict`` each follower integrates its own prediction f_i of η's drift
+    (``observer.prediction``) and Eq. (12) corrects it: dη̂_i/dt = f_i + (g_i +
+    Σ_j a_ij c_j) / α_i, where c_j = dη̂_j/dt − f_j is what follower j transmits.
+    Without it f ≡ 0 and this is the printed law.
 
     Each follower uses what its messages and sensors give it (sim/network.py): the
     neighbour sums of η̂_j, dη̂_j/dt and p_i − p_j, its degree, its leader link with
@@ -146,7 +152,7 @@ def local_functions(n: int, law=protocol.method1) -> dict[str, ca.Function]:
     There is no N × N coupling inside, so the cost is linear in N.
 
     Returns ``step`` (one RK4 step, messages held) and ``outputs`` (the logged outputs
-    plus ``eta_hat_dot``, what each follower transmits).
+    plus ``eta_hat_dot``, the rate c_i each follower transmits).
     """
     follower = protocol.follower_function(law)
     plant = vehicle.plant_function()
@@ -166,7 +172,16 @@ def local_functions(n: int, law=protocol.method1) -> dict[str, ca.Function]:
                              (("g", 6), ("nd", 6), ("deg", 1), ("b", 1)))
     local = ca.Function("eta_dot_local", [g_s, nd_s, deg_s, b_s],
                         [observer.eta_hat_dot_local(g_s, nd_s, deg_s, b_s)])
-    eta_dot = local.map(n)(g, S["nbr_eta_dot"], S["deg"], S["b"])
+    if predict:
+        att_s, c_s = ca.SX.sym("att", 2), ca.SX.sym("c", protocol.NC)
+        B = protocol.split(c_s)
+        pred = ca.Function("prediction", [att_s, c_s], [observer.prediction(
+            att_s[1], att_s[0], B["eso_p"][3:6], B["eta_hat"][3:6])])
+        f = pred.map(n)(Xp[3:5, :], C)
+    else:
+        f = ca.MX.zeros(6, n)
+    correction = local.map(n)(g, S["nbr_eta_dot"], S["deg"], S["b"])
+    eta_dot = f + correction
     p0, _, s0_true, _ = lead(S["t"], S["lp"])
     rel0_true = Xp[0:3, :] - ca.repmat(p0, 1, n)
     out = _with_plant(S, n, plant, Xp[0:3, :], p0, s0_true, rel0_true,
@@ -178,6 +193,6 @@ def local_functions(n: int, law=protocol.method1) -> dict[str, ca.Function]:
                        list(LOCAL_INPUTS) + ["dt"], ["X_next"])
     names = ["tau_cmd", "tau", "ref", "D", "p0", "s0", "e_p", "eta"]
     outputs = ca.Function("swarm_outputs_local", args,
-                          [out[k] for k in names] + [eta_dot], list(LOCAL_INPUTS),
+                          [out[k] for k in names] + [correction], list(LOCAL_INPUTS),
                           names + ["eta_hat_dot"])
     return {"step": step, "outputs": outputs}

@@ -42,7 +42,7 @@ def run(sc: Scenario, method: str, law, prm: np.ndarray, lp: np.ndarray,
     The divergence is ``(t, follower, quantity)`` of the first non-finite state.
     """
     n = sc.n_followers
-    F = swarm.local_functions(n, law)
+    F = swarm.local_functions(n, law, predict=sc.comms["predict"])
     step, outputs = F["step"], F["outputs"]
     lead = leader.leader_function()
     ground = _ground_velocity().map(n)

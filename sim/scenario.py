@@ -57,6 +57,7 @@ DEFAULTS: dict[str, Any] = {
     # with perfect messages, as in the paper
     "comms": None,
     "comms.seed": None,
+    "comms.predict": True,
     "decentralization": [],
 }
 
@@ -302,7 +303,8 @@ _SCHEMA = _mapping({
     "comms": _optional(_mapping({
         "range": POSITIVE, "leader_range": POSITIVE,
         "drop": _number(lambda x: 0 <= x < 1, "a number in [0, 1)"),
-        "period": POSITIVE, "delay": NONNEGATIVE, "seed": _optional(_integer(0))})),
+        "period": POSITIVE, "delay": NONNEGATIVE, "seed": _optional(_integer(0)),
+        "predict": _flag})),
     "decentralization": _sequence(_mapping({
         "t": NONNEGATIVE, "positioning": _choice("global", "relative"),
         "leader": _choice("distributed", "star"),

@@ -113,3 +113,28 @@ def test_range_comms_runs_and_reports_assumption2():
     assert 0.0 <= rep["assumption2_broken_s"] <= 7.0
     assert r.log["comms_A"].shape == (7, 6, 6)
     assert np.isfinite(r.log["e_p"]).all()
+
+
+def test_isolated_follower_dead_reckons_with_the_prediction():
+    """comms.predict: with no link, dη̂/dt = [R ν̂ − ṗ^e_0(ŝ); 0] (observer.prediction)."""
+    import casadi as ca
+
+    from auvswarm.model import protocol, swarm, vehicle
+    from auvswarm.sim.runner import leader_parameters, model_parameters
+    sc = load_scenario("range-comms")
+    n = 1
+    X = np.array(swarm.initial_function(n)(np.array([[0.0], [0.0], [0.0], [0.0], [0.0]])))
+    c0 = vehicle.NX
+    X[c0 + protocol.offset("eso_p") + 3] = 1.0          # û = 1 m/s, heading x
+    X[c0 + protocol.offset("eta_hat") + 5] = 0.5        # Û0 = 0.5 m/s along x (χ̂ = υ̂ = 0)
+    z = np.zeros
+    args = (X, 0.0, leader_parameters(sc), z((6, n)), z((6, n)), z((3, n)), z((1, n)),
+            z((1, n)), z((3, n)), z((3, n)), z((5, n)), z((3, n)), model_parameters(sc))
+    dt = 1e-3
+    for predict, rate in ((True, 0.5), (False, 0.0)):
+        F = swarm.local_functions(n, predict=predict)
+        X1 = np.array(F["step"](*args, dt))
+        e = c0 + protocol.offset("eta_hat")
+        assert (X1[e, 0] - X[e, 0]) / dt == pytest.approx(rate, abs=2e-3)   # ν̂ moves in the step
+        out = dict(zip(F["outputs"].name_out(), F["outputs"](*args)))
+        assert np.allclose(np.array(ca.DM(out["eta_hat_dot"])), 0.0)
