@@ -1,5 +1,5 @@
 PY := .venv/bin/python
-SCENARIO ?= paper-dy2
+SCENARIO ?= paper
 
 .PHONY: setup run test figures clean generate bench c-example
 
