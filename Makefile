@@ -36,10 +36,10 @@ c-example: setup
 	$(PY) -m auvswarm.codegen.example build/c_example/inputs.h
 	$(MAKE) -C c_example run OUT=../build/c_example
 
-# The paper's comparison (Methods 1-3, Figs. 4-6) on SCENARIO, and on `paper` beside it.
+# The paper's comparison (Methods 1-3, Figs. 4-6) on paper-dy2 and paper (and SCENARIO).
 .PHONY: compare
 compare: setup
-	for s in $(sort $(SCENARIO) paper); do .venv/bin/auvswarm compare $$s --out runs/compare-$$s || exit $$?; done
+	for s in $(sort paper-dy2 paper $(SCENARIO)); do .venv/bin/auvswarm compare $$s --out runs/compare-$$s || exit $$?; done
 
 # Monte Carlo campaign (sim/sweep.py): make sweep SCENARIO=range-comms RUNS=100
 # SWEEP_ARGS='--vary gains.kinematic.b_x=0.1:0.3 --workers 4'
