@@ -1,8 +1,6 @@
 """``auvswarm animate``: frames of a short run, the live topology, and clean errors."""
 from __future__ import annotations
 
-import json
-import math
 
 import numpy as np
 import pytest
