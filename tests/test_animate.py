@@ -1,7 +1,6 @@
 """``auvswarm animate``: frames of a short run, the live topology, and clean errors."""
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 from PIL import Image
