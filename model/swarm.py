@@ -18,6 +18,7 @@ from __future__ import annotations
 import casadi as ca
 
 from . import leader, observer, params, protocol, vehicle
+from .frames import sat
 
 NXF: int = vehicle.NX + protocol.NC
 ETA0: int = vehicle.NX + protocol.offset("eta_hat")
@@ -173,11 +174,16 @@ def local_functions(n: int, law=protocol.method1, predict: bool = False
     local = ca.Function("eta_dot_local", [g_s, nd_s, deg_s, b_s],
                         [observer.eta_hat_dot_local(g_s, nd_s, deg_s, b_s)])
     if predict:
-        att_s, c_s = ca.SX.sym("att", 2), ca.SX.sym("c", protocol.NC)
-        B = protocol.split(c_s)
-        pred = ca.Function("prediction", [att_s, c_s], [observer.prediction(
-            att_s[1], att_s[0], B["eso_p"][3:6], B["eta_hat"][3:6])])
-        f = pred.map(n)(Xp[3:5, :], C)
+        att_s, c_s, p_s = (ca.SX.sym("att", 2), ca.SX.sym("c", protocol.NC),
+                           ca.SX.sym("prm", params.SIZE))
+        B, P = protocol.split(c_s), params.unpack(p_s)
+        # ν̂ at the physical bounds, as where it shapes the commands (model/protocol.py):
+        # an isolated follower's ESO then reads its own prediction, a loop that must
+        # stay bounded
+        nu_g = sat(B["eso_p"][3:6], -P["nu_max"], P["nu_max"])
+        pred = ca.Function("prediction", [att_s, c_s, p_s], [observer.prediction(
+            att_s[1], att_s[0], nu_g, B["eta_hat"][3:6])])
+        f = pred.map(n)(Xp[3:5, :], C, S["prm"])
     else:
         f = ca.MX.zeros(6, n)
     correction = local.map(n)(g, S["nbr_eta_dot"], S["deg"], S["b"])
