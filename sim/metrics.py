@@ -280,6 +280,9 @@ def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
         "min_distance": _floats(min_distance),
         "encounters": encounters,
         "safety_distance": safety,
+        # the communication model's report (Assumption 2 broken, longest interval, link
+        # statistics; sim/network.py); null under a prescribed topology
+        "comms": result.meta.get("comms"),
         "wall_time_s": _floats(result.wall_time_s),
         "diverged": None if div is None else {
             "t": _floats(div.t), "follower": int(div.follower), "quantity": str(div.quantity)},

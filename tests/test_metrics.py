@@ -125,7 +125,7 @@ SUMMARY_KEYS = {
     "method", "scenario", "seed", "dt", "t_final", "n_followers", "steady_window",
     "EP_steady_max", "EP_steady_rms", "Eeta_steady_max", "EV_steady_max", "EV_steady_rms",
     "ED_steady_max", "ED_steady_rms", "convergence_time", "max_abs", "EP_at", "time_outside",
-    "min_distance", "encounters", "safety_distance", "wall_time_s", "diverged",
+    "min_distance", "encounters", "safety_distance", "comms", "wall_time_s", "diverged",
 }
 
 

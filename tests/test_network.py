@@ -112,6 +112,8 @@ def test_range_comms_runs_and_reports_assumption2():
     assert rep["periods"] == 7
     assert 0.0 <= rep["assumption2_broken_s"] <= 7.0
     assert r.log["comms_A"].shape == (7, 6, 6)
+    from auvswarm.sim.metrics import summarize
+    assert summarize(r, sc)["comms"] == rep
     assert np.isfinite(r.log["e_p"]).all()
 
 

@@ -6,6 +6,7 @@ name: swarm-1000
 description: >-
   1000 followers in a wedge (Table II's V continued), initial states drawn around it,
   switching nearest-neighbour and chain graphs; a speed benchmark.
+comms: null            # prescribed sparse graphs: the generated C kernels
 time:
   log_dt: 0.1           # 10 Hz logging: 1000 followers at 100 Hz would log 4.4 GB
 followers:
