@@ -51,6 +51,13 @@ class Disturbance:
                 f"got {self.sigma}, {self.bound}, {self.rate_hz}, {self.n_followers}"
             )
 
+    @classmethod
+    def of(cls, sc) -> "Disturbance":
+        """The disturbance of a scenario: its ``disturbance`` section, seed and N."""
+        d = sc.disturbance
+        return cls(sigma=d["sigma"], bound=d["bound"], rate_hz=d["rate_hz"], seed=sc.seed,
+                   n_followers=sc.n_followers)
+
     def index(self, t: float) -> int:
         """Row of ``table`` that holds at time t >= 0."""
         return math.floor(t * self.rate_hz + INDEX_TOL)

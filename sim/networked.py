@@ -51,8 +51,7 @@ def run(sc: Scenario, method: str, law, prm: np.ndarray, lp: np.ndarray,
     net = network_of(sc)
     D_off = np.asarray(sc.offsets, dtype=float).T
     X = np.array(swarm.initial_function(n, law)(np.asarray(sc.initial, dtype=float).T))
-    dist = Disturbance(sigma=sc.disturbance["sigma"], bound=sc.disturbance["bound"],
-                       rate_hz=sc.disturbance["rate_hz"], seed=sc.seed, n_followers=n)
+    dist = Disturbance.of(sc)
     table = dist.table(sc.t_final)
     n_steps = int(round(sc.t_final / sc.dt))
     log_every = max(1, int(round(sc.log_dt / sc.dt)))

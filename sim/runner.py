@@ -164,8 +164,7 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
                        METHODS[method])
     X = np.array(swarm.initial_function(n, METHODS[method])(
         np.asarray(sc.initial, dtype=float).T))
-    dist = Disturbance(sigma=sc.disturbance["sigma"], bound=sc.disturbance["bound"],
-                       rate_hz=sc.disturbance["rate_hz"], seed=sc.seed, n_followers=n)
+    dist = Disturbance.of(sc)
     table = dist.table(sc.t_final)
     slices = _log_slices(method)
     names = swarm.state_names(METHODS[method])

@@ -54,8 +54,7 @@ def record(sc: Scenario, every_s: float = 0.05) -> Trajectory:
     prm, lp = model_parameters(sc), leader_parameters(sc)
     D_off = np.asarray(sc.offsets, dtype=float).T
     X = np.array(swarm.initial_function(n)(np.asarray(sc.initial, dtype=float).T))
-    dist = Disturbance(sigma=sc.disturbance["sigma"], bound=sc.disturbance["bound"],
-                       rate_hz=sc.disturbance["rate_hz"], seed=sc.seed, n_followers=n)
+    dist = Disturbance.of(sc)
     table = dist.table(sc.t_final)
     n_steps = int(round(sc.t_final / sc.dt))
     keep = max(1, int(round(every_s / sc.dt)))
@@ -119,8 +118,7 @@ def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20)
     # N̄ of Eq. (50): max ‖N‖ = ‖π̇ − L π‖ along the closed loop, exact with the
     # disturbance held between draws (Ḋ = Ḟ there). A finite difference of D across a
     # draw would instead read the jump of the held noise as Ḋ: report its size.
-    dist = Disturbance(sigma=sc.disturbance["sigma"], bound=sc.disturbance["bound"],
-                       rate_hz=sc.disturbance["rate_hz"], seed=sc.seed, n_followers=sc.n_followers)
+    dist = Disturbance.of(sc)
     jump = float(np.abs(np.diff(dist.table(sc.t_final), axis=0)).max() * dist.rate_hz)
     w = (traj.t >= steady[0]) & (traj.t <= steady[1])
     for which, term in (("q", "eso-pitch"), ("r", "eso-yaw"), ("p", "eso-translational")):
