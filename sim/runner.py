@@ -136,8 +136,12 @@ def _switch_steps(sc: Scenario, n_steps: int) -> np.ndarray:
 
 
 def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
-             progress: bool = True) -> SimResult:
+             progress: bool = True, keep_state: bool = False) -> SimResult:
     """Run ``sc`` with ``method`` on ``backend``; deterministic for a given scenario.
+
+    ``keep_state`` also logs the whole swarm state as ``X`` (T, N, rows of X): every
+    filter and ESO state, for the verification's Lyapunov terms. Off by default: at
+    N = 600 it is gigabytes.
 
     Backends (sim/backends.py) that have a block kernel advance several log intervals
     per call where the topology is constant; the log is the same as step by step.
@@ -167,6 +171,8 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
     dist = Disturbance.of(sc)
     table = dist.table(sc.t_final)
     slices = _log_slices(method)
+    if keep_state:
+        slices["X"] = np.arange(swarm.nxf(METHODS[method]))
     names = swarm.state_names(METHODS[method])
     rec: dict[str, list] = {k: [] for k in ("t", "sigma", *slices, "tau_cmd", "tau", "ref",
                                             "D", "p0", "s0", "e_p", "eta")}

@@ -14,7 +14,7 @@ import numpy as np
 from ..model import swarm
 from ..model.checks_common import Check, fmt
 from .disturbance import Disturbance
-from .runner import leader_parameters, model_parameters
+from .runner import leader_parameters, model_parameters, simulate
 from .scenario import Scenario
 
 
@@ -22,8 +22,8 @@ from .scenario import Scenario
 class Trajectory:
     """The full closed-loop state along a run, for the Lyapunov terms.
 
-    sim/runner.py logs named quantities only; the terms need every row of X (filter and
-    ESO output states too), so this records X itself with the inputs that held.
+    The terms need every row of X (filter and ESO output states too): the runner's
+    ``keep_state`` log, with the inputs that held at each sample.
     ``X`` is (T, NXF, N), ``dist`` (T, 5, N), ``sigma`` (T,) the topology index.
     """
 
@@ -44,40 +44,16 @@ class Trajectory:
 
 
 def record(sc: Scenario, every_s: float = 0.05) -> Trajectory:
-    """Run ``sc`` as sim/runner.py does and keep X every ``every_s`` seconds.
-
-    The step, topology and disturbance are the runner's (same functions, same order), so
-    the trajectory is the runner's trajectory (tests/test_lyapunov.py compares them).
-    """
-    n = sc.n_followers
-    step = swarm.swarm_functions(n)["step"].expand()
-    prm, lp = model_parameters(sc), leader_parameters(sc)
-    D_off = np.asarray(sc.offsets, dtype=float).T
-    X = np.array(swarm.initial_function(n)(np.asarray(sc.initial, dtype=float).T))
+    """Run ``sc`` with sim/runner.py (CasADi backend) and keep X every ``every_s`` s."""
+    r = simulate(sc.with_settings({"time.log_dt": every_s}), backend="casadi",
+                 progress=False, keep_state=True)
     dist = Disturbance.of(sc)
     table = dist.table(sc.t_final)
-    n_steps = int(round(sc.t_final / sc.dt))
-    keep = max(1, int(round(every_s / sc.dt)))
-    ts, Xs, ds, sig = [], [], [], []
-    topo_idx, topo_args = None, None
-    for k in range(n_steps + 1):
-        t = k * sc.dt
-        idx = sc.schedule.index_at(t)
-        if idx != topo_idx:
-            topo = sc.schedule.active(t)
-            topo_idx = idx
-            topo_args = (topo.A, topo.b.reshape(1, -1), np.linalg.inv(topo.H))
-        d = table[min(dist.index(t), len(table) - 1)].T
-        if k % keep == 0:
-            ts.append(t), Xs.append(X.copy()), ds.append(d.copy()), sig.append(idx)
-        if k == n_steps:
-            break
-        X_next = np.array(step(X, t, lp, *topo_args, d, D_off, prm, sc.dt))
-        if not np.all(np.isfinite(X_next)):
-            break
-        X = X_next
-    return Trajectory(np.array(ts), np.array(Xs), np.array(ds), np.array(sig, dtype=int),
-                      lp, prm, D_off, sc)
+    t = r.log["t"]
+    d = np.array([table[min(dist.index(tk), len(table) - 1)].T for tk in t])
+    return Trajectory(t, r.log["X"].transpose(0, 2, 1), d, r.log["sigma"],
+                      leader_parameters(sc), model_parameters(sc),
+                      np.asarray(sc.offsets, dtype=float).T, sc)
 
 
 def write_json(checks: list[Check], path: str | Path) -> None:
