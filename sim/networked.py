@@ -15,6 +15,7 @@ import casadi as ca
 from ..model import frames, leader, swarm
 from .disturbance import Disturbance
 from .network import CommsModel, Mode, Network
+from .runner import step_counts
 from .scenario import Scenario
 
 #: Above this many followers the step is interpreted rather than expanded to SX.
@@ -53,8 +54,7 @@ def run(sc: Scenario, method: str, law, prm: np.ndarray, lp: np.ndarray,
     X = np.array(swarm.initial_function(n, law)(np.asarray(sc.initial, dtype=float).T))
     dist = Disturbance.of(sc)
     table = dist.table(sc.t_final)
-    n_steps = int(round(sc.t_final / sc.dt))
-    log_every = max(1, int(round(sc.log_dt / sc.dt)))
+    n_steps, log_every = step_counts(sc)
     per_msg = int(round(net.model.period / sc.dt))
     keys = ("t", *slices, "tau_cmd", "tau", "ref", "D", "p0", "s0", "e_p", "eta",
             "deg", "b_link")

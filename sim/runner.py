@@ -113,7 +113,8 @@ def _log_slices(method: str = "M1") -> dict[str, np.ndarray]:
     }
 
 
-def _steps(sc: Scenario) -> tuple[int, int]:
+def step_counts(sc: Scenario) -> tuple[int, int]:
+    """(steps in the run, steps between two log samples) of the fixed-step loop."""
     n_steps = int(round(sc.t_final / sc.dt))
     log_every = max(1, int(round(sc.log_dt / sc.dt)))
     return n_steps, log_every
@@ -162,7 +163,7 @@ def simulate(sc: Scenario, method: str = "M1", backend: str = backends.DEFAULT,
     if sc.comms is not None:
         return _simulate_networked(sc, method, prm, lp, progress, t_wall)
     D_off = np.asarray(sc.offsets, dtype=float).T
-    n_steps, log_every = _steps(sc)
+    n_steps, log_every = step_counts(sc)
     be = backends.make(backend, n, log_every,
                        backends.Constants(lp, D_off, prm, sc.schedule.topologies),
                        METHODS[method])
