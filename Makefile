@@ -33,7 +33,7 @@ bench: setup
 
 # Standalone C example: one follower's onboard controller, no Python (c_example/).
 c-example: setup
-	$(PY) -m auvswarm.codegen.example build/c_example/inputs.h
+	$(PY) -m auvswarm.sim.c_example build/c_example/inputs.h
 	$(MAKE) -C c_example run OUT=../build/c_example
 
 # The paper's comparison (Methods 1-3, Figs. 4-6) on paper-dy2 and paper (and SCENARIO).

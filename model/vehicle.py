@@ -18,6 +18,9 @@ from . import params
 from .frames import R_IB, S_BI, sat
 
 NX = 10
+#: The vehicle's parameters (Table I; Eqs. (1), (36)), in the order of ``params.LAYOUT``.
+PARAMETERS: tuple[str, ...] = ("m11", "m22", "m33", "m55", "m66",
+                               "d11", "d22", "d33", "d55", "d66", "Gh")
 
 
 def kinematics(eta5: ca.SX, nu: ca.SX) -> ca.SX:

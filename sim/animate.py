@@ -307,7 +307,7 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None,
 # --- Command line: ``auvswarm animate``. ---
 
 def _cmd_animate(args) -> int:
-    from auvswarm.sim.cli import UsageError
+    from auvswarm.sim.cliargs import UsageError
     from auvswarm.sim.scenario import load_scenario
 
     try:
@@ -322,7 +322,7 @@ def _cmd_animate(args) -> int:
 
 def add_animate(sub) -> None:
     """The ``animate`` subcommand (sim/cli.py lists it in ``COMMANDS``)."""
-    from auvswarm.sim.cli import positive_float, positive_int
+    from auvswarm.sim.cliargs import positive_float, positive_int
 
     p = sub.add_parser("animate", help="animated GIF (or MP4) of a run directory")
     p.add_argument("run_dir", metavar="RUN_DIR", help="directory written by auvswarm run")

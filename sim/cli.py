@@ -8,12 +8,12 @@ function and listing it in ``COMMANDS``. Bad input exits with status 2 and one
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from collections.abc import Sequence
 
-from auvswarm.codegen.cli import add_bench, add_codegen
+from auvswarm.sim.codegen_cmd import add_bench, add_codegen
 from auvswarm.sim.animate import add_animate
+from auvswarm.sim.cliargs import PROG, UsageError, positive_float
 from auvswarm.sim.compare import add_compare
 from auvswarm.sim.results import run_dir, write_run
 from auvswarm.sim.runner import RunError, simulate
@@ -21,38 +21,9 @@ from auvswarm.sim.scenario import ScenarioError, list_scenarios, load_scenario
 from auvswarm.sim.sweep import add_sweep
 from auvswarm.sim.verify_cmd import add_lyapunov, add_verify
 
-PROG = "auvswarm"
-
-
-class UsageError(Exception):
-    """Bad command line; argparse's own error path would exit from inside parse_args."""
-
-
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         raise UsageError(message)
-
-
-def positive_float(text: str) -> float:
-    """argparse type: a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
-    return value
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
 
 
 def _fmt(x: float | None, spec: str = ".3g") -> str:

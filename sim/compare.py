@@ -350,7 +350,7 @@ def _cmd_compare(args) -> int:
     import sys
     import warnings
 
-    from auvswarm.sim.cli import PROG
+    from auvswarm.sim.cliargs import PROG
     from auvswarm.sim.scenario import load_scenario
 
     methods = parse_methods(args.methods)
@@ -374,7 +374,7 @@ def _cmd_compare(args) -> int:
 
 def add_compare(sub) -> None:
     """The ``compare`` subcommand (sim/cli.py lists it in ``COMMANDS``)."""
-    from auvswarm.sim.cli import positive_float
+    from auvswarm.sim.cliargs import positive_float
 
     p = sub.add_parser("compare", help="run several methods on one scenario: table and Figs. 4-6")
     p.add_argument("scenario", help="built-in scenario name or path to a YAML file")

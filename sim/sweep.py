@@ -594,7 +594,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 def add_sweep(sub: argparse._SubParsersAction) -> None:
     """The ``sweep`` subcommand (listed in ``auvswarm.sim.cli.COMMANDS``)."""
-    from auvswarm.sim.cli import positive_float, positive_int   # cli imports this module
+    from auvswarm.sim.cliargs import positive_float, positive_int
     p = sub.add_parser("sweep", help="Monte Carlo campaign: R seeded variations of a scenario")
     p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
     p.add_argument("--runs", type=positive_int, required=True, metavar="R", help="number of runs")

@@ -151,7 +151,7 @@ def cmd_verify(args) -> int:
 
 def add_verify(sub) -> None:
     """The ``verify`` subparser."""
-    from .cli import positive_float
+    from .cliargs import positive_float
     p = sub.add_parser("verify", help="check the model's derivations, gains, structure and "
                        "Lyapunov terms against the paper")
     p.add_argument("scenario", nargs="?", default="paper",

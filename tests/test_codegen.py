@@ -7,7 +7,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from auvswarm.codegen import binding, build, generate, targets
+from auvswarm.codegen import binding, build, generate
+from auvswarm.sim import kernel_targets as targets
 from auvswarm.sim import backends
 from auvswarm.sim.scenario import load_scenario
 

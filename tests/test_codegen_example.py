@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvswarm.codegen import example, targets
+from auvswarm.sim import c_example as example, kernel_targets as targets
 
 ROOT = Path(__file__).resolve().parent.parent
 CC = shutil.which("cc")

@@ -24,9 +24,10 @@ import numpy as np
 import yaml
 
 from ..model import swarm
-from ..sim.runner import METHODS, leader_parameters, model_parameters, simulate
-from ..sim.scenario import Scenario, load_scenario
-from . import build, generate, targets
+from .runner import METHODS, leader_parameters, model_parameters, simulate
+from .scenario import Scenario, load_scenario
+from ..codegen import build, generate
+from . import kernel_targets as targets
 
 #: Default simulated seconds per point (N -> T): a few seconds, fewer at large N.
 DEFAULT_SIM_S = {6: 20.0, 60: 2.5, 600: 1.0}

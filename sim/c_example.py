@@ -7,7 +7,7 @@ link and the leader's message. The C program (c_example/main.c) starts from the
 follower's initial controller state and advances it with ``c_next`` of the onboard
 kernel, as a vehicle would; ``reference`` does the same in Python.
 
-Run ``python -m auvswarm.codegen.example OUT.h`` to write the inputs as a C header.
+Run ``python -m auvswarm.sim.c_example OUT.h`` to write the inputs as a C header.
 """
 from __future__ import annotations
 
@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from ..model import kernels, protocol, swarm
-from ..sim.runner import leader_parameters, model_parameters
-from ..sim.scenario import load_scenario
+from .runner import leader_parameters, model_parameters
+from .scenario import load_scenario
 
 SCENARIO, FOLLOWER, STEPS = "paper-dy2", 1, 20
 #: Per-step inputs of the onboard kernel (``c`` is the C program's own state).
@@ -83,7 +83,7 @@ def header(data: dict[str, np.ndarray]) -> str:
     """The inputs as a C header (per-step arrays flattened step-major)."""
     steps = len(data["att"])
     out = ["/* Inputs of one follower's onboard controller, recorded by\n"
-           f" * `python -m auvswarm.codegen.example` from {SCENARIO}"
+           f" * `python -m auvswarm.sim.c_example` from {SCENARIO}"
            f" (follower F{FOLLOWER + 1}, {steps} steps). */\n",
            f"#define EXAMPLE_STEPS {steps}\n"]
     for key in PER_STEP:

@@ -4,8 +4,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..sim.scenario import load_scenario
-from . import build, targets
+from .scenario import load_scenario
+from ..codegen import build
+from . import kernel_targets as targets
 
 
 def _cmd_codegen(args: argparse.Namespace) -> int:

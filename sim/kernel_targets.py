@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..sim.runner import METHODS
-from ..sim.scenario import Scenario
-from .generate import Kernel, onboard_kernel, swarm_kernel, topology_patterns
+from .runner import METHODS
+from .scenario import Scenario
+from ..codegen.generate import Kernel, onboard_kernel, swarm_kernel, topology_patterns
 
 #: The scenario whose kernels are committed in ``generated/``.
 DEFAULT_SCENARIO = "paper"
