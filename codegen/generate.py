@@ -12,12 +12,12 @@ import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import casadi as ca
 import numpy as np
 
 from ..model import kernels, protocol, swarm
+from ..model.spec import Method
 
 #: The command recorded in the generated files (the parameters follow it).
 COMMAND = "auvswarm codegen [SCENARIO]  (or: make generate)"
@@ -86,10 +86,10 @@ def block_lengths(n: int, m: int) -> tuple[int, ...]:
     return tuple(sizes)
 
 
-def swarm_kernel(n: int, m: int, law: Callable = protocol.method1,
+def swarm_kernel(n: int, m: int, method: Method = protocol.M1,
                  patterns: kernels.Patterns | None = None,
                  parallel: bool | None = None) -> Kernel:
-    """The swarm kernel of ``law`` for N = n followers, logging every m steps.
+    """The swarm kernel of ``method`` for N = n followers, logging every m steps.
 
     With ``patterns`` (A's and L_H's sparsity, ``topology_patterns``) the coupling is
     sparse (O(N) a step) and the folder is ``swarm_<law>_n{n}_m{m}_l{L}_g<hash>``,
@@ -98,19 +98,20 @@ def swarm_kernel(n: int, m: int, law: Callable = protocol.method1,
     steps, for each L of ``block_lengths``), the single step and the outputs at one
     instant: the last two serve the steps that are not a whole number of intervals.
 
-    ``parallel`` makes the per-follower loops OpenMP loops, compiled with -fopenmp;
-    folder suffix ``_omp``. Default: only with ``AUVSWARM_OPENMP=1``, N ≥
-    ``PARALLEL_MIN`` and a sparse kernel. Not by default: 1.4× on an idle 2-core machine
+    ``parallel`` asks for the per-follower loops as OpenMP loops, compiled with
+    -fopenmp (folder suffix ``_omp``); they are made only for a sparse kernel with N ≥
+    ``PARALLEL_MIN``. Default (None): asked for only with ``AUVSWARM_OPENMP=1``. Not by default: 1.4× on an idle 2-core machine
     at N = 60-600, but 10× *slower* when another process holds a core (each of the
     five parallel loops of a step then waits for a descheduled thread).
     """
     if parallel is None:
-        parallel = (patterns is not None and n >= PARALLEL_MIN
-                    and os.environ.get("AUVSWARM_OPENMP") == "1")
+        parallel = os.environ.get("AUVSWARM_OPENMP") == "1"
+    parallel = parallel and patterns is not None and n >= PARALLEL_MIN
     Ls = block_lengths(n, m)
-    fns = kernels.swarm_kernel_functions(n, m, Ls, law, patterns, parallel)
-    name = f"swarm_{law.__name__}_n{n}_m{m}_l{Ls[0]}"
-    params = {"law": law.__name__, "N": n, "m": m, "L": list(Ls)}
+    fns = kernels.swarm_kernel_functions(n, m, Ls, method, patterns, parallel)
+    law = method.law.__name__
+    name = f"swarm_{law}_n{n}_m{m}_l{Ls[0]}"
+    params = {"law": law, "N": n, "m": m, "L": list(Ls)}
     if patterns is not None:
         params["graphs"] = pattern_hash(patterns)
         name += f"_g{params['graphs']}"
@@ -159,10 +160,11 @@ def pattern_hash(patterns: kernels.Patterns) -> str:
     return h.hexdigest()[:8]
 
 
-def onboard_kernel(law: Callable = protocol.method1) -> Kernel:
-    """The onboard controller of one follower under ``law`` (independent of N)."""
-    return Kernel(f"follower_onboard_{law.__name__}", (kernels.onboard_function(law),),
-                  {"law": law.__name__})
+def onboard_kernel(method: Method = protocol.M1) -> Kernel:
+    """The onboard controller of one follower under ``method`` (independent of N)."""
+    law = method.law.__name__
+    return Kernel(f"follower_onboard_{law}", (kernels.onboard_function(method),),
+                  {"law": law})
 
 
 def content_hash(body: dict[str, bytes]) -> str:

@@ -16,31 +16,28 @@ dense, so each right-hand side costs O(N²) (≈ 15 N² flops, 6× the followers
 at N = 600). The generated swarm kernel takes instead A with the sparsity of the union
 of the scenario's graphs and the Cholesky factor L_H (H_σ = L_H L_Hᵀ, union of their
 patterns) and solves H_σ dη̂/dt = g by two sparse triangular solves: O(N) for the
-graphs of the scenarios. It calls the model's own closed loop (``swarm._closed_loop``)
+graphs of the scenarios. It calls the model's own closed loop (``swarm.closed_loop``)
 with H⁻¹ replaced by the identity, so the glue is the model's, and then applies the
 solve to the η̂ rows.
 """
 from __future__ import annotations
 
-import contextlib
-import os
-import sys
-
 import casadi as ca
 
 from . import leader, observer, params, protocol, swarm, vehicle
+from .spec import Method
 
 #: Output names of ``swarm_functions(n)["outputs"]`` in order; the block stacks each.
-LOG_OUTPUTS = ("tau_cmd", "tau", "ref", "D", "p0", "s0", "e_p", "eta")
+LOG_OUTPUTS = swarm.LOG_OUTPUTS
 #: Inputs of the block and single-step kernels (``t``, ``dist`` per step).
 BLOCK_INPUTS = ("X", "t", "lp", "A", "b", "Hinv", "dist", "D_off", "prm", "dt")
 #: The same for the sparse kernels: ``LH`` (Cholesky factor of H_σ) replaces ``Hinv``.
 SPARSE_INPUTS = ("X", "t", "lp", "A", "b", "LH", "dist", "D_off", "prm", "dt")
 
 
-def _block_symbols(n: int, steps: int, patterns: tuple[ca.Sparsity, ca.Sparsity] | None
-                   = None) -> dict[str, ca.MX]:
-    sizes = {"X": (swarm.NXF, n), "t": (1, steps), "lp": (leader.NLP, 1), "A": (n, n),
+def _block_symbols(n: int, steps: int, patterns: tuple[ca.Sparsity, ca.Sparsity] | None,
+                   method: Method) -> dict[str, ca.MX]:
+    sizes = {"X": (swarm.nxf(method), n), "t": (1, steps), "lp": (leader.NLP, 1), "A": (n, n),
              "b": (1, n), "Hinv": (n, n), "dist": (5, n * steps), "D_off": (3, n),
              "prm": (params.SIZE, 1), "dt": (1, 1)}
     S = {k: ca.MX.sym(k, *sizes[k]) for k in BLOCK_INPUTS}
@@ -51,24 +48,10 @@ def _block_symbols(n: int, steps: int, patterns: tuple[ca.Sparsity, ca.Sparsity]
     return S
 
 
-@contextlib.contextmanager
-def _quiet_stderr():
-    """Silence file descriptor 2 (CasADi's C++ warnings) for the block's duration."""
-    sys.stderr.flush()
-    saved = os.dup(2)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 2)
-        yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-
-
 class _MappedWith:
     """A Function whose ``map(n)`` uses a parallelization; all else is the Function's.
 
-    ``swarm._closed_loop`` maps the follower and plant functions with ``map(n)``; this
+    ``swarm.closed_loop`` maps the follower and plant functions with ``map(n)``; this
     wrapper makes that map an OpenMP loop without touching the model's glue.
     """
 
@@ -76,15 +59,16 @@ class _MappedWith:
         self._f, self._how = f, how
 
     def map(self, n: int) -> ca.Function:
-        with _quiet_stderr():   # the pip CasADi warns that *it* evaluates serially
-            return self._f.map(n, self._how)
+        # the pip CasADi warns on stderr that *it* evaluates the map serially; the
+        # generated code is what runs in parallel
+        return self._f.map(n, self._how)
 
     def __getattr__(self, name: str):
         return getattr(self._f, name)
 
 
 def sparse_swarm_functions(n: int, A_sp: ca.Sparsity, L_sp: ca.Sparsity,
-                           law=protocol.method1,
+                           method: Method = protocol.M1,
                            parallel: bool = False) -> dict[str, ca.Function]:
     """``rhs``, ``step`` and ``outputs`` of ``swarm_functions`` with sparse coupling.
 
@@ -96,14 +80,14 @@ def sparse_swarm_functions(n: int, A_sp: ca.Sparsity, L_sp: ca.Sparsity,
     """
     if not L_sp.is_tril():
         raise ValueError("LH must be lower triangular")
-    S = _block_symbols(n, 1, (A_sp, L_sp))
+    S = _block_symbols(n, 1, (A_sp, L_sp), method)
     S["Hinv"] = ca.MX(ca.DM.eye(n))   # the model's glue then leaves g in the η̂ rows
-    follower, plant = protocol.follower_function(law), vehicle.plant_function()
+    follower, plant = method.follower(), vehicle.plant_function()
     if parallel:
         follower, plant = _MappedWith(follower, "openmp"), _MappedWith(plant, "openmp")
-    out = swarm._closed_loop(S, n, follower, plant, leader.leader_function())
+    out = swarm.closed_loop(S, n, method, follower, plant, leader.leader_function())
     Xd = out["X_dot"]
-    e0, e1 = swarm.ETA0, swarm.ETA0 + protocol.NETA
+    e0, e1 = swarm.eta_rows(method)
     g = Xd[e0:e1, :]
     eta_dot = ca.solve(S["LH"].T, ca.solve(S["LH"], g.T)).T   # g H⁻¹, H = LH LHᵀ
     X_dot = ca.vertcat(Xd[:e0, :], eta_dot, Xd[e1:, :])
@@ -122,17 +106,17 @@ def sparse_swarm_functions(n: int, A_sp: ca.Sparsity, L_sp: ca.Sparsity,
 Patterns = tuple[ca.Sparsity, ca.Sparsity]
 
 
-def _functions(n: int, law, patterns: Patterns | None, parallel: bool = False):
+def _functions(n: int, method: Method, patterns: Patterns | None, parallel: bool = False):
     """(step, outputs, input names without dt, name tag) of the dense or sparse model."""
     if patterns is None:
-        F = swarm.swarm_functions(n, law)
+        F = swarm.swarm_functions(n, method)
         return F["step"], F["outputs"], list(swarm.SWARM_INPUTS), ""
-    F = sparse_swarm_functions(n, *patterns, law, parallel)
+    F = sparse_swarm_functions(n, *patterns, method, parallel)
     return (F["step"], F["outputs"], [k for k in SPARSE_INPUTS if k != "dt"],
             "_sparse" + ("_omp" if parallel else ""))
 
 
-def interval_function(n: int, m: int, law=protocol.method1,
+def interval_function(n: int, m: int, method: Method = protocol.M1,
                       patterns: Patterns | None = None, parallel: bool = False,
                       model: tuple | None = None) -> ca.Function:
     """One logged interval: the outputs at its first instant, then m RK4 steps.
@@ -140,8 +124,8 @@ def interval_function(n: int, m: int, law=protocol.method1,
     Inputs as the block's with L = 1; outputs ``X_end``, ``X_start`` and the names of
     ``LOG_OUTPUTS`` (dense). ``model``: a ``_functions`` result to share.
     """
-    step, outputs, ins, tag = model or _functions(n, law, patterns, parallel)
-    S = _block_symbols(n, m, patterns)
+    step, outputs, ins, tag = model or _functions(n, method, patterns, parallel)
+    S = _block_symbols(n, m, patterns, method)
     X = S["X"]
     first = dict(S, t=S["t"][0, 0], dist=S["dist"][:, 0:n])
     outs = outputs(*[first[k] for k in ins])
@@ -149,13 +133,13 @@ def interval_function(n: int, m: int, law=protocol.method1,
         args = dict(S, X=X, t=S["t"][0, j], dist=S["dist"][:, j * n:(j + 1) * n])
         X = step(*[args[k] for k in ins], S["dt"])
     names = ins + ["dt"]
-    return ca.Function(f"swarm_interval{tag}_{law.__name__}_n{n}_m{m}",
+    return ca.Function(f"swarm_interval{tag}_{method.law.__name__}_n{n}_m{m}",
                        [S[k] for k in names],
                        [ca.densify(r) for r in (X, S["X"], *outs)], names,
                        ["X_end", "X_start", *LOG_OUTPUTS])
 
 
-def block_function(n: int, m: int, L: int, law=protocol.method1,
+def block_function(n: int, m: int, L: int, method: Method = protocol.M1,
                    patterns: Patterns | None = None, parallel: bool = False,
                    interval: ca.Function | None = None) -> ca.Function:
     """``swarm_block[_sparse]_<law>_n{n}_m{m}_l{L}``: L logged intervals of m RK4 steps.
@@ -173,51 +157,51 @@ def block_function(n: int, m: int, L: int, law=protocol.method1,
     constants are repeated explicitly (a time argument left unstacked would be repeated
     silently).
     """
-    interval = interval or interval_function(n, m, law, patterns, parallel)
+    interval = interval or interval_function(n, m, method, patterns, parallel)
     names = interval.name_in()
-    S = _block_symbols(n, m * L, patterns)
+    S = _block_symbols(n, m * L, patterns, method)
     acc = interval.mapaccum(f"{interval.name()}_acc{L}", L, [0], [0])
     args = [S[k] if k in ("X", "t", "dist") else ca.repmat(S[k], 1, L) for k in names]
     X_ends, X_starts, *outs = acc(*args)
     res = [X_ends[:, (L - 1) * n:], X_starts, *outs]
-    tag = interval.name()[len("swarm_interval"):-len(f"_{law.__name__}_n{n}_m{m}")]
-    return ca.Function(f"swarm_block{tag}_{law.__name__}_n{n}_m{m}_l{L}",
+    tag = interval.name()[len("swarm_interval"):-len(f"_{method.law.__name__}_n{n}_m{m}")]
+    return ca.Function(f"swarm_block{tag}_{method.law.__name__}_n{n}_m{m}_l{L}",
                        [S[k] for k in names], [ca.densify(r) for r in res], names,
                        ["X_next", "X_log", *LOG_OUTPUTS])
 
 
-def step_function(n: int, law=protocol.method1, patterns: Patterns | None = None,
+def step_function(n: int, method: Method = protocol.M1, patterns: Patterns | None = None,
                   parallel: bool = False, model: tuple | None = None) -> ca.Function:
     """``swarm_step[_sparse]_<law>_n{n}``: one RK4 step, the block's inputs with L·m = 1."""
-    step, _, ins, tag = model or _functions(n, law, patterns, parallel)
-    S = _block_symbols(n, 1, patterns)
+    step, _, ins, tag = model or _functions(n, method, patterns, parallel)
+    S = _block_symbols(n, 1, patterns, method)
     X_next = step(*[S[k] for k in ins], S["dt"])
     names = ins + ["dt"]
-    return ca.Function(f"swarm_step{tag}_{law.__name__}_n{n}", [S[k] for k in names],
+    return ca.Function(f"swarm_step{tag}_{method.law.__name__}_n{n}", [S[k] for k in names],
                        [ca.densify(X_next)], names, ["X_next"])
 
 
-def outputs_function(n: int, law=protocol.method1, patterns: Patterns | None = None,
+def outputs_function(n: int, method: Method = protocol.M1, patterns: Patterns | None = None,
                      parallel: bool = False, model: tuple | None = None) -> ca.Function:
     """``swarm_outputs[_sparse]_<law>_n{n}``: the logged outputs at one instant, dense."""
-    _, out, ins, tag = model or _functions(n, law, patterns, parallel)
-    S = _block_symbols(n, 1, patterns)
+    _, out, ins, tag = model or _functions(n, method, patterns, parallel)
+    S = _block_symbols(n, 1, patterns, method)
     res = out(*[S[k] for k in ins])
-    return ca.Function(f"swarm_outputs{tag}_{law.__name__}_n{n}", [S[k] for k in ins],
+    return ca.Function(f"swarm_outputs{tag}_{method.law.__name__}_n{n}", [S[k] for k in ins],
                        [ca.densify(r) for r in res], ins, list(LOG_OUTPUTS))
 
 
-def swarm_kernel_functions(n: int, m: int, Ls: tuple[int, ...], law=protocol.method1,
+def swarm_kernel_functions(n: int, m: int, Ls: tuple[int, ...], method: Method = protocol.M1,
                            patterns: Patterns | None = None,
                            parallel: bool = False) -> tuple[ca.Function, ...]:
     """The blocks for each L of ``Ls``, the single step and the outputs, sharing one
     model and one interval function (the code generator writes each Function object
     once: functions built separately would each carry their own copy of the model)."""
-    model = _functions(n, law, patterns, parallel)
-    interval = interval_function(n, m, law, patterns, parallel, model)
-    return (*(block_function(n, m, L, law, patterns, parallel, interval) for L in Ls),
-            step_function(n, law, patterns, parallel, model),
-            outputs_function(n, law, patterns, parallel, model))
+    model = _functions(n, method, patterns, parallel)
+    interval = interval_function(n, m, method, patterns, parallel, model)
+    return (*(block_function(n, m, L, method, patterns, parallel, interval) for L in Ls),
+            step_function(n, method, patterns, parallel, model),
+            outputs_function(n, method, patterns, parallel, model))
 
 
 ONBOARD_INPUTS = ("att", "c", "nbr_eta", "nbr_eta_dot", "nbr_rel", "deg", "b", "rel0",
@@ -225,7 +209,7 @@ ONBOARD_INPUTS = ("att", "c", "nbr_eta", "nbr_eta_dot", "nbr_rel", "deg", "b", "
 ONBOARD_OUTPUTS = ("tau", "eta_hat", "eta_hat_dot", "c_dot", "c_next")
 
 
-def onboard_function(law=protocol.method1) -> ca.Function:
+def onboard_function(method: Method = protocol.M1) -> ca.Function:
     """``follower_onboard_<law>``: one follower's double-layer protocol for its own computer.
 
     Inputs, only what the vehicle has: ``att`` [θ, ψ] (measured), ``c`` its controller
@@ -241,16 +225,17 @@ def onboard_function(law=protocol.method1) -> ca.Function:
     explicit Euler step of the controller over one period. The rate is returned too
     so that a vehicle with another integrator can use it.
     """
-    fol = protocol.follower_function(law)
+    fol = method.follower()
     S = {k: ca.SX.sym(k, n) for k, n in (
-        ("att", 2), ("c", protocol.NC), ("nbr_eta", protocol.NETA),
+        ("att", 2), ("c", method.nc), ("nbr_eta", protocol.NETA),
         ("nbr_eta_dot", protocol.NETA), ("nbr_rel", 3), ("deg", 1), ("b", 1), ("rel0", 3),
         ("s0", 3), ("d", 3), ("prm", params.SIZE), ("dt", 1))}
     g, c_rest, _tau_cmd, tau, _ref = fol(*[S[k] for k in protocol.FOLLOWER_INPUTS])
-    eta_hat = S["c"][0:protocol.NETA]
+    e0 = method.offset("eta_hat")
+    eta_hat = S["c"][e0:e0 + protocol.NETA]
     eta_dot = observer.eta_hat_dot_local(g, S["nbr_eta_dot"], S["deg"], S["b"])
     c_dot = ca.vertcat(eta_dot, c_rest)
     c_next = S["c"] + S["dt"] * c_dot
-    return ca.Function(f"follower_onboard_{law.__name__}", [S[k] for k in ONBOARD_INPUTS],
+    return ca.Function(f"follower_onboard_{method.law.__name__}", [S[k] for k in ONBOARD_INPUTS],
                        [ca.densify(r) for r in (tau, eta_hat, eta_dot, c_dot, c_next)],
                        list(ONBOARD_INPUTS), list(ONBOARD_OUTPUTS))

@@ -126,7 +126,7 @@ def term_function(term: str, n: int, prm: np.ndarray) -> TermFunction:
     """
     check_term(term)
     F = swarm.swarm_functions(n)
-    S = swarm._symbols(n)   # the swarm's own input symbols, so shapes always agree
+    S = swarm.symbols(n)   # the swarm's own input symbols, so shapes always agree
     args = [S[k] for k in swarm.SWARM_INPUTS]
     X_dot = F["rhs"](*args)
     outs = dict(zip(F["outputs"].name_out(), F["outputs"](*args)))

@@ -26,8 +26,9 @@ import itertools
 import casadi as ca
 import numpy as np
 
-from . import guidance, leader, params
+from . import guidance, leader, params, vehicle
 from .frames import ssa
+from .spec import Method
 
 #: RBF centres in the scaled velocity space: the corners of [−1, 1]⁵ and the origin.
 CENTRES = np.vstack([np.zeros(5), np.array(list(itertools.product((-1.0, 1.0), repeat=5)))])
@@ -71,7 +72,7 @@ def method3(att: ca.SX, nu: ca.SX, c: ca.SX, rel0: ca.SX, s0: ca.SX, d: ca.SX,
     r_f_dot = (r_d - f[4]) / Tf
 
     S = rbf(nu / P["m3_scale"], P["m3_width"])
-    k, m = P["m3_k"], ca.vertcat(P["m11"], P["m55"], P["m66"])
+    k, m = P["m3_k"], vehicle.inertia(P)
     z = ca.vertcat(nu[0] - f[2], nu[3] - f[3], nu[4] - f[4])
     ref_dot = ca.vertcat(u_f_dot, q_f_dot, r_f_dot)
     W = [Wu, Wq, Wr]
@@ -98,7 +99,23 @@ def initial_state(att: ca.SX) -> ca.SX:
     return c
 
 
-method3.follower_function = follower_function
-method3.initial_state = initial_state
-method3.nc = NC
-method3.layout = CTRL_LAYOUT
+def _notes(scenario) -> str:
+    """How the gains of ``scenario.gains.method3`` were chosen, for reports."""
+    values = ", ".join(f"{k} = {v}" for k, v in scenario.gains["method3"].items())
+    return (f"Method 3's gains (scenario `gains.method3`): {values}. They were tuned by "
+            "hand, and only lightly: T_f, k (as c_u, c_q, c_r of Table I), Gamma and "
+            "sigma were chosen once for a stable, converging run, not optimised; the RBF "
+            "layout (centres at the origin and the corners of the scaled velocity cube "
+            "[-1, 1]^5, width, input scaling) was fixed a priori. Its ranking against "
+            "Methods 1 and 2 is the ranking of this stand-in, not of [20].")
+
+
+M3 = Method(
+    name="M3", title="Method 3",
+    description="centralized RBF-NN dynamic surface control with sigma-modification "
+                "(B = I, measured body velocities, no observer/ESO): the project's "
+                "stand-in for the paper's reference [20], which is not available",
+    law=method3, follower=follower_function, layout=CTRL_LAYOUT,
+    initial_state=initial_state, centralized=True,
+    measurements=("attitude", "body velocity", "leader state"),
+    backends=("casadi",), notes=_notes)

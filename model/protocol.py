@@ -19,8 +19,9 @@ from __future__ import annotations
 import casadi as ca
 
 from . import command_filter as cf
-from . import controller, eso, guidance, observer, params
+from . import controller, eso, guidance, observer, params, vehicle
 from .frames import sat
+from .spec import Layers, Method
 
 CTRL_LAYOUT: tuple[tuple[str, int], ...] = (
     ("eta_hat", 6),    # [p̂_e, χ̂0, υ̂0, Û0], Eq. (12)
@@ -63,21 +64,27 @@ def estimates(C: dict[str, ca.SX]) -> tuple[ca.SX, ca.SX]:
     return nu_hat, D_hat
 
 
+#: The layers each method keeps.
+LAYERS_M1 = Layers()
+LAYERS_M2 = Layers(improved_los=False, compensators=False)
+
+
 def method1(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
             rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX]) -> dict[str, ca.SX]:
     """Method 1 for one follower; returns its drive g, state rates and torques."""
-    return _layers(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, improved=True)
+    return layers(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, LAYERS_M1)
 
 
 def method2(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
             rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX]) -> dict[str, ca.SX]:
     """Method 2: conventional LOS and no compensators, otherwise Method 1's layers."""
-    return _layers(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, improved=False)
+    return layers(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, LAYERS_M2)
 
 
-def _layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
-            rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX],
-            improved: bool) -> dict[str, ca.SX]:
+def layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
+           rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX],
+           keep: Layers) -> dict[str, ca.SX]:
+    """The double-layer protocol of one follower with the layers ``keep`` says."""
     theta, psi = att[0], att[1]
     C = split(c)
     eta_hat = C["eta_hat"]
@@ -95,7 +102,7 @@ def _layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b:
     nu_g = sat(nu_hat[0:3], -P["nu_max"], P["nu_max"])
     D_c = sat(D_hat, -P["D_max"], P["D_max"])
     e_hat, U_hat, f_hat = guidance.estimated_errors(p_e_hat, s0_hat, d, nu_g, psi, theta)
-    if not improved:
+    if not keep.improved_los:
         f_hat = ca.SX.zeros(3)   # γ = 0 gives δ = 0: the conventional LOS law
     L = guidance.los(e_hat, U_hat, f_hat, P)
     theta_d, psi_d = guidance.desired_attitude(L["psi_e_d"], L["theta_e_d"], s0_hat)
@@ -121,11 +128,11 @@ def _layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b:
     # Dynamic controller: Eqs. (27)-(32), channel by channel.
     rho_bar = ca.vertcat(P["u_bar"], P["q_bar"], P["r_bar"])
     c_rho = ca.vertcat(P["c_u"], P["c_q"], P["c_r"])
-    m_rho = ca.vertcat(P["m11"], P["m55"], P["m66"])
+    m_rho = vehicle.inertia(P)
     rho_hat = ca.vertcat(nu_g[0], nu_hat[3], nu_hat[4])
     D_rho = ca.vertcat(D_c[0], D_c[3], D_c[4])
     phi_dot, Delta = controller.velocity_compensator(C["phi"], ref, rho_bar, P["w1"], P["w2"])
-    if not improved:
+    if not keep.compensators:
         phi_dot = ca.SX.zeros(3)
     tau_cmd, s_rho = controller.dynamic(rho_hat, ref, ref_dot, D_rho, C["phi"], phi_dot,
                                         C["phi_tau"], c_rho, m_rho)
@@ -133,7 +140,7 @@ def _layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b:
                                                            P["tau_bar"], P["l1"], P["l2"],
                                                            m_rho)
     tau = tau_cmd + Delta_tau
-    if not improved:
+    if not keep.compensators:
         phi_tau_dot, tau = ca.SX.zeros(3), tau_cmd
 
     # ESOs, Eqs. (13), (14), (18): they see the torques the actuators apply, which the
@@ -188,3 +195,32 @@ def initial_state(att: ca.SX) -> ca.SX:
     c[offset("cf_theta")] = theta
     c[offset("cf_psi")] = psi
     return c
+
+
+#: The estimator and compensator states logged for Methods 1 and 2 (controller rows).
+LOGGED = {
+    "eta_hat": (("eta_hat", tuple(range(NETA))),),
+    "nu_hat": (("eso_p", (3, 4, 5)), ("eso_q", (1,)), ("eso_r", (1,))),
+    "D_hat": (("eso_p", (6, 7, 8)), ("eso_q", (2,)), ("eso_r", (2,))),
+    "phi": (("phi", (0, 1, 2)),),
+    "phi_tau": (("phi_tau", (0, 1, 2)),),
+}
+_MEASURES = ("attitude", "relative positions", "neighbour messages", "leader message")
+
+M1 = Method(
+    name="M1", title="Method 1",
+    description="the paper's method: distributed observer (Eq. (12)), cascaded ESOs, "
+                "improved 3D LOS with delta and f-hat compensation, dynamic controller "
+                "with the two anti-windup compensators",
+    law=method1, follower=lambda: follower_function(method1), layout=CTRL_LAYOUT,
+    initial_state=initial_state, measurements=_MEASURES,
+    backends=("c", "casadi", "numpy"), logged=LOGGED, layers=LAYERS_M1)
+
+M2 = Method(
+    name="M2", title="Method 2",
+    description="same observer and ESOs as M1, conventional 3D LOS (no delta, no f-hat "
+                "in u_d), no compensators (phi = 0), torques only clipped at the "
+                "actuator; it keeps M1's rate-limited command filter",
+    law=method2, follower=lambda: follower_function(method2), layout=CTRL_LAYOUT,
+    initial_state=initial_state, measurements=_MEASURES,
+    backends=("c", "casadi", "numpy"), logged=LOGGED, layers=LAYERS_M2)

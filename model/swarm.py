@@ -9,9 +9,10 @@ linear system H_σ dη̂/dt = g. It is solved exactly, dη̂/dt = g H_σ⁻¹ (H
 positive definite under Assumption 2), with H_σ⁻¹ an input: the topology is piecewise
 constant, so the driver factors it once per switch instead of once per step.
 
-A method without the distributed observer (Method 3, model/method3.py) has its own
-controller layout (``nxf``), takes the measured velocities, hears the leader directly
-and returns its whole controller rate; A, b and H_σ⁻¹ are then unused inputs.
+Every function takes the method and the vehicle (model/spec.py) it closes the loop
+for. A centralized method (Method 3, model/method3.py) has no distributed observer: it
+takes the measured velocities, hears the leader directly and returns its whole
+controller rate; A, b and H_σ⁻¹ are then unused inputs.
 """
 from __future__ import annotations
 
@@ -19,57 +20,84 @@ import casadi as ca
 
 from . import leader, observer, params, protocol, vehicle
 from .frames import sat
+from .spec import Method, Vehicle
 
 NXF: int = vehicle.NX + protocol.NC
 ETA0: int = vehicle.NX + protocol.offset("eta_hat")
 
 SWARM_INPUTS = ("X", "t", "lp", "A", "b", "Hinv", "dist", "D_off", "prm")
+#: The logged outputs of every swarm function, in order: per follower (rows × N) but
+#: ``p0`` and ``s0`` (3 × 1, the leader's).
+LOG_OUTPUTS = ("tau_cmd", "tau", "ref", "D", "p0", "s0", "e_p", "eta")
+LEADER_OUTPUTS = ("p0", "s0")
+
+M1, PLANT = protocol.M1, vehicle.PAPER_5DOF
 
 
-def nxf(law=protocol.method1) -> int:
-    """Rows of the swarm state X for a follower law: plant plus controller state."""
-    return vehicle.NX + getattr(law, "nc", protocol.NC)
+def nxf(method: Method = M1, veh: Vehicle = PLANT) -> int:
+    """Rows of the swarm state X for a method on a vehicle: plant plus controller state."""
+    return veh.nx + method.nc
 
 
-def follower_of(law) -> ca.Function:
-    """The follower Function of a law: its own, or protocol's (Methods 1, 2)."""
-    own = getattr(law, "follower_function", None)
-    return own() if own is not None else protocol.follower_function(law)
+def eta_rows(method: Method = M1, veh: Vehicle = PLANT) -> tuple[int, int]:
+    """(first, end) rows of η̂ in X of a decentralized method."""
+    e0 = veh.nx + method.offset("eta_hat")
+    return e0, e0 + protocol.NETA
 
 
-def _symbols(n: int, rows: int = NXF) -> dict[str, ca.MX]:
-    sizes = {"X": (rows, n), "t": (1, 1), "lp": (leader.NLP, 1), "A": (n, n), "b": (1, n),
-             "Hinv": (n, n), "dist": (5, n), "D_off": (3, n), "prm": (params.SIZE, 1)}
+def rows(X, idx: tuple[int, ...]):
+    """X[idx, :], as a slice where the rows are contiguous (the generated code then
+    stays a plain block copy)."""
+    idx = tuple(idx)
+    if idx == tuple(range(idx[0], idx[-1] + 1)):
+        return X[idx[0]:idx[-1] + 1, :]
+    return X[list(idx), :]
+
+
+def symbols(n: int, method: Method = M1, veh: Vehicle = PLANT) -> dict[str, ca.MX]:
+    """The symbols of ``SWARM_INPUTS`` for N = n, shaped as the swarm functions take them."""
+    nrows = nxf(method, veh)
+    sizes = {"X": (nrows, n), "t": (1, 1), "lp": (leader.NLP, 1), "A": (n, n), "b": (1, n),
+             "Hinv": (n, n), "dist": (len(veh.disturbances), n), "D_off": (3, n),
+             "prm": (params.SIZE, 1)}
     return {k: ca.MX.sym(k, *sizes[k]) for k in SWARM_INPUTS}
 
 
-def _closed_loop(S: dict[str, ca.MX], n: int, follower: ca.Function, plant: ca.Function,
-                 lead: ca.Function) -> dict[str, ca.MX]:
+def closed_loop(S: dict[str, ca.MX], n: int, method: Method, follower: ca.Function,
+                plant: ca.Function, lead: ca.Function, veh: Vehicle = PLANT
+                ) -> dict[str, ca.MX]:
+    """X_dot and the logged outputs of the swarm from the symbols ``S``.
+
+    ``follower`` and ``plant`` are passed in (rather than built from ``method`` and
+    ``veh``) so that the code generator can map them in parallel.
+    """
     X, A, b = S["X"], S["A"], S["b"]
     p0, _, s0, _ = lead(S["t"], S["lp"])
-    Xp, C = X[0:vehicle.NX, :], X[vehicle.NX:, :]
-    P = Xp[0:3, :]
+    Xp, C = X[0:veh.nx, :], X[veh.nx:, :]
+    P = rows(Xp, veh.position)
+    att = rows(Xp, veh.attitude)
     rel0 = P - ca.repmat(p0, 1, n)
-    if "nu" in follower.name_in():
-        c_dot, tau_cmd, tau, ref = follower.map(n)(Xp[3:5, :], Xp[5:10, :], C, rel0, s0,
-                                                   S["D_off"], S["prm"])
-        return _with_plant(S, n, plant, P, p0, s0, rel0, c_dot, tau_cmd, tau, ref)
-    Eta = X[ETA0:ETA0 + protocol.NETA, :]
+    if method.centralized:
+        c_dot, tau_cmd, tau, ref = follower.map(n)(att, rows(Xp, veh.velocity), C, rel0,
+                                                   s0, S["D_off"], S["prm"])
+        return _with_plant(S, n, plant, veh, P, p0, s0, rel0, c_dot, tau_cmd, tau, ref)
+    e0, e1 = eta_rows(method, veh)
+    Eta = X[e0:e1, :]
     deg = ca.mtimes(ca.DM.ones(1, n), A)
     nbr_eta = ca.mtimes(Eta, A)                       # column i: Σ_j a_ij η̂_j (A = Aᵀ)
     nbr_rel = P * ca.repmat(deg, 3, 1) - ca.mtimes(P, A)   # Σ_j a_ij (p_i − p_j)
     fm = follower.map(n)
-    g, c_rest, tau_cmd, tau, ref = fm(Xp[3:5, :], C, nbr_eta, nbr_rel, deg, b, rel0,
+    g, c_rest, tau_cmd, tau, ref = fm(att, C, nbr_eta, nbr_rel, deg, b, rel0,
                                       ca.repmat(s0, 1, n), S["D_off"], S["prm"])
     eta_dot = ca.mtimes(g, S["Hinv"])                 # H_σ dη̂ = g, H_σ⁻¹ = H_σ⁻ᵀ
-    return _with_plant(S, n, plant, P, p0, s0, rel0, ca.vertcat(eta_dot, c_rest), tau_cmd,
-                       tau, ref)
+    return _with_plant(S, n, plant, veh, P, p0, s0, rel0, ca.vertcat(eta_dot, c_rest),
+                       tau_cmd, tau, ref)
 
 
-def _with_plant(S: dict[str, ca.MX], n: int, plant: ca.Function, P, p0, s0, rel0, c_dot,
-                tau_cmd, tau, ref) -> dict[str, ca.MX]:
+def _with_plant(S: dict[str, ca.MX], n: int, plant: ca.Function, veh: Vehicle, P, p0, s0,
+                rel0, c_dot, tau_cmd, tau, ref) -> dict[str, ca.MX]:
     vc = vehicle.current(S["t"], params.unpack(S["prm"]))
-    x_dot, D, tau_applied = plant.map(n)(S["X"][0:vehicle.NX, :], tau, S["dist"], S["prm"], vc)
+    x_dot, D, tau_applied = plant.map(n)(S["X"][0:veh.nx, :], tau, S["dist"], S["prm"], vc)
     X_dot = ca.vertcat(x_dot, c_dot)
     e_p = _formation_error().map(n)(P, p0, S["D_off"], s0)
     eta = ca.vertcat(rel0, ca.repmat(s0, 1, n))
@@ -91,55 +119,49 @@ def rk4(rhs: ca.Function, X: ca.MX, t: ca.MX, rest: list, dt: ca.MX) -> ca.MX:
     return X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-def swarm_functions(n: int, law=protocol.method1) -> dict[str, ca.Function]:
+def swarm_functions(n: int, method: Method = M1, veh: Vehicle = PLANT
+                    ) -> dict[str, ca.Function]:
     """``rhs`` (X_dot), ``step`` (one RK4 step of size dt) and ``outputs`` for N = n.
 
     The step holds the disturbance and topology over the step: the driver chooses dt so
     that draws and switches fall on step boundaries.
     """
-    follower = follower_of(law)
-    plant = vehicle.plant_function()
-    lead = leader.leader_function()
-    S = _symbols(n, nxf(law))
+    S = symbols(n, method, veh)
     args = [S[k] for k in SWARM_INPUTS]
-    out = _closed_loop(S, n, follower, plant, lead)
+    out = closed_loop(S, n, method, method.follower(), vehicle.plant_function(veh),
+                      leader.leader_function(), veh)
     rhs = ca.Function("swarm_rhs", args, [out["X_dot"]], list(SWARM_INPUTS), ["X_dot"])
 
     dt = ca.MX.sym("dt")
     X_next = rk4(rhs, S["X"], S["t"], args[2:], dt)
     step = ca.Function("swarm_step", args + [dt], [X_next], list(SWARM_INPUTS) + ["dt"],
                        ["X_next"])
-    names = ["tau_cmd", "tau", "ref", "D", "p0", "s0", "e_p", "eta"]
-    outputs = ca.Function("swarm_outputs", args, [out[k] for k in names],
-                          list(SWARM_INPUTS), names)
+    outputs = ca.Function("swarm_outputs", args, [out[k] for k in LOG_OUTPUTS],
+                          list(SWARM_INPUTS), list(LOG_OUTPUTS))
     return {"rhs": rhs, "step": step, "outputs": outputs}
 
 
-def initial_function(n: int, law=protocol.method1) -> ca.Function:
+def initial_function(n: int, method: Method = M1, veh: Vehicle = PLANT) -> ca.Function:
     """``init(pose) -> X0`` from the initial poses [x, y, z, θ, ψ] (5 × N), at rest."""
     pose = ca.SX.sym("pose", 5)
     att = pose[3:5]
-    init = getattr(law, "initial_state", protocol.initial_state)
-    x0 = ca.vertcat(pose, ca.SX.zeros(5), init(att))
+    x0 = ca.vertcat(veh.at_rest(pose), method.initial_state(att))
     f = ca.Function("init1", [pose], [x0])
     Pm = ca.MX.sym("pose", 5, n)
     return ca.Function("swarm_init", [Pm], [f.map(n)(Pm)], ["pose"], ["X0"])
 
 
-def state_names(law=protocol.method1) -> list[str]:
+def state_names(method: Method = M1, veh: Vehicle = PLANT) -> list[str]:
     """Names of the rows of X, for logs and error messages."""
-    plant = ["x", "y", "z", "theta", "psi", "u", "v", "w", "q", "r"]
-    layout = getattr(law, "layout", protocol.CTRL_LAYOUT)
-    ctrl = [f"{block}[{k}]" for block, n in layout for k in range(n)]
-    return plant + ctrl
+    return list(veh.states) + method.state_names()
 
 
 LOCAL_INPUTS = ("X", "t", "lp", "nbr_eta", "nbr_eta_dot", "nbr_rel", "deg", "b", "rel0",
                 "s0_rx", "dist", "D_off", "prm")
 
 
-def local_functions(n: int, law=protocol.method1, predict: bool = False
-                    ) -> dict[str, ca.Function]:
+def local_functions(n: int, method: Method = M1, predict: bool = False,
+                    veh: Vehicle = PLANT) -> dict[str, ca.Function]:
     """The swarm with message-based coupling: Eq. (12) as printed, on each vehicle.
 
     With ``predict`` each follower integrates its own prediction f_i of η's drift
@@ -155,50 +177,49 @@ def local_functions(n: int, law=protocol.method1, predict: bool = False
     Returns ``step`` (one RK4 step, messages held) and ``outputs`` (the logged outputs
     plus ``eta_hat_dot``, the rate c_i each follower transmits).
     """
-    follower = protocol.follower_function(law)
-    plant = vehicle.plant_function()
-    lead = leader.leader_function()
-    rows = nxf(law)
-    sizes = {"X": (rows, n), "t": (1, 1), "lp": (leader.NLP, 1), "nbr_eta": (6, n),
-             "nbr_eta_dot": (6, n), "nbr_rel": (3, n), "deg": (1, n), "b": (1, n),
-             "rel0": (3, n), "s0_rx": (3, n), "dist": (5, n), "D_off": (3, n),
-             "prm": (params.SIZE, 1)}
+    sizes = {"X": (nxf(method, veh), n), "t": (1, 1), "lp": (leader.NLP, 1),
+             "nbr_eta": (6, n), "nbr_eta_dot": (6, n), "nbr_rel": (3, n), "deg": (1, n),
+             "b": (1, n), "rel0": (3, n), "s0_rx": (3, n),
+             "dist": (len(veh.disturbances), n), "D_off": (3, n), "prm": (params.SIZE, 1)}
     S = {k: ca.MX.sym(k, *sizes[k]) for k in LOCAL_INPUTS}
     X = S["X"]
-    Xp, C = X[0:vehicle.NX, :], X[vehicle.NX:, :]
-    g, c_rest, tau_cmd, tau, ref = follower.map(n)(
-        Xp[3:5, :], C, S["nbr_eta"], S["nbr_rel"], S["deg"], S["b"], S["rel0"], S["s0_rx"],
+    Xp, C = X[0:veh.nx, :], X[veh.nx:, :]
+    att = rows(Xp, veh.attitude)
+    g, c_rest, tau_cmd, tau, ref = method.follower().map(n)(
+        att, C, S["nbr_eta"], S["nbr_rel"], S["deg"], S["b"], S["rel0"], S["s0_rx"],
         S["D_off"], S["prm"])
     g_s, nd_s, deg_s, b_s = (ca.SX.sym(k, m) for k, m in
                              (("g", 6), ("nd", 6), ("deg", 1), ("b", 1)))
     local = ca.Function("eta_dot_local", [g_s, nd_s, deg_s, b_s],
                         [observer.eta_hat_dot_local(g_s, nd_s, deg_s, b_s)])
-    if predict:
-        att_s, c_s, p_s = (ca.SX.sym("att", 2), ca.SX.sym("c", protocol.NC),
-                           ca.SX.sym("prm", params.SIZE))
-        B, P = protocol.split(c_s), params.unpack(p_s)
-        # ν̂ at the physical bounds, as where it shapes the commands (model/protocol.py):
-        # an isolated follower's ESO then reads its own prediction, a loop that must
-        # stay bounded
-        nu_g = sat(B["eso_p"][3:6], -P["nu_max"], P["nu_max"])
-        pred = ca.Function("prediction", [att_s, c_s, p_s], [observer.prediction(
-            att_s[1], att_s[0], nu_g, B["eta_hat"][3:6])])
-        f = pred.map(n)(Xp[3:5, :], C, S["prm"])
-    else:
-        f = ca.MX.zeros(6, n)
+    f = (_prediction(method).map(n)(att, C, S["prm"]) if predict
+         else ca.MX.zeros(6, n))
     correction = local.map(n)(g, S["nbr_eta_dot"], S["deg"], S["b"])
     eta_dot = f + correction
-    p0, _, s0_true, _ = lead(S["t"], S["lp"])
-    rel0_true = Xp[0:3, :] - ca.repmat(p0, 1, n)
-    out = _with_plant(S, n, plant, Xp[0:3, :], p0, s0_true, rel0_true,
-                      ca.vertcat(eta_dot, c_rest), tau_cmd, tau, ref)
+    p0, _, s0_true, _ = leader.leader_function()(S["t"], S["lp"])
+    P = rows(Xp, veh.position)
+    out = _with_plant(S, n, vehicle.plant_function(veh), veh, P, p0, s0_true,
+                      P - ca.repmat(p0, 1, n), ca.vertcat(eta_dot, c_rest), tau_cmd, tau,
+                      ref)
     args = [S[k] for k in LOCAL_INPUTS]
     rhs = ca.Function("swarm_rhs_local", args, [out["X_dot"]], list(LOCAL_INPUTS), ["X_dot"])
     dt = ca.MX.sym("dt")
     step = ca.Function("swarm_step_local", args + [dt], [rk4(rhs, X, S["t"], args[2:], dt)],
                        list(LOCAL_INPUTS) + ["dt"], ["X_next"])
-    names = ["tau_cmd", "tau", "ref", "D", "p0", "s0", "e_p", "eta"]
     outputs = ca.Function("swarm_outputs_local", args,
-                          [out[k] for k in names] + [correction], list(LOCAL_INPUTS),
-                          names + ["eta_hat_dot"])
+                          [out[k] for k in LOG_OUTPUTS] + [correction], list(LOCAL_INPUTS),
+                          list(LOG_OUTPUTS) + ["eta_hat_dot"])
     return {"step": step, "outputs": outputs}
+
+
+def _prediction(method: Method) -> ca.Function:
+    """``prediction(att, c, prm)``: η's drift a follower predicts alone (Eq. (12)'s f_i)."""
+    att, c, prm = (ca.SX.sym("att", 2), ca.SX.sym("c", method.nc),
+                   ca.SX.sym("prm", params.SIZE))
+    P = params.unpack(prm)
+    e0, p0 = method.offset("eta_hat"), method.offset("eso_p")
+    # ν̂ at the physical bounds, as where it shapes the commands (model/protocol.py): an
+    # isolated follower's ESO then reads its own prediction, a loop that must stay bounded
+    nu_g = sat(c[p0 + 3:p0 + 6], -P["nu_max"], P["nu_max"])
+    return ca.Function("prediction", [att, c, prm], [observer.prediction(
+        att[1], att[0], nu_g, c[e0 + 3:e0 + 6])])

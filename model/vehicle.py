@@ -16,11 +16,26 @@ import casadi as ca
 
 from . import params
 from .frames import R_IB, S_BI, sat
+from .spec import Vehicle
 
-NX = 10
+#: The state of Eq. (35): pose [x, y, z, θ, ψ], then ν = [u, v, w, q, r].
+STATES: tuple[str, ...] = ("x", "y", "z", "theta", "psi", "u", "v", "w", "q", "r")
+NX = len(STATES)
+#: The actuated channels (Eq. (1)): surge force, pitch and yaw moments.
+INPUTS: tuple[str, ...] = ("tau_u", "tau_q", "tau_r")
+#: The DOFs of Eq. (1), each with a lumped uncertainty D and a disturbance d.
+DOFS: tuple[str, ...] = ("u", "v", "w", "q", "r")
+#: The inertia of each DOF (the diagonal of M) and of each actuated channel.
+INERTIA: dict[str, str] = {"u": "m11", "v": "m22", "w": "m33", "q": "m55", "r": "m66"}
+ACTUATED: tuple[str, ...] = ("u", "q", "r")
 #: The vehicle's parameters (Table I; Eqs. (1), (36)), in the order of ``params.LAYOUT``.
 PARAMETERS: tuple[str, ...] = ("m11", "m22", "m33", "m55", "m66",
                                "d11", "d22", "d33", "d55", "d66", "Gh")
+
+
+def inertia(P: dict[str, ca.SX], dofs: tuple[str, ...] = ACTUATED) -> ca.SX:
+    """[m_ρ] for the DOFs ``dofs`` (default: the actuated u, q, r of Eqs. (29)-(31))."""
+    return ca.vertcat(*[P[INERTIA[k]] for k in dofs])
 
 
 def kinematics(eta5: ca.SX, nu: ca.SX) -> ca.SX:
@@ -71,27 +86,40 @@ def plant(x: ca.SX, tau_cmd: ca.SX, d: ca.SX, P: dict[str, ca.SX],
         x_r = ca.vertcat(x[0:5], x[5:8] - vc_B, x[8:10])
         transport = ca.mtimes(S_BI(r, q, theta), vc_B) + ca.mtimes(R_BI, vc[3:6])
         D = F(x_r, P) + d + ca.vertcat(transport, 0, 0)
-    inv_m = ca.vertcat(1 / P["m11"], 0, 0, 1 / P["m55"], 1 / P["m66"])
-    b_tau = ca.vertcat(tau[0], 0, 0, tau[1], tau[2])
+    # τ enters only the actuated DOFs, each divided by its inertia
+    inv_m = ca.vertcat(*[1 / P[INERTIA[k]] if k in ACTUATED else 0 for k in DOFS])
+    b_tau = ca.vertcat(*[tau[ACTUATED.index(k)] if k in ACTUATED else 0 for k in DOFS])
     nu_dot = inv_m * b_tau + D
     return ca.vertcat(kinematics(x[0:5], x[5:10]), nu_dot), D, tau
 
 
 def energy(x: ca.SX, P: dict[str, ca.SX]) -> ca.SX:
     """Kinetic plus restoring energy ½ νᵀ M ν + G h (1 − cos θ): a Lyapunov check."""
-    m = ca.vertcat(P["m11"], P["m22"], P["m33"], P["m55"], P["m66"])
+    m = inertia(P, DOFS)
     nu = x[5:10]
     return 0.5 * ca.dot(m * nu, nu) + P["Gh"] * (1 - ca.cos(x[3]))
 
 
-def plant_function() -> ca.Function:
-    """``plant(x, tau_cmd, d, prm, vc) -> (x_dot, D, tau)`` as a CasADi Function."""
-    x = ca.SX.sym("x", NX)
-    tau_cmd = ca.SX.sym("tau_cmd", 3)
-    d = ca.SX.sym("d", 5)
+def at_rest(pose: ca.SX) -> ca.SX:
+    """The state at ``pose`` [x, y, z, θ, ψ] with ν = 0."""
+    return ca.vertcat(pose, ca.SX.zeros(len(DOFS)))
+
+
+PAPER_5DOF = Vehicle(
+    name="paper-5dof",
+    description="the paper's underactuated AUV: Eqs. (1), (35), (36), roll removed",
+    states=STATES, inputs=INPUTS, disturbances=DOFS, parameters=PARAMETERS,
+    plant=plant, at_rest=at_rest, energy=energy)
+
+
+def plant_function(v: Vehicle = PAPER_5DOF) -> ca.Function:
+    """``plant(x, tau_cmd, d, prm, vc) -> (x_dot, D, tau)`` of vehicle ``v`` as a Function."""
+    x = ca.SX.sym("x", v.nx)
+    tau_cmd = ca.SX.sym("tau_cmd", len(v.inputs))
+    d = ca.SX.sym("d", len(v.disturbances))
     prm = ca.SX.sym("prm", params.SIZE)
     vc = ca.SX.sym("vc", 6)
-    x_dot, D, tau = plant(x, tau_cmd, d, params.unpack(prm), vc)
+    x_dot, D, tau = v.plant(x, tau_cmd, d, params.unpack(prm), vc)
     return ca.Function("plant", [x, tau_cmd, d, prm, vc], [x_dot, D, tau],
                        ["x", "tau_cmd", "d", "prm", "vc"], ["x_dot", "D", "tau"])
 

@@ -19,7 +19,11 @@ from typing import Callable
 
 import numpy as np
 
-from ..model import kernels, swarm
+from ..codegen import binding, build, generate
+from ..model import swarm
+from ..model.spec import Method, Vehicle
+from ..model.vehicle import PAPER_5DOF
+from . import numpy_swarm
 
 NAMES = ("c", "casadi", "numpy")
 DEFAULT = "c"
@@ -41,6 +45,11 @@ class Constants:
     D_off: np.ndarray
     prm: np.ndarray
     topologies: tuple = ()
+    #: C kernels with OpenMP loops over the followers; None: ``generate.swarm_kernel``'s
+    #: default (opt-in with AUVSWARM_OPENMP=1).
+    parallel: bool | None = None
+    #: The follower plant (model/registry.py).
+    vehicle: Vehicle = PAPER_5DOF
 
 
 class Backend:
@@ -54,16 +63,16 @@ class Backend:
         Steps between two log instants.
     const : Constants
         Leader parameters, offsets and model parameters.
-    law : callable
-        The follower's protocol (``protocol.method1``, ``protocol.method2``).
+    method : Method
+        The followers' method (model/registry.py).
     """
 
     name = ""
     #: The L that ``block`` accepts (intervals per call), largest first; none: no block.
     block_sizes: tuple[int, ...] = ()
 
-    def __init__(self, n: int, m: int, const: Constants, law: Callable) -> None:
-        self.n, self.m, self.const, self.law = n, m, const, law
+    def __init__(self, n: int, m: int, const: Constants, method: Method) -> None:
+        self.n, self.m, self.const, self.method = n, m, const, method
 
     def step(self, X: np.ndarray, t: float, d: np.ndarray, topo: Topo,
              dt: float) -> np.ndarray:
@@ -100,9 +109,9 @@ class CasadiBackend(Backend):
     name = "casadi"
     EXPAND_MAX = 60
 
-    def __init__(self, n: int, m: int, const: Constants, law: Callable) -> None:
-        super().__init__(n, m, const, law)
-        F = swarm.swarm_functions(n, law)
+    def __init__(self, n: int, m: int, const: Constants, method: Method) -> None:
+        super().__init__(n, m, const, method)
+        F = swarm.swarm_functions(n, method, const.vehicle)
         self._step, self._outputs = F["step"], F["outputs"]
         if n <= self.EXPAND_MAX:
             self._step, self._outputs = self._step.expand(), self._outputs.expand()
@@ -124,20 +133,21 @@ class NumpyBackend(Backend):
 
     name = "numpy"
 
-    def __init__(self, n: int, m: int, const: Constants, law: Callable) -> None:
-        super().__init__(n, m, const, law)
-        from . import numpy_swarm
+    def __init__(self, n: int, m: int, const: Constants, method: Method) -> None:
+        super().__init__(n, m, const, method)
+        if method.layers is None or "numpy" not in method.backends:
+            raise ValueError(f"backend 'numpy': no implementation of {method.name}")
         self._np = numpy_swarm
         self._P = numpy_swarm.unpack(const.prm)
-        self._improved = numpy_swarm.improved_of(law)
+        self._layers = method.layers
 
     def step(self, X, t, d, topo, dt):
         c = self.const
-        return self._np.step(X, t, c.lp, *topo, d, c.D_off, self._P, dt, self._improved)
+        return self._np.step(X, t, c.lp, *topo, d, c.D_off, self._P, dt, self._layers)
 
     def outputs(self, X, t, d, topo):
         c = self.const
-        return self._np.outputs(X, t, c.lp, *topo, d, c.D_off, self._P, self._improved)
+        return self._np.outputs(X, t, c.lp, *topo, d, c.D_off, self._P, self._layers)
 
 
 class CBackend(Backend):
@@ -145,8 +155,9 @@ class CBackend(Backend):
 
     name = "c"
 
-    def __init__(self, n: int, m: int, const: Constants, law: Callable, bound: dict) -> None:
-        super().__init__(n, m, const, law)
+    def __init__(self, n: int, m: int, const: Constants, method: Method,
+                 bound: dict) -> None:
+        super().__init__(n, m, const, method)
         self._fns = bound
         *blocks, self._step, self._out = bound.values()   # generate.swarm_kernel's order
         self._blocks = {f.inputs["t"].shape[1] // m: f for f in blocks}
@@ -230,28 +241,27 @@ class CBackend(Backend):
         f()
         o = f.outputs
         outs = {}
-        for k in kernels.LOG_OUTPUTS:
+        for k in swarm.LOG_OUTPUTS:
             v = o[k]
-            outs[k] = v.copy() if k in ("p0", "s0") else v.reshape(v.shape[0], L, n).copy()
+            outs[k] = v.copy() if k in swarm.LEADER_OUTPUTS else v.reshape(v.shape[0], L, n).copy()
         # X_log is a view of the buffer: the runner copies the rows it logs at once
-        return o["X_next"].copy(), o["X_log"].reshape(swarm.NXF, L, n), outs
+        return o["X_next"].copy(), o["X_log"].reshape(-1, L, n), outs
 
 
-def c_backend(n: int, m: int, const: Constants, law: Callable) -> Backend:
+def c_backend(n: int, m: int, const: Constants, method: Method) -> Backend:
     """The C backend, or the CasADi one (with one warning) where no compiler is found."""
-    from ..codegen import binding, build, generate
     cc = build.find_compiler()
     if cc is None:
         warnings.warn("backend 'c': no C compiler found (set $CC or install cc); using "
                       "the CasADi interpreter instead", BackendUnavailable, stacklevel=3)
-        return CasadiBackend(n, m, const, law)
+        return CasadiBackend(n, m, const, method)
     # sparse coupling from the run's graphs; without them, the model's dense coupling
     factors = generate.topology_factors(const.topologies)
     patterns = (generate.topology_patterns(const.topologies, factors) if const.topologies
                 else None)
-    kernel = generate.swarm_kernel(n, m, law, patterns)
+    kernel = generate.swarm_kernel(n, m, method, patterns, const.parallel)
     built = build.build(kernel, cc=cc)
-    be = CBackend(n, m, const, law, binding.load(built.library, kernel.functions))
+    be = CBackend(n, m, const, method, binding.load(built.library, kernel.functions))
     for top, LH in zip(const.topologies, factors):   # factored once, before the steps
         be.add_factor(top.A, top.b, LH)
     return be
@@ -261,6 +271,6 @@ FACTORIES: dict[str, Callable[..., Backend]] = {
     "c": c_backend, "casadi": CasadiBackend, "numpy": NumpyBackend}
 
 
-def make(name: str, n: int, m: int, const: Constants, law: Callable) -> Backend:
+def make(name: str, n: int, m: int, const: Constants, method: Method) -> Backend:
     """The backend ``name`` (one of ``NAMES``) for n followers, logging every m steps."""
-    return FACTORIES[name](n, m, const, law)
+    return FACTORIES[name](n, m, const, method)

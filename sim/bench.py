@@ -24,7 +24,8 @@ import numpy as np
 import yaml
 
 from ..model import swarm
-from .runner import METHODS, leader_parameters, model_parameters, simulate
+from ..model.registry import METHODS
+from .runner import leader_parameters, model_parameters, simulate
 from .scenario import Scenario, load_scenario
 from ..codegen import build, generate
 from . import kernel_targets as targets
@@ -61,7 +62,8 @@ def swarm_scenario(n: int, workdir: Path) -> Scenario:
     return load_scenario(str(path))
 
 
-def _time_run(sc: Scenario, backend: str, repeats: int = 1) -> dict:
+def _time_run(sc: Scenario, backend: str, repeats: int = 1,
+              parallel: bool | None = None) -> dict:
     """Time a logged run: the stepping loop (with logging, topology switches and the
     per-graph factorizations) apart from the setup before the first step.
 
@@ -69,8 +71,10 @@ def _time_run(sc: Scenario, backend: str, repeats: int = 1) -> dict:
     """
     n = sc.n_followers
     steps = int(round(sc.t_final / sc.dt))
-    simulate(sc.with_overrides(t_final=10 * sc.dt), backend=backend, progress=False)
-    runs = [simulate(sc, backend=backend, progress=False) for _ in range(repeats)]
+    simulate(sc.with_overrides(t_final=10 * sc.dt), backend=backend, progress=False,
+             parallel=parallel)
+    runs = [simulate(sc, backend=backend, progress=False, parallel=parallel)
+            for _ in range(repeats)]
     best = min(runs, key=lambda r: r.wall_time_s - r.setup_time_s)
     loop_s = max(best.wall_time_s - best.setup_time_s, 1e-9)
     T = steps * sc.dt
@@ -121,11 +125,13 @@ int main(int argc, char** argv) {{
 """
 
 
-def c_loop_seconds(sc: Scenario, workdir: Path, repeats: int = 1) -> tuple[float, int]:
+def c_loop_seconds(sc: Scenario, workdir: Path, repeats: int = 1,
+                   parallel: bool | None = None) -> tuple[float, int]:
     """Seconds for the block kernel driven by C over the run's steps; steps per block."""
     n, m = sc.n_followers, targets.log_every(sc)
     kernel = generate.swarm_kernel(n, m, METHODS["M1"],
-                                   generate.topology_patterns(sc.schedule.topologies))
+                                   generate.topology_patterns(sc.schedule.topologies),
+                                   parallel)
     f = kernel.functions[0]
     span = f.size_in(1)[1]
     calls = max(1, int(round(sc.t_final / sc.dt)) // span)
@@ -197,7 +203,8 @@ def _table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 3) -> dict:
+def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 3,
+        parallel: bool | None = None) -> dict:
     """All measurements as the JSON object (``rows`` and the rest)."""
     rows, extra = [], {}
     with tempfile.TemporaryDirectory(prefix="auvswarm-bench-") as tmp:
@@ -207,16 +214,16 @@ def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 
             T = sim_s if sim_s is not None else DEFAULT_SIM_S.get(n, 1.0)
             sc = sc.with_overrides(t_final=T)
             if "c" in names:   # compile first: the first C run must not pay for it
-                build.build(targets.scenario_kernels(sc)[0])
+                build.build(targets.scenario_kernels(sc, parallel=parallel)[0])
             # repeats for C only: its run is short, so a load spike would dominate it;
             # the interpreters run for seconds to minutes
-            point = {b: _time_run(sc, b, repeats if b == "c" else 1) for b in names}
+            point = {b: _time_run(sc, b, repeats if b == "c" else 1, parallel) for b in names}
             if "c" in point:
                 c = point["c"]
                 for b, r in point.items():
                     r["c_speedup"] = r["loop_s"] / c["loop_s"]
                 c_loop, steps = c_loop_seconds(sc.with_overrides(t_final=c["sim_s"]), work,
-                                               repeats)
+                                               repeats, parallel)
                 c_loop *= c["steps"] / steps   # same number of steps as the run
                 extra[f"n{n}"] = {"c_loop_s": c_loop,
                                   "python_driver_share": 1 - c_loop / c["loop_s"]}
@@ -244,10 +251,9 @@ def main(args: argparse.Namespace) -> int:
     if "c" in args.backends and build.find_compiler() is None:
         print("auvswarm bench: no C compiler; timing the other backends only")
         args.backends = [b for b in args.backends if b != "c"]
-    if args.openmp:   # read by generate.swarm_kernel; this process only
-        os.environ["AUVSWARM_OPENMP"] = "1"
-    result = run(args.sizes, args.backends, args.sim_seconds, args.repeats)
-    result["openmp"] = os.environ.get("AUVSWARM_OPENMP") == "1"
+    parallel = True if args.openmp else None
+    result = run(args.sizes, args.backends, args.sim_seconds, args.repeats, parallel)
+    result["openmp"] = args.openmp or os.environ.get("AUVSWARM_OPENMP") == "1"
     print(_table(result["rows"]))
     for key, d in result["driver"].items():
         print(f"{key}: same kernel from a C loop {d['c_loop_s']:.3f} s; "

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..model.registry import METHODS
 from .scenario import load_scenario
 from ..codegen import build
 from . import kernel_targets as targets
@@ -28,7 +29,8 @@ def add_codegen(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", nargs="?", default=targets.DEFAULT_SCENARIO,
                    help=f"scenario whose N and log step fix the swarm kernel "
                         f"(default: {targets.DEFAULT_SCENARIO})")
-    p.add_argument("--method", default="M1", choices=("M1", "M2"),
+    p.add_argument("--method", default="M1",
+                   choices=[name for name, m in METHODS.items() if "c" in m.backends],
                    help="control method (default: M1)")
     p.add_argument("--out", default="generated", metavar="DIR",
                    help="output folder, one subfolder per kernel (default: generated)")

@@ -29,7 +29,10 @@ from auvswarm.sim import backends, plots
 from auvswarm.sim.metrics import _floats, _time_outside, summarize, tracking_errors
 from auvswarm.sim.results import (atomic_savefig, atomic_write_bytes, atomic_write_json,
                                   atomic_write_npz, run_dir)
-from auvswarm.sim.runner import CASADI_ONLY, METHODS, RunError, SimResult, simulate
+from auvswarm.model.registry import METHODS
+from auvswarm.model.spec import Method
+from auvswarm.sim.recorder import SimResult
+from auvswarm.sim.runner import RunError, resolve_method, simulate
 
 if TYPE_CHECKING:
     from auvswarm.sim.scenario import Scenario
@@ -39,32 +42,36 @@ DEFAULT_METHODS = ("M1", "M2", "M3")
 SATURATION_TOL = 1e-9
 
 
-def parse_methods(text: str | Sequence[str]) -> tuple[str, ...]:
-    """Method names from ``"M1,M2,M3"`` (or a sequence), checked, in the given order.
+def parse_methods(text: str | Sequence[str | Method]) -> tuple[Method, ...]:
+    """Methods from ``"M1,M2,M3"`` (or a sequence of names or ``Method`` descriptions),
+    checked, in the given order.
 
     Raises
     ------
     RunError
         If a name is unknown, repeated, or none is given.
     """
-    names = [m.strip() for m in (text.split(",") if isinstance(text, str) else text)]
-    names = [m for m in names if m]
-    if not names:
+    items = text.split(",") if isinstance(text, str) else list(text)
+    items = [m.strip() if isinstance(m, str) else m for m in items]
+    items = [m for m in items if m]
+    if not items:
         raise RunError(f"methods: none given, allowed: {', '.join(METHODS)}")
-    for m in names:
-        if m not in METHODS:
-            raise RunError(f"methods: unknown '{m}', allowed: {', '.join(METHODS)}")
+    unknown = [m for m in items if isinstance(m, str) and m not in METHODS]
+    if unknown:
+        raise RunError(f"methods: unknown '{unknown[0]}', allowed: {', '.join(METHODS)}")
+    methods = tuple(resolve_method(m) for m in items)
+    names = [m.name for m in methods]
     if len(set(names)) != len(names):
         raise RunError(f"methods: repeated in {','.join(names)}")
-    return tuple(names)
+    return methods
 
 
-def backend_for(method: str) -> str:
-    """The backend a method runs on: CasADi for Method 3, the default (C) otherwise."""
-    return "casadi" if method in CASADI_ONLY else backends.DEFAULT
+def backend_for(method: Method) -> str:
+    """The backend a method runs on: the default (C) where it can, else its first."""
+    return backends.DEFAULT if backends.DEFAULT in method.backends else method.backends[0]
 
 
-def run_methods(scenario: Scenario, methods: Sequence[str] = DEFAULT_METHODS,
+def run_methods(scenario: Scenario, methods: Sequence[str | Method] = DEFAULT_METHODS,
                 progress: bool = False,
                 skipped: dict[str, str] | None = None) -> dict[str, SimResult]:
     """Simulate ``scenario`` with each method, on its backend (``backend_for``).
@@ -72,15 +79,17 @@ def run_methods(scenario: Scenario, methods: Sequence[str] = DEFAULT_METHODS,
     A method the scenario does not allow (``RunError``, e.g. Method 3 under a
     communication model) raises, unless ``skipped`` is given: then its reason is put
     there and the others still run. ``RunError`` also if no method could run.
+    Results are keyed by method name.
     """
     results = {}
-    for m in methods:
+    for m in parse_methods(methods):
         try:
-            results[m] = simulate(scenario, method=m, backend=backend_for(m), progress=progress)
+            results[m.name] = simulate(scenario, method=m, backend=backend_for(m),
+                                       progress=progress)
         except RunError as exc:
             if skipped is None:
                 raise
-            skipped[m] = str(exc)
+            skipped[m.name] = str(exc)
     if not results:
         raise RunError("; ".join(f"{m}: {why}" for m, why in (skipped or {}).items())
                        or "methods: none given")
@@ -182,42 +191,24 @@ def findings(comp: dict[str, dict]) -> dict[str, Any]:
             "within_ranges": within}
 
 
-_DESCRIPTIONS = {
-    "M1": "the paper's method: distributed observer (Eq. (12)), cascaded ESOs, improved 3D "
-          "LOS with delta and f-hat compensation, dynamic controller with the two "
-          "anti-windup compensators",
-    "M2": "same observer and ESOs as M1, conventional 3D LOS (no delta, no f-hat in u_d), "
-          "no compensators (phi = 0), torques only clipped at the actuator; it keeps M1's "
-          "rate-limited command filter",
-    "M3": "centralized RBF-NN dynamic surface control with sigma-modification (B = I, "
-          "measured body velocities, no observer/ESO): the project's stand-in for the "
-          "paper's reference [20], which is not available",
-}
-
-
-def notes_markdown(scenario: Scenario, methods: Sequence[str]) -> str:
-    """What each method is; Method 3's gains and how they were chosen."""
+def notes_markdown(scenario: Scenario, methods: Sequence[str | Method]) -> str:
+    """What each method is, and its notes (e.g. how Method 3's gains were chosen)."""
+    ms = parse_methods(methods)
     lines = ["## Methods", ""]
-    lines += [f"- {m}: {_DESCRIPTIONS.get(m, '')}" for m in methods]
-    if "M3" in methods:
-        g = scenario.gains.get("method3", {})
-        gains = ", ".join(f"{k} = {v}" for k, v in g.items())
-        lines += [
-            "",
-            f"Method 3's gains (scenario `gains.method3`): {gains}. They were tuned by hand, "
-            "and only lightly: T_f, k (as c_u, c_q, c_r of Table I), Gamma and sigma were "
-            "chosen once for a stable, converging run, not optimised; the RBF layout "
-            "(centres at the origin and the corners of the scaled velocity cube [-1, 1]^5, "
-            "width, input scaling) was fixed a priori. Its ranking against Methods 1 and "
-            "2 is the ranking of this stand-in, not of [20].",
-        ]
+    lines += [f"- {m.name}: {m.description}" for m in ms]
+    for m in ms:
+        if m.notes is not None:
+            lines += ["", m.notes(scenario)]
     return "\n".join(lines) + "\n"
 
 
 def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
-                   skipped: dict[str, str] | None = None) -> str:
+                   skipped: dict[str, str] | None = None,
+                   methods: Sequence[str | Method] | None = None) -> str:
     """``comparison.md``: the per-follower table, a per-method summary and the findings,
-    then (given the scenario) what each method is and Method 3's gains."""
+    then (given the scenario) what each method is and its notes. ``methods``: the
+    descriptions of the methods in ``comp`` (default: the registered ones of those
+    names)."""
     first = next(iter(comp.values()))
     lim = first["constraints"]["limits"]
     lo, hi = first["steady_window"]
@@ -291,7 +282,9 @@ def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
         "",
     ]
     text = "\n".join(lines)
-    return text if scenario is None else text + "\n" + notes_markdown(scenario, list(comp))
+    if scenario is None:
+        return text
+    return text + "\n" + notes_markdown(scenario, list(comp) if methods is None else methods)
 
 
 # --- Everything. ---
@@ -316,8 +309,8 @@ def write_comparison(results: dict[str, SimResult], scenario: Scenario,
                           {k: v for k, v in comp[m].items() if k not in ("constraints",
                                                                          "backend")})
     atomic_write_json(out / "comparison.json", comp)
-    atomic_write_bytes(out / "comparison.md",
-                       table_markdown(comp, scenario, skipped).encode())
+    atomic_write_bytes(out / "comparison.md", table_markdown(
+        comp, scenario, skipped, [r.method for r in results.values()]).encode())
     for name, fig in figures(results, scenario).items():
         atomic_savefig(fig, out / name, dpi=plots.DPI)
     return comp
@@ -362,7 +355,7 @@ def _cmd_compare(args) -> int:
                               skipped=skipped)
     out = run_dir(args.out, scenario, "compare")   # runs/<scenario>-compare-<time>
     comp = write_comparison(results, scenario, out, skipped)
-    print(table_markdown(comp, scenario, skipped))
+    print(table_markdown(comp, scenario, skipped, [r.method for r in results.values()]))
     print(f"wrote {out}")
     for m, why in skipped.items():
         print(f"{PROG}: {m} not run: {why}", file=sys.stderr)

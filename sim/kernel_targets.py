@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .runner import METHODS
+from ..model.registry import resolve_method
 from .scenario import Scenario
 from ..codegen.generate import Kernel, onboard_kernel, swarm_kernel, topology_patterns
 
@@ -22,11 +22,12 @@ def log_every(sc: Scenario) -> int:
     return max(1, int(round(sc.log_dt / sc.dt)))
 
 
-def scenario_kernels(sc: Scenario, method: str = "M1") -> list[Kernel]:
+def scenario_kernels(sc: Scenario, method: str = "M1",
+                     parallel: bool | None = None) -> list[Kernel]:
     """The swarm kernel of ``sc`` and the onboard controller, for ``method``."""
-    law = METHODS[method]
+    m = resolve_method(method)
     patterns = topology_patterns(sc.schedule.topologies)
-    return [swarm_kernel(sc.n_followers, log_every(sc), law, patterns), onboard_kernel(law)]
+    return [swarm_kernel(sc.n_followers, log_every(sc), m, patterns, parallel), onboard_kernel(m)]
 
 
 def repo_generated() -> Path:

@@ -10,15 +10,15 @@ Arrays follow the CasADi layout: the swarm state X is (NXF, N), one column a fol
 """
 from __future__ import annotations
 
-from typing import Callable
-
 import numpy as np
 
 from ..model import params, protocol, vehicle
+from ..model.spec import Layers
 
 NX = vehicle.NX
 NC = protocol.NC
 _OFF = {name: NX + protocol.offset(name) for name, _ in protocol.CTRL_LAYOUT}
+LAYERS_M1 = Layers()
 
 
 def unpack(prm: np.ndarray) -> dict[str, float | np.ndarray]:
@@ -28,15 +28,6 @@ def unpack(prm: np.ndarray) -> dict[str, float | np.ndarray]:
         out[name] = float(prm[k]) if n == 1 else np.asarray(prm[k:k + n], dtype=float)
         k += n
     return out
-
-
-def improved_of(law: Callable) -> bool:
-    """Method 1 (improved LOS and compensators) or Method 2 (conventional)."""
-    if law is protocol.method1:
-        return True
-    if law is protocol.method2:
-        return False
-    raise ValueError(f"numpy backend: no implementation of {law.__name__}")
 
 
 # --- rotations (Appendix A): R(a, b) = Rz(a) Ry(b), applied to (3, N) vectors ---------
@@ -139,43 +130,31 @@ def _delta(e, g, Dl):
     return (e * g2 + g * np.sqrt(Dl**2 * (1 - g2) + e**2)) / (1 - g2)
 
 
-def follower(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, improved=True):
-    """The protocol of every follower: (g, c_dot_rest, tau_cmd, tau, ref), each (k, N).
+def _states(c: np.ndarray) -> dict[str, np.ndarray]:
+    """The controller state's blocks, (k, N) each."""
+    return {name: c[off - NX:off - NX + n] for (name, n), off in
+            zip(protocol.CTRL_LAYOUT, _OFF.values())}
 
-    ``c`` is the controller state (NC, N); the neighbour sums are (6, N) and (3, N);
-    deg, b are (N,); rel0, d are (3, N); s0 is (3,) (the leader's, shared).
-    """
-    theta, psi = att[0], att[1]
-    o = {k: v - NX for k, v in _OFF.items()}
-    eta_hat = c[o["eta_hat"]:o["eta_hat"] + 6]
-    eq, er, ep = (c[o[k]:o[k] + n] for k, n in (("eso_q", 3), ("eso_r", 3), ("eso_p", 9)))
-    cfu, cft, cfp = (c[o[k]:o[k] + 2] for k in ("cf_u", "cf_theta", "cf_psi"))
-    phi, phi_tau = c[o["phi"]:o["phi"] + 3], c[o["phi_tau"]:o["phi_tau"] + 3]
-    p_e, s_hat = eta_hat[0:3], eta_hat[3:6]
-    nu_hat = np.array([ep[3], ep[4], ep[5], eq[1], er[1]])
-    D_hat = np.array([ep[6], ep[7], ep[8], eq[2], er[2]])
 
-    # Eqs. (11), (12): neighbourhood error and drive
+def _drive(eta_hat, nbr_eta, nbr_rel, deg, b, rel0, s0, P):
+    """Eqs. (11), (12): neighbourhood error μ and drive g."""
     y0 = np.vstack([rel0, np.repeat(s0[:, None], rel0.shape[1], axis=1)])
     mu = (deg + b) * eta_hat - nbr_eta - np.vstack([nbr_rel, np.zeros_like(nbr_rel)]) \
         - b * y0
     eps = P["sign_eps"]
     sg = np.tanh(mu / max(eps, 1e-300)) if eps > 0 else np.sign(mu)
-    g = -P["K_eta"][:, None] * mu - P["beta_eta"] * sg
+    return -P["K_eta"][:, None] * mu - P["beta_eta"] * sg
 
-    # estimates that shape the commands, saturated at the physical ranges
-    nu_g = _sat(nu_hat[0:3], -P["nu_max"][:, None], P["nu_max"][:, None])
-    D_c = _sat(D_hat, -P["D_max"], P["D_max"])
 
-    # Eq. (20)
+def _guidance(theta, psi, p_e, s_hat, d, nu_g, P, improved_los):
+    """Eqs. (20)-(26): (e_hat, f_hat, θ_d, ψ_d, u_d)."""
     R_fi = _rzy(s_hat[0], s_hat[1])             # R^F_I = R_fiᵀ
     e_hat = _mtv(R_fi, p_e - d)
     U_hat = np.sqrt(np.sum(nu_g**2, axis=0))
     rel_v = nu_g - np.vstack([U_hat, np.zeros_like(U_hat), np.zeros_like(U_hat)])
     f_hat = _mtv(R_fi, _mv(_rzy(psi, theta), rel_v))
-    if not improved:
+    if not improved_los:
         f_hat = np.zeros_like(f_hat)
-
     # Eqs. (21), (22)
     Dy, gmax = P["Delta_y"], P["gamma_max"]
     U_reg = np.sqrt(U_hat**2 + P["U_eps"]**2)
@@ -186,57 +165,61 @@ def follower(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, improved=True):
     ez = e_hat[2] + _delta(e_hat[2], gz, Dz)
     psi_e_d, theta_e_d = np.arctan(-ey / Dy), np.arctan(ez / Dz)
     Delta_i = np.sqrt(Dy**2 + ey**2 + ez**2) / Dy
-
     # Eqs. (23)-(25)
     ce = np.cos(theta_e_d)
     x_F = np.array([np.cos(psi_e_d) * ce, np.sin(psi_e_d) * ce, -np.sin(theta_e_d)])
     x_I = _mv(R_fi, x_F)
     theta_d = np.arcsin(_sat(-x_I[2], -1, 1))
     psi_d = np.arctan2(x_I[1], x_I[0])
-
     # Eq. (26), surge
     u_pos = np.maximum(nu_g[0], P["U_eps"])
     alpha = np.arctan2(nu_g[2], u_pos)
     beta = np.arctan2(nu_g[1], np.sqrt(u_pos**2 + nu_g[2]**2))
     u_d = (-P["b_x"] * e_hat[0] + s_hat[2] - f_hat[0]) * np.cos(alpha) * np.cos(beta) \
         * Delta_i
+    return theta_d, psi_d, u_d
 
-    # command filters
+
+def _commands(B, theta, psi, q_hat, r_hat, theta_d, psi_d, u_d, P):
+    """Command filters and Eq. (26) rows 2-3: (filter rates, ref, ref_dot)."""
+    cfu, cft, cfp = B["cf_u"], B["cf_theta"], B["cf_psi"]
     om, ze = P["omega_n"], P["zeta"]
     cfu_dot = _cf(cfu, _sat(u_d, -P["mag_u"], P["mag_u"]) - cfu[0], P["rate_u"], om, ze)
     cft_dot = _cf(cft, _sat(theta_d, -P["mag_theta"], P["mag_theta"]) - cft[0],
                   P["rate_theta"], om, ze)
     cfp_dot = _cf(cfp, _ssa(psi_d - cfp[0]), P["rate_psi"], om, ze)
-
-    # Eq. (26), rows 2-3, with filtered commands
-    q_hat, r_hat = nu_hat[3], nu_hat[4]
     q_d = -P["b_theta"] * (theta - cft[0]) + cft[1]
     yaw = -P["b_psi"] * _ssa(psi - cfp[0]) + cfp[1]
     r_d = yaw * np.cos(theta)
     q_d_dot = -P["b_theta"] * (q_hat - cft[1]) + cft_dot[1]
     yaw_dot = -P["b_psi"] * (r_hat / np.cos(theta) - cfp[1]) + cfp_dot[1]
     r_d_dot = yaw_dot * np.cos(theta) - yaw * np.sin(theta) * q_hat
-    ref = np.array([cfu[0], q_d, r_d])
-    ref_dot = np.array([cfu[1], q_d_dot, r_d_dot])
+    return ((cfu_dot, cft_dot, cfp_dot), np.array([cfu[0], q_d, r_d]),
+            np.array([cfu[1], q_d_dot, r_d_dot]))
 
-    # Eqs. (27)-(32)
+
+def _dynamic(B, rho_hat, D_rho, ref, ref_dot, P, compensators):
+    """Eqs. (27)-(32): (φ̇, φ̇τ, τ_cmd, τ)."""
+    phi, phi_tau = B["phi"], B["phi_tau"]
     rho_bar = np.array([P["u_bar"], P["q_bar"], P["r_bar"]])[:, None]
     c_rho = np.array([P["c_u"], P["c_q"], P["c_r"]])[:, None]
-    m_rho = np.array([P["m11"], P["m55"], P["m66"]])[:, None]
-    rho_hat = np.array([nu_g[0], q_hat, r_hat])
-    D_rho = np.array([D_c[0], D_c[3], D_c[4]])
+    m_rho = np.array([P[vehicle.INERTIA[k]] for k in vehicle.ACTUATED])[:, None]
     Delta = _sat(ref, -rho_bar, rho_bar) - ref
-    phi_dot = -P["w1"] * phi - P["w2"] * Delta if improved else np.zeros_like(phi)
+    phi_dot = -P["w1"] * phi - P["w2"] * Delta if compensators else np.zeros_like(phi)
     s_rho = rho_hat - ref + phi
     tau_cmd = m_rho * (-c_rho * (2 * s_rho - phi - phi_tau) + ref_dot - D_rho - phi_dot)
     Delta_tau = _sat(tau_cmd, -P["tau_bar"], P["tau_bar"]) - tau_cmd
-    if improved:
+    if compensators:
         phi_tau_dot = -P["l1"] * phi_tau + P["l2"] * Delta_tau / m_rho
         tau = tau_cmd + Delta_tau
     else:
         phi_tau_dot, tau = np.zeros_like(phi_tau), tau_cmd
+    return phi_dot, phi_tau_dot, tau_cmd, tau
 
-    # ESOs, Eqs. (13), (14), (18), driven by the applied torques
+
+def _esos(B, theta, psi, q_hat, r_hat, p_e, s_hat, tau, P):
+    """Eqs. (13), (14), (18), driven by the applied torques: the three ESO rates."""
+    eq, er, ep = B["eso_q"], B["eso_r"], B["eso_p"]
     tau_a = _sat(tau, -P["tau_max"], P["tau_max"])
     kq, kr = P["kq"], P["kr"]
     e = eq[0] - theta
@@ -258,14 +241,40 @@ def follower(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, improved=True):
     ep_dot = np.vstack([-K1 * e3 + S_xi + ep[3:6] - _mtv(R_ib, p0_dot),
                         -K2 * e3 + ep[6:9] + tau_p,
                         -K3 * e3])
-    rest = np.vstack([eq_dot, er_dot, ep_dot, cfu_dot, cft_dot, cfp_dot, phi_dot,
-                      phi_tau_dot])
+    return eq_dot, er_dot, ep_dot
+
+
+def follower(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, layers=LAYERS_M1):
+    """The protocol of every follower: (g, c_dot_rest, tau_cmd, tau, ref), each (k, N).
+
+    ``c`` is the controller state (NC, N); the neighbour sums are (6, N) and (3, N);
+    deg, b are (N,); rel0, d are (3, N); s0 is (3,) (the leader's, shared). ``layers``
+    (model/spec.py) says which layers of the protocol are kept.
+    """
+    theta, psi = att[0], att[1]
+    B = _states(c)
+    ep, eq, er = B["eso_p"], B["eso_q"], B["eso_r"]
+    p_e, s_hat = B["eta_hat"][0:3], B["eta_hat"][3:6]
+    nu_hat = np.array([ep[3], ep[4], ep[5], eq[1], er[1]])
+    D_hat = np.array([ep[6], ep[7], ep[8], eq[2], er[2]])
+    g = _drive(B["eta_hat"], nbr_eta, nbr_rel, deg, b, rel0, s0, P)
+    # estimates that shape the commands, saturated at the physical ranges
+    nu_g = _sat(nu_hat[0:3], -P["nu_max"][:, None], P["nu_max"][:, None])
+    D_c = _sat(D_hat, -P["D_max"], P["D_max"])
+    theta_d, psi_d, u_d = _guidance(theta, psi, p_e, s_hat, d, nu_g, P, layers.improved_los)
+    q_hat, r_hat = nu_hat[3], nu_hat[4]
+    cf_dots, ref, ref_dot = _commands(B, theta, psi, q_hat, r_hat, theta_d, psi_d, u_d, P)
+    phi_dot, phi_tau_dot, tau_cmd, tau = _dynamic(
+        B, np.array([nu_g[0], q_hat, r_hat]), np.array([D_c[0], D_c[3], D_c[4]]), ref,
+        ref_dot, P, layers.compensators)
+    esos = _esos(B, theta, psi, q_hat, r_hat, p_e, s_hat, tau, P)
+    rest = np.vstack([*esos, *cf_dots, phi_dot, phi_tau_dot])
     return g, rest, tau_cmd, tau, ref
 
 
 # --- the swarm ---------------------------------------------------------------------
 
-def _closed_loop(X, t, lp, A, b, Hinv, dist, D_off, P, improved):
+def _closed_loop(X, t, lp, A, b, Hinv, dist, D_off, P, layers):
     Xp, C = X[:NX], X[NX:]
     pos = Xp[0:3]
     p0, s0 = leader(t, lp)
@@ -276,7 +285,7 @@ def _closed_loop(X, t, lp, A, b, Hinv, dist, D_off, P, improved):
     nbr_rel = pos * deg - pos @ A         # Σ_j a_ij (p_i − p_j)
     rel0 = pos - p0[:, None]
     g, rest, tau_cmd, tau, ref = follower(Xp[3:5], C, nbr_eta, nbr_rel, deg, b, rel0, s0,
-                                          D_off, P, improved)
+                                          D_off, P, layers)
     x_dot, D, tau_applied = plant(Xp, tau, dist, P, t)
     eta_dot = g @ Hinv                    # H dη̂/dt = g, solved with the given H⁻¹
     X_dot = np.vstack([x_dot, eta_dot, rest])
@@ -284,14 +293,14 @@ def _closed_loop(X, t, lp, A, b, Hinv, dist, D_off, P, improved):
                        rel0=rel0)
 
 
-def rhs(X, t, lp, A, b, Hinv, dist, D_off, P, improved=True) -> np.ndarray:
+def rhs(X, t, lp, A, b, Hinv, dist, D_off, P, layers=LAYERS_M1) -> np.ndarray:
     """Ẋ (NXF, N): the arguments of model/swarm.py with P from ``unpack``."""
-    return _closed_loop(X, t, lp, A, b, Hinv, dist, D_off, P, improved)[0]
+    return _closed_loop(X, t, lp, A, b, Hinv, dist, D_off, P, layers)[0]
 
 
-def step(X, t, lp, A, b, Hinv, dist, D_off, P, dt, improved=True) -> np.ndarray:
+def step(X, t, lp, A, b, Hinv, dist, D_off, P, dt, layers=LAYERS_M1) -> np.ndarray:
     """One RK4 step with disturbance and topology held over it."""
-    a = (lp, A, b, Hinv, dist, D_off, P, improved)
+    a = (lp, A, b, Hinv, dist, D_off, P, layers)
     k1 = rhs(X, t, *a)
     k2 = rhs(X + dt / 2 * k1, t + dt / 2, *a)
     k3 = rhs(X + dt / 2 * k2, t + dt / 2, *a)
@@ -299,9 +308,9 @@ def step(X, t, lp, A, b, Hinv, dist, D_off, P, dt, improved=True) -> np.ndarray:
     return X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-def outputs(X, t, lp, A, b, Hinv, dist, D_off, P, improved=True) -> dict[str, np.ndarray]:
+def outputs(X, t, lp, A, b, Hinv, dist, D_off, P, layers=LAYERS_M1) -> dict[str, np.ndarray]:
     """The logged outputs of model/swarm.py: tau_cmd, tau, ref, D, p0, s0, e_p, eta."""
-    _, o = _closed_loop(X, t, lp, A, b, Hinv, dist, D_off, P, improved)
+    _, o = _closed_loop(X, t, lp, A, b, Hinv, dist, D_off, P, layers)
     p0, s0 = o["p0"], o["s0"]
     R_fi = _rzy(np.array([s0[0]]), np.array([s0[1]]))[:, :, 0]
     e_p = R_fi.T @ (X[0:3] - p0[:, None] - D_off)          # Eq. (2)

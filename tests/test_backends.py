@@ -152,8 +152,8 @@ def test_divergence_is_located_like_step_by_step(cache):
         # NaN in the initial pitch ESO state of follower 3: every backend must stop at once
         orig = swarm.initial_function
 
-        def poisoned(n, law, orig=orig):
-            f = orig(n, law)
+        def poisoned(n, method, veh, orig=orig):
+            f = orig(n, method, veh)
             import casadi as ca
             P = ca.MX.sym("pose", 5, n)
             X0 = f(P)

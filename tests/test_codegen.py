@@ -83,7 +83,8 @@ def test_fallback_without_compiler(monkeypatch, tmp_path):
     monkeypatch.setattr(build, "find_compiler", lambda: None)
     monkeypatch.setenv("AUVSWARM_CACHE", str(tmp_path))
     sc = load_scenario("paper")
-    from auvswarm.sim.runner import leader_parameters, model_parameters, METHODS
+    from auvswarm.model.registry import METHODS
+    from auvswarm.sim.runner import leader_parameters, model_parameters
     const = backends.Constants(leader_parameters(sc), sc.offsets.T, model_parameters(sc))
     with pytest.warns(backends.BackendUnavailable, match="CasADi interpreter"):
         be = backends.make("c", sc.n_followers, 2, const, METHODS["M1"])

@@ -61,6 +61,13 @@ def test_files_and_keys(paper_dy2):
     assert str(out) in stdout and "| M1 | F1 |" in stdout
 
 
+def _fake_run(method):
+    """A fake result of the method's run, as ``simulate`` returns it."""
+    r = fake_result(method=method.name)
+    r.method = method
+    return r
+
+
 def test_same_scenario_seed_and_disturbance(paper_dy2, monkeypatch):
     comp = paper_dy2[3]
     assert {(s["seed"], s["dt"], s["t_final"]) for s in comp.values()} == {(1, 0.005, 100.0)}
@@ -68,10 +75,10 @@ def test_same_scenario_seed_and_disturbance(paper_dy2, monkeypatch):
     # table, drawn from its seed), each on its backend.
     calls = []
     monkeypatch.setattr(compare, "simulate", lambda sc, method, backend, progress:
-                        calls.append((sc, method, backend)) or fake_result(method=method))
+                        calls.append((sc, method, backend)) or _fake_run(method))
     sc = FakeScenario()
     compare.run_methods(sc, METHODS)
-    assert [(c[1], c[2]) for c in calls] == [("M1", "c"), ("M2", "c"), ("M3", "casadi")]
+    assert [(c[1].name, c[2]) for c in calls] == [("M1", "c"), ("M2", "c"), ("M3", "casadi")]
     assert all(c[0] is sc for c in calls)
 
 
@@ -132,7 +139,7 @@ def test_constraints_on_fake_run():
 
 
 def test_parse_methods():
-    assert compare.parse_methods("M3, M1") == ("M3", "M1")
+    assert [m.name for m in compare.parse_methods("M3, M1")] == ["M3", "M1"]
     for bad in ("M1,M4", "", "M1,M1"):
         with pytest.raises(compare.RunError, match="methods"):
             compare.parse_methods(bad)
@@ -203,9 +210,9 @@ def test_findings_rank_unconverged_last():
 
 def test_method_the_scenario_refuses_is_skipped(tmp_path, monkeypatch, capsys):
     def simulate(sc, method, backend, progress):
-        if method == "M3":
+        if method.name == "M3":
             raise compare.RunError("method: M3 hears the leader directly")
-        return fake_result(method=method)
+        return _fake_run(method)
 
     monkeypatch.setattr(compare, "simulate", simulate)
     monkeypatch.setattr("auvswarm.sim.scenario.load_scenario", lambda name: FakeScenario())

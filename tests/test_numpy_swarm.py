@@ -37,23 +37,23 @@ def _with_current(prm: np.ndarray) -> np.ndarray:
     return out
 
 
-@pytest.mark.parametrize("law,improved,current", [(protocol.method1, True, False),
-                                                  (protocol.method2, False, False),
-                                                  (protocol.method1, True, True)])
-def test_rhs_and_outputs_match_casadi(setup, law, improved, current):
+@pytest.mark.parametrize("method,current", [(protocol.M1, False), (protocol.M2, False),
+                                            (protocol.M1, True)])
+def test_rhs_and_outputs_match_casadi(setup, method, current):
     sc, prm, lp = setup
     if current:
         prm = _with_current(prm)
-    F = swarm.swarm_functions(sc.n_followers, law)
+    F = swarm.swarm_functions(sc.n_followers, method)
+    layers = method.layers
     P = ns.unpack(prm)
     rng = np.random.default_rng(7)
     for k in range(10):
         X, t, A, b, Hinv, d, D_off = _random_args(sc, rng, k)
         ref = np.array(F["rhs"](X, t, lp, A, b, Hinv, d, D_off, prm))
-        got = ns.rhs(X, t, lp, A, b, Hinv, d, D_off, P, improved)
+        got = ns.rhs(X, t, lp, A, b, Hinv, d, D_off, P, layers)
         np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())
         outs = F["outputs"](X, t, lp, A, b, Hinv, d, D_off, prm)
-        mine = ns.outputs(X, t, lp, A, b, Hinv, d, D_off, P, improved)
+        mine = ns.outputs(X, t, lp, A, b, Hinv, d, D_off, P, layers)
         for name, o in zip(F["outputs"].name_out(), outs):
             o = np.array(o)
             np.testing.assert_allclose(mine[name], o, rtol=1e-10,

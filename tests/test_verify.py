@@ -8,13 +8,14 @@ trajectory-based numbers.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from auvswarm.model import conditions, structure, swarm, verify, vehicle
+from auvswarm.model import conditions, protocol, structure, swarm, verify, vehicle
 from auvswarm.model.checks_common import TOL, Check
 from auvswarm.sim import cli, verify_cmd
 from auvswarm.sim.runner import leader_parameters, model_parameters
@@ -238,14 +239,14 @@ def test_velocity_free_fails_on_a_law_that_reads_velocity(swarm_fns, sc):
 
 def test_velocity_free_fails_on_a_broken_follower_law(sc):
     """A law wrapping protocol.method1 that smuggles a true velocity through its input."""
-    from auvswarm.model import protocol
-
     def law(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P):
         out = protocol.method1(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P)
         return {**out, "tau_cmd": out["tau_cmd"] + ca.vertcat(att[1], 0, 0)}
 
     n = sc.n_followers
-    fns = swarm.swarm_functions(n, law=law)
+    smuggler = dataclasses.replace(protocol.M1, law=law,
+                                   follower=lambda: protocol.follower_function(law))
+    fns = swarm.swarm_functions(n, smuggler)
     # att = [θ, ψ] is measured, so this law is still velocity-free: the check passes ...
     assert structure.velocity_free(fns["rhs"], fns["outputs"], n).status == "pass"
     # ... and the same law fed ψ̇-proportional r instead fails it.

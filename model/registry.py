@@ -1,0 +1,53 @@
+"""The one place where methods and vehicles are registered.
+
+A new method or vehicle is one file (its equations and its ``spec`` description) plus
+one entry here. The mappings are read-only; a caller with a method or vehicle of its
+own passes the description itself where a name is accepted (``resolve_method``,
+``resolve_vehicle``), so nothing is registered at run time.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+
+from . import method3, protocol, vehicle
+from .spec import Method, Vehicle
+
+METHODS: Mapping[str, Method] = MappingProxyType(
+    {m.name: m for m in (protocol.M1, protocol.M2, method3.M3)})
+
+VEHICLES: Mapping[str, Vehicle] = MappingProxyType(
+    {v.name: v for v in (vehicle.PAPER_5DOF,)})
+
+#: The vehicle of a scenario that names none: the paper's.
+DEFAULT_VEHICLE = vehicle.PAPER_5DOF.name
+
+
+def resolve_method(method: str | Method) -> Method:
+    """The registered method of that name, or the description itself.
+
+    Raises
+    ------
+    KeyError
+        With a message naming the unknown method and the registered ones.
+    """
+    if isinstance(method, Method):
+        return method
+    if method not in METHODS:
+        raise KeyError(f"method: unknown {method!r}, allowed: {', '.join(METHODS)}")
+    return METHODS[method]
+
+
+def resolve_vehicle(v: str | Vehicle) -> Vehicle:
+    """The registered vehicle of that name, or the description itself.
+
+    Raises
+    ------
+    KeyError
+        With a message naming the unknown vehicle and the registered ones.
+    """
+    if isinstance(v, Vehicle):
+        return v
+    if v not in VEHICLES:
+        raise KeyError(f"vehicle.model: unknown {v!r}, allowed: {', '.join(VEHICLES)}")
+    return VEHICLES[v]

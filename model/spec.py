@@ -1,0 +1,169 @@
+"""The extension points of the model: what a control method and a vehicle are.
+
+Each is a small immutable description. A new method or vehicle is one file that defines
+its equations and one such description, plus one line in model/registry.py. Everything
+else (the swarm, the generated kernels, the runner, the reports, the NumPy peer) reads
+these descriptions and nothing else: no attributes on functions, no probing.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import casadi as ca
+
+Layout = tuple[tuple[str, int], ...]
+
+#: What a method's follower may read (its ``measurements``).
+MEASUREMENTS = ("attitude", "body velocity", "relative positions", "neighbour messages",
+                "leader message", "leader state")
+
+
+@dataclass(frozen=True)
+class Layers:
+    """Which layers of the double-layer protocol (model/protocol.py) a method keeps.
+
+    ``improved_los``: the auxiliary terms δ and f̂ in u_d of the improved LOS (Eqs. (21),
+    (22), (26)); without, the conventional law (f̂ ≡ 0). ``compensators``: the velocity
+    and torque anti-windup compensators (Eqs. (30), (31)); without, φ ≡ φτ ≡ 0.
+    """
+
+    improved_los: bool = True
+    compensators: bool = True
+
+
+@dataclass(frozen=True)
+class Method:
+    """One control method of the followers.
+
+    Parameters
+    ----------
+    name : str
+        Command-line name, e.g. ``"M1"``.
+    title : str
+        Name in reports and figures, e.g. ``"Method 1"``.
+    description : str
+        One line for reports (``auvswarm compare``).
+    law : callable
+        The follower law (model functions of one follower); its ``__name__`` names the
+        generated kernels.
+    follower : callable
+        ``() -> ca.Function``: the follower Function. Decentralized methods have the
+        signature of ``protocol.follower_function``; centralized ones
+        ``(att, nu, c, rel0, s0, d, prm) -> (c_dot, tau_cmd, tau, ref)``.
+    layout : tuple of (block, size)
+        The controller state, block by block. A decentralized method's first block is
+        η̂ (6), the distributed observer's state.
+    initial_state : callable
+        ``att [θ, ψ] (SX) -> c0``: the controller state at the start.
+    centralized : bool
+        Hears the leader directly and measures its own velocities (no observer, no
+        messages); such a method cannot run under the communication model.
+    measurements : tuple of str
+        What its follower reads (names of ``MEASUREMENTS``).
+    backends : tuple of str
+        The backends (sim/backends.py) that implement it.
+    logged : mapping
+        Logged estimator quantities: name -> ((block, indices), ...) in ``layout``.
+    layers : Layers or None
+        The protocol layers it keeps, for methods built on model/protocol.py (the NumPy
+        peer implements exactly these); None for others.
+    notes : callable or None
+        ``scenario -> str``: extra text for reports (e.g. how its gains were chosen), or
+        None.
+    """
+
+    name: str
+    title: str
+    description: str
+    law: Callable
+    follower: Callable[[], ca.Function]
+    layout: Layout
+    initial_state: Callable[[ca.SX], ca.SX]
+    centralized: bool = False
+    measurements: tuple[str, ...] = ()
+    backends: tuple[str, ...] = ("casadi",)
+    logged: Mapping[str, tuple[tuple[str, tuple[int, ...]], ...]] = field(
+        default_factory=lambda: MappingProxyType({}))
+    layers: Layers | None = None
+    notes: Callable[[object], str] | None = None
+
+    def __post_init__(self) -> None:
+        unknown = [m for m in self.measurements if m not in MEASUREMENTS]
+        if unknown:
+            raise ValueError(f"method {self.name}: unknown measurements {unknown}; "
+                             f"allowed: {', '.join(MEASUREMENTS)}")
+        object.__setattr__(self, "logged", MappingProxyType(dict(self.logged)))
+
+    @property
+    def nc(self) -> int:
+        """Size of the controller state."""
+        return sum(n for _, n in self.layout)
+
+    def offset(self, block: str) -> int:
+        """Index of the first element of ``block`` in the controller state."""
+        k = 0
+        for name, n in self.layout:
+            if name == block:
+                return k
+            k += n
+        raise KeyError(f"method {self.name}: no controller block {block!r}")
+
+    def state_names(self) -> list[str]:
+        """Names of the controller state's elements, ``block[k]``."""
+        return [f"{block}[{k}]" for block, n in self.layout for k in range(n)]
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """One follower plant: its state, inputs, parameters and equations of motion.
+
+    The controllers are designed on the paper's 5-DOF model (model/vehicle.py) and read
+    only what ``position``, ``attitude`` and (for centralized methods) ``velocity``
+    select, so another plant runs under them unchanged.
+
+    Parameters
+    ----------
+    name : str
+        Scenario name (``vehicle.model``), e.g. ``"paper-5dof"``.
+    description : str
+        One line.
+    states : tuple of str
+        Names of the plant state x, in order.
+    inputs : tuple of str
+        Names of the commanded inputs τ (the controllers' outputs), in order.
+    disturbances : tuple of str
+        Names of the rows of the lumped disturbance d it takes (Eq. (1): one per DOF).
+    parameters : tuple of str
+        Names (in ``params.LAYOUT``) of the parameters its equations read.
+    plant : callable
+        ``(x, tau_cmd, d, P, vc) -> (x_dot, D, tau)``: the state rate, the lumped
+        uncertainties D of Eq. (1) (the ESOs' targets, one row per disturbance) and the
+        torques the actuators apply; ``P`` the named parameters, ``vc`` the current
+        [V_c, V̇_c].
+    at_rest : callable
+        ``pose [x, y, z, θ, ψ] (SX) -> x0``: the state at that pose, at rest.
+    position, attitude, velocity : tuple of int
+        Rows of x holding [x, y, z], [θ, ψ] and ν = [u, v, w, q, r].
+    energy : callable or None
+        ``(x, P) -> E``: kinetic plus restoring energy, for the conservation checks.
+    """
+
+    name: str
+    description: str
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    disturbances: tuple[str, ...]
+    parameters: tuple[str, ...]
+    plant: Callable
+    at_rest: Callable[[ca.SX], ca.SX]
+    position: tuple[int, ...] = (0, 1, 2)
+    attitude: tuple[int, ...] = (3, 4)
+    velocity: tuple[int, ...] = (5, 6, 7, 8, 9)
+    energy: Callable | None = None
+
+    @property
+    def nx(self) -> int:
+        """Size of the plant state."""
+        return len(self.states)

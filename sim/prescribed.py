@@ -1,0 +1,124 @@
+"""The stepping loop of a prescribed topology schedule σ(t) (the paper's setting).
+
+Backends that have a block kernel (the generated C) advance several log intervals per
+call where the topology is constant; elsewhere, and to locate the first non-finite
+step of a block, the loop steps one step at a time. The log is the same either way.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm import tqdm
+
+from ..model import swarm
+from ..model.spec import Method, Vehicle
+from .backends import Backend, Topo
+from .disturbance import Disturbance
+from .recorder import Divergence, Recorder, first_divergence, step_counts
+from .scenario import Scenario
+
+
+@dataclass
+class _Loop:
+    """What the loop holds fixed: the scenario's clock, graphs, disturbance, backend."""
+
+    sc: Scenario
+    be: Backend
+    dist: Disturbance
+    table: np.ndarray
+    topos: dict[int, Topo]
+    n_steps: int
+    log_every: int
+    switches: np.ndarray
+    names: list[str]
+
+    def disturbance(self, t: float) -> np.ndarray:
+        """The disturbance held at t, (5, N)."""
+        return self.table[min(self.dist.index(t), len(self.table) - 1)].T
+
+
+def switch_steps(sc: Scenario, n_steps: int) -> np.ndarray:
+    """Steps k at which the active graph differs from the one at step k − 1.
+
+    The candidates are the steps nearest to ``switch_times``; ``index_at`` decides, so
+    this agrees with the step-by-step lookup.
+    """
+    ks = set()
+    for ts in sc.schedule.switch_times(sc.t_final):
+        c = int(round(ts / sc.dt))
+        for k in (c - 1, c, c + 1):
+            if 0 < k <= n_steps and (sc.schedule.index_at(k * sc.dt)
+                                     != sc.schedule.index_at((k - 1) * sc.dt)):
+                ks.add(k)
+    return np.array(sorted(ks), dtype=int)
+
+
+def _block_span(lp: _Loop, k: int) -> int:
+    """Steps of the largest block that starts at k and ends before the next switch and
+    the end (0: none)."""
+    if not lp.be.block_sizes or k % lp.log_every:
+        return 0
+    nxt = lp.switches[lp.switches > k]
+    room = min(lp.n_steps, nxt[0] if nxt.size else lp.n_steps) - k
+    return next((L * lp.log_every for L in lp.be.block_sizes if L * lp.log_every <= room), 0)
+
+
+def _block(lp: _Loop, rec: Recorder, X: np.ndarray, k: int, span: int,
+           idx: int) -> np.ndarray | None:
+    """Advance ``span`` steps in one call and record them; None if the block is not
+    finite (then nothing is recorded)."""
+    sc = lp.sc
+    ks = range(k, k + span)
+    ts = np.array([j * sc.dt for j in ks])
+    ds = lp.table[np.minimum([lp.dist.index(j * sc.dt) for j in ks], len(lp.table) - 1)]
+    X_next, X_log, out = lp.be.block(X, ts, np.transpose(ds, (0, 2, 1)), lp.topos[idx],
+                                     sc.dt)
+    if not (np.isfinite(X_next).all() and np.isfinite(X_log).all()):
+        return None
+    L = span // lp.log_every
+    outs = {key: (out[key].T if key in swarm.LEADER_OUTPUTS else out[key].transpose(1, 2, 0))
+            for key in swarm.LOG_OUTPUTS}
+    # (L, N, NXF): rows last, as logged
+    rec.add_block(ts[::lp.log_every], np.full(L, idx), X_log.transpose(1, 2, 0), outs)
+    return X_next
+
+
+def run(sc: Scenario, be: Backend, X: np.ndarray, method: Method, veh: Vehicle,
+        rec: Recorder, progress: bool) -> Divergence | None:
+    """Step ``sc`` from X on the backend, recording into ``rec``; the divergence or None."""
+    n_steps, log_every = step_counts(sc.t_final, sc.dt, sc.log_dt)
+    dist = Disturbance.of(sc)
+    # (A, b, H⁻¹) once per graph, before the steps
+    topos = {i: (top.A, top.b.reshape(1, -1), np.linalg.inv(top.H))
+             for i, top in enumerate(sc.schedule.topologies)}
+    lp = _Loop(sc, be, dist, dist.table(sc.t_final), topos, n_steps, log_every,
+               switch_steps(sc, n_steps), swarm.state_names(method, veh))
+    bar = tqdm(total=n_steps, disable=not progress, unit="step", mininterval=0.5,
+               desc=f"{sc.name} {method.name}", leave=False)
+    single_until, k = -1, 0        # step by step up to single_until (a non-finite block)
+    divergence = None
+    while True:
+        t = k * sc.dt
+        idx = sc.schedule.index_at(t)
+        span = _block_span(lp, k) if k >= single_until else 0
+        if span:
+            X_next = _block(lp, rec, X, k, span, idx)
+            if X_next is not None:
+                X, k = X_next, k + span
+                bar.update(span)
+                continue
+            single_until = k + span   # find the first bad step one step at a time
+        d = lp.disturbance(t)
+        if k % log_every == 0 or k == n_steps:
+            rec.add(t, idx, X, be.outputs(X, t, d, topos[idx]))
+        if k == n_steps:
+            break
+        X_next = be.step(X, t, d, topos[idx], sc.dt)
+        divergence = first_divergence(X_next, t + sc.dt, lp.names)
+        if divergence is not None:
+            break
+        X, k = X_next, k + 1
+        bar.update(1)
+    bar.close()
+    return divergence

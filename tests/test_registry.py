@@ -1,0 +1,127 @@
+"""The extension points: a method and a vehicle of the test's own plug in through their
+descriptions (model/spec.py) alone, without touching any other file."""
+import json
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from auvswarm.model import params, registry, swarm, vehicle
+from auvswarm.model.spec import Method, Vehicle
+from auvswarm.sim import compare
+from auvswarm.sim.runner import RunError, simulate
+from auvswarm.sim.scenario import load_scenario
+
+# --- a toy Method 4: centralized, its own state layout (two integrators) ------------
+
+LAYOUT4 = (("integral", 2), ("spare", 1))
+
+
+def method4(att, nu, c, rel0, s0, d, P):
+    """Hold the leader's speed and the leader's heading, with integral action."""
+    e_u = nu[0] - s0[2]
+    e_psi = att[1] - s0[0]
+    tau = ca.vertcat(-P["m11"] * (e_u + 0.1 * c[0]), -P["m55"] * (2 * att[0] + nu[3]),
+                     -P["m66"] * (2 * e_psi + nu[4] + 0.1 * c[1]))
+    c_dot = ca.vertcat(e_u, e_psi, 0)
+    return {"c_dot": c_dot, "tau_cmd": tau, "tau": tau, "ref": ca.vertcat(s0[2], 0, 0)}
+
+
+def follower4() -> ca.Function:
+    S = [ca.SX.sym(n, k) for n, k in (("att", 2), ("nu", 5), ("c", 3), ("rel0", 3),
+                                        ("s0", 3), ("d", 3), ("prm", params.SIZE))]
+    out = method4(*S[:-1], params.unpack(S[-1]))
+    names = ("c_dot", "tau_cmd", "tau", "ref")
+    return ca.Function("follower4", S, [out[k] for k in names],
+                       ["att", "nu", "c", "rel0", "s0", "d", "prm"], list(names))
+
+
+M4 = Method(name="M4", title="Method 4", description="a toy speed-and-heading hold",
+            law=method4, follower=follower4, layout=LAYOUT4,
+            initial_state=lambda att: ca.SX.zeros(3), centralized=True,
+            measurements=("attitude", "body velocity", "leader state"))
+
+
+@pytest.fixture(scope="module")
+def short():
+    return load_scenario("paper-dy2").with_overrides(t_final=3.0)
+
+
+def test_toy_method_runs_through_simulate(short):
+    with pytest.warns(UserWarning, match="casadi"):
+        r = simulate(short, method=M4, progress=False, keep_state=True)
+    assert r.divergence is None
+    assert r.meta["method"] == "M4" and r.meta["backend"] == "casadi"
+    T = len(r.log["t"])
+    assert r.log["X"].shape == (T, 6, vehicle.NX + 3)   # its own layout
+    assert r.log["p"].shape == (T, 6, 3)
+    assert "eta_hat" not in r.log                      # it logs no estimator
+    # the integrators integrate what the law says: ∫ (u − U0) dt
+    assert np.all(np.isfinite(r.log["X"]))
+    assert np.abs(r.log["X"][-1, :, vehicle.NX]).max() > 0
+
+
+def test_toy_method_runs_through_compare(short, tmp_path):
+    results = compare.run_methods(short, ["M1", M4])
+    assert list(results) == ["M1", "M4"]
+    comp = compare.write_comparison(results, short, tmp_path)
+    saved = json.loads((tmp_path / "comparison.json").read_text())
+    assert set(saved) == {"M1", "M4"} and set(comp) == {"M1", "M4"}
+    md = (tmp_path / "comparison.md").read_text()
+    assert "- M4: a toy speed-and-heading hold" in md
+    assert (tmp_path / "M4" / "timeseries.npz").is_file()
+
+
+def test_centralized_method_refused_under_comms():
+    sc = load_scenario("range-comms").with_overrides(t_final=0.1)
+    with pytest.raises(RunError, match="M4 hears the leader directly"):
+        simulate(sc, method=M4, backend="casadi", progress=False)
+
+
+def test_registry_is_read_only_and_names_unknown():
+    with pytest.raises(TypeError):
+        registry.METHODS["M4"] = M4          # type: ignore[index]
+    with pytest.raises(RunError, match="method: unknown 'M9', allowed: M1, M2, M3"):
+        simulate(load_scenario("paper"), method="M9")
+    with pytest.raises(ValueError, match="unknown measurements"):
+        Method(name="M5", title="", description="", law=method4, follower=follower4,
+               layout=LAYOUT4, initial_state=lambda att: ca.SX.zeros(3),
+               measurements=("telepathy",))
+
+
+# --- a toy vehicle: the paper's plant behind first-order actuators ------------------
+
+T_ACT = 0.2   # s, the toy's actuator time constant
+
+
+def lagged_plant(x, tau_cmd, d, P, vc):
+    """The paper's plant driven by τ_a, with τ̇_a = (τ_cmd − τ_a) / T."""
+    x_dot, D, tau = vehicle.plant(x[0:vehicle.NX], x[vehicle.NX:], d, P, vc)
+    return ca.vertcat(x_dot, (tau_cmd - x[vehicle.NX:]) / T_ACT), D, tau
+
+
+LAGGED = Vehicle(
+    name="lagged", description="paper plant with first-order actuators (test only)",
+    states=vehicle.STATES + ("tau_u_a", "tau_q_a", "tau_r_a"), inputs=vehicle.INPUTS,
+    disturbances=vehicle.DOFS, parameters=vehicle.PARAMETERS, plant=lagged_plant,
+    at_rest=lambda pose: ca.vertcat(vehicle.at_rest(pose), ca.SX.zeros(3)))
+
+
+def test_toy_vehicle_plugs_in(short):
+    with pytest.warns(UserWarning, match="vehicle lagged runs on the casadi backend"):
+        r = simulate(short, method="M1", vehicle=LAGGED, progress=False, keep_state=True)
+    assert r.divergence is None
+    T = len(r.log["t"])
+    assert r.log["X"].shape == (T, 6, 13 + swarm.nxf() - vehicle.NX)
+    # the actuator states follow the commanded torque with the lag: they differ from
+    # the command while it moves and the applied torque is the lagged state's
+    lagged = r.log["X"][:, :, vehicle.NX:vehicle.NX + 3]
+    np.testing.assert_allclose(r.log["tau"], np.clip(lagged, -800, 800), atol=1e-9)
+    assert np.abs(lagged - r.log["tau_cmd"]).max() > 1.0
+    ideal = simulate(short, method="M1", backend="casadi", progress=False)
+    assert not np.allclose(ideal.log["p"], r.log["p"])   # the lag changes the motion
+
+
+def test_unknown_vehicle_is_refused(short):
+    with pytest.raises(RunError, match="vehicle.model: unknown 'sub', allowed: paper-5dof"):
+        simulate(short, vehicle="sub")
