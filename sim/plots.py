@@ -1,24 +1,23 @@
-"""The paper's figures: Fig. 4a (trajectories), 4d (tracking error), 5 (pitch), 6 (estimation).
+"""The paper's figures: Fig. 4a (trajectories), 4d (tracking error), 5 (pitch), 6 (estimation),
+for one run (``make_figures``) and for several methods side by side (``auvswarm compare``).
 
-Figures are built on ``matplotlib.figure.Figure`` with an Agg canvas, never through
-``pyplot``, so no global figure registry grows and nothing needs closing. Follower i
-has the same colour, ``follower_colors(n)[i - 1]``, in every figure; the leader is black.
+The primitives they share with the animation (colours, legends, insets, bounds, the
+formation's outline) are in sim/drawing.py.
 """
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib import colormaps
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 
+from auvswarm.sim.drawing import (TIME_LABEL, draw_limits, follower_colors, follower_legend,
+                                  legend_below, limit_handles, new_figure, outline_order,
+                                  plot_followers, zoom_inset)
 from auvswarm.sim.metrics import tracking_errors
 from auvswarm.sim.results import atomic_savefig
 
@@ -29,65 +28,6 @@ if TYPE_CHECKING:
 DPI = 120
 # Fig. 6's insets start at 40 s of the paper's 100 s run.
 ESTIMATION_INSET = (40.0, 100.0)
-_TIME = "Time (s)"
-#: Line styles of the bounds drawn on Fig. 5.
-LIMIT_STYLES = {"physical": dict(color="k", ls="--", lw=1.0),
-                "designed": dict(color="0.55", ls="--", lw=1.0)}
-
-
-def follower_colors(n: int) -> list[tuple[float, float, float, float]]:
-    """Distinct RGBA colours for followers F1..Fn (black is kept for the leader)."""
-    if n <= 10:
-        return [colormaps["tab10"](i) for i in range(n)]
-    return [colormaps["turbo"](x) for x in np.linspace(0.05, 0.95, n)]
-
-
-def _figure(width: float, height: float) -> Figure:
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _legend(fig: Figure, handles: Sequence) -> None:
-    """Legend under the axes: one row, or two when a row would not fit the width."""
-    ncol = len(handles) if len(handles) <= 7 else math.ceil(len(handles) / 2)
-    fig.legend(handles=handles, loc="outside lower center", ncol=ncol)
-
-
-def _follower_legend(fig: Figure, n: int, extra: Sequence = ()) -> None:
-    """Legend naming F1..Fn by colour, after any extra handles."""
-    handles = [Line2D([], [], color=c, label=f"F{i + 1}") for i, c in enumerate(follower_colors(n))]
-    _legend(fig, [*extra, *handles])
-
-
-def _plot_followers(ax: Axes, t: np.ndarray, Y: np.ndarray, lw: float = 1.0) -> None:
-    for i, c in enumerate(follower_colors(Y.shape[1])):
-        ax.plot(t, Y[:, i], color=c, lw=lw)
-
-
-def _inset(ax: Axes, t: np.ndarray, Y: np.ndarray, window: Sequence[float]) -> None:
-    """Zoom-in inset on the samples in ``window``; none if fewer than two are there."""
-    m = (t >= window[0]) & (t <= window[1])
-    if m.sum() < 2:
-        return
-    ins = ax.inset_axes([0.45, 0.42, 0.52, 0.52])
-    _plot_followers(ins, t[m], Y[m], lw=0.8)
-    ins.set_xlim(t[m][0], t[m][-1])
-    ins.set_ylim(bottom=0.0)
-    ins.tick_params(labelsize=7)
-
-
-def _outline_order(offsets: np.ndarray) -> np.ndarray:
-    """Order of [leader, F1..FN] around the desired formation's outline.
-
-    The points are sorted by angle about their centroid in the formation's principal
-    plane, so that joining them draws the polygon rather than a zigzag.
-    """
-    pts = np.vstack([np.zeros(3), np.asarray(offsets, dtype=float)])
-    centred = pts - pts.mean(axis=0)
-    _, _, vt = np.linalg.svd(centred)
-    xy = centred @ vt[:2].T
-    return np.argsort(np.arctan2(xy[:, 1], xy[:, 0]))
 
 
 def draw_trajectories(
@@ -101,7 +41,7 @@ def draw_trajectories(
     ax.plot(*p0.T, color="k", lw=1.5, label="Leader")
     for i, c in enumerate(follower_colors(p.shape[1])):
         ax.plot(*p[:, i].T, color=c, lw=1.0, label=f"F{i + 1}")
-    order = _outline_order(offsets)
+    order = outline_order(offsets)
     closed = np.append(order, order[0])
     for n, k in enumerate(sorted({int(np.argmin(np.abs(t - s))) for s in instants})):
         pts = np.vstack([p0[k], p[k]])[closed]
@@ -133,29 +73,29 @@ def trajectories_figure(
     -------
     Figure
     """
-    fig = _figure(7.0, 6.0)
+    fig = new_figure(7.0, 6.0)
     ax = fig.add_subplot(projection="3d")
     draw_trajectories(ax, log, offsets, instants)
-    _legend(fig, ax.get_legend_handles_labels()[0])
+    legend_below(fig, ax.get_legend_handles_labels()[0])
     return fig
 
 
 def draw_tracking_error(ax: Axes, t: np.ndarray, E_P: np.ndarray,
                         window: Sequence[float]) -> None:
     """Fig. 4d's content on an axes: E_Pi over time with an inset on the steady window."""
-    _plot_followers(ax, t, E_P)
-    ax.set_xlabel(_TIME)
+    plot_followers(ax, t, E_P)
+    ax.set_xlabel(TIME_LABEL)
     ax.set_ylabel(r"Total tracking error $E_{Pi}$ (m)")
     ax.set_ylim(bottom=0.0)
-    _inset(ax, t, E_P, window)
+    zoom_inset(ax, t, E_P, window)
 
 
 def tracking_error_figure(t: np.ndarray, E_P: np.ndarray, window: Sequence[float]) -> Figure:
     """Fig. 4d: E_Pi over time with an inset on the steady window."""
-    fig = _figure(7.0, 4.5)
+    fig = new_figure(7.0, 4.5)
     ax = fig.add_subplot()
     draw_tracking_error(ax, t, E_P, window)
-    _follower_legend(fig, E_P.shape[1])
+    follower_legend(fig, E_P.shape[1])
     return fig
 
 
@@ -174,16 +114,16 @@ def pitch_figure(log: dict[str, np.ndarray], limits: dict) -> Figure:
     Figure
     """
     t = log["t"]
-    fig = _figure(7.0, 6.5)
+    fig = new_figure(7.0, 6.5)
     ax_q, ax_tau = fig.subplots(2, 1, sharex=True)
     for ax, (Y, key, label) in zip((ax_q, ax_tau), pitch_signals(log)):
-        _plot_followers(ax, t, Y)
+        plot_followers(ax, t, Y)
         draw_limits(ax, limits, key)
         ax.set_ylabel(label)
     ax_q.set_title("(a)", loc="left")
     ax_tau.set_title("(d)", loc="left")
-    ax_tau.set_xlabel(_TIME)
-    _follower_legend(fig, log["nu"].shape[1], limit_handles())
+    ax_tau.set_xlabel(TIME_LABEL)
+    follower_legend(fig, log["nu"].shape[1], limit_handles())
     return fig
 
 
@@ -191,18 +131,6 @@ def pitch_signals(log: dict[str, np.ndarray]) -> list[tuple[np.ndarray, str, str
     """Fig. 5's two signals: (values (T, N), limit key, axis label) for q_i and tau_qi."""
     return [(log["nu"][..., 3], "q", r"$q_i$ (rad/s)"),
             (log["tau"][..., 1], "tau", r"Applied $\tau_{qi}$ (N m)")]
-
-
-def draw_limits(ax: Axes, limits: dict, key: str) -> None:
-    """Dashed horizontal lines at +- the physical and designed bounds ``key``."""
-    for kind, style in LIMIT_STYLES.items():
-        for sign in (-1.0, 1.0):
-            ax.axhline(sign * limits[kind][key], **style)
-
-
-def limit_handles() -> list[Line2D]:
-    """Legend entries for the lines of ``draw_limits``."""
-    return [Line2D([], [], label=f"{kind} limit", **style) for kind, style in LIMIT_STYLES.items()]
 
 
 def estimation_figure(
@@ -222,15 +150,15 @@ def estimation_figure(
         )
         if E is not None
     ]
-    fig = _figure(7.0, 2.6 * len(panels) + 0.6)
+    fig = new_figure(7.0, 2.6 * len(panels) + 0.6)
     axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True))
     for ax, (E, label) in zip(axes, panels):
-        _plot_followers(ax, t, E)
+        plot_followers(ax, t, E)
         ax.set_ylabel(label)
         ax.set_ylim(bottom=0.0)
-        _inset(ax, t, E, window)
-    axes[-1].set_xlabel(_TIME)
-    _follower_legend(fig, panels[0][0].shape[1])
+        zoom_inset(ax, t, E, window)
+    axes[-1].set_xlabel(TIME_LABEL)
+    follower_legend(fig, panels[0][0].shape[1])
     return fig
 
 
@@ -321,7 +249,7 @@ def comparison_tracking_figure(
     Figure
     """
     n = len(logs)
-    fig = _figure(4.8 * n, 9.0)
+    fig = new_figure(4.8 * n, 9.0)
     top = [fig.add_subplot(2, n, j + 1, projection="3d") for j in range(n)]
     bottom = [fig.add_subplot(2, n, n + j + 1) for j in range(n)]
     errors = {m: tracking_errors(log)["E_P"] for m, log in logs.items()}
@@ -333,7 +261,7 @@ def comparison_tracking_figure(
         draw_tracking_error(bottom[j], log["t"], errors[method], window)
         bottom[j].set_ylim(0.0, 1.05 * ymax)
         bottom[j].set_title(f"({_LETTERS[n + j]}) {method_label(method)}", loc="left")
-    _legend(fig, top[0].get_legend_handles_labels()[0])
+    legend_below(fig, top[0].get_legend_handles_labels()[0])
     return fig
 
 
@@ -344,7 +272,7 @@ def _signed_inset(ax: Axes, t: np.ndarray, Y: np.ndarray, window: Sequence[float
     if m.sum() < 2 or not half_range > 0:
         return None
     ins = ax.inset_axes([0.42, 0.56, 0.55, 0.40])
-    _plot_followers(ins, t[m], Y[m], lw=0.8)
+    plot_followers(ins, t[m], Y[m], lw=0.8)
     if limits is not None:
         draw_limits(ins, limits, key)
     ins.set_xlim(t[m][0], t[m][-1])
@@ -378,7 +306,7 @@ def comparison_pitch_figure(
     Figure
     """
     n = len(logs)
-    fig = _figure(4.8 * n, 7.0)
+    fig = new_figure(4.8 * n, 7.0)
     axes = np.asarray(fig.subplots(2, n, sharex=True, squeeze=False))
     signals = {m: pitch_signals(log) for m, log in logs.items()}
     for row in range(2):
@@ -389,13 +317,13 @@ def comparison_pitch_figure(
             ax = axes[row, j]
             t = log["t"]
             Y, _, label = signals[method][row]
-            _plot_followers(ax, t, Y)
+            plot_followers(ax, t, Y)
             draw_limits(ax, limits, key)
             ax.set_ylim(-span, span)
             ax.set_ylabel(label)
             ax.set_title(f"({_LETTERS[row * n + j]}) {method_label(method)}", loc="left")
             if row == 1:
-                ax.set_xlabel(_TIME)
+                ax.set_xlabel(TIME_LABEL)
             if peaks[method] < _SMALL_PEAK * span:
                 # The bounds are in the inset when the signal comes near them.
                 near = peaks[method] >= 0.5 * limits["designed"][key]
@@ -407,5 +335,5 @@ def comparison_pitch_figure(
                 steady = _finite_max(Y[m]) if m.any() else 0.0
                 if steady < _SMALL_STEADY * span:
                     _signed_inset(ax, t, Y, window, 1.2 * steady, None, key)
-    _follower_legend(fig, next(iter(logs.values()))["nu"].shape[1], limit_handles())
+    follower_legend(fig, next(iter(logs.values()))["nu"].shape[1], limit_handles())
     return fig

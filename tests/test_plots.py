@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from test_metrics import FakeScenario, fake_result, truncate
 
-from auvswarm.sim import plots
+from auvswarm.sim import drawing, plots
 from auvswarm.sim.metrics import tracking_errors
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -26,7 +26,7 @@ def _hlines(ax):
 
 def test_follower_colors_distinct_and_not_black():
     for n in (3, 6, 14):
-        colors = plots.follower_colors(n)
+        colors = drawing.follower_colors(n)
         assert len(colors) == n == len({mcolors.to_hex(c) for c in colors})
         assert "#000000" not in {mcolors.to_hex(c) for c in colors}
 
@@ -54,7 +54,7 @@ def test_diverged_run_still_plots(tmp_path):
 
 
 def test_outline_order_draws_the_wedge():
-    order = list(plots._outline_order(WEDGE))
+    order = list(drawing.outline_order(WEDGE))
     # Leader (0) at the tip, then down one side of the V and back up the other.
     i = order.index(0)
     cycle = order[i:] + order[:i]
@@ -84,7 +84,7 @@ def test_tracking_error_inset_and_colours():
     (inset,) = ax.child_axes
     assert inset.get_xlim() == (70.0, 100.0)
     assert "(m)" in ax.get_ylabel() and ax.get_xlabel() == "Time (s)"
-    f2 = plots.follower_colors(3)[1]
+    f2 = drawing.follower_colors(3)[1]
     assert len(_lines_with_color(ax, f2)) == 1 and len(_lines_with_color(inset, f2)) == 1
     np.testing.assert_allclose(_lines_with_color(inset, f2)[0].get_ydata().max(), 0.2)
 
@@ -96,7 +96,7 @@ def test_pitch_limits_drawn():
     assert _hlines(ax_tau) == [-800.0, -700.0, 700.0, 800.0]
     assert ax_q.get_ylabel() == "$q_i$ (rad/s)"
     # The applied torque is plotted: F2's commanded 900 shows as 800.
-    (f2,) = _lines_with_color(ax_tau, plots.follower_colors(3)[1])
+    (f2,) = _lines_with_color(ax_tau, drawing.follower_colors(3)[1])
     assert f2.get_ydata().max() == 800.0
 
 
