@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from auvswarm.sim import animate, cli
+from auvswarm.sim import animate, animate_frames, cli
 from auvswarm.sim.scenario import load_scenario
 
 
@@ -72,7 +72,7 @@ def test_topology_links_follow_the_schedule():
     sc = load_scenario("paper-dy2")
     t = np.array([1.0, 6.0, 11.0])          # G1, G2, G3 (setup.md)
     log = _fake_log(sc, t)
-    fig, update = animate.build_animation(log, sc, np.arange(3))
+    fig, update = animate_frames.build_animation(log, sc, np.arange(3))
     expect = []
     for k in range(3):
         update(k)
@@ -96,7 +96,7 @@ def test_topology_links_follow_the_schedule():
 
 def test_centralized_method_draws_every_leader_link():
     sc = load_scenario("paper-dy2")
-    fig, update = animate.build_animation(_fake_log(sc, np.array([1.0])), sc, np.arange(1),
+    fig, update = animate_frames.build_animation(_fake_log(sc, np.array([1.0])), sc, np.arange(1),
                                           centralized=True)
     update(0)
     assert _links(fig, "Leader link (b)") == 6 and _links(fig, "Follower link (A)") == 0
@@ -144,7 +144,7 @@ def test_comms_run_draws_the_last_message_round():
     log |= {"comms_t": np.array([1.0, 2.0]),
             "comms_A": np.stack([A1, np.ones((6, 6), np.uint8) - np.eye(6, dtype=np.uint8)]),
             "comms_b": np.array([[1, 0, 0, 0, 0, 0], [1, 1, 1, 0, 0, 0]], np.uint8)}
-    fig, update = animate.build_animation(log, sc, np.arange(3))
+    fig, update = animate_frames.build_animation(log, sc, np.arange(3))
     counts = []
     for k in range(3):
         update(k)
