@@ -21,8 +21,6 @@ _ETA_ANGLES = (3, 4)
 # nu = [u, v, w, q, r]
 _NU_INDEX = {"u": 0, "q": 3, "r": 4}
 _TAU_AXES = ("u", "q", "r")
-#: Safety distance (m) of the encounter count when the scenario sets none.
-DEFAULT_SAFETY_DISTANCE = 0.5
 
 
 def wrap_angle(x: np.ndarray) -> np.ndarray:
@@ -160,6 +158,8 @@ def proximity(p: np.ndarray, safety_distance: float) -> tuple[np.ndarray, int]:
 
 def _proximity_tree(p: np.ndarray, safety_distance: float) -> tuple[np.ndarray, int]:
     """``proximity`` for large swarms: O(N log N) per sample instead of O(N^2)."""
+    # Imported here: scipy.spatial adds about 0.4 s to every command's start, and only
+    # swarms above _DENSE_MAX_FOLLOWERS need it. It imports nothing of this package.
     from scipy.spatial import cKDTree
 
     n = p.shape[1]
@@ -217,6 +217,37 @@ def _time_outside(t: np.ndarray, outside: np.ndarray) -> list:
     return _floats(hold @ outside.astype(float))
 
 
+def _steady(E: dict[str, np.ndarray | None], steady: np.ndarray) -> dict[str, list | None]:
+    """Per-follower maxima and RMS of the Eq. (34) errors over the steady window."""
+    return {
+        "EP_steady_max": _reduce(E["E_P"], steady, "max"),
+        "EP_steady_rms": _reduce(E["E_P"], steady, "rms"),
+        "Eeta_steady_max": _reduce(E["E_eta"], steady, "max"),
+        "EV_steady_max": _reduce(E["E_V"], steady, "max"),
+        "EV_steady_rms": _reduce(E["E_V"], steady, "rms"),
+        "ED_steady_max": _reduce(E["E_D"], steady, "max"),
+        "ED_steady_rms": _reduce(E["E_D"], steady, "rms"),
+    }
+
+
+def _peaks(nu: np.ndarray, tau_cmd: np.ndarray, tau: np.ndarray) -> dict[str, list]:
+    """Per-follower peak |value| of u, q, r and of the commanded and applied torques."""
+    peaks = {k: _max_abs(nu[..., j]) for k, j in _NU_INDEX.items()}
+    for j, axis in enumerate(_TAU_AXES):
+        peaks[f"tau_{axis}_cmd"] = _max_abs(tau_cmd[..., j])
+    for j, axis in enumerate(_TAU_AXES):
+        peaks[f"tau_{axis}"] = _max_abs(tau[..., j])
+    return peaks
+
+
+def _outside_bounds(t: np.ndarray, nu: np.ndarray, tau: np.ndarray,
+                    physical: dict[str, float]) -> dict[str, list]:
+    """Seconds per follower beyond the physical bounds of q, r, u and of tau (any axis)."""
+    outside = {k: np.abs(nu[..., _NU_INDEX[k]]) > physical[k] for k in ("q", "r", "u")}
+    outside["tau"] = np.any(np.abs(tau) > physical["tau"], axis=-1)
+    return {k: _time_outside(t, v) for k, v in outside.items()}
+
+
 def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
     """Content of ``summary.json`` for one run.
 
@@ -241,22 +272,8 @@ def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
     t = np.asarray(log["t"], dtype=float)
     E = tracking_errors(log)
     lo, hi = (float(w) for w in scenario.steady_window)
-    steady = (t >= lo) & (t <= hi)
-    nu, tau_cmd, tau = log["nu"], log["tau_cmd"], log["tau"]
-    phys = scenario.limits["physical"]
-
-    max_abs = {k: _max_abs(nu[..., j]) for k, j in _NU_INDEX.items()}
-    for j, axis in enumerate(_TAU_AXES):
-        max_abs[f"tau_{axis}_cmd"] = _max_abs(tau_cmd[..., j])
-    for j, axis in enumerate(_TAU_AXES):
-        max_abs[f"tau_{axis}"] = _max_abs(tau[..., j])
-
-    outside = {k: np.abs(nu[..., _NU_INDEX[k]]) > phys[k] for k in ("q", "r", "u")}
-    outside["tau"] = np.any(np.abs(tau) > phys["tau"], axis=-1)
-    # Scenarios validated before safety.distance existed (and test doubles) lack it.
-    safety = float(getattr(scenario, "safety_distance", DEFAULT_SAFETY_DISTANCE))
+    safety = float(scenario.safety_distance)
     min_distance, encounters = proximity(log["p"], safety)
-
     div = result.divergence
     return {
         "method": result.meta.get("method"),
@@ -266,17 +283,11 @@ def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
         "t_final": float(scenario.t_final),
         "n_followers": int(scenario.n_followers),
         "steady_window": [lo, hi],
-        "EP_steady_max": _reduce(E["E_P"], steady, "max"),
-        "EP_steady_rms": _reduce(E["E_P"], steady, "rms"),
-        "Eeta_steady_max": _reduce(E["E_eta"], steady, "max"),
-        "EV_steady_max": _reduce(E["E_V"], steady, "max"),
-        "EV_steady_rms": _reduce(E["E_V"], steady, "rms"),
-        "ED_steady_max": _reduce(E["E_D"], steady, "max"),
-        "ED_steady_rms": _reduce(E["E_D"], steady, "rms"),
+        **_steady(E, (t >= lo) & (t <= hi)),
         "convergence_time": _floats(convergence_time(t, E["E_P"])),
-        "max_abs": max_abs,
+        "max_abs": _peaks(log["nu"], log["tau_cmd"], log["tau"]),
         "EP_at": {str(w): _floats(E["E_P"][np.argmin(np.abs(t - w))]) for w in (lo, hi)},
-        "time_outside": {k: _time_outside(t, v) for k, v in outside.items()},
+        "time_outside": _outside_bounds(t, log["nu"], log["tau"], scenario.limits["physical"]),
         "min_distance": _floats(min_distance),
         "encounters": encounters,
         "safety_distance": safety,

@@ -52,6 +52,7 @@ class FakeScenario:
     })
     offsets: np.ndarray = dataclasses.field(default_factory=lambda: np.array(
         [[-2.6, 0.0, 1.5], [-2.6, 0.0, -1.5], [-4.3, 0.0, 2.5]]))
+    safety_distance: float = 0.5
 
     def with_overrides(self, t_final=None, dt=None, seed=None) -> FakeScenario:
         return dataclasses.replace(
