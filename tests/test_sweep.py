@@ -1,14 +1,17 @@
-"""Monte Carlo campaigns (sim/sweep.py): arguments, determinism, pool vs Dask, resume."""
+"""Monte Carlo campaigns (sim/sweep*.py): arguments, determinism, pool vs Dask, resume."""
 from __future__ import annotations
 
 import csv
 import json
 import os
+import subprocess
+import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from auvswarm.sim import cli, sweep
+from auvswarm.sim import cli, sweep, sweep_campaign, sweep_pool, sweep_worker
 from auvswarm.sim.sweep import Campaign, SweepError, make_campaign, parse_vary, run_campaign
 
 T_FINAL = 4.0    # steady window becomes [2.8, 4] s: inside the run
@@ -134,10 +137,39 @@ def test_local_campaign_writes_rows_table_and_summary(local_run):
     assert not list(out.rglob("*.tmp"))
 
 
-def test_table_opens_in_pandas(local_run):
-    pd = pytest.importorskip("pandas")
-    df = pd.read_csv(local_run[0] / "runs.csv")
-    assert len(df) == 4 and df["EP_steady_max.max"].notna().all()
+def test_table_is_rectangular_and_numeric(local_run):
+    """What a data-frame reader needs: one cell per column on every row, numbers that parse."""
+    with open(local_run[0] / "runs.csv", newline="") as f:
+        header, *body = list(csv.reader(f))
+    assert len(body) == 4 and all(len(row) == len(header) for row in body)
+    assert len(set(header)) == len(header)
+    ep = np.array([float(row[header.index("EP_steady_max.max")]) for row in body])
+    assert np.isfinite(ep).all()
+
+
+# The sweep's module path imported and its histograms drawn in a fresh interpreter.
+_NO_SIDE_EFFECTS = """
+import sys
+import matplotlib
+from pathlib import Path
+import auvswarm.sim.sweep
+from auvswarm.sim.sweep_report import distribution, plot_histograms
+vals = [0.1, 0.2, 0.4, 0.3]
+rows = [{"status": "ok", "EP_steady_max.max": v} for v in vals]
+summary = {"campaign": {"scenario": "x"}, "key_metrics": {"EP_steady_max.max": distribution(vals)}}
+assert len(plot_histograms(rows, summary, Path(sys.argv[1]))) == 1
+assert "matplotlib.pyplot" not in sys.modules, "pyplot imported"
+assert matplotlib.rcParams["backend"] == "template", matplotlib.rcParams["backend"]
+"""
+
+
+def test_histograms_choose_no_backend(tmp_path):
+    """No process-wide side effect: the caller's matplotlib backend is left as it was."""
+    env = {**os.environ, "MPLBACKEND": "template"}
+    proc = subprocess.run([sys.executable, "-c", _NO_SIDE_EFFECTS, str(tmp_path)], env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "hist-EP_steady_max.max.png").stat().st_size > 1000
 
 
 def test_dask_local_cluster_gives_the_same_rows(local_run, tmp_path):
@@ -173,13 +205,13 @@ def test_failed_run_records_a_failed_row_and_is_retried(tmp_path):
     c = _campaign(2)
     task = c.task(0)
     task["settings"] = {**task["settings"], "vary": {"gains.kinematic.b_x": -1.0}}
-    row = sweep.run_one(task)
+    row = sweep_worker.run_one(task)
     assert row["status"] == "failed" and "gains.kinematic.b_x" in row["error"] and row["metrics"] == {}
     # A failed row on disk does not count as finished.
     out = tmp_path / "c"
     (out / "rows").mkdir(parents=True)
-    sweep._write_row(out, {**row, "settings": c.settings(0)})
-    assert sweep.pending_runs(c, out) == [0, 1]
+    sweep_campaign.write_row(out, {**row, "settings": c.settings(0)})
+    assert sweep_campaign.pending_runs(c, out) == [0, 1]
 
 
 def crash_on_run_1(task: dict) -> dict:
@@ -191,7 +223,7 @@ def crash_on_run_1(task: dict) -> dict:
 
 def test_a_killed_worker_loses_only_its_run():
     tasks = [{"run": r, "settings": {"seed": r}} for r in range(4)]
-    rows = {row["run"]: row for row in sweep._local(tasks, 2, fn=crash_on_run_1)}
+    rows = {row["run"]: row for row in sweep_pool.run_local(tasks, 2, fn=crash_on_run_1)}
     assert sorted(rows) == [0, 1, 2, 3]
     assert rows[1]["status"] == "failed" and "worker process died" in rows[1]["error"]
     assert all(rows[r]["status"] == "ok" for r in (0, 2, 3))
@@ -200,12 +232,12 @@ def test_a_killed_worker_loses_only_its_run():
 def test_flatten():
     s = {"seed": 3, "n_followers": 2, "steady_window": [1.0, 2.0], "EP": [0.5, 0.25],
          "conv": [1.0, None], "max_abs": {"q": [0.1, 0.3]}, "diverged": None, "encounters": 2}
-    flat = sweep.flatten(s)
+    flat = sweep_worker.flatten(s)
     assert flat == {"n_followers": 2, "steady_window[0]": 1.0, "steady_window[1]": 2.0,
                     "EP.F1": 0.5, "EP.F2": 0.25, "EP.max": 0.5, "EP.min": 0.25, "EP.mean": 0.375,
                     "conv.F1": 1.0, "conv.F2": None, "conv.max": None, "conv.min": None,
                     "conv.mean": None, "max_abs.q.F1": 0.1, "max_abs.q.F2": 0.3,
                     "max_abs.q.max": 0.3, "max_abs.q.min": 0.1, "max_abs.q.mean": 0.2,
                     "diverged": False, "encounters": 2}
-    div = sweep.flatten({**s, "diverged": {"t": 1.5, "follower": 2, "quantity": "nu"}})
+    div = sweep_worker.flatten({**s, "diverged": {"t": 1.5, "follower": 2, "quantity": "nu"}})
     assert div["diverged"] is True and div["diverged.t"] == 1.5

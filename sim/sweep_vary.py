@@ -1,0 +1,139 @@
+"""The varied settings of a campaign: ``--vary KEY=RANGE`` parsed, typed and checked.
+
+Run r draws each setting from its own generator seeded by (campaign seed, r, the key),
+so a run's settings do not depend on the number of runs, on the order of the ``--vary``
+options or on which worker runs it.
+"""
+from __future__ import annotations
+
+import re
+import zlib
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import yaml
+
+from auvswarm.sim.scenario import Scenario, ScenarioError, check_setting_path
+
+
+class SweepError(ValueError):
+    """A bad sweep argument (exit status 2)."""
+
+
+@dataclass(frozen=True)
+class Vary:
+    """One ``--vary KEY=RANGE``: a uniform range ``lo:hi`` (integers when both ends are
+    integers and the setting is one) or a choice list ``a,b,c`` (YAML scalars)."""
+
+    key: str
+    kind: str                 # "uniform", "integers" or "choice"
+    values: tuple
+
+    def sample(self, campaign_seed: int, run: int) -> Any:
+        """The value for run ``run``; a function of (campaign seed, run, key) only."""
+        # crc32, not hash(): str hashes are salted per process.
+        rng = np.random.default_rng([campaign_seed, run, zlib.crc32(self.key.encode())])
+        if self.kind == "uniform":
+            return float(rng.uniform(*self.values))
+        if self.kind == "integers":
+            return int(rng.integers(self.values[0], self.values[1] + 1))
+        return self.values[int(rng.integers(len(self.values)))]
+
+    def candidates(self) -> tuple:
+        """Values that bound what ``sample`` can return (for validation)."""
+        return self.values
+
+
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_RANGE = re.compile(rf"^\s*({_NUMBER})\s*:\s*({_NUMBER})\s*$")
+
+
+def parse_vary(text: str) -> Vary:
+    """Parse ``KEY=lo:hi`` or ``KEY=a,b,c`` (syntax only; see ``check_varies``).
+
+    Raises
+    ------
+    SweepError
+        On a missing ``=``, an empty key or value, or a range with lo > hi.
+    """
+    key, sep, spec = text.partition("=")
+    key, spec = key.strip(), spec.strip()
+    if not sep or not key or not spec:
+        raise SweepError(f"--vary {text!r}: expected KEY=RANGE, e.g. gains.kinematic.b_x=0.1:0.3 "
+                         "(uniform) or positioning=global,relative (choice)")
+    match = _RANGE.match(spec)
+    if match:
+        lo_text, hi_text = match.groups()
+        lo, hi = float(lo_text), float(hi_text)
+        if not lo <= hi:
+            raise SweepError(f"--vary {key}: range {spec!r} has low > high")
+        ints = all(re.fullmatch(r"[-+]?\d+", s) for s in (lo_text, hi_text))
+        return Vary(key, "integers" if ints else "uniform", (int(lo) if ints else lo, int(hi) if ints else hi))
+    if ":" in spec and "," not in spec:
+        raise SweepError(f"--vary {key}: {spec!r} is not a range lo:hi of two numbers")
+    items = [s.strip() for s in spec.split(",")]
+    if any(not s for s in items):
+        raise SweepError(f"--vary {key}: empty item in the choice list {spec!r}")
+    try:
+        values = tuple(yaml.safe_load(s) for s in items)
+    except yaml.YAMLError:
+        raise SweepError(f"--vary {key}: cannot read the choice list {spec!r}") from None
+    return Vary(key, "choice", values)
+
+
+def check_varies(scenario: Scenario, varies: Sequence[Vary]) -> None:
+    """Check each key names a setting of ``scenario`` and its values give valid scenarios.
+
+    Raises
+    ------
+    SweepError
+        Naming the key and, for an unknown key, the nearest valid ones.
+    """
+    known = scenario.settings()
+    seen = set()
+    for vary in varies:
+        if vary.key in seen:
+            raise SweepError(f"--vary {vary.key}: given twice")
+        seen.add(vary.key)
+        if vary.key == "seed":
+            raise SweepError("--vary seed: run r already uses the scenario's seed + r")
+        try:
+            check_setting_path(vary.key, known)
+        except ScenarioError as err:
+            raise SweepError(f"--vary {err}") from None
+        current = known[vary.key]
+        if isinstance(current, list) and vary.kind != "choice":
+            raise SweepError(f"--vary {vary.key}: the setting is a list; vary one item, "
+                             f"e.g. {vary.key}[0]")
+        for value in vary.candidates():
+            try:
+                scenario.with_settings({vary.key: value})
+            except ScenarioError as err:
+                raise SweepError(f"--vary {vary.key}: value {value!r} gives an invalid scenario: {err}") from None
+
+
+def _typed(scenario: Scenario, varies: Sequence[Vary]) -> tuple[Vary, ...]:
+    """Integer ranges stay integer only for integer settings (``b_x=1:2`` is a float)."""
+    known = scenario.settings()
+    out = []
+    for v in varies:
+        current = known.get(v.key)
+        if v.kind == "integers" and (not isinstance(current, int) or isinstance(current, bool)):
+            v = Vary(v.key, "uniform", tuple(float(x) for x in v.values))
+        out.append(v)
+    return tuple(out)
+
+
+def read_varies(scenario: Scenario, texts: Iterable[str]) -> tuple[Vary, ...]:
+    """The ``--vary`` options ``texts`` parsed, typed by their settings and checked.
+
+    Raises
+    ------
+    SweepError
+        On bad syntax, an unknown or repeated key, or a value the scenario refuses.
+    """
+    varies = _typed(scenario, [parse_vary(v) for v in texts])
+    check_varies(scenario, varies)
+    return varies
