@@ -50,6 +50,7 @@ def write_table(rows: list[dict], path: Path) -> None:
 
 
 def _is_key(column: str) -> bool:
+    """Whether ``column`` is a key metric (histogram, ``key_metrics`` of the summary)."""
     return column in KEY_METRICS or column.endswith("assumption2_broken_s")
 
 

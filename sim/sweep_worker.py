@@ -57,6 +57,7 @@ def flatten(summary: dict) -> dict[str, Any]:
     out: dict[str, Any] = {}
 
     def walk(prefix: str, value: Any) -> None:
+        """Add the columns of ``value`` under the name ``prefix`` to ``out``."""
         if isinstance(value, dict):
             for k, v in value.items():
                 walk(f"{prefix}.{k}" if prefix else str(k), v)
