@@ -101,6 +101,28 @@ def layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: 
     # are saturated outside the physical range: ν̂ at the velocity bounds, D̂ at D_max.
     nu_g = sat(nu_hat[0:3], -P["nu_max"], P["nu_max"])
     D_c = sat(D_hat, -P["D_max"], P["D_max"])
+    G = _guidance(theta, psi, p_e_hat, s0_hat, d, nu_g, P, keep)
+    K = _kinematic(C, theta, psi, nu_hat, G, P)
+    Dy = _dynamic(C, nu_g, nu_hat, D_c, K["ref"], K["ref_dot"], P, keep)
+    # ESOs, Eqs. (13), (14), (18): they see the torques the actuators apply, which the
+    # vehicle knows (its own saturation limits).
+    tau_a = sat(Dy["tau"], -P["tau_max"], P["tau_max"])
+    eso_q_dot = eso.eso_pitch(C["eso_q"], theta, tau_a[1], P["kq"], P["m55"])
+    eso_r_dot = eso.eso_yaw(C["eso_r"], theta, psi, nu_hat[3], tau_a[2], P["kr"], P["m66"])
+    eso_p_dot = eso.eso_translational(C["eso_p"], psi, theta, p_e_hat, s0_hat, nu_hat[3],
+                                      nu_hat[4], tau_a[0], P["Kp1"], P["Kp2"], P["Kp3"],
+                                      P["m11"])
+    rest = ca.vertcat(eso_q_dot, eso_r_dot, eso_p_dot, *K["cf_dot"], Dy["phi_dot"],
+                      Dy["phi_tau_dot"])
+    return {"g": g, "mu": mu, "c_dot_rest": rest, "tau_cmd": Dy["tau_cmd"],
+            "tau": Dy["tau"], "ref": K["ref"], "s_rho": Dy["s_rho"], "Delta": Dy["Delta"],
+            "Delta_tau": Dy["Delta_tau"], "theta_d": G["theta_d"], "psi_d": G["psi_d"],
+            "u_d": G["u_d"], **G["L"]}
+
+
+def _guidance(theta: ca.SX, psi: ca.SX, p_e_hat: ca.SX, s0_hat: ca.SX, d: ca.SX,
+              nu_g: ca.SX, P: dict[str, ca.SX], keep: Layers) -> dict:
+    """Eqs. (20)-(26), surge row: the LOS terms, θ_d, ψ_d and u_d."""
     e_hat, U_hat, f_hat = guidance.estimated_errors(p_e_hat, s0_hat, d, nu_g, psi, theta)
     if not keep.improved_los:
         f_hat = ca.SX.zeros(3)   # γ = 0 gives δ = 0: the conventional LOS law
@@ -108,24 +130,32 @@ def layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: 
     theta_d, psi_d = guidance.desired_attitude(L["psi_e_d"], L["theta_e_d"], s0_hat)
     alpha, beta = guidance.attack_sideslip(nu_g, P["U_eps"])
     u_d = guidance.surge_command(e_hat, f_hat, s0_hat[2], alpha, beta, L["Delta_i"], P["b_x"])
+    return {"L": L, "theta_d": theta_d, "psi_d": psi_d, "u_d": u_d}
 
-    # Command filters (project): smooth commands with exact derivatives.
+
+def _kinematic(C: dict[str, ca.SX], theta: ca.SX, psi: ca.SX, nu_hat: ca.SX, G: dict,
+               P: dict[str, ca.SX]) -> dict:
+    """Command filters (project) and Eq. (26), rows 2-3: the references and rates."""
+    # smooth commands with exact derivatives
     om, ze = P["omega_n"], P["zeta"]
-    cf_u_dot = cf.rhs(C["cf_u"], cf.magnitude_error(C["cf_u"], u_d, P["mag_u"]),
+    cf_u_dot = cf.rhs(C["cf_u"], cf.magnitude_error(C["cf_u"], G["u_d"], P["mag_u"]),
                       P["rate_u"], om, ze)
-    cf_theta_dot = cf.rhs(C["cf_theta"], cf.magnitude_error(C["cf_theta"], theta_d,
+    cf_theta_dot = cf.rhs(C["cf_theta"], cf.magnitude_error(C["cf_theta"], G["theta_d"],
                                                             P["mag_theta"]),
                           P["rate_theta"], om, ze)
-    cf_psi_dot = cf.rhs(C["cf_psi"], cf.angle_error(C["cf_psi"], psi_d), P["rate_psi"], om, ze)
-
-    # Kinematic controller: Eq. (26), rows 2-3.
+    cf_psi_dot = cf.rhs(C["cf_psi"], cf.angle_error(C["cf_psi"], G["psi_d"]), P["rate_psi"],
+                        om, ze)
     q_d, r_d, q_d_dot, r_d_dot = controller.kinematic(
         theta, psi, nu_hat[3], nu_hat[4], C["cf_theta"], cf_theta_dot[1],
         C["cf_psi"], cf_psi_dot[1], P["b_theta"], P["b_psi"])
-    ref = ca.vertcat(C["cf_u"][0], q_d, r_d)
-    ref_dot = ca.vertcat(C["cf_u"][1], q_d_dot, r_d_dot)
+    return {"cf_dot": (cf_u_dot, cf_theta_dot, cf_psi_dot),
+            "ref": ca.vertcat(C["cf_u"][0], q_d, r_d),
+            "ref_dot": ca.vertcat(C["cf_u"][1], q_d_dot, r_d_dot)}
 
-    # Dynamic controller: Eqs. (27)-(32), channel by channel.
+
+def _dynamic(C: dict[str, ca.SX], nu_g: ca.SX, nu_hat: ca.SX, D_c: ca.SX, ref: ca.SX,
+             ref_dot: ca.SX, P: dict[str, ca.SX], keep: Layers) -> dict:
+    """Dynamic controller, Eqs. (27)-(32), channel by channel, with the compensators."""
     rho_bar = ca.vertcat(P["u_bar"], P["q_bar"], P["r_bar"])
     c_rho = ca.vertcat(P["c_u"], P["c_q"], P["c_r"])
     m_rho = vehicle.inertia(P)
@@ -142,20 +172,8 @@ def layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: 
     tau = tau_cmd + Delta_tau
     if not keep.compensators:
         phi_tau_dot, tau = ca.SX.zeros(3), tau_cmd
-
-    # ESOs, Eqs. (13), (14), (18): they see the torques the actuators apply, which the
-    # vehicle knows (its own saturation limits).
-    tau_a = sat(tau, -P["tau_max"], P["tau_max"])
-    eso_q_dot = eso.eso_pitch(C["eso_q"], theta, tau_a[1], P["kq"], P["m55"])
-    eso_r_dot = eso.eso_yaw(C["eso_r"], theta, psi, nu_hat[3], tau_a[2], P["kr"], P["m66"])
-    eso_p_dot = eso.eso_translational(C["eso_p"], psi, theta, p_e_hat, s0_hat, nu_hat[3],
-                                      nu_hat[4], tau_a[0], P["Kp1"], P["Kp2"], P["Kp3"],
-                                      P["m11"])
-    rest = ca.vertcat(eso_q_dot, eso_r_dot, eso_p_dot, cf_u_dot, cf_theta_dot, cf_psi_dot,
-                      phi_dot, phi_tau_dot)
-    return {"g": g, "mu": mu, "c_dot_rest": rest, "tau_cmd": tau_cmd, "tau": tau,
-            "ref": ref, "s_rho": s_rho, "Delta": Delta, "Delta_tau": Delta_tau,
-            "theta_d": theta_d, "psi_d": psi_d, "u_d": u_d, **L}
+    return {"phi_dot": phi_dot, "phi_tau_dot": phi_tau_dot, "tau_cmd": tau_cmd, "tau": tau,
+            "s_rho": s_rho, "Delta": Delta, "Delta_tau": Delta_tau}
 
 
 FOLLOWER_INPUTS = ("att", "c", "nbr_eta", "nbr_rel", "deg", "b", "rel0", "s0", "d", "prm")

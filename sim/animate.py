@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib import animation
 
+from auvswarm.model.registry import METHODS
 from auvswarm.sim.animate_frames import AnimateError, build_animation
 from auvswarm.sim.cliargs import UsageError, positive_float, positive_int
 from auvswarm.sim.results import atomic_write_bytes
@@ -33,9 +34,6 @@ _KEYS = ("t", "sigma", "p", "p0")
 #: Logged by runs under a communication model (sim/networked.py): the graph of each
 #: message round, at its time.
 _COMMS_KEYS = ("comms_t", "comms_A", "comms_b")
-#: Methods without a communication graph: every follower hears the leader (setup.md,
-#: Method 3), so the animation draws all leader links and no follower edges.
-CENTRALIZED = ("M3",)
 
 
 def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
@@ -146,8 +144,11 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None,
     idx = frame_indices(log["t"].shape[0], every, frames)
     method = summary.get("method")
     title = f"{summary['scenario']} {method or ''}:  "
-    fig, update = build_animation(log, scenario, idx, title,
-                                  centralized=method in CENTRALIZED)
+    # a centralized method has no communication graph: every follower hears the leader
+    # (setup.md, Method 3), so all leader links and no follower edges are drawn; a run
+    # of a method of the caller's own (not registered) is drawn as distributed
+    centralized = method in METHODS and METHODS[method].centralized
+    fig, update = build_animation(log, scenario, idx, title, centralized=centralized)
     if path.suffix.lower() == ".mp4":
         writer = animation.FFMpegWriter(fps=fps)
     else:

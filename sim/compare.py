@@ -202,27 +202,9 @@ def notes_markdown(scenario: Scenario, methods: Sequence[str | Method]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
-                   skipped: dict[str, str] | None = None,
-                   methods: Sequence[str | Method] | None = None) -> str:
-    """``comparison.md``: the per-follower table, a per-method summary and the findings,
-    then (given the scenario) what each method is and its notes. ``methods``: the
-    descriptions of the methods in ``comp`` (default: the registered ones of those
-    names)."""
-    first = next(iter(comp.values()))
-    lim = first["constraints"]["limits"]
-    lo, hi = first["steady_window"]
-    dq, pq = lim["designed"]["q"], lim["physical"]["q"]
-    dt_, pt = lim["designed"]["tau"], lim["physical"]["tau"]
+def _follower_rows(comp: dict[str, dict], dq: float, pq: float, dt_: float) -> list[str]:
+    """The per-follower table."""
     lines = [
-        f"# Comparison: {first['scenario']} (seed {first['seed']}, "
-        f"t_final {first['t_final']:g} s, dt {first['dt']:g} s)",
-        "",
-        f"Steady window {lo:g}-{hi:g} s. Convergence: E_P stays below 0.5 m from then on. "
-        f"Bounds on q: designed {dq:g}, physical {pq:g} rad/s; on tau_q: designed "
-        f"{dt_:g}, physical {pt:g} N m (the actuator saturates there: 'sat' is the time "
-        f"with the applied |tau_q| at {pt:g}). Times in s.",
-        "",
         "| method | follower | E_P max (m) | E_P rms (m) | t_conv (s) | max abs q (rad/s) "
         f"| t q>{dq:g} | t q>{pq:g} | max abs tau_q (N m) | max abs tau_q cmd "
         f"| t tau_q>{dt_:g} | t tau_q sat |",
@@ -239,8 +221,12 @@ def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
                 c["max_tau_q"][i], c["max_tau_q_cmd"][i], c["t_tau_q_above_designed"][i],
                 c["t_tau_q_saturated"][i])]
             lines.append(f"| {m} | F{i + 1} | " + " | ".join(cells) + " |")
-    lines += [
-        "",
+    return lines
+
+
+def _method_rows(comp: dict[str, dict]) -> list[str]:
+    """The per-method table (worst follower)."""
+    lines = [
         "Per method (worst follower; convergence: median and slowest; 'any tau sat': "
         "any of tau_u, tau_q, tau_r at the actuator bound):",
         "",
@@ -262,6 +248,11 @@ def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
         div_text = "no" if div is None else f"t = {_num(div['t'])} s, F{div['follower']}"
         lines.append(f"| {m} | {s.get('backend') or '-'} | " + " | ".join(cells)
                      + f" | {div_text} |")
+    return lines
+
+
+def _finding_lines(comp: dict[str, dict], skipped: dict[str, str] | None) -> list[str]:
+    """The paper's three claims, as bullet points."""
     f = findings(comp)
     within = ", ".join(
         f"{m}: q {'within' if w['q'] else 'outside'}, tau_q "
@@ -272,14 +263,38 @@ def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
         + (f", {n_never}/{len(s['convergence_time'])} never"
            if (n_never := sum(x is None for x in s["convergence_time"])) else "")
         for m, s in comp.items())
-    lines += [
-        "",
+    return [
         f"- Lowest steady tracking error: {f['lowest_steady_EP']}.",
         f"- Fastest convergence (median over followers): {f['fastest_convergence']} "
         f"({conv}; followers that never converge rank a method last).",
         f"- Physical ranges over the run: {within}.",
         *[f"- {m} not run: {why}." for m, why in (skipped or {}).items()],
+    ]
+
+
+def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
+                   skipped: dict[str, str] | None = None,
+                   methods: Sequence[str | Method] | None = None) -> str:
+    """``comparison.md``: the per-follower table, a per-method summary and the findings,
+    then (given the scenario) what each method is and its notes. ``methods``: the
+    descriptions of the methods in ``comp`` (default: the registered ones of those
+    names)."""
+    first = next(iter(comp.values()))
+    lim = first["constraints"]["limits"]
+    lo, hi = first["steady_window"]
+    dq, pq = lim["designed"]["q"], lim["physical"]["q"]
+    dt_, pt = lim["designed"]["tau"], lim["physical"]["tau"]
+    lines = [
+        f"# Comparison: {first['scenario']} (seed {first['seed']}, "
+        f"t_final {first['t_final']:g} s, dt {first['dt']:g} s)",
         "",
+        f"Steady window {lo:g}-{hi:g} s. Convergence: E_P stays below 0.5 m from then on. "
+        f"Bounds on q: designed {dq:g}, physical {pq:g} rad/s; on tau_q: designed "
+        f"{dt_:g}, physical {pt:g} N m (the actuator saturates there: 'sat' is the time "
+        f"with the applied |tau_q| at {pt:g}). Times in s.",
+        "",
+        *_follower_rows(comp, dq, pq, dt_), "", *_method_rows(comp), "",
+        *_finding_lines(comp, skipped), "",
     ]
     text = "\n".join(lines)
     if scenario is None:

@@ -35,7 +35,8 @@ from tqdm import tqdm
 
 from auvswarm.sim.cliargs import positive_float, positive_int
 from auvswarm.sim.results import atomic_write_json
-from auvswarm.sim.runner import BACKENDS, METHODS
+from auvswarm.model.registry import METHODS
+from auvswarm.sim.runner import BACKENDS
 from auvswarm.sim.scenario import ScenarioError, load_scenario
 from auvswarm.sim.sweep_campaign import Campaign, pending_runs, write_row
 from auvswarm.sim.sweep_pool import run_dask, run_local
