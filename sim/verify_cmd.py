@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import swarm
-from ..model.checks_common import Check, fmt
+from ..model.verification.common import Check, fmt
 from .disturbance import Disturbance
 from .runner import leader_parameters, model_parameters, simulate
 from .scenario import Scenario
@@ -73,7 +73,7 @@ def print_report(checks: list[Check]) -> None:
 
 def lyapunov_series(traj: Trajectory, terms=None) -> dict[str, tuple]:
     """Evaluate Lyapunov terms along a trajectory: {term: (TermFunction, series)}."""
-    from ..model import lyapunov as ly
+    from ..model.verification import lyapunov_terms as ly
     out = {}
     n = traj.X.shape[2]
     samples = [traj.inputs(k) for k in range(len(traj.t))]
@@ -85,7 +85,7 @@ def lyapunov_series(traj: Trajectory, terms=None) -> dict[str, tuple]:
 
 def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20) -> list[Check]:
     """Every check of ``auvswarm verify`` on scenario ``sc``, in report order."""
-    from ..model import conditions, lyapunov as ly, structure, verify
+    from ..model.verification import conditions, derivations as verify, lyapunov_terms as ly, structure
     prm, lp = model_parameters(sc), leader_parameters(sc)
     checks = verify.derivation_checks(prm, lp)
     traj = record(sc, every_s)
@@ -164,7 +164,7 @@ def add_verify(sub) -> None:
 
 def cmd_lyapunov(args) -> int:
     """``auvswarm lyapunov``: print one term (or ``--list`` them)."""
-    from ..model import lyapunov as ly
+    from ..model.verification import lyapunov_terms as ly
     if args.list:
         for term in ly.TERMS:
             print(f"{term:<20} {ly.EQUATIONS[term]:<12} {ly.DESCRIPTIONS[term]}")

@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from auvswarm.model import lyapunov as ly
+from auvswarm.model.verification import lyapunov_terms as ly
 from auvswarm.sim import cli, verify_cmd
 from auvswarm.sim.runner import simulate
 from auvswarm.sim.scenario import load_scenario

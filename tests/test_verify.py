@@ -15,8 +15,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from auvswarm.model import conditions, protocol, structure, swarm, verify, vehicle
-from auvswarm.model.checks_common import TOL, Check
+from auvswarm.model import protocol, swarm, vehicle
+from auvswarm.model.verification import conditions, structure
+from auvswarm.model.verification import derivations as verify
+from auvswarm.model.verification.common import TOL, Check
 from auvswarm.sim import cli, verify_cmd
 from auvswarm.sim.runner import leader_parameters, model_parameters
 from auvswarm.sim.scenario import load_scenario

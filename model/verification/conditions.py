@@ -11,8 +11,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .checks_common import Check, fmt
-from .lyapunov import _numeric, lyapunov_matrix
+from .common import Check, fmt
+from .lyapunov_terms import _numeric, lyapunov_matrix
 
 ESO_NAMES = {"q": ("L_q", "(48)-(50)"), "r": ("L_r", "(51)"), "p": ("L_p", "(52)")}
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from . import eso, guidance, leader, observer, params, vehicle
-from .checks_common import TOL, Check, fmt, time_derivative, worst_residual
-from .frames import R_FI, R_IB, S_BI, S_FI, Rzy
+from .. import eso, guidance, leader, observer, params, vehicle
+from .common import TOL, Check, fmt, time_derivative, worst_residual
+from ..frames import R_FI, R_IB, S_BI, S_FI, Rzy
 
 PI = float(np.pi)
 # Sampling ranges: attitudes away from the θ = ±π/2 singularity of Eq. (35), velocities

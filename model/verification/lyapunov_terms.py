@@ -16,9 +16,9 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from . import leader, params, protocol, swarm, vehicle
-from .controller import velocity_compensator
-from .frames import R_IB, ssa
+from .. import leader, params, protocol, swarm, vehicle
+from ..controller import velocity_compensator
+from ..frames import R_IB, ssa
 
 TERMS: tuple[str, ...] = ("observer", "eso-pitch", "eso-yaw", "eso-translational",
                           "dynamic-u", "dynamic-q", "dynamic-r", "kinematic-angle",
@@ -72,7 +72,7 @@ def _rows(block: str, k: int | slice) -> int | slice:
 
 def _eso_matrix(term: str, prm: np.ndarray) -> np.ndarray:
     """L of the ESO error dynamics (the Jacobian, model/verify.py)."""
-    from .verify import eso_matrix     # verify imports nothing from here: no cycle
+    from .derivations import eso_matrix
     which = {"eso-pitch": "q", "eso-yaw": "r", "eso-translational": "p"}[term]
     return eso_matrix(which, prm, np.zeros(leader.NLP))
 
@@ -153,7 +153,7 @@ def term_function(term: str, n: int, prm: np.ndarray) -> TermFunction:
         Vdot = ddt(V)
         radius = ca.norm_fro(mu)
         # M_η = μ̇ + K_η μ + β_η sign(μ) (Eq. (38)), sign as the model smooths it.
-        from .observer import sgn
+        from ..observer import sgn
         Kmu = ca.repmat(Pv["K_eta"], 1, n) * mu
         M = ddt(mu) + Kmu + Pv["beta_eta"] * sgn(mu, Pv["sign_eps"])
         pert = ca.mmax(ca.fabs(M))                           # γ_M(t), ∞-norm
@@ -352,7 +352,7 @@ def lyapunov_check(term: str, series: dict[str, np.ndarray], t: np.ndarray, prm:
     else ``fail``. The detail also gives the claimed ultimate bound (``claimed_bound``),
     the fraction of samples outside it with V̇ ≤ 0, and the largest violation.
     """
-    from .checks_common import Check
+    from .common import Check
     B, how = claimed_bound(term, series, t, prm, steady, tf)
     cl = summarize(term, series, t, B)
     pw = summarize(term, series, t, pointwise_bound(term, series, prm, tf))
@@ -473,7 +473,8 @@ def _form(term: str, prm: np.ndarray) -> dict:
 
     Returns the SX V and V̇, their symbols, the matrices and the conditions (text, met).
     """
-    from . import conditions, controller, observer
+    from .. import controller, observer
+    from . import conditions
     Pn = _numeric(prm)
     P = params.unpack(ca.SX(ca.DM(prm)))
     mats: dict[str, np.ndarray] = {}

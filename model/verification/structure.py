@@ -15,8 +15,8 @@ from collections.abc import Iterable
 import casadi as ca
 import numpy as np
 
-from . import leader, params, protocol, swarm, vehicle
-from .checks_common import Check, fmt
+from .. import leader, params, protocol, swarm, vehicle
+from .common import Check, fmt
 
 VELOCITY_ROWS = (5, 6, 7, 8, 9)          # u, v, w, q, r in the plant state (Eq. (35))
 
