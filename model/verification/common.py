@@ -1,4 +1,5 @@
-"""Shared helpers for the symbolic checks (model/verify.py, model/lyapunov.py).
+"""The shared bottom layer of the verification: the :class:`Check` record, the sampled
+residual, the chain-rule time derivative, the parameter vector by name and number format.
 
 A check is recorded as a :class:`Check`; residuals are evaluated on seeded random
 samples because CasADi's ``simplify`` cannot prove trigonometric identities.
@@ -10,6 +11,8 @@ from dataclasses import asdict, dataclass, field
 
 import casadi as ca
 import numpy as np
+
+from .. import params
 
 KINDS = ("derivation", "hurwitz", "condition", "lyapunov", "structure")
 STATUSES = ("pass", "fail", "differs_from_print")
@@ -49,7 +52,7 @@ class Check:
         return _jsonable(asdict(self))
 
 
-def _jsonable(v):
+def _jsonable(v: object) -> object:
     """Plain JSON values: arrays to lists, complex to [re, im], non-finite to strings."""
     if isinstance(v, dict):
         return {str(k): _jsonable(x) for k, x in v.items()}
@@ -90,18 +93,48 @@ def worst_residual(expr: ca.SX, syms: Sequence[ca.SX], ranges: Mapping[int, tupl
     return float(np.max(np.abs(out))) if out.size else 0.0
 
 
-def structurally_zero(expr: ca.SX) -> bool:
-    """True when every entry of ``expr`` is the constant 0 after CasADi's simplification."""
-    e = ca.simplify(ca.vec(expr))
-    return all(e[k].is_zero() for k in range(e.numel()))
-
-
 def time_derivative(expr: ca.SX, states: Sequence[ca.SX], rates: Sequence[ca.SX]) -> ca.SX:
     """d/dt expr along ṡ = rates for each (state, rate) pair (chain rule)."""
     out = ca.SX.zeros(expr.shape[0] * expr.shape[1], 1)
     for s, r in zip(states, rates):
         out += ca.jtimes(ca.vec(expr), s, r)
     return ca.reshape(out, expr.shape[0], expr.shape[1])
+
+
+def numeric(prm: np.ndarray) -> dict[str, np.ndarray]:
+    """The numeric parameter vector by name (model/params.py ``LAYOUT``), each an array."""
+    out, k = {}, 0
+    for name, n in params.LAYOUT:
+        out[name] = np.asarray(prm[k:k + n], dtype=float)
+        k += n
+    return out
+
+
+def symbolic_parameters(prm: np.ndarray) -> dict[str, ca.SX]:
+    """The numeric parameter vector as constant SX by name (``params.unpack``)."""
+    return params.unpack(ca.SX(ca.DM(prm)))
+
+
+def derivation_status(res: float, printed: float | None = None) -> str:
+    """``fail`` unless the derivation holds (residual < TOL); ``differs_from_print``
+    when it holds but the printed form's residual exceeds 1e-6."""
+    if res >= TOL:
+        return "fail"
+    if printed is not None and printed > 1e-6:
+        return "differs_from_print"
+    return "pass"
+
+
+def derivation_check(id_: str, eq: str, res: float, what: str, printed: float | None = None,
+                     printed_form: str = "") -> Check:
+    """The ``derivation`` record of a residual (and of the printed form's, if given)."""
+    status = derivation_status(res, printed)
+    detail = f"{what}: worst residual {fmt(res)} over the samples"
+    nums = {"residual": res}
+    if printed is not None:
+        nums["printed_residual"] = printed
+        detail += f"; printed form {printed_form}: worst residual {fmt(printed)}"
+    return Check(id_, eq, "derivation", status, detail + ".", res, nums)
 
 
 def fmt(x: float) -> str:

@@ -15,15 +15,15 @@ from collections.abc import Iterable
 import casadi as ca
 import numpy as np
 
-from .. import leader, params, protocol, swarm, vehicle
+from .. import leader, params, protocol, swarm
+from . import layout
 from .common import Check, fmt
-
-VELOCITY_ROWS = (5, 6, 7, 8, 9)          # u, v, w, q, r in the plant state (Eq. (35))
 
 
 def _symbols(n: int) -> dict[str, ca.SX]:
+    """SX symbols of the swarm functions' inputs (model/swarm.py SWARM_INPUTS), n followers."""
     sizes = {"X": (swarm.NXF, n), "t": (1, 1), "lp": (leader.NLP, 1), "A": (n, n),
-             "b": (1, n), "Hinv": (n, n), "dist": (5, n), "D_off": (3, n),
+             "b": (1, n), "Hinv": (n, n), "dist": (layout.N_DIST, n), "D_off": (3, n),
              "prm": (params.SIZE, 1)}
     return {k: ca.SX.sym(k, *sizes[k]) for k in swarm.SWARM_INPUTS}
 
@@ -41,7 +41,7 @@ def control_outputs(rhs: ca.Function, outputs: ca.Function, n: int,
             for k in swarm.SWARM_INPUTS]
     X_dot = rhs.expand()(*args)
     out = dict(zip(outputs.name_out(), outputs.expand()(*args)))
-    C = ca.vertcat(X_dot[vehicle.NX:, :], out["tau_cmd"])
+    C = ca.vertcat(X_dot[layout.NX:, :], out["tau_cmd"])
     return C, S
 
 
@@ -55,7 +55,7 @@ def velocity_free(rhs: ca.Function, outputs: ca.Function, n: int) -> Check:
     """No control output depends on any follower's true u, v, w, q, r."""
     C, S = control_outputs(rhs, outputs, n)
     dep = _dependency(C, S["X"])
-    cols = [i * swarm.NXF + r for i in range(n) for r in VELOCITY_ROWS]   # vec is column-major
+    cols = [i * swarm.NXF + r for i in range(n) for r in layout.VELOCITY_ROWS]   # column-major
     hits = int(dep[:, cols].sum())
     total = int(dep.sum())
     ins = ", ".join(protocol.FOLLOWER_INPUTS)
@@ -126,13 +126,16 @@ def translation_invariant(rhs: ca.Function, outputs: ca.Function, samples: list[
     n = X0.shape[1]
     S = _symbols(n)
     c = ca.SX.sym("c", 3)
-    shift = ca.vertcat(c, ca.SX.zeros(swarm.NXF - 3))
+    # The position rows come first in X; the leader's path moves by its offsets in lp.
+    shift = ca.vertcat(c, ca.SX.zeros(swarm.NXF - layout.POSITION.stop))
     X = S["X"] + ca.repmat(shift, 1, n)
-    lp = S["lp"] + ca.vertcat(0, c[0], 0, 0, 0, c[1], 0, 0, 0, c[2], 0, 0, 0)  # path offsets
+    offsets = [c[layout.LEADER_PATH_OFFSETS.index(k)] if k in layout.LEADER_PATH_OFFSETS else 0
+               for k in range(leader.NLP)]
+    lp = S["lp"] + ca.vertcat(*offsets)
     args = [X if k == "X" else lp if k == "lp" else S[k] for k in swarm.SWARM_INPUTS]
     X_dot = rhs.expand()(*args)
     out = dict(zip(outputs.name_out(), outputs.expand()(*args)))
-    C = ca.vertcat(X_dot[vehicle.NX:, :], out["tau_cmd"])
+    C = ca.vertcat(X_dot[layout.NX:, :], out["tau_cmd"])
     J = ca.jacobian(ca.vec(C), c)
     f = ca.Function("J", [S[k] for k in swarm.SWARM_INPUTS] + [c], [J, ca.vec(C)])
     worst, scale = 0.0, 0.0
