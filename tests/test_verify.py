@@ -15,10 +15,20 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from auvswarm.model import protocol, swarm, vehicle
+from auvswarm.model import params, protocol, swarm, vehicle
 from auvswarm.model.verification import conditions, structure
-from auvswarm.model.verification import derivations as verify
-from auvswarm.model.verification.common import TOL, Check
+from auvswarm.model.verification.common import TOL, Check, symbolic_parameters, worst_residual
+from auvswarm.model.verification.derivation_eso import (check_eso_error, check_eso_model,
+                                                        check_table1_Kp3)
+from auvswarm.model.verification.derivation_frames import (check_eq4, check_eq5, check_eq7_8,
+                                                           check_eq16_17)
+from auvswarm.model.verification.derivation_guidance import (check_eq22_67, check_eq24_25,
+                                                             check_eq26_Delta, check_eq69)
+from auvswarm.model.verification.derivation_observer import check_eq37_I6, check_eq38
+from auvswarm.model.verification.derivation_plant import (check_eq1_Dw, check_eq36, kirchhoff_F,
+                                                          printed_F36)
+from auvswarm.model.verification.eso_matrices import eso_error_dynamics, eso_matrix
+from auvswarm.model.verification.layout import X_BOX
 from auvswarm.sim import cli, verify_cmd
 from auvswarm.sim.runner import leader_parameters, model_parameters
 from auvswarm.sim.scenario import load_scenario
@@ -59,19 +69,19 @@ def swarm_fns(sc):
 # --- derivations that agree with the print ---------------------------------------------
 
 @pytest.mark.parametrize("make", [
-    lambda prm, lp: verify.check_eq4(),
-    lambda prm, lp: verify.check_eq5(lp),
-    lambda prm, lp: verify.check_eq7_8(lp)[0],
-    lambda prm, lp: verify.check_eq7_8(lp)[1],
-    lambda prm, lp: verify.check_eq16_17(lp, prm),
-    lambda prm, lp: verify.check_eso_model("q", prm, lp),
-    lambda prm, lp: verify.check_eso_model("p", prm, lp),
-    lambda prm, lp: verify.check_eq22_67(prm),
-    lambda prm, lp: verify.check_eq24_25(),
-    lambda prm, lp: verify.check_eq26_Delta(prm),
-    lambda prm, lp: verify.check_eq69(),
-    lambda prm, lp: verify.check_eq38(prm),
-    lambda prm, lp: verify.check_eso_error("q", prm, lp),
+    lambda prm, lp: check_eq4(),
+    lambda prm, lp: check_eq5(lp),
+    lambda prm, lp: check_eq7_8(lp)[0],
+    lambda prm, lp: check_eq7_8(lp)[1],
+    lambda prm, lp: check_eq16_17(lp, prm),
+    lambda prm, lp: check_eso_model("q", prm, lp),
+    lambda prm, lp: check_eso_model("p", prm, lp),
+    lambda prm, lp: check_eq22_67(prm),
+    lambda prm, lp: check_eq24_25(),
+    lambda prm, lp: check_eq26_Delta(prm),
+    lambda prm, lp: check_eq69(),
+    lambda prm, lp: check_eq38(prm),
+    lambda prm, lp: check_eso_error("q", prm, lp),
 ], ids=["eq4", "eq5", "eq7", "eq8", "eq16-17", "eq13", "eq18", "eq22-67", "eq24-25",
         "eq26-Delta", "eq69", "eq38", "eq48"])
 def test_derivation_passes(make, prm, lp):
@@ -84,11 +94,11 @@ def test_derivation_passes(make, prm, lp):
 # --- derivations where the print differs: implemented tiny, printed large --------------
 
 @pytest.mark.parametrize("make, printed_min", [
-    (lambda prm, lp: verify.check_eq1_Dw(prm), 1.0),                   # ẇ = D_v
-    (lambda prm, lp: verify.check_eso_model("r", prm, lp), 0.5),       # −q̂ ξ_r
-    (lambda prm, lp: verify.check_eq36(prm), 1.0),                     # (m11 − m22) u w
-    (lambda prm, lp: verify.check_eso_error("r", prm, lp), 0.5),       # N_r = −q̃ ξ_r
-    (lambda prm, lp: verify.check_eso_error("p", prm, lp), 1.0),       # N_p without K ξ̄
+    (lambda prm, lp: check_eq1_Dw(prm), 1.0),                   # ẇ = D_v
+    (lambda prm, lp: check_eso_model("r", prm, lp), 0.5),       # −q̂ ξ_r
+    (lambda prm, lp: check_eq36(prm), 1.0),                     # (m11 − m22) u w
+    (lambda prm, lp: check_eso_error("r", prm, lp), 0.5),       # N_r = −q̃ ξ_r
+    (lambda prm, lp: check_eso_error("p", prm, lp), 1.0),       # N_p without K ξ̄
 ], ids=["eq1-Dw", "eq14", "eq36", "eq51", "eq52"])
 def test_printed_form_differs(make, printed_min, prm, lp):
     c = make(prm, lp)
@@ -99,32 +109,32 @@ def test_printed_form_differs(make, printed_min, prm, lp):
 
 def test_eq36_printed_yaw_term_is_the_only_difference(prm):
     """Only the yaw row differs: the other rows of the print match the derivation."""
-    P = verify._P(prm)
+    P = symbolic_parameters(prm)
     x = ca.SX.sym("x", vehicle.NX)
-    diff = verify.printed_F36(x, P) - verify.kirchhoff_F(x, P)
-    rows = [verify.worst_residual(diff[k], [x], [verify.X_BOX]) for k in range(5)]
+    diff = printed_F36(x, P) - kirchhoff_F(x, P)
+    rows = [worst_residual(diff[k], [x], [X_BOX]) for k in range(5)]
     assert max(rows[:4]) < TOL and rows[4] > 1.0
 
 
 def test_eq52_printed_N_exact_when_observer_has_converged(prm, lp):
     """The K-terms missing from the printed N_p vanish with η̃_p = 0 (Theorem 1)."""
-    E = verify.eso_error_dynamics("p", prm, lp)
-    L = ca.DM(verify.eso_matrix("p", prm, lp))
+    E = eso_error_dynamics("p", prm, lp)
+    L = ca.DM(eso_matrix("p", prm, lp))
     eta_t = E["syms"][4]
     assert eta_t.numel() == 6 and eta_t[0].name().startswith("eta_tilde")
     gap = ca.vertcat(E["pi_dot"] - ca.mtimes(L, E["pi"]) - E["N_printed"])
     zero_p = ca.substitute(gap, eta_t[0:3], ca.SX.zeros(3))
-    assert verify.worst_residual(zero_p, E["syms"], E["ranges"]) < TOL
+    assert worst_residual(zero_p, E["syms"], E["ranges"]) < TOL
 
 
 def test_eq37_reads_I6(prm):
-    c = verify.check_eq37_I6(prm)
+    c = check_eq37_I6(prm)
     assert c.status == "differs_from_print" and c.value < TOL
     assert "I_5" in c.detail and "not conformable" == c.numbers["printed_residual"]
 
 
 def test_table1_kp3(prm, lp):
-    c = verify.check_table1_Kp3(prm, lp)
+    c = check_table1_Kp3(prm, lp)
     assert c.status == "differs_from_print"
     assert c.numbers["gains"] == [60.0, 400.0, 1200.0] and c.value < 0
 
@@ -133,7 +143,7 @@ def test_table1_kp3(prm, lp):
 
 @pytest.mark.parametrize("which", ["q", "r", "p"])
 def test_eso_matrices_are_jacobians_and_hurwitz(which, prm, lp):
-    L = verify.eso_matrix(which, prm, lp)
+    L = eso_matrix(which, prm, lp)
     c = conditions.hurwitz_check(which, L, N_bar=1.0)
     assert c.status == "pass", c.detail
     assert c.numbers["eig_real_max"] < 0 and c.numbers["Q_lambda_min"] > 0
@@ -143,7 +153,7 @@ def test_eso_matrices_are_jacobians_and_hurwitz(which, prm, lp):
 
 def test_pitch_eso_triple_pole(prm, lp):
     """kq = (60, 1200, 8000): s³ + 60 s² + 1200 s + 8000 = (s + 20)³."""
-    eig = np.linalg.eigvals(verify.eso_matrix("q", prm, lp))
+    eig = np.linalg.eigvals(eso_matrix("q", prm, lp))
     assert np.allclose(eig.real, -20, atol=1e-3)
 
 
@@ -151,7 +161,7 @@ def test_non_hurwitz_gains_fail(prm, lp):
     """k1 k2 < k3 makes L_q unstable (Routh-Hurwitz) and the check must fail."""
     bad = prm.copy()
     bad[_offset("kq"):_offset("kq") + 3] = [1.0, 1.0, 8000.0]
-    c = conditions.hurwitz_check("q", verify.eso_matrix("q", bad, lp))
+    c = conditions.hurwitz_check("q", eso_matrix("q", bad, lp))
     assert c.status == "fail" and c.value > 0
 
 
@@ -198,7 +208,7 @@ def test_theorem3_fails_when_w1_too_small(prm):
 
 def _offset(name: str) -> int:
     k = 0
-    for n_, size in verify.params.LAYOUT:
+    for n_, size in params.LAYOUT:
         if n_ == name:
             return k
         k += size

@@ -2,8 +2,8 @@
 Theorems 1, 3 and 4 (kind ``condition``).
 
 Pure functions of numbers: the gains come from the parameter vector (model/params.py),
-the matrices from model/verify.py (Jacobians of the ESO error dynamics), the
-simulation-based constants (N̄, γ_M) from a trajectory evaluated in model/lyapunov.py.
+the matrices from eso_matrices (Jacobians of the ESO error dynamics), the
+simulation-based constants (N̄, γ_M) from a trajectory evaluated with lyapunov_terms.
 """
 from __future__ import annotations
 
@@ -11,8 +11,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .common import Check, fmt
-from .lyapunov_terms import _numeric, lyapunov_matrix
+from . import layout
+from .common import Check, fmt, numeric
+from .eso_matrices import lyapunov_matrix
 
 ESO_NAMES = {"q": ("L_q", "(48)-(50)"), "r": ("L_r", "(51)"), "p": ("L_p", "(52)")}
 
@@ -106,9 +107,9 @@ def theorem1_beta(beta: float, t: np.ndarray, gamma: np.ndarray,
 
 def theorem3(prm: np.ndarray) -> list[Check]:
     """c_ρ > 0, w1 > (w2 + c_ρ)/2, l1 > (l2 + c_ρ)/2 for ρ = u, q, r (Eq. (58))."""
-    P = {k: float(v[0]) for k, v in _numeric(prm).items() if v.size == 1}
+    P = {k: float(v[0]) for k, v in numeric(prm).items() if v.size == 1}
     out = []
-    for rho in ("u", "q", "r"):
+    for rho in layout.CHANNELS:
         c = P[f"c_{rho}"]
         m = {"c": c, "w": P["w1"] - (P["w2"] + c) / 2, "l": P["l1"] - (P["l2"] + c) / 2}
         ok = all(v > 0 for v in m.values())
@@ -122,7 +123,7 @@ def theorem3(prm: np.ndarray) -> list[Check]:
 
 def theorem4(prm: np.ndarray) -> list[Check]:
     """b_x, b_θ, b_ψ > 0 and |(cos θ − 1)/θ| < 0.73 (Eq. (65))."""
-    P = {k: float(v[0]) for k, v in _numeric(prm).items() if v.size == 1}
+    P = {k: float(v[0]) for k, v in numeric(prm).items() if v.size == 1}
     gains = {k: P[k] for k in ("b_x", "b_theta", "b_psi")}
     ok = all(v > 0 for v in gains.values())
     c1 = Check("theorem4-gains", "Theorem 4, (26)", "condition", "pass" if ok else "fail",

@@ -14,11 +14,11 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
 
 from .. import leader, params, protocol, swarm, vehicle
 from ..controller import velocity_compensator
 from ..frames import R_IB, ssa
+from .eso_matrices import eso_matrix, lyapunov_matrix
 
 TERMS: tuple[str, ...] = ("observer", "eso-pitch", "eso-yaw", "eso-translational",
                           "dynamic-u", "dynamic-q", "dynamic-r", "kinematic-angle",
@@ -57,12 +57,6 @@ def check_term(term: str) -> str:
     return term
 
 
-def lyapunov_matrix(L: np.ndarray, P: np.ndarray | None = None) -> np.ndarray:
-    """Q of Lᵀ Q + Q L = −P (Eq. (49)); P = I when not given."""
-    P = np.eye(L.shape[0]) if P is None else P
-    return scipy.linalg.solve_continuous_lyapunov(L.T, -P)
-
-
 def _rows(block: str, k: int | slice) -> int | slice:
     base = vehicle.NX + protocol.offset(block)
     if isinstance(k, slice):
@@ -72,7 +66,6 @@ def _rows(block: str, k: int | slice) -> int | slice:
 
 def _eso_matrix(term: str, prm: np.ndarray) -> np.ndarray:
     """L of the ESO error dynamics (the Jacobian, model/verify.py)."""
-    from .derivations import eso_matrix
     which = {"eso-pitch": "q", "eso-yaw": "r", "eso-translational": "p"}[term]
     return eso_matrix(which, prm, np.zeros(leader.NLP))
 
