@@ -1,21 +1,28 @@
 """``auvswarm verify`` and ``auvswarm lyapunov``: trajectories, reports, JSON.
 
-The checks themselves are pure functions in model/verify.py, model/conditions.py and
-model/lyapunov.py; this module only runs the scenario, feeds them numbers and prints.
+The checks themselves are pure functions of the package model/verification/; this module
+only runs the scenario, feeds them numbers and prints.
 """
 from __future__ import annotations
 
+import argparse
 import json
+import sys
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..model import swarm
+from ..model.verification import conditions, lyapunov_bounds, lyapunov_forms, structure
+from ..model.verification import lyapunov_terms as ly
 from ..model.verification.common import Check, fmt
+from ..model.verification.derivations import derivation_checks
+from .cliargs import positive_float
 from .disturbance import Disturbance
 from .runner import leader_parameters, model_parameters, simulate
-from .scenario import Scenario
+from .scenario import Scenario, load_scenario
 
 
 @dataclass(frozen=True)
@@ -71,9 +78,8 @@ def print_report(checks: list[Check]) -> None:
           f"{counts['differs_from_print']} differ from print, {counts['fail']} fail")
 
 
-def lyapunov_series(traj: Trajectory, terms=None) -> dict[str, tuple]:
+def lyapunov_series(traj: Trajectory, terms: Iterable[str] | None = None) -> dict[str, tuple]:
     """Evaluate Lyapunov terms along a trajectory: {term: (TermFunction, series)}."""
-    from ..model.verification import lyapunov_terms as ly
     out = {}
     n = traj.X.shape[2]
     samples = [traj.inputs(k) for k in range(len(traj.t))]
@@ -85,9 +91,8 @@ def lyapunov_series(traj: Trajectory, terms=None) -> dict[str, tuple]:
 
 def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20) -> list[Check]:
     """Every check of ``auvswarm verify`` on scenario ``sc``, in report order."""
-    from ..model.verification import conditions, derivations as verify, lyapunov_terms as ly, structure
     prm, lp = model_parameters(sc), leader_parameters(sc)
-    checks = verify.derivation_checks(prm, lp)
+    checks = derivation_checks(prm, lp)
     traj = record(sc, every_s)
     series = lyapunov_series(traj)
     steady = sc.steady_window
@@ -120,27 +125,27 @@ def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20)
     checks.append(structure.translation_invariant(F["rhs"], F["outputs"],
                                                   [traj.inputs(k) for k in idx]))
     for term, (tf, s) in series.items():
-        checks.append(ly.lyapunov_check(term, s, traj.t, prm, steady, tf))
+        checks.append(lyapunov_bounds.lyapunov_check(term, s, traj.t, prm, steady, tf))
     return checks
 
 
 # --- command line (wired into sim/cli.py's COMMANDS) ---------------------------------
 
 def _error(message: str) -> int:
-    import sys
+    """Print ``auvswarm: error: message`` to stderr; the exit status 2 (bad input)."""
     print(f"auvswarm: error: {message}", file=sys.stderr)
     return 2
 
 
-def _scenario(args) -> Scenario:
-    from .scenario import load_scenario
+def _scenario(args: argparse.Namespace) -> Scenario:
+    """The scenario named on the command line, with its ``--t-final`` override."""
     sc = load_scenario(args.scenario)
     if getattr(args, "t_final", None) is not None:
         sc = sc.with_overrides(t_final=args.t_final)
     return sc
 
 
-def cmd_verify(args) -> int:
+def cmd_verify(args: argparse.Namespace) -> int:
     """``auvswarm verify``: 0 if no check fails, 1 otherwise (2: bad input)."""
     checks = run_checks(_scenario(args))
     print_report(checks)
@@ -149,9 +154,8 @@ def cmd_verify(args) -> int:
     return 1 if any(c.status == "fail" for c in checks) else 0
 
 
-def add_verify(sub) -> None:
+def add_verify(sub: argparse._SubParsersAction) -> None:
     """The ``verify`` subparser."""
-    from .cliargs import positive_float
     p = sub.add_parser("verify", help="check the model's derivations, gains, structure and "
                        "Lyapunov terms against the paper")
     p.add_argument("scenario", nargs="?", default="paper",
@@ -162,9 +166,8 @@ def add_verify(sub) -> None:
     p.set_defaults(func=cmd_verify)
 
 
-def cmd_lyapunov(args) -> int:
+def cmd_lyapunov(args: argparse.Namespace) -> int:
     """``auvswarm lyapunov``: print one term (or ``--list`` them)."""
-    from ..model.verification import lyapunov_terms as ly
     if args.list:
         for term in ly.TERMS:
             print(f"{term:<20} {ly.EQUATIONS[term]:<12} {ly.DESCRIPTIONS[term]}")
@@ -174,12 +177,12 @@ def cmd_lyapunov(args) -> int:
     if args.term not in ly.TERMS:
         return _error(f"unknown Lyapunov term {args.term!r}; terms: {', '.join(ly.TERMS)}")
     sc = _scenario(args)
-    text = ly.describe(args.term, model_parameters(sc), sc, latex=args.latex)
+    text = lyapunov_forms.describe(args.term, model_parameters(sc), sc, latex=args.latex)
     print(text)
     return 0
 
 
-def add_lyapunov(sub) -> None:
+def add_lyapunov(sub: argparse._SubParsersAction) -> None:
     """The ``lyapunov`` subparser."""
     p = sub.add_parser("lyapunov", help="print a Lyapunov function of the paper as the "
                        "model builds it")

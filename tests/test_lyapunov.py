@@ -1,4 +1,5 @@
-"""The Lyapunov terms of Theorems 1-4 along the real closed loop (model/lyapunov.py).
+"""The Lyapunov terms of Theorems 1-4 along the real closed loop
+(model/verification/lyapunov_terms.py, lyapunov_bounds.py, lyapunov_forms.py).
 
 One short paper-dy2 trajectory (module fixture) serves every test. V̇ is built with
 CasADi from the closed loop's own right-hand side, so it is tested against finite
@@ -11,6 +12,10 @@ import numpy as np
 import pytest
 
 from auvswarm.model.verification import lyapunov_terms as ly
+from auvswarm.model.verification.eso_matrices import lyapunov_matrix
+from auvswarm.model.verification.latex import to_latex
+from auvswarm.model.verification.lyapunov_bounds import claimed_bound, lyapunov_check
+from auvswarm.model.verification.lyapunov_forms import describe
 from auvswarm.sim import cli, verify_cmd
 from auvswarm.sim.runner import simulate
 from auvswarm.sim.scenario import load_scenario
@@ -51,7 +56,7 @@ def test_recorder_is_the_runners_trajectory(sc):
 def test_V_nonnegative_and_check_passes(term, series, traj, sc):
     tf, s = series[term]
     assert np.all(s["V"] >= -1e-12) and np.all(np.isfinite(s["Vdot"]))
-    c = ly.lyapunov_check(term, s, traj.t, traj.prm, sc.steady_window, tf)
+    c = lyapunov_check(term, s, traj.t, traj.prm, sc.steady_window, tf)
     assert c.kind == "lyapunov" and c.status == "pass", c.detail
     assert c.numbers["pointwise"]["n_outside"] > 0 or term.startswith("eso")
     assert 0.0 <= c.value <= 1.0
@@ -76,14 +81,14 @@ def test_Vdot_is_the_rate_of_V(term, fine):
 
 def test_eso_bound_is_eq50(series, traj, sc):
     tf, s = series["eso-pitch"]
-    B, how = ly.claimed_bound("eso-pitch", s, traj.t, traj.prm, sc.steady_window, tf)
+    B, how = claimed_bound("eso-pitch", s, traj.t, traj.prm, sc.steady_window, tf)
     assert B == pytest.approx(2 * np.linalg.norm(tf.m2, 2) * s["pert"].max())
     assert "2‖Q‖N̄" in how
 
 
 def test_dynamic_bound_uses_theorem3_margin(series, traj, sc):
     tf, s = series["dynamic-q"]
-    B, _ = ly.claimed_bound("dynamic-q", s, traj.t, traj.prm, sc.steady_window, tf)
+    B, _ = claimed_bound("dynamic-q", s, traj.t, traj.prm, sc.steady_window, tf)
     assert ly.gain_matrix_min("dynamic-q", traj.prm) == pytest.approx(1.5)
     assert B == pytest.approx(s["pert"].max() / 1.5)
 
@@ -95,7 +100,7 @@ def test_observer_gamma_exceeds_beta_in_the_transient(series):
 
 def test_lyapunov_matrix_solves_eq49():
     L = np.array([[-60.0, 1, 0], [-1200, 0, 1], [-8000, 0, 0]])
-    Q = ly.lyapunov_matrix(L)
+    Q = lyapunov_matrix(L)
     assert np.allclose(L.T @ Q + Q @ L, -np.eye(3), atol=1e-8)
     assert np.linalg.eigvalsh(Q)[0] > 0
 
@@ -107,15 +112,15 @@ def test_unknown_term():
 
 def test_to_latex():
     x, y = ca.SX.sym("mu", 2)[0], ca.SX.sym("theta")
-    assert ly.to_latex(x / ca.cos(y)) == r"\frac{\mu_{1}}{\cos\left(\theta\right)}"
-    assert ly.to_latex(ca.fmin(x, 1) ** 2) == r"\min\left(\mu_{1}, 1\right)^{2}"
+    assert to_latex(x / ca.cos(y)) == r"\frac{\mu_{1}}{\cos\left(\theta\right)}"
+    assert to_latex(ca.fmin(x, 1) ** 2) == r"\min\left(\mu_{1}, 1\right)^{2}"
 
 
 @pytest.mark.parametrize("term", ly.TERMS)
 def test_describe(term, sc):
-    text = ly.describe(term, verify_cmd.model_parameters(sc), sc)
+    text = describe(term, verify_cmd.model_parameters(sc), sc)
     assert "V =" in text and "dV/dt =" in text and "conditions" in text
-    latex = ly.describe(term, verify_cmd.model_parameters(sc), sc, latex=True)
+    latex = describe(term, verify_cmd.model_parameters(sc), sc, latex=True)
     assert "\\" in latex.split("V =", 1)[1]
 
 
