@@ -22,7 +22,7 @@ from matplotlib import animation
 from auvswarm.model.registry import METHODS
 from auvswarm.sim.animate_frames import AnimateError, build_animation
 from auvswarm.sim.cliargs import UsageError, positive_float, positive_int
-from auvswarm.sim.results import atomic_write_bytes
+from auvswarm.sim.atomic import atomic_write_bytes
 from auvswarm.sim.scenario import load_scenario
 
 if TYPE_CHECKING:

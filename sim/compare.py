@@ -27,8 +27,9 @@ import numpy as np
 
 from auvswarm.sim import backends, plots
 from auvswarm.sim.metrics import _floats, _time_outside, summarize, tracking_errors
-from auvswarm.sim.results import (atomic_savefig, atomic_write_bytes, atomic_write_json,
-                                  atomic_write_npz, run_dir)
+from auvswarm.sim.atomic import (atomic_savefig, atomic_write_bytes, atomic_write_json,
+                                 atomic_write_npz)
+from auvswarm.sim.results import run_dir
 from auvswarm.model.registry import METHODS
 from auvswarm.model.spec import Method
 from auvswarm.sim.recorder import SimResult

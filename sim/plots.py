@@ -19,7 +19,7 @@ from auvswarm.sim.drawing import (TIME_LABEL, draw_limits, follower_colors, foll
                                   legend_below, limit_handles, new_figure, outline_order,
                                   plot_followers, zoom_inset)
 from auvswarm.sim.metrics import tracking_errors
-from auvswarm.sim.results import atomic_savefig
+from auvswarm.sim.atomic import atomic_savefig
 
 if TYPE_CHECKING:
     from auvswarm.sim.runner import SimResult

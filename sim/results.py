@@ -1,29 +1,48 @@
-"""Run directories and atomic writing of run outputs.
+"""Run directories and the written run.
 
-Every file is written to a temporary file in its target's directory, flushed to disk
-and moved into place with ``os.replace``, so that an interrupted or failed write never
-leaves a half-written target: readers see the old file or the new one.
+A run is written whole or not at all: its files are written (each atomically, see
+sim/atomic.py) into a hidden staging folder inside the run directory and moved into
+place once all of them exist, ``summary.json`` last. A run that fails or is interrupted
+while writing removes its staging folder and leaves the run directory as it was before
+(removing it when this run created it): never a ``summary.json`` beside missing figures,
+never a stale one beside new data.
 """
 from __future__ import annotations
 
 import contextlib
-import json
 import os
+import re
+import shutil
+import signal
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator
 from datetime import datetime
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from auvswarm.sim import metrics
+from auvswarm.sim import metrics, plots
+from auvswarm.sim.atomic import atomic_write_json, atomic_write_npz, named
 
 if TYPE_CHECKING:
-    from matplotlib.figure import Figure
-
     from auvswarm.sim.runner import SimResult
     from auvswarm.sim.scenario import Scenario
+
+#: Longest slug of a scenario or method name in a default run directory's name (the
+#: whole name must stay under the file system's 255 bytes).
+MAX_SLUG = 80
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
+
+
+def slug(text: str) -> str:
+    """``text`` as a safe path component: ASCII letters, digits and ``-_.`` only.
+
+    Runs of other characters (``/``, ``\\``, NUL, control characters, spaces, non-ASCII)
+    become one ``_``; leading dots are dropped (no ``..``, no hidden folder); the result
+    is at most ``MAX_SLUG`` characters and never empty.
+    """
+    safe = _UNSAFE.sub("_", str(text)).lstrip(".")[:MAX_SLUG]
+    return safe or "run"
 
 
 def run_dir(base: str | os.PathLike | None, scenario: Scenario | str, method: str) -> Path:
@@ -32,7 +51,9 @@ def run_dir(base: str | os.PathLike | None, scenario: Scenario | str, method: st
     Parameters
     ----------
     base : str or path or None
-        Directory to use as given; None for ``runs/<scenario>-<method>-<timestamp>``.
+        Directory to use as given; None for ``runs/<scenario>-<method>-<timestamp>``,
+        with the names reduced to safe slugs (see ``slug``) so that a hostile scenario
+        name never leaves ``runs/``.
     scenario : Scenario or str
         The scenario, or its name.
     method : str
@@ -47,8 +68,8 @@ def run_dir(base: str | os.PathLike | None, scenario: Scenario | str, method: st
         path = Path(base)
         path.mkdir(parents=True, exist_ok=True)
         return path
-    name = getattr(scenario, "name", scenario)
-    stem = Path("runs") / f"{name}-{method}-{datetime.now():%Y%m%d-%H%M%S}"
+    name = slug(getattr(scenario, "name", scenario))
+    stem = Path("runs") / f"{name}-{slug(method)}-{datetime.now():%Y%m%d-%H%M%S}"
     path, n = stem, 1
     # Two runs started in the same second must not share a directory.
     while True:
@@ -61,50 +82,61 @@ def run_dir(base: str | os.PathLike | None, scenario: Scenario | str, method: st
 
 
 @contextlib.contextmanager
-def _atomic(path: str | os.PathLike) -> Iterator[IO[bytes]]:
-    """Binary file object whose content replaces ``path`` only on success."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back (in this thread) for the few renames of a publish.
+
+    A signal between two renames would leave half a run; held, it is delivered (and
+    handled as usual) right after the run is whole.
+    """
+    sigs = {signal.SIGINT, signal.SIGTERM}
+    if not hasattr(signal, "pthread_sigmask"):  # no signal masks here: publish as is
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
     try:
-        with os.fdopen(fd, "wb") as f:
-            # mkstemp makes the file private; outputs are meant to be shared.
-            os.fchmod(f.fileno(), 0o644)
-            yield f
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _publish(stage: Path, out: Path) -> None:
+    """Move the staged files into ``out``, ``summary.json`` last."""
+    entries = sorted(stage.iterdir(), key=lambda p: p.name == "summary.json")
+    with _signals_held():
+        for entry in entries:
+            os.replace(entry, out / entry.name)
+        stage.rmdir()
+
+
+def _write_files(result: SimResult, scenario: Scenario, folder: Path) -> dict:
+    atomic_write_npz(folder / "timeseries.npz", result.log)
+    summary = metrics.summarize(result, scenario)
+    atomic_write_json(folder / "summary.json", summary)
+    plots.make_figures(result, scenario, folder)
+    return summary
+
+
+def _staged(result: SimResult, scenario: Scenario, out: Path, created: bool) -> dict:
+    """Write the run into a staging folder in ``out``, then publish it."""
+    stage = Path(tempfile.mkdtemp(prefix=".staging-", suffix=".tmp", dir=out))
+    try:
+        summary = _write_files(result, scenario, stage)
+        _publish(stage, out)
+    except BaseException as exc:
+        shutil.rmtree(stage, ignore_errors=True)
+        if created:
+            with contextlib.suppress(OSError):
+                out.rmdir()   # only when empty: never what someone else put there
+        if isinstance(exc, OSError) and exc.filename and Path(exc.filename).parent == stage:
+            # name the output the user asked for, not the staging folder's copy
+            raise named(exc, out / Path(exc.filename).name) from exc
         raise
-
-
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write bytes to ``path`` atomically."""
-    with _atomic(path) as f:
-        f.write(data)
-
-
-def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:
-    """Write ``obj`` as strict JSON (NaN is an error) to ``path`` atomically."""
-    atomic_write_bytes(path, (json.dumps(obj, indent=2, allow_nan=False) + "\n").encode())
-
-
-def atomic_write_npz(path: str | os.PathLike, arrays: Mapping[str, np.ndarray]) -> None:
-    """Write arrays to a compressed ``.npz`` file atomically."""
-    with _atomic(path) as f:
-        np.savez_compressed(f, **{k: np.asarray(v) for k, v in arrays.items()})
-
-
-def atomic_savefig(fig: Figure, path: str | os.PathLike, dpi: int = 120) -> None:
-    """Save a matplotlib figure atomically, in the format named by the suffix."""
-    fmt = Path(path).suffix.lstrip(".") or "png"
-    with _atomic(path) as f:
-        fig.savefig(f, format=fmt, dpi=dpi)
+    return summary
 
 
 def write_run(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike) -> dict:
-    """Write ``timeseries.npz``, ``summary.json`` and the figures of one run.
+    """Write ``timeseries.npz``, ``summary.json`` and the figures of one run, whole or
+    not at all.
 
     Parameters
     ----------
@@ -113,20 +145,26 @@ def write_run(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike)
     scenario : Scenario
         The scenario that was run.
     out_dir : str or path
-        Run directory (created if missing).
+        Run directory (created if missing, and removed again if the writing fails).
 
     Returns
     -------
     dict
         The summary, as written to ``summary.json``.
     """
-    # plots imports this module for atomic_savefig.
-    from auvswarm.sim import plots
-
     out = Path(out_dir)
+    created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_npz(out / "timeseries.npz", result.log)
-    summary = metrics.summarize(result, scenario)
-    atomic_write_json(out / "summary.json", summary)
-    plots.make_figures(result, scenario, out)
-    return summary
+    return _staged(result, scenario, out, created)
+
+
+def save_run(result: SimResult, scenario: Scenario, base: str | os.PathLike | None,
+             method: str) -> tuple[Path, dict]:
+    """``run_dir`` then ``write_run``: the directory and the summary of one run.
+
+    The directory is removed again if writing fails and this call created it (always
+    the case for the default ``runs/...`` directory).
+    """
+    created = base is None or not Path(base).exists()
+    out = run_dir(base, scenario, method)
+    return out, _staged(result, scenario, out, created)

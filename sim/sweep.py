@@ -34,7 +34,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from auvswarm.sim.cliargs import positive_float, positive_int
-from auvswarm.sim.results import atomic_write_json
+from auvswarm.sim.atomic import atomic_write_json
 from auvswarm.model.registry import METHODS
 from auvswarm.sim.runner import BACKENDS
 from auvswarm.sim.scenario import ScenarioError, load_scenario

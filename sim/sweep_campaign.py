@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from auvswarm.sim.results import atomic_write_bytes
+from auvswarm.sim.atomic import atomic_write_bytes
 from auvswarm.sim.scenario import Scenario
 from auvswarm.sim.sweep_vary import Vary
 

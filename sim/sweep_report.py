@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from auvswarm.sim.drawing import new_figure
-from auvswarm.sim.results import atomic_savefig, atomic_write_bytes
+from auvswarm.sim.atomic import atomic_savefig, atomic_write_bytes
 from auvswarm.sim.sweep_campaign import Campaign, is_current, read_row
 
 #: Metrics plotted as histograms (those present in the table) and listed first in the

@@ -1,82 +1,17 @@
-"""Atomic writes, run directories and the written run."""
+"""Run directories and the written run: safe names, whole or nothing."""
 from __future__ import annotations
 
 import json
 import os
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 from test_metrics import FakeScenario, fake_result
 
-from auvswarm.sim import results
-from auvswarm.sim.results import (
-    atomic_savefig,
-    atomic_write_bytes,
-    atomic_write_json,
-    atomic_write_npz,
-    run_dir,
-    write_run,
-)
-
-
-class FailingFigure:
-    """Writes part of its output, then fails, as an interrupted savefig would."""
-
-    def savefig(self, f, **kwargs):
-        f.write(b"\x89PNG half")
-        raise RuntimeError("disk full")
-
-
-@pytest.fixture
-def old_file(tmp_path):
-    path = tmp_path / "out.png"
-    path.write_bytes(b"old")
-    return path
-
-
-def test_atomic_write_bytes_replaces(old_file):
-    atomic_write_bytes(old_file, b"new")
-    assert old_file.read_bytes() == b"new"
-    assert os.listdir(old_file.parent) == ["out.png"]
-    assert oct(old_file.stat().st_mode & 0o777) == oct(0o644)
-
-
-def test_failed_write_keeps_old_file_and_no_temp(old_file):
-    with pytest.raises(RuntimeError, match="disk full"):
-        atomic_savefig(FailingFigure(), old_file)
-    assert old_file.read_bytes() == b"old"
-    assert os.listdir(old_file.parent) == ["out.png"]
-
-
-def test_failed_replace_removes_temp(old_file, monkeypatch):
-    def broken_replace(src, dst):
-        raise OSError("rename failed")
-
-    monkeypatch.setattr(results.os, "replace", broken_replace)
-    with pytest.raises(OSError, match="rename failed"):
-        atomic_write_bytes(old_file, b"new")
-    assert old_file.read_bytes() == b"old"
-    assert os.listdir(old_file.parent) == ["out.png"]
-
-
-def test_json_is_strict(tmp_path):
-    path = tmp_path / "s.json"
-    atomic_write_json(path, {"a": [1.5, None]})
-    assert json.loads(path.read_text()) == {"a": [1.5, None]}
-    with pytest.raises(ValueError):
-        atomic_write_json(path, {"a": float("nan")})
-    assert json.loads(path.read_text()) == {"a": [1.5, None]}
-    assert os.listdir(tmp_path) == ["s.json"]
-
-
-def test_npz_round_trip(tmp_path):
-    log = fake_result().log
-    atomic_write_npz(tmp_path / "ts.npz", log)
-    with np.load(tmp_path / "ts.npz") as data:  # no pickles: plain numeric arrays
-        assert set(data.files) == set(log)
-        for k, v in log.items():
-            np.testing.assert_array_equal(data[k], v)
+from auvswarm.sim import plots, results
+from auvswarm.sim.results import run_dir, save_run, slug, write_run
 
 
 def test_run_dir_default_is_unique(tmp_path, monkeypatch):
@@ -103,3 +38,85 @@ def test_write_run(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == [
         "fig4a_trajectories.png", "fig4d_tracking_error.png", "fig5_pitch.png",
         "fig6_estimation.png", "summary.json", "timeseries.npz"]
+
+
+@pytest.mark.parametrize("name", [
+    "../../x", "/abs/path", "a\0b", "a\x07b\nc", "..", ".", "", "a/../../b", "C:\\win",
+    "\u202e-rtl", "x" * 1000, "-leading-dash",
+])
+def test_hostile_name_stays_in_runs(tmp_path, monkeypatch, name):
+    monkeypatch.chdir(tmp_path)
+    path = run_dir(None, name, "M1")
+    assert path.parent == Path("runs")
+    assert path.resolve().parent == (tmp_path / "runs").resolve()
+    assert re.fullmatch(r"[A-Za-z0-9_-][A-Za-z0-9._-]*", path.name)
+    assert len(path.name) < 255
+    assert os.listdir(tmp_path) == ["runs"]      # nothing written beside runs/
+
+
+def test_slug():
+    assert slug("paper-dy2") == "paper-dy2"
+    assert slug("../../x") == "_.._x"
+    assert slug("a\0b") == "a_b"
+    assert slug("...") == "run"
+    assert slug("x" * 500) == "x" * results.MAX_SLUG
+
+
+def _failing_figures(exc):
+    def make_figures(result, scenario, out):
+        (out / "fig4a_trajectories.png").write_bytes(b"\x89PNG")
+        raise exc
+
+    return make_figures
+
+
+@pytest.mark.parametrize("exc", [
+    OSError(28, "No space left on device"), KeyboardInterrupt(), RuntimeError("plot bug")])
+def test_failed_write_leaves_no_run(tmp_path, monkeypatch, exc):
+    """Figures fail after summary.json is written: nothing of the run stays."""
+    monkeypatch.setattr(plots, "make_figures", _failing_figures(exc))
+    out = tmp_path / "run"
+    with pytest.raises(type(exc)):
+        write_run(fake_result(), FakeScenario(), out)
+    assert not out.exists()                       # created by this run: removed again
+
+
+def test_failed_write_keeps_previous_run(tmp_path, monkeypatch):
+    out = tmp_path / "run"
+    write_run(fake_result(), FakeScenario(), out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    monkeypatch.setattr(plots, "make_figures", _failing_figures(OSError(28, "No space")))
+    with pytest.raises(OSError) as info:
+        write_run(fake_result(), FakeScenario(), out)
+    # the user's directory holds the previous, whole run: no new file, no .tmp
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    # the error names the file the user asked for, not the staging folder's copy
+    assert info.value.filename is None or ".staging" not in info.value.filename
+
+
+def test_full_disk_names_the_output(tmp_path, monkeypatch):
+    def full(path, arrays):
+        raise OSError(28, "No space left on device", str(path))
+
+    monkeypatch.setattr(results, "atomic_write_npz", full)
+    out = tmp_path / "run"
+    with pytest.raises(OSError) as info:
+        save_run(fake_result(), FakeScenario(), out, "M1")
+    assert info.value.filename == str(out / "timeseries.npz")
+    assert not out.exists()
+
+
+def test_save_run_default_dir_removed_on_failure(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(plots, "make_figures", _failing_figures(KeyboardInterrupt()))
+    with pytest.raises(KeyboardInterrupt):
+        save_run(fake_result(), FakeScenario(), None, "M1")
+    assert os.listdir(tmp_path / "runs") == []
+
+
+def test_save_run(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    out, summary = save_run(fake_result(), FakeScenario(), None, "M1")
+    assert out.parent.name == "runs"
+    assert json.loads((out / "summary.json").read_text()) == summary
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
