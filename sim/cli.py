@@ -2,28 +2,61 @@
 
 Each subcommand is one ``_add_<name>(subparsers)`` function that builds its parser and
 sets ``func`` to the handler ``(args) -> int``; adding a command means writing one such
-function and listing it in ``COMMANDS``. Bad input exits with status 2 and one
-``auvswarm: error: ...`` line on stderr, a diverged run with status 1.
+function and listing it in ``commands()``.
+
+Exit statuses, each failure with one line on stderr:
+
+- 0: success.
+- 1: a diverged run (written up to its last finite sample), ``auvswarm: diverged: ...``.
+- 2: bad input or an environment that refuses (a missing file, a full disk),
+  ``auvswarm: error: <where>: <what is allowed>``.
+- 3: anything unexpected (a bug), ``auvswarm: error: <command>: <Type>: <message>``;
+  ``auvswarm --debug ...`` prints the traceback too.
+- 130 / 143: SIGINT (Ctrl-C) / SIGTERM, ``auvswarm: interrupted by SIGINT``; the
+  writers' clean-up runs, so no temporary file and no partial run is left behind.
+
+Every line is printed with control characters escaped, so that it stays one line.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+import traceback
+from collections.abc import Callable, Iterator, Sequence
 
-from auvswarm.sim.codegen_cmd import add_bench, add_codegen
-from auvswarm.sim.animate import add_animate
 from auvswarm.sim.cliargs import PROG, UsageError, positive_float
-from auvswarm.sim.compare import add_compare
-from auvswarm.sim.results import run_dir, write_run
-from auvswarm.sim.runner import RunError, simulate
-from auvswarm.sim.scenario import ScenarioError, list_scenarios, load_scenario
-from auvswarm.sim.sweep import add_sweep
-from auvswarm.sim.verify_cmd import add_lyapunov, add_verify
+
+#: The longest message printed; the rest is elided (an error must not echo megabytes).
+MAX_MESSAGE = 2000
+
+#: The signals main turns into a clean exit with status 128 + signal number.
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class Interrupted(BaseException):
+    """Raised by main's signal handlers. A BaseException, as KeyboardInterrupt is, so that
+    the ``except Exception`` of library code lets it through to the clean-up."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         raise UsageError(message)
+
+
+def one_line(text: object) -> str:
+    """``text`` with newlines and other unprintable characters escaped as ``repr`` does
+    (``\\n``, ``\\x07``, ``\\udcff``), and cut to ``MAX_MESSAGE`` characters."""
+    s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
+    if len(s) > MAX_MESSAGE:
+        s = f"{s[:MAX_MESSAGE]}... ({len(s) - MAX_MESSAGE} more characters)"
+    return s
 
 
 def _fmt(x: float | None, spec: str = ".3g") -> str:
@@ -44,7 +77,8 @@ def _print_table(summary: dict) -> None:
         ("|tau_q| max", summary["max_abs"]["tau_q"]),
         ("t |q|>qmax", summary["time_outside"]["q"]),
     ]
-    print(f"{summary['scenario']} {summary['method']}: steady window {lo:g}-{hi:g} s")
+    print(one_line(f"{summary['scenario']} {summary['method']}: "
+                   f"steady window {lo:g}-{hi:g} s"))
     print(f"{'':4}" + "".join(f"{name:>13}" for name, _ in cols))
     for i in range(summary["n_followers"]):
         row = "".join(f"{_fmt(None if v is None else v[i]):>13}" for _, v in cols)
@@ -52,16 +86,18 @@ def _print_table(summary: dict) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    scenario = load_scenario(args.scenario).with_overrides(
+    # imported here, not at the top: see commands()
+    from auvswarm.sim import results, runner, scenario as scenarios
+
+    scenario = scenarios.load_scenario(args.scenario).with_overrides(
         t_final=args.t_final, dt=args.dt, seed=args.seed)
-    result = simulate(scenario, method=args.method, backend=args.backend,
-                      progress=not args.no_progress)
-    out = run_dir(args.out, scenario.name, args.method)
-    summary = write_run(result, scenario, out)
+    result = runner.simulate(scenario, method=args.method, backend=args.backend,
+                             progress=not args.no_progress)
+    out, summary = results.save_run(result, scenario, args.out, args.method)
     _print_table(summary)
-    print(f"wrote {out}")
+    print(one_line(f"wrote {out}"))
     if result.divergence is not None:
-        print(f"{PROG}: diverged: {result.divergence.message}", file=sys.stderr)
+        print(one_line(f"{PROG}: diverged: {result.divergence.message}"), file=sys.stderr)
         return 1
     return 0
 
@@ -81,8 +117,10 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from auvswarm.sim.scenario import list_scenarios
+
     for name in list_scenarios():
-        print(name)
+        print(one_line(name))
     return 0
 
 
@@ -91,18 +129,126 @@ def _add_scenarios(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_scenarios)
 
 
-COMMANDS = (_add_run, _add_scenarios, add_codegen, add_bench, add_verify, add_lyapunov,
+def commands() -> tuple[Callable[[argparse._SubParsersAction], None], ...]:
+    """Each subcommand's ``add_<name>(subparsers)``, in the order of ``--help``.
+
+    The subcommand modules are imported here, not at the top of this module: importing
+    them (CasADi, matplotlib, dask) takes most of a second, and main installs its signal
+    handlers first, so that a Ctrl-C during the imports ends as cleanly as one later.
+    """
+    from auvswarm.sim.animate import add_animate
+    from auvswarm.sim.codegen_cmd import add_bench, add_codegen
+    from auvswarm.sim.compare import add_compare
+    from auvswarm.sim.sweep import add_sweep
+    from auvswarm.sim.verify_cmd import add_lyapunov, add_verify
+
+    return (_add_run, _add_scenarios, add_codegen, add_bench, add_verify, add_lyapunov,
             add_compare, add_animate, add_sweep)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``auvswarm`` parser with one subparser per entry of ``COMMANDS``."""
+    """The ``auvswarm`` parser with one subparser per entry of ``commands()``."""
     parser = _Parser(prog=PROG, description="3D formation control of underactuated AUV swarms")
+    parser.add_argument("--debug", action="store_true",
+                        help="print the traceback of an unexpected error")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                 parser_class=_Parser)
-    for add in COMMANDS:
+    for add in commands():
         add(sub)
+    for p in sub.choices.values():
+        # also after the subcommand; SUPPRESS keeps a global --debug from being reset
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help=argparse.SUPPRESS)
     return parser
+
+
+def _bad_input() -> tuple[type[BaseException], ...]:
+    """The errors that mean bad input or a refusing environment (exit 2)."""
+    from auvswarm.codegen.build import CompilerMissing
+    from auvswarm.sim.runner import RunError
+    from auvswarm.sim.scenario import ScenarioError
+
+    return (UsageError, ScenarioError, RunError, OSError, CompilerMissing)
+
+
+def _describe_os_error(exc: OSError) -> str:
+    """``<path>: <what happened>`` (``[Errno 28] ...: '<path>'`` buries the path)."""
+    if exc.filename is None or exc.strerror is None:
+        return str(exc)
+    names = [str(exc.filename)] + ([str(exc.filename2)] if exc.filename2 else [])
+    return f"{' -> '.join(names)}: {exc.strerror}"
+
+
+def _command_of(argv: Sequence[str], args: argparse.Namespace | None) -> str:
+    if args is not None and getattr(args, "command", None):
+        return args.command
+    return next((a for a in argv if not a.startswith("-")), PROG)
+
+
+def _interrupted(exc: BaseException | None, received: list[int]) -> int | None:
+    """The signal that ended the command (a library may have wrapped its exception: CasADi
+    turns it into a SystemError), or None."""
+    if received:
+        return received[0]
+    if isinstance(exc, Interrupted):
+        return exc.signum
+    if isinstance(exc, KeyboardInterrupt):  # main ran outside the main thread
+        return signal.SIGINT
+    return None
+
+
+def _exit_code(exc: SystemExit) -> int:
+    """``sys.exit(x)`` as a status: --help's 0 stays 0; a message is an unexpected exit."""
+    if exc.code is None or isinstance(exc.code, int):
+        return int(exc.code or 0)
+    print(one_line(f"{PROG}: error: {exc.code}"), file=sys.stderr)
+    return 3
+
+
+def _report(exc: BaseException, argv: Sequence[str], args: argparse.Namespace | None,
+            received: list[int]) -> int:
+    """Print the one line for ``exc`` and return the exit status."""
+    signum = _interrupted(exc, received)
+    if signum is not None:
+        print(f"{PROG}: interrupted by {signal.Signals(signum).name}", file=sys.stderr)
+        return 128 + signum
+    if isinstance(exc, SystemExit):
+        return _exit_code(exc)
+    try:
+        bad_input = isinstance(exc, _bad_input())
+    except Exception:  # noqa: BLE001 - the project does not import: report exc itself
+        bad_input = False
+    if bad_input:
+        text = _describe_os_error(exc) if isinstance(exc, OSError) else str(exc)
+        print(one_line(f"{PROG}: error: {text}"), file=sys.stderr)
+        return 2
+    if getattr(args, "debug", False) or (args is None and "--debug" in argv):
+        traceback.print_exception(type(exc), exc, exc.__traceback__)
+    what = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+    print(one_line(f"{PROG}: error: {_command_of(argv, args)}: {what}"), file=sys.stderr)
+    return 3
+
+
+@contextlib.contextmanager
+def _signal_handlers(received: list[int]) -> Iterator[None]:
+    """SIGINT and SIGTERM raise ``Interrupted`` (and are recorded in ``received``) while
+    the block runs; the previous handlers are restored after it. Signal handlers can only
+    be set in the main thread: elsewhere this does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: object) -> None:
+        received.append(signum)
+        raise Interrupted(signum)
+
+    old = {s: signal.signal(s, handler) for s in SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            # None: a handler not set from Python; the default is the best we can restore
+            signal.signal(s, signal.SIG_DFL if h is None else h)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -116,13 +262,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        0 on success, 1 for a diverged run, 2 for bad input.
+        0 on success, 1 for a diverged run, 2 for bad input, 3 for an unexpected error,
+        130 / 143 when interrupted by SIGINT / SIGTERM.
     """
-    try:
-        args = build_parser().parse_args(argv)
-        return args.func(args)
-    except SystemExit as exc:  # --help: argparse has printed it and exits
-        return int(exc.code or 0)
-    except (UsageError, ScenarioError, RunError, OSError) as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+    argv = list(sys.argv[1:] if argv is None else argv)
+    received: list[int] = []
+    args: argparse.Namespace | None = None
+    with _signal_handlers(received):
+        try:
+            args = build_parser().parse_args(argv)
+            code = args.func(args)
+        except BaseException as exc:  # noqa: BLE001 - every failure becomes one line
+            return _report(exc, argv, args, received)
+        if received:   # a library swallowed the signal's exception and carried on
+            return _report(Interrupted(received[0]), argv, args, received)
+        return code

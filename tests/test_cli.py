@@ -6,28 +6,33 @@ scenario loading is real where it costs nothing (no simulation is started).
 from __future__ import annotations
 
 import json
+import os
+import signal
+import time
 
 import numpy as np
 import pytest
 from test_metrics import FakeScenario, fake_result, truncate
 
-from auvswarm.sim import cli
+from auvswarm.sim import cli, runner, scenario
+
+REAL_LOAD = scenario.load_scenario   # before any test replaces it
 
 
 @pytest.fixture
 def fake_sim(monkeypatch):
-    """cli.simulate replaced by the fake run; records its calls."""
+    """runner.simulate replaced by the fake run; records its calls."""
     calls = []
 
     def simulate(scenario, method="M1", backend="casadi", progress=True):
         calls.append({"scenario": scenario, "method": method, "backend": backend,
                       "progress": progress})
         if method not in ("M1", "M2", "M3"):
-            raise cli.RunError(f"method: unknown '{method}', allowed: M1, M2, M3")
+            raise runner.RunError(f"method: unknown '{method}', allowed: M1, M2, M3")
         return fake_result(method=method)
 
-    monkeypatch.setattr(cli, "simulate", simulate)
-    monkeypatch.setattr(cli, "load_scenario", lambda name: FakeScenario(name=name))
+    monkeypatch.setattr(runner, "simulate", simulate)
+    monkeypatch.setattr(scenario, "load_scenario", lambda name: FakeScenario(name=name))
     return calls
 
 
@@ -68,21 +73,15 @@ def test_bad_numbers_exit_2(tmp_path, capsys, fake_sim, argv, field):
 def test_invalid_override_names_field(tmp_path, capsys, fake_sim, monkeypatch):
     # The real scenario validates overrides: 0.003 s divides neither the 0.01 s log
     # step nor the 100 Hz disturbance period of the paper scenario.
-    monkeypatch.setattr(cli, "load_scenario", _real_load())
+    monkeypatch.setattr(scenario, "load_scenario", REAL_LOAD)
     code, _, err = _run(capsys, "run", "paper", "--dt", "0.003", "--out", str(tmp_path / "r"))
     assert code == 2 and err.startswith("auvswarm: error: time.")
     assert "dt" in err and "0.003" in err
     assert fake_sim == []
 
 
-def _real_load():
-    from auvswarm.sim.scenario import load_scenario
-
-    return load_scenario
-
-
 def test_unknown_scenario_exit_2(capsys, monkeypatch):
-    monkeypatch.setattr(cli, "load_scenario", _real_load())
+    monkeypatch.setattr(scenario, "load_scenario", REAL_LOAD)
     code, _, err = _run(capsys, "run", "no-such-scenario")
     assert code == 2 and err.startswith("auvswarm: error:") and "no-such-scenario" in err
 
@@ -91,7 +90,7 @@ def test_missing_file_exit_2(capsys, monkeypatch, tmp_path):
     def load(name):
         raise FileNotFoundError(2, "No such file or directory", name)
 
-    monkeypatch.setattr(cli, "load_scenario", load)
+    monkeypatch.setattr(scenario, "load_scenario", load)
     code, _, err = _run(capsys, "run", str(tmp_path / "missing.yaml"))
     assert code == 2 and "missing.yaml" in err
 
@@ -103,7 +102,7 @@ def test_unknown_method_exit_2(tmp_path, capsys, fake_sim):
 
 
 def test_diverged_run_writes_partial_and_exits_1(tmp_path, capsys, monkeypatch, fake_sim):
-    monkeypatch.setattr(cli, "simulate", lambda sc, **kw: truncate(fake_result(), 30.0))
+    monkeypatch.setattr(runner, "simulate", lambda sc, **kw: truncate(fake_result(), 30.0))
     code, _, err = _run(capsys, "run", "fake", "--out", str(tmp_path / "r"))
     assert code == 1
     assert "30.5" in err and "F2" in err and "nu" in err
@@ -125,3 +124,164 @@ def test_no_command_exit_2(capsys):
 def test_help_exits_0(capsys):
     code, out, _ = _run(capsys, "run", "--help")
     assert code == 0 and "--t-final" in out
+
+
+# --- failures: one line each, the documented exit status, nothing half-written ---
+
+def _one_error_line(err: str) -> str:
+    lines = err.splitlines()
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+def _fail_with(monkeypatch, exc):
+    def simulate(scenario, **kw):
+        raise exc
+
+    monkeypatch.setattr(runner, "simulate", simulate)
+
+
+def test_unexpected_error_exits_3_one_line(tmp_path, capsys, fake_sim, monkeypatch):
+    _fail_with(monkeypatch, ZeroDivisionError("float division by zero"))
+    code, _, err = _run(capsys, "run", "fake", "--out", str(tmp_path / "r"))
+    assert code == 3
+    assert _one_error_line(err) == \
+        "auvswarm: error: run: ZeroDivisionError: float division by zero"
+    assert not (tmp_path / "r").exists()
+
+
+def test_unexpected_error_without_message(capsys, fake_sim, monkeypatch):
+    _fail_with(monkeypatch, AssertionError())
+    code, _, err = _run(capsys, "run", "fake")
+    assert (code, err) == (3, "auvswarm: error: run: AssertionError\n")
+
+
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_debug_prints_the_traceback(capsys, fake_sim, monkeypatch, where):
+    _fail_with(monkeypatch, KeyError("x"))
+    argv = ["--debug", "run", "fake"] if where == "before" else ["run", "fake", "--debug"]
+    code = cli.main(argv)
+    err = capsys.readouterr().err
+    assert code == 3
+    assert "Traceback" in err and "KeyError" in err
+    assert err.splitlines()[-1] == "auvswarm: error: run: KeyError: 'x'"
+
+
+def test_control_characters_are_escaped(capsys, fake_sim, monkeypatch):
+    _fail_with(monkeypatch, runner.RunError("name: 'a\x07b\nc\r\x1b[2J\u2028' is bad"))
+    code, _, err = _run(capsys, "run", "fake")
+    assert code == 2
+    line = _one_error_line(err)
+    assert line == r"auvswarm: error: name: 'a\x07b\nc\r\x1b[2J\u2028' is bad"
+    assert all(c.isprintable() for c in line)
+
+
+def test_huge_message_is_cut(capsys, fake_sim, monkeypatch):
+    _fail_with(monkeypatch, runner.RunError("graph: " + "[1, " * 100_000))
+    code, _, err = _run(capsys, "run", "fake")
+    line = _one_error_line(err)
+    assert code == 2 and len(line) < cli.MAX_MESSAGE + 100 and "more characters" in line
+
+
+def test_full_disk_names_the_file_exit_2(tmp_path, capsys, fake_sim, monkeypatch):
+    def full(file, **arrays):   # as the kernel reports it: an errno, no file name
+        file.write(b"PK half")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(np, "savez_compressed", full)
+    out = tmp_path / "r"
+    code, _, err = _run(capsys, "run", "fake", "--out", str(out))
+    assert code == 2
+    assert _one_error_line(err) == \
+        f"auvswarm: error: {out / 'timeseries.npz'}: No space left on device"
+    assert not out.exists()
+
+
+def test_figure_failure_leaves_no_summary(tmp_path, capsys, fake_sim, monkeypatch):
+    from auvswarm.sim import plots
+
+    def make_figures(result, scenario, out):
+        raise ValueError("Image size of 1000000x800 pixels is too large")
+
+    monkeypatch.setattr(plots, "make_figures", make_figures)
+    out = tmp_path / "r"
+    out.mkdir()   # the user's directory exists already: it stays, empty
+    code, _, err = _run(capsys, "run", "fake", "--out", str(out))
+    assert code == 3 and err.startswith("auvswarm: error: run: ValueError: Image size")
+    assert list(out.iterdir()) == []
+
+
+@pytest.mark.parametrize("name", ["../../x", "/abs/x", "a\0b", "a\x07b\nc", ".."])
+def test_hostile_name_stays_in_runs(tmp_path, capsys, fake_sim, monkeypatch, name):
+    work = tmp_path / "a" / "b"
+    work.mkdir(parents=True)
+    monkeypatch.chdir(work)
+    code, out, err = _run(capsys, "run", name)
+    assert code == 0, err
+    (run,) = (work / "runs").iterdir()
+    assert (run / "summary.json").is_file()
+    assert sorted(p.name for p in tmp_path.rglob("*") if p.is_dir()) == sorted(
+        ["a", "b", "runs", run.name])
+    assert all(line.isprintable() for line in out.splitlines())
+
+
+# --- signals (in-process: the handlers main installs; tests/test_faults.py: real ones) ---
+
+def _signal_self(signum):
+    def simulate(scenario, **kw):
+        os.kill(os.getpid(), signum)
+        time.sleep(5)    # the handler raises before this ends
+        raise AssertionError("signal not delivered")
+
+    return simulate
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signal_exits_128_plus(tmp_path, capsys, fake_sim, monkeypatch, signum, code):
+    before = signal.getsignal(signum)
+    monkeypatch.setattr(runner, "simulate", _signal_self(signum))
+    got, _, err = _run(capsys, "run", "fake", "--out", str(tmp_path / "r"))
+    assert got == code
+    assert err == f"auvswarm: interrupted by {signal.Signals(signum).name}\n"
+    assert not (tmp_path / "r").exists()
+    assert signal.getsignal(signum) is before      # main restored the handler
+
+
+def test_signal_wrapped_by_a_library(capsys, fake_sim, monkeypatch):
+    """CasADi once turned a Ctrl-C into a SystemError: still an interruption."""
+    def simulate(scenario, **kw):
+        try:
+            _signal_self(signal.SIGINT)(scenario)
+        except BaseException as exc:
+            raise SystemError("returned a result with an exception set") from exc
+
+    monkeypatch.setattr(runner, "simulate", simulate)
+    code, _, err = _run(capsys, "run", "fake")
+    assert (code, err) == (130, "auvswarm: interrupted by SIGINT\n")
+
+
+def test_signal_while_writing_leaves_nothing(tmp_path, capsys, fake_sim, monkeypatch):
+    from auvswarm.sim import plots
+
+    def make_figures(result, scenario, out):
+        (out / "fig4a_trajectories.png").write_bytes(b"\x89PNG")
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)
+
+    monkeypatch.setattr(plots, "make_figures", make_figures)
+    out = tmp_path / "r"
+    code, _, err = _run(capsys, "run", "fake", "--out", str(out))
+    assert (code, err) == (143, "auvswarm: interrupted by SIGTERM\n")
+    assert not out.exists()
+
+
+def test_keyboard_interrupt_outside_main_thread(capsys, fake_sim, monkeypatch):
+    _fail_with(monkeypatch, KeyboardInterrupt())
+    code, _, err = _run(capsys, "run", "fake")
+    assert (code, err) == (130, "auvswarm: interrupted by SIGINT\n")
+
+
+def test_sys_exit_with_message_is_not_1(capsys, fake_sim, monkeypatch):
+    _fail_with(monkeypatch, SystemExit("giving up"))
+    code, _, err = _run(capsys, "run", "fake")
+    assert (code, err) == (3, "auvswarm: error: giving up\n")
