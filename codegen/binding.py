@@ -14,6 +14,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from . import build
+
 _INT = ctypes.c_longlong  # casadi_int of the generated code
 
 
@@ -91,6 +93,16 @@ class CFunction:
 
 
 def load(library: Path, functions: tuple[ca.Function, ...]) -> dict[str, CFunction]:
-    """Load ``library`` and bind each of ``functions`` by name."""
+    """Load ``library`` and bind each of ``functions`` by name.
+
+    Raises
+    ------
+    build.DamagedLibrary
+        If the library does not match the sha256 that ``build`` recorded beside it.
+    """
+    # never dlopen a damaged file: a truncated library dies of SIGBUS on first use
+    problem = build.check_library(Path(library))
+    if problem is not None:
+        raise build.DamagedLibrary(f"{library}: {problem}; not loaded (rebuild it)")
     lib = ctypes.CDLL(str(library))
     return {f.name(): CFunction(lib, f) for f in functions}

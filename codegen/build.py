@@ -1,19 +1,30 @@
 """Compile generated kernels into a cache keyed by their content.
 
 The cache folder of a kernel is named after the sha256 of everything that determines
-the shared library: the stamped sources, the compiler's identity and the flags. A
-changed model gives changed sources, hence another folder: a stale library cannot be
-loaded because no lookup ever reaches it. Libraries are built in a temporary folder and
+the shared library: the stamped sources, the compiler's identity, the flags and the
+machine (architecture, the compiler's target and the CPU's instruction-set flags, so
+that a cache on a shared disk never serves a library built for another CPU). A changed
+model gives changed sources, hence another folder: a stale library cannot be loaded
+because no lookup ever reaches it. Libraries are built in a temporary folder and
 renamed into place, so concurrent builds and interrupted ones leave no half library.
+
+What is found in the cache is verified before use: the sha256 of the library, recorded
+beside it (``lib<name>.so.sha256``) at build time, must match, so a truncated or
+overwritten library is never loaded (``dlopen`` of a truncated file dies of SIGBUS on
+first use) but rebuilt, with one ``CacheWarning``. A cache that cannot be written
+(read-only, not a directory) is not an error either: the kernel is built in a
+temporary folder of this process, with one ``CacheWarning``.
 """
 from __future__ import annotations
 
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +41,19 @@ class CompilerMissing(RuntimeError):
 
 class BuildError(RuntimeError):
     """The compiler failed on a generated kernel (its stderr is the message)."""
+
+
+class CacheWarning(UserWarning):
+    """The kernel cache was not usable as it was: a damaged entry was rebuilt, or the
+    cache could not be written and the kernel was built in a temporary folder."""
+
+
+class DamagedLibrary(OSError):
+    """A library does not match the sha256 recorded when it was built: not loaded."""
+
+
+#: Suffix of the file, beside a library, that holds the library's sha256 (hex).
+DIGEST_SUFFIX = ".sha256"
 
 
 @dataclass(frozen=True)
@@ -62,13 +86,77 @@ def _compiler_id(cc: str) -> str:
     return f"{cc}\n{out.stdout.splitlines()[0] if out.stdout else ''}"
 
 
+def _cpu_flags() -> str:
+    """The CPU's instruction-set flags (``/proc/cpuinfo``), or the processor's name
+    where there is no such file."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                if key.strip() in ("flags", "Features"):   # x86, Arm
+                    return " ".join(sorted(value.split()))
+    except OSError:
+        pass
+    return platform.processor()
+
+
+def target_id(cc: str) -> str:
+    """The machine a library is built for: the architecture, the compiler's target
+    triple and the CPU's flags (a library built with ``-march=native`` on one CPU may
+    use instructions that another CPU of the same architecture lacks)."""
+    out = subprocess.run([cc, "-dumpmachine"], capture_output=True, text=True, check=False)
+    return f"{platform.machine()}\n{out.stdout.strip()}\n{_cpu_flags()}"
+
+
 def build_key(sources: dict[str, bytes], cc: str, flags: tuple[str, ...] = CFLAGS) -> str:
-    """sha256 of the sources, the compiler identity and the flags."""
+    """sha256 of the sources, the compiler identity, the flags and the target machine."""
     h = hashlib.sha256()
     for fname in sorted(sources):
         h.update(fname.encode() + b"\0" + hashlib.sha256(sources[fname]).digest())
     h.update(_compiler_id(cc).encode() + b"\0" + " ".join(flags + LIBS).encode())
+    h.update(b"\0" + target_id(cc).encode())
     return h.hexdigest()
+
+
+def file_sha256(path: Path) -> str:
+    """sha256 (hex) of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def digest_path(library: Path) -> Path:
+    """The file that records ``library``'s sha256."""
+    return library.with_name(library.name + DIGEST_SUFFIX)
+
+
+def check_library(library: Path) -> str | None:
+    """Why ``library`` must not be loaded, or None when it matches its recorded sha256.
+
+    Parameters
+    ----------
+    library : Path
+        A library written by ``build`` (which records its sha256 beside it).
+
+    Returns
+    -------
+    str or None
+        ``"missing"``, ``"empty"``, ``"no recorded sha256"`` or ``"sha256 differs ..."``.
+    """
+    try:
+        if library.stat().st_size == 0:
+            return "empty"
+        recorded = digest_path(library).read_text(encoding="ascii", errors="replace").strip()
+        actual = file_sha256(library)
+    except FileNotFoundError as exc:
+        return "missing" if exc.filename == str(library) else "no recorded sha256"
+    except OSError as exc:
+        return f"unreadable ({exc.strerror or exc})"
+    if actual != recorded:
+        return "sha256 differs from the one recorded at build time (truncated or overwritten)"
+    return None
 
 
 def build(kernel: Kernel, root: Path | None = None, cc: str | None = None,
@@ -91,15 +179,47 @@ def build(kernel: Kernel, root: Path | None = None, cc: str | None = None,
 
 def build_sources(name: str, sources: dict[str, bytes], root: Path | None, cc: str,
                   flags: tuple[str, ...] = CFLAGS) -> Built:
-    """Compile ``sources`` (``{name}.c`` and its header) into the cache."""
+    """Compile ``sources`` (``{name}.c`` and its header) into the cache.
+
+    A valid entry is used as it is; a damaged one is rebuilt and a cache that cannot be
+    written is replaced by a temporary folder of this process, each with one
+    ``CacheWarning``.
+    """
     key = build_key(sources, cc, flags)
-    folder = (root or cache_root()) / f"{name}-{key[:20]}"
+    root = root or cache_root()
+    folder = root / f"{name}-{key[:20]}"
     lib = folder / f"lib{name}.so"
-    c_file = f"{name}.c"
-    if _valid(folder, lib, c_file, sources[c_file]):
-        return Built(lib, key, False, 0.0, len(sources[c_file]))
-    if folder.exists():  # a damaged entry (say, a library deleted by hand): rebuild it
-        shutil.rmtree(folder, ignore_errors=True)
+    problem = _entry_problem(folder, name, sources[f"{name}.c"])
+    if problem is None:
+        return Built(lib, key, False, 0.0, len(sources[f"{name}.c"]))
+    damaged = (f"kernel cache entry {folder} is damaged ({problem})"
+               if folder.exists() else None)
+    try:
+        built = _build_entry(folder, name, sources, cc, flags, key)
+    except OSError as exc:
+        if not _about(exc, root):   # e.g. the compiler itself cannot be run
+            raise
+        # the cache (or a folder above it) cannot be written: build where we can
+        fallback = _fallback_root() / folder.name
+        reason = f"{exc.filename}: {exc.strerror}" if exc.filename else str(exc)
+        warnings.warn(f"{damaged + '; ' if damaged else ''}kernel cache {root} cannot be "
+                      f"written ({reason}); building {name} in {fallback.parent}",
+                      CacheWarning, stacklevel=3)
+        if _entry_problem(fallback, name, sources[f"{name}.c"]) is None:  # built before
+            return Built(fallback / lib.name, key, False, 0.0, len(sources[f"{name}.c"]))
+        return _build_entry(fallback, name, sources, cc, flags, key)
+    if damaged:
+        warnings.warn(f"{damaged}; rebuilt it", CacheWarning, stacklevel=3)
+    return built
+
+
+def _build_entry(folder: Path, name: str, sources: dict[str, bytes], cc: str,
+                 flags: tuple[str, ...], key: str) -> Built:
+    """Compile into a temporary sibling of ``folder``, record the library's sha256 and
+    rename the sibling into place (replacing a damaged ``folder``)."""
+    c_file, lib = f"{name}.c", folder / f"lib{name}.so"
+    if folder.exists():
+        _discard(folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=folder.parent))
     try:
@@ -111,11 +231,12 @@ def build_sources(name: str, sources: dict[str, bytes], root: Path | None, cc: s
         compile_s = time.perf_counter() - t0
         if proc.returncode != 0:
             raise BuildError(f"{cc} failed on {name}:\n{proc.stderr}")
+        digest_path(tmp / lib.name).write_text(file_sha256(tmp / lib.name) + "\n")
         try:
             tmp.rename(folder)
         except OSError:  # another process built it first: use theirs, drop ours
             shutil.rmtree(tmp, ignore_errors=True)
-            if not _valid(folder, lib, c_file, sources[c_file]):
+            if _entry_problem(folder, name, sources[c_file]) is not None:
                 raise BuildError(f"cache entry {folder} is unusable; remove it") from None
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -123,7 +244,46 @@ def build_sources(name: str, sources: dict[str, bytes], root: Path | None, cc: s
     return Built(lib, key, True, compile_s, len(sources[c_file]))
 
 
-def _valid(folder: Path, lib: Path, c_file: str, source: bytes) -> bool:
-    """A cache entry holds the library and exactly the source it was built from."""
-    src = folder / c_file
-    return lib.is_file() and src.is_file() and src.read_bytes() == source
+def _discard(folder: Path) -> None:
+    """Remove a damaged entry: renamed away first (one atomic step, so a concurrent
+    build never sees half of it), then deleted."""
+    trash = Path(tempfile.mkdtemp(prefix=f".{folder.name}.trash-", dir=folder.parent))
+    try:
+        os.replace(folder, trash / folder.name)
+    except FileNotFoundError:   # another process discarded it first
+        pass
+    finally:
+        shutil.rmtree(trash, ignore_errors=True)
+
+
+def _about(exc: OSError, root: Path) -> bool:
+    """Whether ``exc`` is about ``root``, something in it or a folder above it."""
+    if exc.filename is None:
+        return False
+    path = Path(os.path.abspath(os.fsdecode(exc.filename)))
+    top = Path(os.path.abspath(root))
+    return path.is_relative_to(top) or top.is_relative_to(path)
+
+
+#: This process's fallback folder when the cache cannot be written (removed at exit).
+_FALLBACK: list[tempfile.TemporaryDirectory] = []
+
+
+def _fallback_root() -> Path:
+    if not _FALLBACK:
+        _FALLBACK.append(tempfile.TemporaryDirectory(prefix="auvswarm-kernels-"))
+    return Path(_FALLBACK[0].name)
+
+
+def _entry_problem(folder: Path, name: str, source: bytes) -> str | None:
+    """Why a cache entry cannot be used, or None: it must hold exactly the source it
+    was built from and a library matching the sha256 recorded at build time."""
+    if not folder.is_dir():
+        return "missing"
+    src = folder / f"{name}.c"
+    try:
+        if src.read_bytes() != source:
+            return f"{src.name} differs from the kernel's source"
+    except OSError:
+        return f"{src.name} missing or unreadable"
+    return check_library(folder / f"lib{name}.so")
