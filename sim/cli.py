@@ -45,6 +45,20 @@ class Interrupted(BaseException):
         self.signum = signum
 
 
+class Signals:
+    """The signals received while main runs. Its handlers raise ``Interrupted``, but a
+    C extension may swallow that exception (CasADi's SWIG wrappers clear errors raised
+    while they convert arguments): ``check`` raises it again where it matters."""
+
+    def __init__(self) -> None:
+        self.received: list[int] = []
+
+    def check(self) -> None:
+        """Raise ``Interrupted`` for the first signal received, if any."""
+        if self.received:
+            raise Interrupted(self.received[0])
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         raise UsageError(message)
@@ -93,7 +107,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         t_final=args.t_final, dt=args.dt, seed=args.seed)
     result = runner.simulate(scenario, method=args.method, backend=args.backend,
                              progress=not args.no_progress)
-    out, summary = results.save_run(result, scenario, args.out, args.method)
+    check = getattr(args, "signals", Signals()).check
+    check()   # a signal the simulation swallowed: write nothing
+    out, summary = results.save_run(result, scenario, args.out, args.method, check)
     _print_table(summary)
     print(one_line(f"wrote {out}"))
     if result.divergence is not None:
@@ -230,8 +246,8 @@ def _report(exc: BaseException, argv: Sequence[str], args: argparse.Namespace | 
 
 
 @contextlib.contextmanager
-def _signal_handlers(received: list[int]) -> Iterator[None]:
-    """SIGINT and SIGTERM raise ``Interrupted`` (and are recorded in ``received``) while
+def _signal_handlers(signals: Signals) -> Iterator[None]:
+    """SIGINT and SIGTERM raise ``Interrupted`` (and are recorded in ``signals``) while
     the block runs; the previous handlers are restored after it. Signal handlers can only
     be set in the main thread: elsewhere this does nothing."""
     if threading.current_thread() is not threading.main_thread():
@@ -239,10 +255,13 @@ def _signal_handlers(received: list[int]) -> Iterator[None]:
         return
 
     def handler(signum: int, frame: object) -> None:
-        received.append(signum)
+        signals.received.append(signum)
         raise Interrupted(signum)
 
-    old = {s: signal.signal(s, handler) for s in SIGNALS}
+    # an ignored signal stays ignored: a shell starts background jobs with SIGINT
+    # ignored, so that the terminal's Ctrl-C does not reach them (nohup, likewise)
+    old = {s: signal.signal(s, handler) for s in SIGNALS
+           if signal.getsignal(s) is not signal.SIG_IGN}
     try:
         yield
     finally:
@@ -266,14 +285,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         130 / 143 when interrupted by SIGINT / SIGTERM.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
-    received: list[int] = []
+    signals = Signals()
     args: argparse.Namespace | None = None
-    with _signal_handlers(received):
+    with _signal_handlers(signals):
         try:
             args = build_parser().parse_args(argv)
+            args.signals = signals   # for the handlers' checks (see Signals)
             code = args.func(args)
+            signals.check()   # a library swallowed the signal's exception and carried on
         except BaseException as exc:  # noqa: BLE001 - every failure becomes one line
-            return _report(exc, argv, args, received)
-        if received:   # a library swallowed the signal's exception and carried on
-            return _report(Interrupted(received[0]), argv, args, received)
+            return _report(exc, argv, args, signals.received)
         return code

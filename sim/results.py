@@ -15,7 +15,7 @@ import re
 import shutil
 import signal
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -99,10 +99,13 @@ def _signals_held() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def _publish(stage: Path, out: Path) -> None:
-    """Move the staged files into ``out``, ``summary.json`` last."""
+def _publish(stage: Path, out: Path, check: Callable[[], None] | None) -> None:
+    """Move the staged files into ``out``, ``summary.json`` last, unless ``check``
+    raises."""
     entries = sorted(stage.iterdir(), key=lambda p: p.name == "summary.json")
     with _signals_held():
+        if check is not None:   # held: no signal can slip in between check and renames
+            check()
         for entry in entries:
             os.replace(entry, out / entry.name)
         stage.rmdir()
@@ -116,12 +119,13 @@ def _write_files(result: SimResult, scenario: Scenario, folder: Path) -> dict:
     return summary
 
 
-def _staged(result: SimResult, scenario: Scenario, out: Path, created: bool) -> dict:
+def _staged(result: SimResult, scenario: Scenario, out: Path, created: bool,
+            check: Callable[[], None] | None = None) -> dict:
     """Write the run into a staging folder in ``out``, then publish it."""
     stage = Path(tempfile.mkdtemp(prefix=".staging-", suffix=".tmp", dir=out))
     try:
         summary = _write_files(result, scenario, stage)
-        _publish(stage, out)
+        _publish(stage, out, check)
     except BaseException as exc:
         shutil.rmtree(stage, ignore_errors=True)
         if created:
@@ -159,12 +163,14 @@ def write_run(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike)
 
 
 def save_run(result: SimResult, scenario: Scenario, base: str | os.PathLike | None,
-             method: str) -> tuple[Path, dict]:
+             method: str, check: Callable[[], None] | None = None) -> tuple[Path, dict]:
     """``run_dir`` then ``write_run``: the directory and the summary of one run.
 
     The directory is removed again if writing fails and this call created it (always
-    the case for the default ``runs/...`` directory).
+    the case for the default ``runs/...`` directory). ``check``, called just before the
+    files are published, may raise to withdraw the run (the CLI's: a signal was
+    received, and a library swallowed the exception its handler raised).
     """
     created = base is None or not Path(base).exists()
     out = run_dir(base, scenario, method)
-    return out, _staged(result, scenario, out, created)
+    return out, _staged(result, scenario, out, created, check)

@@ -285,3 +285,39 @@ def test_sys_exit_with_message_is_not_1(capsys, fake_sim, monkeypatch):
     _fail_with(monkeypatch, SystemExit("giving up"))
     code, _, err = _run(capsys, "run", "fake")
     assert (code, err) == (3, "auvswarm: error: giving up\n")
+
+
+def test_swallowed_signal_writes_nothing(tmp_path, capsys, fake_sim, monkeypatch):
+    """CasADi's SWIG wrappers may clear the handler's exception and carry on: the run
+    then finishes, but nothing of it is written."""
+    def simulate(scenario, **kw):
+        try:
+            _signal_self(signal.SIGTERM)(scenario)
+        except cli.Interrupted:
+            pass
+        return fake_result()
+
+    monkeypatch.setattr(runner, "simulate", simulate)
+    out = tmp_path / "r"
+    code, stdout, err = _run(capsys, "run", "fake", "--out", str(out))
+    assert (code, err) == (143, "auvswarm: interrupted by SIGTERM\n")
+    assert stdout == "" and not out.exists()
+
+
+def test_ignored_signal_stays_ignored(capsys, fake_sim, monkeypatch):
+    """A background job of a shell ignores SIGINT: main must not take it back."""
+    seen = []
+
+    def simulate(scenario, **kw):
+        seen.append(signal.getsignal(signal.SIGINT))
+        return fake_result()
+
+    monkeypatch.setattr(runner, "simulate", simulate)
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        code, _, err = _run(capsys, "run", "fake")
+        after = signal.getsignal(signal.SIGINT)
+    finally:
+        signal.signal(signal.SIGINT, old)
+    assert code == 0, err
+    assert seen == [signal.SIG_IGN] and after is signal.SIG_IGN

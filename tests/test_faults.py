@@ -1,0 +1,110 @@
+"""Faults, for real, in child processes running the ``auvswarm`` command: a full disk
+(a file-size limit), SIGINT and SIGTERM during a run and while it is written. Each must
+end in one line on stderr, the documented exit status, and no run or temporary file.
+"""
+from __future__ import annotations
+
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+CLI = [sys.executable, "-c", "import sys; from auvswarm.sim.cli import main; sys.exit(main())"]
+HERE = Path(__file__).parent
+
+
+def _env(tmp_path: Path) -> dict[str, str]:
+    # a private kernel cache: a fault must never damage the shared one
+    return {**os.environ, "AUVSWARM_CACHE": str(tmp_path / "cache")}
+
+
+def _leftovers(folder: Path) -> list[str]:
+    """Files of a run, or temporary ones, under ``folder`` (which may be missing)."""
+    if not folder.exists():
+        return []
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
+
+
+def _file_size_limit(limit: int):
+    def preexec() -> None:
+        # past the limit a write fails with EFBIG, as on a full disk, instead of the
+        # process being killed by SIGXFSZ
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    return preexec
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_full_disk_names_the_file_and_leaves_no_run(tmp_path, existing):
+    out = tmp_path / "run"
+    if existing:
+        out.mkdir()
+    proc = subprocess.run(
+        [*CLI, "run", "paper-dy2", "--t-final", "2", "--backend", "numpy", "--no-progress",
+         "--out", str(out)], capture_output=True, text=True, env=_env(tmp_path),
+        preexec_fn=_file_size_limit(100_000), timeout=300, check=False)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr == f"auvswarm: error: {out / 'timeseries.npz'}: File too large\n"
+    assert proc.stdout == ""
+    assert out.exists() == existing and _leftovers(out) == []
+
+
+def _start(tmp_path: Path, out: Path, *extra: str, code: str | None = None):
+    argv = CLI if code is None else [sys.executable, "-c", code]
+    return subprocess.Popen(
+        [*argv, "run", "paper-dy2", "--backend", "casadi", "--no-progress", "--out",
+         str(out), *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=_env(tmp_path), cwd=HERE)
+
+
+def _assert_interrupted(proc: subprocess.Popen, signum: int, out: Path) -> None:
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signum, err
+    assert err == f"auvswarm: interrupted by {signal.Signals(signum).name}\n"
+    assert _leftovers(out) == []   # no summary.json, no figure, no .tmp
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_signal_during_a_run(tmp_path, signum):
+    out = tmp_path / "run"
+    proc = _start(tmp_path, out)
+    time.sleep(2.0)     # the simulation takes ~10 s: it is running now
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signum)
+    _assert_interrupted(proc, signum, out)
+    assert not out.exists()
+
+
+# The child writes its run slowly (the figures sleep), so that the signal surely comes
+# while the run's files, some of them temporary, are in the run directory.
+SLOW_WRITER = """
+import sys, time
+from auvswarm.sim import cli, plots
+real = plots.make_figures
+def make_figures(result, scenario, out):
+    (out / ".fig4a_trajectories.png.partial.tmp").write_bytes(b"half")
+    time.sleep(60)
+plots.make_figures = make_figures
+sys.exit(cli.main())
+"""
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_signal_while_writing(tmp_path, signum):
+    out = tmp_path / "run"
+    out.mkdir()
+    proc = _start(tmp_path, out, "--t-final", "1", code=SLOW_WRITER)
+    deadline = time.monotonic() + 120
+    while not any(out.glob(".staging-*/summary.json")):   # written, figures pending
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the run never reached its figures"
+        time.sleep(0.05)
+    proc.send_signal(signum)
+    _assert_interrupted(proc, signum, out)
+    assert out.is_dir()      # the user's directory stays, as it was: empty
