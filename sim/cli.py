@@ -15,7 +15,8 @@ Exit statuses, each failure with one line on stderr:
 - 130 / 143: SIGINT (Ctrl-C) / SIGTERM, ``auvswarm: interrupted by SIGINT``; the
   writers' clean-up runs, so no temporary file and no partial run is left behind.
 
-Every line is printed with control characters escaped, so that it stays one line.
+Warnings are one ``auvswarm: warning: ...`` line each. Every line is printed with
+control characters escaped, so that it stays one line.
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ import signal
 import sys
 import threading
 import traceback
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 
 from auvswarm.sim.cliargs import PROG, UsageError, positive_float
@@ -238,11 +240,27 @@ def _report(exc: BaseException, argv: Sequence[str], args: argparse.Namespace | 
         text = _describe_os_error(exc) if isinstance(exc, OSError) else str(exc)
         print(one_line(f"{PROG}: error: {text}"), file=sys.stderr)
         return 2
-    if getattr(args, "debug", False) or (args is None and "--debug" in argv):
+    if getattr(args, "debug", False) or "--debug" in argv:
         traceback.print_exception(type(exc), exc, exc.__traceback__)
     what = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
     print(one_line(f"{PROG}: error: {_command_of(argv, args)}: {what}"), file=sys.stderr)
     return 3
+
+
+def _show_warning(message: Warning | str, category: type[Warning], filename: str,
+                  lineno: int, file: object = None, line: str | None = None) -> None:
+    """``warnings.showwarning`` for the command line: one line, no source location."""
+    print(one_line(f"{PROG}: warning: {message}"), file=sys.stderr)
+
+
+@contextlib.contextmanager
+def _one_line_warnings(debug: bool) -> Iterator[None]:
+    """Warnings print as ``auvswarm: warning: ...`` while the block runs (with --debug,
+    Python's own two lines, which name the source line)."""
+    with warnings.catch_warnings():   # restores showwarning afterwards
+        if not debug:
+            warnings.showwarning = _show_warning
+        yield
 
 
 @contextlib.contextmanager
@@ -287,7 +305,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     signals = Signals()
     args: argparse.Namespace | None = None
-    with _signal_handlers(signals):
+    with _signal_handlers(signals), _one_line_warnings("--debug" in argv):
         try:
             args = build_parser().parse_args(argv)
             args.signals = signals   # for the handlers' checks (see Signals)

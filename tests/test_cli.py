@@ -321,3 +321,20 @@ def test_ignored_signal_stays_ignored(capsys, fake_sim, monkeypatch):
         signal.signal(signal.SIGINT, old)
     assert code == 0, err
     assert seen == [signal.SIG_IGN] and after is signal.SIG_IGN
+
+
+def test_warning_is_one_line(capsys, fake_sim, monkeypatch):
+    import warnings
+
+    from auvswarm.codegen.build import CacheWarning
+
+    def simulate(scenario, **kw):
+        warnings.warn("kernel cache entry /c/x is damaged\n(empty); rebuilt it", CacheWarning)
+        return fake_result()
+
+    monkeypatch.setattr(runner, "simulate", simulate)
+    before = warnings.showwarning
+    code, _, err = _run(capsys, "run", "fake")
+    assert code == 0
+    assert err == "auvswarm: warning: kernel cache entry /c/x is damaged\\n(empty); rebuilt it\n"
+    assert warnings.showwarning is before
