@@ -54,6 +54,8 @@ class Signals:
 
     def __init__(self) -> None:
         self.received: list[int] = []
+        #: set while main reports: a second Ctrl-C must not break the one line
+        self.reporting = False
 
     def check(self) -> None:
         """Raise ``Interrupted`` for the first signal received, if any."""
@@ -69,9 +71,11 @@ class _Parser(argparse.ArgumentParser):
 def one_line(text: object) -> str:
     """``text`` with newlines and other unprintable characters escaped as ``repr`` does
     (``\\n``, ``\\x07``, ``\\udcff``), and cut to ``MAX_MESSAGE`` characters."""
-    s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
-    if len(s) > MAX_MESSAGE:
-        s = f"{s[:MAX_MESSAGE]}... ({len(s) - MAX_MESSAGE} more characters)"
+    raw = str(text)
+    # cut before escaping: a message may be hundreds of megabytes (an alias bomb echoed)
+    s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in raw[:MAX_MESSAGE])
+    if len(s) > MAX_MESSAGE or len(raw) > MAX_MESSAGE:
+        s = f"{s[:MAX_MESSAGE]}... ({len(raw) - MAX_MESSAGE} more characters)"
     return s
 
 
@@ -189,10 +193,18 @@ def _bad_input() -> tuple[type[BaseException], ...]:
     return (UsageError, ScenarioError, RunError, OSError, CompilerMissing)
 
 
+def _text(exc: BaseException) -> str:
+    """``str(exc)``, or a note when even that fails (a broken ``__str__``)."""
+    try:
+        return str(exc)
+    except Exception as err:  # noqa: BLE001 - the report must not fail in turn
+        return f"<message unavailable: {type(err).__name__}>"
+
+
 def _describe_os_error(exc: OSError) -> str:
     """``<path>: <what happened>`` (``[Errno 28] ...: '<path>'`` buries the path)."""
     if exc.filename is None or exc.strerror is None:
-        return str(exc)
+        return _text(exc)
     names = [str(exc.filename)] + ([str(exc.filename2)] if exc.filename2 else [])
     return f"{' -> '.join(names)}: {exc.strerror}"
 
@@ -237,12 +249,13 @@ def _report(exc: BaseException, argv: Sequence[str], args: argparse.Namespace | 
     except Exception:  # noqa: BLE001 - the project does not import: report exc itself
         bad_input = False
     if bad_input:
-        text = _describe_os_error(exc) if isinstance(exc, OSError) else str(exc)
+        text = _describe_os_error(exc) if isinstance(exc, OSError) else _text(exc)
         print(one_line(f"{PROG}: error: {text}"), file=sys.stderr)
         return 2
     if getattr(args, "debug", False) or "--debug" in argv:
         traceback.print_exception(type(exc), exc, exc.__traceback__)
-    what = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+    text = _text(exc)
+    what = f"{type(exc).__name__}: {text}" if text else type(exc).__name__
     print(one_line(f"{PROG}: error: {_command_of(argv, args)}: {what}"), file=sys.stderr)
     return 3
 
@@ -274,7 +287,8 @@ def _signal_handlers(signals: Signals) -> Iterator[None]:
 
     def handler(signum: int, frame: object) -> None:
         signals.received.append(signum)
-        raise Interrupted(signum)
+        if not signals.reporting:
+            raise Interrupted(signum)
 
     # an ignored signal stays ignored: a shell starts background jobs with SIGINT
     # ignored, so that the terminal's Ctrl-C does not reach them (nohup, likewise)
@@ -312,5 +326,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             code = args.func(args)
             signals.check()   # a library swallowed the signal's exception and carried on
         except BaseException as exc:  # noqa: BLE001 - every failure becomes one line
+            signals.reporting = True
             return _report(exc, argv, args, signals.received)
         return code

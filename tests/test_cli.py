@@ -338,3 +338,13 @@ def test_warning_is_one_line(capsys, fake_sim, monkeypatch):
     assert code == 0
     assert err == "auvswarm: warning: kernel cache entry /c/x is damaged\\n(empty); rebuilt it\n"
     assert warnings.showwarning is before
+
+
+def test_broken_exception_message(capsys, fake_sim, monkeypatch):
+    class Weird(Exception):
+        def __str__(self):
+            raise RuntimeError("no")
+
+    _fail_with(monkeypatch, Weird())
+    code, _, err = _run(capsys, "run", "fake")
+    assert code == 3 and _one_error_line(err).startswith("auvswarm: error: run: Weird: <")
