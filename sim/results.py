@@ -24,7 +24,7 @@ from auvswarm.sim import metrics, plots
 from auvswarm.sim.atomic import atomic_write_json, atomic_write_npz, named
 
 if TYPE_CHECKING:
-    from auvswarm.sim.runner import SimResult
+    from auvswarm.sim.recorder import SimResult
     from auvswarm.sim.scenario import Scenario
 
 #: Longest slug of a scenario or method name in a default run directory's name (the
