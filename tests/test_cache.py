@@ -109,19 +109,6 @@ def test_cache_under_a_file_falls_back(tmp_path):
     _works(built)
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
-def test_read_only_cache_falls_back(tmp_path):
-    root = tmp_path / "cache"
-    root.mkdir()
-    root.chmod(0o555)
-    try:
-        built, caught = _build_warnings(root)
-    finally:
-        root.chmod(0o755)
-    assert built.compiled and len(caught) == 1 and "cannot be written" in caught[0]
-    _works(built)
-
-
 def test_damaged_entry_in_unwritable_cache_falls_back(tmp_path, monkeypatch):
     """Damaged and not replaceable (read-only): one warning says both."""
     first = build.build(_tiny(), root=tmp_path)

@@ -68,7 +68,8 @@ def test_cache_is_keyed_by_content_and_never_stale(tmp_path):
     np.testing.assert_array_equal(f.evaluate(np.array([1.0, -2.0]))[0].ravel(), [3.0, -6.0])
     # a damaged entry (source differs from the one it claims) is rebuilt, not used
     (first.library.parent / "tiny.c").write_bytes(b"/* edited */")
-    rebuilt = build.build(_tiny(2.0), root=tmp_path)
+    with pytest.warns(build.CacheWarning, match="damaged"):
+        rebuilt = build.build(_tiny(2.0), root=tmp_path)
     assert rebuilt.compiled and rebuilt.library == first.library
 
 
