@@ -225,20 +225,19 @@ LOGGED = {
 }
 _MEASURES = ("attitude", "relative positions", "neighbour messages", "leader message")
 
-M1 = Method(
-    name="M1", title="Method 1",
-    description="the paper's method: distributed observer (Eq. (12)), cascaded ESOs, "
-                "improved 3D LOS with delta and f-hat compensation, dynamic controller "
-                "with the two anti-windup compensators",
-    law=method1, follower=lambda: follower_function(method1), layout=CTRL_LAYOUT,
-    initial_state=initial_state, measurements=_MEASURES,
-    backends=("c", "casadi", "numpy"), logged=LOGGED, layers=LAYERS_M1)
 
-M2 = Method(
-    name="M2", title="Method 2",
-    description="same observer and ESOs as M1, conventional 3D LOS (no delta, no f-hat "
-                "in u_d), no compensators (phi = 0), torques only clipped at the "
-                "actuator; it keeps M1's rate-limited command filter",
-    law=method2, follower=lambda: follower_function(method2), layout=CTRL_LAYOUT,
-    initial_state=initial_state, measurements=_MEASURES,
-    backends=("c", "casadi", "numpy"), logged=LOGGED, layers=LAYERS_M2)
+
+def _method(name: str, description: str, law, keep: Layers) -> Method:
+    """A method built on these layers: Methods 1 and 2 differ only in ``keep``."""
+    return Method(name=name, title=f"Method {name[1:]}", description=description, law=law,
+                  follower=lambda: follower_function(law), layout=CTRL_LAYOUT,
+                  initial_state=initial_state, measurements=_MEASURES,
+                  backends=("c", "casadi", "numpy"), logged=LOGGED, layers=keep)
+
+
+M1 = _method("M1", "the paper's method: distributed observer (Eq. (12)), cascaded ESOs, "
+                   "improved 3D LOS with delta and f-hat compensation, dynamic controller "
+                   "with the two anti-windup compensators", method1, LAYERS_M1)
+M2 = _method("M2", "same observer and ESOs as M1, conventional 3D LOS (no delta, no f-hat "
+                   "in u_d), no compensators (phi = 0), torques only clipped at the "
+                   "actuator; it keeps M1's rate-limited command filter", method2, LAYERS_M2)

@@ -23,6 +23,14 @@ VEHICLES: Mapping[str, Vehicle] = MappingProxyType(
 DEFAULT_VEHICLE = vehicle.PAPER_5DOF.name
 
 
+def _resolve(kind: str, value, registered: Mapping, cls: type):
+    if isinstance(value, cls):
+        return value
+    if value not in registered:
+        raise KeyError(f"{kind}: unknown {value!r}, allowed: {', '.join(registered)}")
+    return registered[value]
+
+
 def resolve_method(method: str | Method) -> Method:
     """The registered method of that name, or the description itself.
 
@@ -31,11 +39,7 @@ def resolve_method(method: str | Method) -> Method:
     KeyError
         With a message naming the unknown method and the registered ones.
     """
-    if isinstance(method, Method):
-        return method
-    if method not in METHODS:
-        raise KeyError(f"method: unknown {method!r}, allowed: {', '.join(METHODS)}")
-    return METHODS[method]
+    return _resolve("method", method, METHODS, Method)
 
 
 def resolve_vehicle(v: str | Vehicle) -> Vehicle:
@@ -46,8 +50,4 @@ def resolve_vehicle(v: str | Vehicle) -> Vehicle:
     KeyError
         With a message naming the unknown vehicle and the registered ones.
     """
-    if isinstance(v, Vehicle):
-        return v
-    if v not in VEHICLES:
-        raise KeyError(f"vehicle.model: unknown {v!r}, allowed: {', '.join(VEHICLES)}")
-    return VEHICLES[v]
+    return _resolve("vehicle.model", v, VEHICLES, Vehicle)

@@ -8,6 +8,7 @@ import ast
 from pathlib import Path
 
 import auvswarm.model
+from test_imports import find_cycle
 
 MODEL = Path(auvswarm.model.__file__).parent
 PACKAGE = MODEL / "verification"
@@ -33,35 +34,6 @@ def _sibling_imports(path: Path, siblings: set[str]) -> set[str]:
                 "auvswarm.model.verification."):
             out.add(node.module.split(".")[3])
     return out
-
-
-def find_cycle(edges: dict[str, set[str]]) -> list[str] | None:
-    """A cycle of the directed graph ``edges`` as a list of nodes, or None."""
-    state: dict[str, int] = {}          # 1: on the current path, 2: done
-
-    def visit(v: str, path: list[str]) -> list[str] | None:
-        state[v] = 1
-        for w in sorted(edges.get(v, ())):
-            if state.get(w) == 1:
-                return path[path.index(w):] + [w]
-            if w not in state:
-                found = visit(w, path + [w])
-                if found:
-                    return found
-        state[v] = 2
-        return None
-
-    for v in sorted(edges):
-        if v not in state:
-            found = visit(v, [v])
-            if found:
-                return found
-    return None
-
-
-def test_find_cycle_finds_one():
-    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
-    assert find_cycle({"a": {"b"}, "b": set(), "c": {"a", "b"}}) is None
 
 
 def test_no_cycle_among_the_package_modules():

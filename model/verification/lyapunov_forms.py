@@ -17,7 +17,7 @@ from .eso_matrices import lyapunov_matrix
 from .latex import to_latex
 from .layout import CHANNEL_INERTIA, CHANNELS
 from .lyapunov_terms import (CHANNEL, DESCRIPTIONS, EQUATIONS, ESO_BLOCK, check_term,
-                             term_eso_matrix)
+                             family, term_eso_matrix)
 
 
 def _met(checks: list[Check]) -> list[tuple[str, bool]]:
@@ -112,13 +112,8 @@ def _position(term: str, prm: np.ndarray) -> dict:
 
 def _builder(term: str) -> Callable[[str, np.ndarray], dict]:
     """The function that builds ``term`` in its error coordinates."""
-    if term == "observer":
-        return _observer
-    if term in ESO_BLOCK:
-        return _eso
-    if term in CHANNEL:
-        return _dynamic
-    return _angle if term == "kinematic-angle" else _position
+    return {"observer": _observer, "eso": _eso, "dynamic": _dynamic, "angle": _angle,
+            "position": _position}[family(term)]
 
 
 def form(term: str, prm: np.ndarray) -> dict:

@@ -250,15 +250,22 @@ def _position(lp: _Loop, term: str, prm: np.ndarray) -> dict:
             "pw": ca.if_else(lam > 0, pert / ca.fmax(lam, 1e-300), ca.inf), "lam": lam}
 
 
+def family(term: str) -> str:
+    """The family of a term, which decides how it is built: ``observer``, ``eso``,
+    ``dynamic``, ``angle`` or ``position``."""
+    if term == "observer":
+        return "observer"
+    if term in ESO_BLOCK:
+        return "eso"
+    if term in CHANNEL:
+        return "dynamic"
+    return "angle" if term == "kinematic-angle" else "position"
+
+
 def _builder(term: str) -> Callable[[_Loop, str, np.ndarray], dict]:
     """The function that builds ``term`` on the closed loop."""
-    if term == "observer":
-        return _observer
-    if term in ESO_BLOCK:
-        return _eso
-    if term in CHANNEL:
-        return _dynamic
-    return _angle if term == "kinematic-angle" else _position
+    return {"observer": _observer, "eso": _eso, "dynamic": _dynamic, "angle": _angle,
+            "position": _position}[family(term)]
 
 
 @dataclass(frozen=True)
