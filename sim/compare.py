@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from auvswarm.sim import backends, plots
-from auvswarm.sim.metrics import _floats, _time_outside, summarize, tracking_errors
+from auvswarm.sim.metrics import floats, time_outside, summarize, tracking_errors
 from auvswarm.sim.atomic import (atomic_savefig, atomic_write_bytes, atomic_write_json,
                                  atomic_write_npz)
 from auvswarm.sim.results import run_dir
@@ -122,14 +122,14 @@ def constraints(result: SimResult, scenario: Scenario) -> dict[str, Any]:
     return {
         "limits": {"designed": {"q": des["q"], "tau": des["tau"]},
                    "physical": {"q": phys["q"], "tau": phys["tau"]}},
-        "max_q": _floats(q.max(axis=0)),
-        "max_tau_q": _floats(tau_q.max(axis=0)),
-        "max_tau_q_cmd": _floats(tau_q_cmd.max(axis=0)),
-        "t_q_above_designed": _time_outside(t, q > des["q"]),
-        "t_q_above_physical": _time_outside(t, q > phys["q"]),
-        "t_tau_q_above_designed": _time_outside(t, tau_q > des["tau"]),
-        "t_tau_q_saturated": _time_outside(t, tau_q >= sat),
-        "t_tau_any_saturated": _time_outside(t, np.any(tau >= sat, axis=-1)),
+        "max_q": floats(q.max(axis=0)),
+        "max_tau_q": floats(tau_q.max(axis=0)),
+        "max_tau_q_cmd": floats(tau_q_cmd.max(axis=0)),
+        "t_q_above_designed": time_outside(t, q > des["q"]),
+        "t_q_above_physical": time_outside(t, q > phys["q"]),
+        "t_tau_q_above_designed": time_outside(t, tau_q > des["tau"]),
+        "t_tau_q_saturated": time_outside(t, tau_q >= sat),
+        "t_tau_any_saturated": time_outside(t, np.any(tau >= sat, axis=-1)),
     }
 
 

@@ -185,7 +185,7 @@ def _proximity_tree(p: np.ndarray, safety_distance: float) -> tuple[np.ndarray, 
     return best, encounters
 
 
-def _floats(x: Any) -> Any:
+def floats(x: Any) -> Any:
     """Plain Python floats (lists for arrays) with NaN and Inf as None."""
     if x is None:
         return None
@@ -193,7 +193,7 @@ def _floats(x: Any) -> Any:
     if arr.ndim == 0:
         v = float(arr)
         return v if math.isfinite(v) else None
-    return [_floats(v) for v in arr]
+    return [floats(v) for v in arr]
 
 
 def _reduce(E: np.ndarray | None, mask: np.ndarray, how: str) -> list | None:
@@ -204,17 +204,17 @@ def _reduce(E: np.ndarray | None, mask: np.ndarray, how: str) -> list | None:
     if sel.shape[0] == 0:
         return [None] * E.shape[1]
     val = np.max(sel, axis=0) if how == "max" else np.sqrt(np.mean(sel**2, axis=0))
-    return _floats(val)
+    return floats(val)
 
 
 def _max_abs(x: np.ndarray) -> list:
-    return _floats(np.max(np.abs(x), axis=0))
+    return floats(np.max(np.abs(x), axis=0))
 
 
-def _time_outside(t: np.ndarray, outside: np.ndarray) -> list:
+def time_outside(t: np.ndarray, outside: np.ndarray) -> list:
     """Seconds per follower with the condition true, each sample held until the next."""
     hold = np.diff(t, append=t[-1])
-    return _floats(hold @ outside.astype(float))
+    return floats(hold @ outside.astype(float))
 
 
 def _steady(E: dict[str, np.ndarray | None], steady: np.ndarray) -> dict[str, list | None]:
@@ -245,7 +245,7 @@ def _outside_bounds(t: np.ndarray, nu: np.ndarray, tau: np.ndarray,
     """Seconds per follower beyond the physical bounds of q, r, u and of tau (any axis)."""
     outside = {k: np.abs(nu[..., _NU_INDEX[k]]) > physical[k] for k in ("q", "r", "u")}
     outside["tau"] = np.any(np.abs(tau) > physical["tau"], axis=-1)
-    return {k: _time_outside(t, v) for k, v in outside.items()}
+    return {k: time_outside(t, v) for k, v in outside.items()}
 
 
 def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
@@ -284,17 +284,17 @@ def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
         "n_followers": int(scenario.n_followers),
         "steady_window": [lo, hi],
         **_steady(E, (t >= lo) & (t <= hi)),
-        "convergence_time": _floats(convergence_time(t, E["E_P"])),
+        "convergence_time": floats(convergence_time(t, E["E_P"])),
         "max_abs": _peaks(log["nu"], log["tau_cmd"], log["tau"]),
-        "EP_at": {str(w): _floats(E["E_P"][np.argmin(np.abs(t - w))]) for w in (lo, hi)},
+        "EP_at": {str(w): floats(E["E_P"][np.argmin(np.abs(t - w))]) for w in (lo, hi)},
         "time_outside": _outside_bounds(t, log["nu"], log["tau"], scenario.limits["physical"]),
-        "min_distance": _floats(min_distance),
+        "min_distance": floats(min_distance),
         "encounters": encounters,
         "safety_distance": safety,
         # the communication model's report (Assumption 2 broken, longest interval, link
         # statistics; sim/network.py); null under a prescribed topology
         "comms": result.meta.get("comms"),
-        "wall_time_s": _floats(result.wall_time_s),
+        "wall_time_s": floats(result.wall_time_s),
         "diverged": None if div is None else {
-            "t": _floats(div.t), "follower": int(div.follower), "quantity": str(div.quantity)},
+            "t": floats(div.t), "follower": int(div.follower), "quantity": str(div.quantity)},
     }
