@@ -101,7 +101,7 @@ def initial_state(att: ca.SX) -> ca.SX:
 
 def _notes(scenario) -> str:
     """How the gains of ``scenario.gains.method3`` were chosen, for reports."""
-    values = ", ".join(f"{k} = {v}" for k, v in scenario.gains["method3"].items())
+    values = ", ".join(f"{k} = {v}" for k, v in scenario.gains.method3.model_dump().items())
     return (f"Method 3's gains (scenario `gains.method3`): {values}. They were tuned by "
             "hand, and only lightly: T_f, k (as c_u, c_q, c_r of Table I), Gamma and "
             "sigma were chosen once for a stable, converging run, not optimised; the RBF "

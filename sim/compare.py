@@ -117,17 +117,17 @@ def constraints(result: SimResult, scenario: Scenario) -> dict[str, Any]:
     q = np.abs(log["nu"][..., 3])
     tau = np.abs(log["tau"])
     tau_q, tau_q_cmd = tau[..., 1], np.abs(log["tau_cmd"][..., 1])
-    des, phys = scenario.limits["designed"], scenario.limits["physical"]
-    sat = phys["tau"] - SATURATION_TOL
+    des, phys = scenario.limits.designed, scenario.limits.physical
+    sat = phys.tau - SATURATION_TOL
     return {
-        "limits": {"designed": {"q": des["q"], "tau": des["tau"]},
-                   "physical": {"q": phys["q"], "tau": phys["tau"]}},
+        "limits": {"designed": {"q": des.q, "tau": des.tau},
+                   "physical": {"q": phys.q, "tau": phys.tau}},
         "max_q": floats(q.max(axis=0)),
         "max_tau_q": floats(tau_q.max(axis=0)),
         "max_tau_q_cmd": floats(tau_q_cmd.max(axis=0)),
-        "t_q_above_designed": time_outside(t, q > des["q"]),
-        "t_q_above_physical": time_outside(t, q > phys["q"]),
-        "t_tau_q_above_designed": time_outside(t, tau_q > des["tau"]),
+        "t_q_above_designed": time_outside(t, q > des.q),
+        "t_q_above_physical": time_outside(t, q > phys.q),
+        "t_tau_q_above_designed": time_outside(t, tau_q > des.tau),
         "t_tau_q_saturated": time_outside(t, tau_q >= sat),
         "t_tau_any_saturated": time_outside(t, np.any(tau >= sat, axis=-1)),
     }

@@ -55,7 +55,7 @@ class Disturbance:
     def of(cls, sc) -> "Disturbance":
         """The disturbance of a scenario: its ``disturbance`` section, seed and N."""
         d = sc.disturbance
-        return cls(sigma=d["sigma"], bound=d["bound"], rate_hz=d["rate_hz"], seed=sc.seed,
+        return cls(sigma=d.sigma, bound=d.bound, rate_hz=d.rate_hz, seed=sc.seed,
                    n_followers=sc.n_followers)
 
     def index(self, t: float) -> int:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib import colormaps
@@ -17,6 +18,9 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+
+if TYPE_CHECKING:
+    from auvswarm.sim.scenario.schema import Limits
 
 #: Axis label of every time axis.
 TIME_LABEL = "Time (s)"
@@ -119,11 +123,12 @@ def outline_order(offsets: np.ndarray) -> np.ndarray:
     return np.argsort(np.arctan2(xy[:, 1], xy[:, 0]))
 
 
-def draw_limits(ax: Axes, limits: dict, key: str) -> None:
-    """Dashed horizontal lines at +- the physical and designed bounds ``key``."""
+def draw_limits(ax: Axes, limits: Limits, key: str) -> None:
+    """Dashed horizontal lines at +- the physical and designed bounds ``key`` of a
+    scenario's ``limits``."""
     for kind, style in LIMIT_STYLES.items():
         for sign in (-1.0, 1.0):
-            ax.axhline(sign * limits[kind][key], **style)
+            ax.axhline(sign * getattr(getattr(limits, kind), key), **style)
 
 
 def limit_handles() -> list[Line2D]:

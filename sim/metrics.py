@@ -15,6 +15,7 @@ import numpy as np
 if TYPE_CHECKING:
     from auvswarm.sim.runner import SimResult
     from auvswarm.sim.scenario import Scenario
+    from auvswarm.sim.scenario.schema import Physical
 
 # eta = [p_i - p0, chi0, upsilon0, U0]: chi0 and upsilon0 are angles.
 _ETA_ANGLES = (3, 4)
@@ -241,10 +242,10 @@ def _peaks(nu: np.ndarray, tau_cmd: np.ndarray, tau: np.ndarray) -> dict[str, li
 
 
 def _outside_bounds(t: np.ndarray, nu: np.ndarray, tau: np.ndarray,
-                    physical: dict[str, float]) -> dict[str, list]:
+                    physical: Physical) -> dict[str, list]:
     """Seconds per follower beyond the physical bounds of q, r, u and of tau (any axis)."""
-    outside = {k: np.abs(nu[..., _NU_INDEX[k]]) > physical[k] for k in ("q", "r", "u")}
-    outside["tau"] = np.any(np.abs(tau) > physical["tau"], axis=-1)
+    outside = {k: np.abs(nu[..., _NU_INDEX[k]]) > getattr(physical, k) for k in ("q", "r", "u")}
+    outside["tau"] = np.any(np.abs(tau) > physical.tau, axis=-1)
     return {k: time_outside(t, v) for k, v in outside.items()}
 
 
@@ -287,7 +288,7 @@ def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
         "convergence_time": floats(convergence_time(t, E["E_P"])),
         "max_abs": _peaks(log["nu"], log["tau_cmd"], log["tau"]),
         "EP_at": {str(w): floats(E["E_P"][np.argmin(np.abs(t - w))]) for w in (lo, hi)},
-        "time_outside": _outside_bounds(t, log["nu"], log["tau"], scenario.limits["physical"]),
+        "time_outside": _outside_bounds(t, log["nu"], log["tau"], scenario.limits.physical),
         "min_distance": floats(min_distance),
         "encounters": encounters,
         "safety_distance": safety,

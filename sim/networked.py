@@ -30,11 +30,11 @@ NETWORK_INPUTS = swarm.LOCAL_INPUTS[3:10]
 def network_of(sc: Scenario) -> Network:
     """The run's network from the scenario's ``comms`` and ``decentralization``."""
     c = sc.comms
-    model = CommsModel(range=c["range"], leader_range=c["leader_range"], drop=c["drop"],
-                       period=c["period"], delay=c["delay"], seed=c["seed"])
-    modes = tuple(Mode(t=m["t"], positioning=m["positioning"], leader=m["leader"],
-                       followers=None if m["followers"] is None
-                       else tuple(i - 1 for i in m["followers"]))
+    model = CommsModel(range=c.range, leader_range=c.leader_range, drop=c.drop,
+                       period=c.period, delay=c.delay, seed=c.seed)
+    modes = tuple(Mode(t=m.t, positioning=m.positioning, leader=m.leader,
+                       followers=None if m.followers is None
+                       else tuple(i - 1 for i in m.followers))
                   for m in sc.decentralization)
     if not modes or modes[0].t > 0:
         modes = (Mode(0.0, sc.positioning, "distributed"),) + modes
@@ -69,7 +69,7 @@ def run(sc: Scenario, method: Method, veh: Vehicle, X: np.ndarray, prm: np.ndarr
     under ``report``, and the divergence or None.
     """
     n = sc.n_followers
-    F = swarm.local_functions(n, method, predict=sc.comms["predict"], veh=veh)
+    F = swarm.local_functions(n, method, predict=sc.comms.predict, veh=veh)
     step, outputs = F["step"], F["outputs"]
     if n <= EXPAND_MAX:
         step, outputs = step.expand(), outputs.expand()

@@ -24,6 +24,7 @@ from auvswarm.sim.atomic import atomic_savefig
 if TYPE_CHECKING:
     from auvswarm.sim.runner import SimResult
     from auvswarm.sim.scenario import Scenario
+    from auvswarm.sim.scenario.schema import Limits
 
 DPI = 120
 # Fig. 6's insets start at 40 s of the paper's 100 s run.
@@ -99,15 +100,15 @@ def tracking_error_figure(t: np.ndarray, E_P: np.ndarray, window: Sequence[float
     return fig
 
 
-def pitch_figure(log: dict[str, np.ndarray], limits: dict) -> Figure:
+def pitch_figure(log: dict[str, np.ndarray], limits: Limits) -> Figure:
     """Fig. 5a and 5d: pitch rate q_i and applied pitch torque tau_qi with their bounds.
 
     Parameters
     ----------
     log : dict of ndarray
         Simulation log with ``t``, ``nu`` (T, N, 5) and ``tau`` (T, N, 3).
-    limits : dict
-        ``{'physical': {...}, 'designed': {...}}`` with symmetric bounds ``q``, ``tau``.
+    limits : Limits
+        The scenario's ``limits`` (``.physical``, ``.designed``): symmetric bounds ``q``, ``tau``.
 
     Returns
     -------
@@ -266,7 +267,7 @@ def comparison_tracking_figure(
 
 
 def _signed_inset(ax: Axes, t: np.ndarray, Y: np.ndarray, window: Sequence[float],
-                  half_range: float, limits: dict | None, key: str) -> Axes | None:
+                  half_range: float, limits: Limits | None, key: str) -> Axes | None:
     """Inset of signed signals on ``window`` with y in +-half_range (and the limits)."""
     m = (t >= window[0]) & (t <= window[1])
     if m.sum() < 2 or not half_range > 0:
@@ -282,7 +283,7 @@ def _signed_inset(ax: Axes, t: np.ndarray, Y: np.ndarray, window: Sequence[float
 
 
 def comparison_pitch_figure(
-    logs: dict[str, dict[str, np.ndarray]], limits: dict, window: Sequence[float]
+    logs: dict[str, dict[str, np.ndarray]], limits: Limits, window: Sequence[float]
 ) -> Figure:
     """Fig. 5 for several methods: q_i on top (a-c), applied tau_qi below (d-f).
 
@@ -296,8 +297,8 @@ def comparison_pitch_figure(
     ----------
     logs : dict of str to dict of ndarray
         Simulation logs keyed by method, in panel order.
-    limits : dict
-        ``{'physical': {...}, 'designed': {...}}`` with ``q`` and ``tau``.
+    limits : Limits
+        The scenario's ``limits`` (``.physical``, ``.designed``), with ``q`` and ``tau``.
     window : sequence of float
         Steady window (s).
 
@@ -312,7 +313,7 @@ def comparison_pitch_figure(
     for row in range(2):
         key = signals[next(iter(logs))][row][1]
         peaks = {m: _finite_max(s[row][0]) for m, s in signals.items()}
-        span = 1.08 * max(max(peaks.values()), limits["physical"][key])
+        span = 1.08 * max(max(peaks.values()), getattr(limits.physical, key))
         for j, (method, log) in enumerate(logs.items()):
             ax = axes[row, j]
             t = log["t"]
@@ -326,8 +327,8 @@ def comparison_pitch_figure(
                 ax.set_xlabel(TIME_LABEL)
             if peaks[method] < _SMALL_PEAK * span:
                 # The bounds are in the inset when the signal comes near them.
-                near = peaks[method] >= 0.5 * limits["designed"][key]
-                own = (1.1 * max(peaks[method], limits["physical"][key]) if near
+                near = peaks[method] >= 0.5 * getattr(limits.designed, key)
+                own = (1.1 * max(peaks[method], getattr(limits.physical, key)) if near
                        else 1.2 * peaks[method])
                 _signed_inset(ax, t, Y, (t[0], t[-1]), own, limits, key)
             else:

@@ -31,26 +31,21 @@ class RunError(RuntimeError):
 def model_parameters(sc: Scenario) -> np.ndarray:
     """The parameter vector of model/params.py from a scenario."""
     g = sc.gains
-    phys, des = sc.limits["physical"], sc.limits["designed"]
-    cf = g["command_filter"]
-    values = dict(sc.vehicle)
+    phys, des = sc.limits.physical, sc.limits.designed
+    cf = g.command_filter
+    values = sc.vehicle.model_dump()
     values.update(
-        tau_max=phys["tau"], u_bar=des["u"], q_bar=des["q"], r_bar=des["r"],
-        tau_bar=des["tau"], nu_max=[phys["u"], phys["v"], phys["w"]],
-        K_eta=g["observer"]["K_eta"], beta_eta=g["observer"]["beta_eta"],
-        sign_eps=g["observer"].get("sign_eps", 0.0),
-        kq=g["eso"]["kq"], kr=g["eso"]["kr"], Kp1=g["eso"]["Kp1"], Kp2=g["eso"]["Kp2"],
-        Kp3=g["eso"]["Kp3"], D_max=g["eso"]["D_max"],
-        Delta_y=g["guidance"]["Delta_y"], U_eps=g["guidance"]["U_eps"],
-        gamma_max=g["guidance"]["gamma_max"],
-        b_x=g["kinematic"]["b_x"], b_theta=g["kinematic"]["b_theta"],
-        b_psi=g["kinematic"]["b_psi"],
-        omega_n=cf["omega_n"], zeta=cf["zeta"], rate_u=cf["rate"]["u"],
-        rate_theta=cf["rate"]["theta"], rate_psi=cf["rate"]["psi"],
-        mag_u=cf["magnitude"]["u"], mag_theta=cf["magnitude"]["theta"],
-        **{k: g["dynamic"][k] for k in ("c_u", "c_q", "c_r", "w1", "w2", "l1", "l2")},
-        **{f"m3_{k}": v for k, v in g["method3"].items()},
-        vc0=sc.current["V0"], vc_amp=sc.current["amplitude"], vc_omega=sc.current["omega"],
+        tau_max=phys.tau, u_bar=des.u, q_bar=des.q, r_bar=des.r,
+        tau_bar=des.tau, nu_max=[phys.u, phys.v, phys.w],
+        K_eta=g.observer.K_eta, beta_eta=g.observer.beta_eta, sign_eps=g.observer.sign_eps,
+        kq=g.eso.kq, kr=g.eso.kr, Kp1=g.eso.Kp1, Kp2=g.eso.Kp2, Kp3=g.eso.Kp3, D_max=g.eso.D_max,
+        Delta_y=g.guidance.Delta_y, U_eps=g.guidance.U_eps, gamma_max=g.guidance.gamma_max,
+        b_x=g.kinematic.b_x, b_theta=g.kinematic.b_theta, b_psi=g.kinematic.b_psi,
+        omega_n=cf.omega_n, zeta=cf.zeta, rate_u=cf.rate.u, rate_theta=cf.rate.theta,
+        rate_psi=cf.rate.psi, mag_u=cf.magnitude.u, mag_theta=cf.magnitude.theta,
+        **g.dynamic.model_dump(),
+        **{f"m3_{k}": v for k, v in g.method3.model_dump().items()},
+        vc0=sc.current.V0, vc_amp=sc.current.amplitude, vc_omega=sc.current.omega,
     )
     return params.pack(values)
 
@@ -58,8 +53,8 @@ def model_parameters(sc: Scenario) -> np.ndarray:
 def leader_parameters(sc: Scenario) -> np.ndarray:
     """The leader vector of model/leader.py: [ω, then offset, rate, cos, sin per axis]."""
     L = sc.leader
-    return np.array([L["omega"]] + [L[a][k] for a in "xyz"
-                                    for k in ("offset", "rate", "cos", "sin")], dtype=float)
+    return np.array([L.omega] + [getattr(axis, k) for axis in (L.x, L.y, L.z)
+                                 for k in ("offset", "rate", "cos", "sin")], dtype=float)
 
 
 def resolve_method(method: str | Method) -> Method:

@@ -114,7 +114,7 @@ def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20)
     checks.append(conditions.theorem1_dwell([e.duration for e in sc.schedule.entries],
                                             sc.schedule.dwell_min))
     gam = series["observer"][1]["pert"][:, 0]
-    checks.append(conditions.theorem1_beta(float(sc.gains["observer"]["beta_eta"]), traj.t, gam,
+    checks.append(conditions.theorem1_beta(float(sc.gains.observer.beta_eta), traj.t, gam,
                                            steady))
     checks += conditions.theorem3(prm)
     checks += conditions.theorem4(prm)

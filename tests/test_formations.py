@@ -197,7 +197,7 @@ def test_settings_and_with_settings(tmp_path):
     new = sc.with_settings({"followers.initial.spread": 0.0, "safety.distance": 2.0,
                             "gains.eso.kq[0]": 70.0})
     np.testing.assert_allclose(new.initial[:, :3], np.array([0.2, 10.0, 5.6]) + TABLE_II)
-    assert new.safety_distance == 2.0 and new.gains["eso"]["kq"] == (70.0, 1200.0, 8000.0)
+    assert new.safety_distance == 2.0 and new.gains.eso.kq == (70.0, 1200.0, 8000.0)
     assert sc.safety_distance == 0.5                              # the original is unchanged
     with pytest.raises(ScenarioError, match="nearby: gains.kinematic.b_x"):
         sc.with_settings({"gains.kinematic.bx": 0.3})

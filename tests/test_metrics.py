@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from auvswarm.sim.metrics import convergence_time, summarize, tracking_errors, wrap_angle
+from auvswarm.sim.scenario.schema import Limits
 
 N, T = 3, 201
 T_GRID = np.linspace(0.0, 100.0, T)  # 0.5 s samples
@@ -46,10 +47,10 @@ class FakeScenario:
     t_final: float = 100.0
     n_followers: int = N
     steady_window: tuple = (70.0, 100.0)
-    limits: dict = dataclasses.field(default_factory=lambda: {
+    limits: Limits = dataclasses.field(default_factory=lambda: Limits.model_validate({
         "physical": {"u": 4.0, "v": 4.0, "w": 4.0, "q": 0.5, "r": 0.5, "tau": 800.0},
         "designed": {"u": 3.5, "q": 0.4, "r": 0.4, "tau": 700.0},
-    })
+    }))
     offsets: np.ndarray = dataclasses.field(default_factory=lambda: np.array(
         [[-2.6, 0.0, 1.5], [-2.6, 0.0, -1.5], [-4.3, 0.0, 2.5]]))
     safety_distance: float = 0.5

@@ -73,24 +73,25 @@ def test_paper_scenario_values():
     assert np.array_equal(s.initial[2], [-10.0, 5.0, -2.0, 0.2, 0.0])
     assert (s.t_final, s.dt, s.log_dt, s.steady_window, s.seed) == (100.0, 0.005, 0.01, (70.0, 100.0), 1)
     assert s.positioning == "global"
-    assert s.gains["eso"]["kq"] == (60.0, 1200.0, 8000.0)
-    assert s.gains["guidance"]["Delta_y"] == 20.0
-    assert s.gains["observer"]["sign_eps"] == 0.001
-    assert s.limits["designed"]["tau"] == 700.0 and s.limits["physical"]["w"] == 4.0
-    assert s.disturbance == {"sigma": 0.2 / 3, "bound": 0.2, "rate_hz": 100.0}
-    assert s.leader["z"] == {"offset": 5.0, "rate": 0.0, "cos": 0.6, "sin": 0.0}
-    assert isinstance(s.vehicle["m11"], float)
+    assert s.gains.eso.kq == (60.0, 1200.0, 8000.0)
+    assert s.gains.guidance.Delta_y == 20.0
+    assert s.gains.observer.sign_eps == 0.001
+    assert s.limits.designed.tau == 700.0 and s.limits.physical.w == 4.0
+    assert s.disturbance.model_dump() == {"sigma": 0.2 / 3, "bound": 0.2, "rate_hz": 100.0}
+    assert s.leader.z.model_dump() == {"offset": 5.0, "rate": 0.0, "cos": 0.6, "sin": 0.0}
+    assert isinstance(s.vehicle.m11, float)
     assert s.schedule.names == ("G1", "G2", "G3") and s.schedule.repeat
 
 
 def test_paper_dy2_differs_from_paper_only_in_delta_y():
     paper, dy2 = load_scenario("paper"), load_scenario("paper-dy2")
-    assert dy2.gains["guidance"]["Delta_y"] == 2.0
+    assert dy2.gains.guidance.Delta_y == 2.0
     expected = copy.deepcopy(paper.raw)
     expected["gains"]["guidance"]["Delta_y"] = 2.0
-    for raw in (expected, dy2.raw):
+    merged = dy2.raw                      # a fresh copy at each access: edit one copy
+    for raw in (expected, merged):
         del raw["name"], raw["description"]
-    assert dy2.raw == expected
+    assert merged == expected
 
 
 def test_scenario_arrays_are_read_only():
@@ -105,7 +106,7 @@ def test_optional_keys_take_their_defaults(tmp_path):
     })
     assert "log_dt" not in s.raw["time"]
     assert (s.description, s.seed, s.positioning, s.log_dt) == ("", 0, "global", 0.01)
-    assert s.gains["observer"]["sign_eps"] == 0.0
+    assert s.gains.observer.sign_eps == 0.0
 
 
 def test_relative_positioning_and_explicit_log_dt(tmp_path):
@@ -221,8 +222,8 @@ def test_base_builtin_and_deep_merge(tmp_path):
     )
     s = load_scenario(str(path))
     assert s.name == "child" and "base" not in s.raw
-    assert s.gains["observer"]["K_eta"] == (50.0,) * 6  # lists replace
-    assert s.gains["observer"]["beta_eta"] == 0.1  # sibling keys survive the merge
+    assert s.gains.observer.K_eta == (50.0,) * 6  # lists replace
+    assert s.gains.observer.beta_eta == 0.1  # sibling keys survive the merge
     assert s.schedule.names == ("G1", "G2", "G3") and len(s.schedule.entries) == 1
 
 

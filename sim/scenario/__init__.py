@@ -1,0 +1,28 @@
+"""Scenarios: typed, validated, immutable descriptions of a run (a package).
+
+A scenario is a YAML mapping (built-in ones in the data folder ``sim/scenarios/``;
+``paper.yaml`` shows every section). Modules:
+
+- ``schema.py``: the typed schema, one frozen pydantic model per section, and every default;
+- ``types.py``: the checked field types the schema is written in;
+- ``errors.py``: ``ScenarioError`` (``<dotted field path>: <what is allowed>``) and the
+  translation of the library's errors into it;
+- ``files.py``: finding and reading files, ``base:`` merging;
+- ``rules.py``: cross-field rules, generated followers, the switching schedule;
+- ``build.py``: the ``Scenario`` object, ``build_scenario`` and ``load_scenario``;
+- ``settings.py``: settings by dotted path (``auvswarm sweep --vary``).
+
+``followers`` is either Table II's explicit list or a generator mapping
+``{formation: {shape, n, spacing, ...}, initial: {spread, seed, theta, psi}}``
+(sim/formations.py; see ``sim/scenarios/swarm-100.yaml``), and a graph of
+``topology.graphs`` either ``{leader, edges}`` or ``{generator: chain|ring|nearest, k,
+leader}``.
+"""
+
+from .build import Scenario, build_scenario, load_scenario
+from .errors import ScenarioError
+from .files import list_scenarios
+from .settings import check_setting_path
+
+__all__ = ["Scenario", "ScenarioError", "build_scenario", "check_setting_path", "list_scenarios",
+           "load_scenario"]

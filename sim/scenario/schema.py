@@ -1,0 +1,337 @@
+"""The typed schema of a scenario file: one frozen pydantic model per section.
+
+``Document`` is a whole (merged) scenario file; each default of a scenario lives here and
+only here (the 0.5 m safety distance included; a formation's parameters take their
+generator's defaults, from sim/formations.py). The vehicle's keys are
+``model.vehicle.PARAMETERS``. ``TAGS`` are the union tags pydantic puts in an error's
+location, dropped from the dotted paths of messages.
+"""
+
+from __future__ import annotations
+
+import inspect
+from typing import Annotated, Any, Optional, Union
+
+from pydantic import BaseModel, BeforeValidator, Discriminator, Tag, create_model
+
+from ...model.vehicle import PARAMETERS
+from .. import formations
+from .errors import must_be, problem
+from .types import (ANGLE, FLAG, FRACTION, NONNEGATIVE, OPEN_UNIT, POSITIONING, POSITIVE, REAL,
+                    TEXT, Section, choice, integer, named, optional, sequence, vector)
+
+
+class Time(Section):
+    t_final: POSITIVE
+    dt: POSITIVE
+    steady_window: vector(2, NONNEGATIVE)
+    log_dt: POSITIVE = 0.01
+
+
+#: The vehicle's parameters (Table I), all positive.
+Vehicle = create_model("Vehicle", __base__=Section, __module__=__name__,
+                       **{key: (POSITIVE, ...) for key in PARAMETERS})
+
+
+class Physical(Section):
+    u: POSITIVE
+    v: POSITIVE
+    w: POSITIVE
+    q: POSITIVE
+    r: POSITIVE
+    tau: POSITIVE
+
+
+class Designed(Section):
+    u: POSITIVE
+    q: POSITIVE
+    r: POSITIVE
+    tau: POSITIVE
+
+
+class Limits(Section):
+    physical: Physical
+    designed: Designed
+
+
+class Axis(Section):
+    """One axis of the leader's path c0 + c1 t + a cos(omega t) + b sin(omega t)."""
+    offset: REAL
+    rate: REAL
+    cos: REAL
+    sin: REAL
+
+
+class Leader(Section):
+    omega: NONNEGATIVE
+    x: Axis
+    y: Axis
+    z: Axis
+
+
+# --- Followers: Table II's list, or a generated formation. ---
+
+class ListedFollower(Section):
+    initial: vector(5)
+    offset: vector(3)
+
+
+_PLANE = choice(*formations.PLANES)
+#: The parameters of each formation shape besides n, with their types.
+_SHAPE_PARAMS: dict[str, dict[str, Any]] = {
+    "wedge": {"spacing": POSITIVE, "start": optional(NONNEGATIVE), "half_angle": ANGLE, "plane": _PLANE},
+    "line_abreast": {"spacing": POSITIVE, "behind": optional(NONNEGATIVE), "plane": _PLANE},
+    "grid": {"spacing": POSITIVE, "rows": optional(integer(1)), "behind": optional(NONNEGATIVE),
+             "plane": _PLANE},
+    "sphere_shell": {"spacing": POSITIVE, "radius": optional(POSITIVE), "behind": optional(NONNEGATIVE)},
+}
+
+
+def _shape_model(shape: str, params: dict[str, Any]) -> type[Section]:
+    """``{shape, n, ...params}``, each parameter defaulting as its generator does."""
+    signature = inspect.signature(formations.SHAPES[shape]).parameters
+    fields = {key: (tp, signature[key].default) for key, tp in params.items()}
+    return create_model(f"Formation_{shape}", __base__=Section, __module__=__name__,
+                        shape=(choice(shape), ...), n=(integer(1), ...), **fields)
+
+
+SHAPE_MODELS = {shape: _shape_model(shape, params) for shape, params in _SHAPE_PARAMS.items()}
+globals().update({model.__name__: model for model in SHAPE_MODELS.values()})   # for pickle
+
+
+def _shape_first(value: Any) -> Any:
+    """A formation must be a mapping with a known shape before its other keys are read."""
+    if isinstance(value, BaseModel):
+        return value
+    if not isinstance(value, dict):
+        raise must_be("a mapping {shape: ..., n: ..., ...}")
+    shape = value.get("shape")
+    if not (isinstance(shape, str) and shape in SHAPE_MODELS):
+        raise must_be("one of " + ", ".join(SHAPE_MODELS), key="shape", got=shape)
+    return value
+
+
+def _field(value: Any, key: str) -> Any:
+    return value.get(key) if isinstance(value, dict) else getattr(value, key, None)
+
+
+Formation = Annotated[
+    Union[tuple(Annotated[model, Tag(f"~{shape}")] for shape, model in SHAPE_MODELS.items())],
+    Discriminator(lambda v: f"~{_field(v, 'shape')}"),
+    BeforeValidator(_shape_first),
+]
+
+
+class Initial(Section):
+    """Initial states of generated followers: +-spread around their places, theta and psi
+    uniform in their ranges."""
+    spread: NONNEGATIVE = 1.0
+    seed: integer(0) = 0
+    theta: vector(2) = (0.0, 0.0)
+    psi: vector(2) = (0.0, 0.0)
+
+
+class GeneratedFollowers(Section):
+    formation: Formation
+    initial: Initial = Initial()
+
+
+def _followers_kind(value: Any) -> str | None:
+    if isinstance(value, (list, tuple)):
+        return "~list"
+    return "~formation" if isinstance(value, (dict, GeneratedFollowers)) else None
+
+
+Followers = Annotated[
+    Union[Annotated[sequence(ListedFollower, what="followers", min_len=1), Tag("~list")],
+          Annotated[GeneratedFollowers, Tag("~formation")]],
+    Discriminator(_followers_kind, custom_error_type="scenario", custom_error_message="{problem}",
+                  custom_error_context={"problem": "must be a list of {initial, offset} or a mapping "
+                                        "{formation, initial}", "echo": True}),
+]
+
+
+class Safety(Section):
+    """Minimum-distance metrics (sim/metrics.py)."""
+    distance: POSITIVE = 0.5
+
+
+# --- Topology: graphs listed or generated, and the switching schedule. ---
+
+_INDICES = sequence(integer(), what="follower indices")
+
+
+class ListedGraph(Section):
+    leader: _INDICES
+    edges: sequence(sequence(integer(), what="follower indices", length=2), what="edges")
+
+
+class GeneratedGraph(Section):
+    """``{generator, k, leader}`` (k: nearest only). Over a base scenario's listed graph of
+    the same name the merge brings its ``edges``: ``edges: null`` drops them."""
+    generator: choice(*formations.GRAPHS)
+    k: integer(1) = 2
+    leader: _INDICES
+
+    @classmethod
+    def prepare(cls, data: dict) -> dict:
+        if "edges" not in data:
+            return data
+        if data["edges"] is not None:
+            raise problem("a generated graph takes no edges (over a base scenario's graph of the "
+                          "same name, write edges: null)", key="edges")
+        return {key: value for key, value in data.items() if key != "edges"}
+
+
+Graph = Annotated[
+    Union[Annotated[ListedGraph, Tag("~edges")], Annotated[GeneratedGraph, Tag("~generator")]],
+    Discriminator(lambda v: "~generator" if isinstance(v, GeneratedGraph)
+                  or (isinstance(v, dict) and "generator" in v) else "~edges"),
+]
+
+
+class ScheduleEntry(Section):
+    graph: TEXT
+    duration: POSITIVE
+
+
+class TopologySection(Section):
+    graphs: named(Graph)
+    schedule: sequence(ScheduleEntry, what="schedule entries", min_len=1)
+    repeat: FLAG
+    dwell_min: POSITIVE
+
+
+# --- Disturbance, current, messages. ---
+
+class DisturbanceSection(Section):
+    sigma: NONNEGATIVE
+    bound: POSITIVE
+    rate_hz: POSITIVE
+
+
+class Current(Section):
+    """Ocean current (model/vehicle.py): none in the paper."""
+    V0: vector(3) = (0.0, 0.0, 0.0)
+    amplitude: vector(3) = (0.0, 0.0, 0.0)
+    omega: NONNEGATIVE = 0.0
+
+
+class Comms(Section):
+    """The communication model (sim/network.py); ``seed`` None: the scenario's seed + 1."""
+    range: POSITIVE
+    leader_range: POSITIVE
+    drop: FRACTION
+    period: POSITIVE
+    delay: NONNEGATIVE
+    seed: optional(integer(0)) = None
+    predict: FLAG = True
+
+
+class Mode(Section):
+    """A decentralization mode from time t on (sim/network.py)."""
+    t: NONNEGATIVE
+    positioning: POSITIONING
+    leader: choice("distributed", "star")
+    followers: optional(sequence(integer(1), what="follower indices"))
+
+
+# --- Gains. ---
+
+class Observer(Section):
+    K_eta: vector(6, POSITIVE)
+    beta_eta: POSITIVE
+    sign_eps: NONNEGATIVE = 0.0
+
+
+class Eso(Section):
+    kq: vector(3, POSITIVE)
+    kr: vector(3, POSITIVE)
+    Kp1: vector(3, POSITIVE)
+    Kp2: vector(3, POSITIVE)
+    Kp3: vector(3, POSITIVE)
+    D_max: POSITIVE
+
+
+class Guidance(Section):
+    Delta_y: POSITIVE
+    U_eps: POSITIVE
+    gamma_max: OPEN_UNIT
+
+
+class Kinematic(Section):
+    b_x: POSITIVE
+    b_theta: POSITIVE
+    b_psi: POSITIVE
+
+
+class FilterRate(Section):
+    u: POSITIVE
+    theta: POSITIVE
+    psi: POSITIVE
+
+
+class FilterMagnitude(Section):
+    u: POSITIVE
+    theta: POSITIVE
+
+
+class CommandFilter(Section):
+    omega_n: POSITIVE
+    zeta: POSITIVE
+    rate: FilterRate
+    magnitude: FilterMagnitude
+
+
+class Dynamic(Section):
+    c_u: POSITIVE
+    c_q: POSITIVE
+    c_r: POSITIVE
+    w1: POSITIVE
+    w2: POSITIVE
+    l1: POSITIVE
+    l2: POSITIVE
+
+
+class Method3(Section):
+    T_f: POSITIVE
+    k: vector(3, POSITIVE)
+    Gamma: POSITIVE
+    sigma: POSITIVE
+    width: POSITIVE
+    scale: vector(5, POSITIVE)
+
+
+class Gains(Section):
+    observer: Observer
+    eso: Eso
+    guidance: Guidance
+    kinematic: Kinematic
+    command_filter: CommandFilter
+    dynamic: Dynamic
+    method3: Method3
+
+
+class Document(Section):
+    """A whole scenario file, merged over its bases (no ``base`` key)."""
+    mapping_text = "a mapping"
+    name: TEXT
+    description: TEXT = ""
+    time: Time
+    seed: integer(0) = 0
+    positioning: POSITIONING = "global"
+    vehicle: Vehicle
+    limits: Limits
+    leader: Leader
+    followers: Followers
+    safety: Safety = Safety()
+    topology: TopologySection
+    disturbance: DisturbanceSection
+    current: Current = Current()
+    comms: Optional[Comms] = None
+    decentralization: sequence(Mode, what="modes") = ()
+    gains: Gains
+
+
+#: Union tags in pydantic's error locations.
+TAGS = frozenset({"~list", "~formation", "~edges", "~generator"} | {f"~{s}" for s in SHAPE_MODELS})
