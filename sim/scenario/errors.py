@@ -58,14 +58,16 @@ def invalid(path: str, allowed: str, value: Any) -> ScenarioError:
     return ScenarioError(path, f"must be {allowed}{got(value)}")
 
 
-def problem(text: str, key: str | None = None, echo: bool = False, **extra: Any) -> PydanticCustomError:
-    """A schema problem, for pydantic to locate; ``key`` names a sub-field of the value."""
-    return PydanticCustomError("scenario", "{problem}", {"problem": text, "key": key, "echo": echo, **extra})
+def problem(text: str, key: str | None = None, show_value: bool = False, **extra: Any) -> PydanticCustomError:
+    """A schema problem, for pydantic to locate; ``key`` names a sub-field of the value,
+    ``show_value`` appends the value to the message."""
+    return PydanticCustomError("scenario", "{problem}",
+                               {"problem": text, "key": key, "echo": show_value, **extra})
 
 
 def must_be(allowed: str, key: str | None = None, **extra: Any) -> PydanticCustomError:
     """``must be <allowed>, got <the value>`` (``got=`` gives the value if not the input)."""
-    return problem(f"must be {allowed}", key=key, echo=True, **extra)
+    return problem(f"must be {allowed}", key=key, show_value=True, **extra)
 
 
 def join(path: str, key: Any) -> str:
