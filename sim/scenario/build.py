@@ -17,7 +17,9 @@ import numpy as np
 from pydantic import ValidationError
 
 from ..topology import SwitchingSchedule
-from . import rules, settings
+from .rules import (check_gains, check_limits, check_time, generated_followers, listed_followers,
+                    resolved_comms, switching_schedule)
+from .settings import assign, check_setting_path, leaves, plain
 from .errors import ScenarioError, from_validation
 from .files import list_scenarios, locate, resolve
 from .schema import (TAGS, Comms, Current, DisturbanceSection, Document, Gains, GeneratedFollowers,
@@ -98,7 +100,7 @@ class Scenario:
     @property
     def raw(self) -> dict:
         """The merged mapping of the file (without ``base``), a fresh copy each time."""
-        return settings.plain(self.frozen_raw)
+        return plain(self.frozen_raw)
 
     @property
     def n_followers(self) -> int:
@@ -108,7 +110,7 @@ class Scenario:
     def settings(self) -> dict[str, Any]:
         """Every setting by dotted path, defaults filled in: e.g. ``"gains.kinematic.b_x"``,
         ``"gains.eso.kq"`` and ``"gains.eso.kq[0]"``, ``"followers[2].initial[3]"``."""
-        return dict(settings.leaves("", self.document.model_dump()))
+        return dict(leaves("", self.document.model_dump()))
 
     def with_settings(self, changes: Mapping[str, Any]) -> Scenario:
         """A copy with settings replaced by dotted path (see ``settings``), validated again.
@@ -122,8 +124,8 @@ class Scenario:
         known = self.settings()
         raw = self.raw
         for path, value in changes.items():
-            settings.check_setting_path(path, known)
-            settings.assign(raw, path, value, known)
+            check_setting_path(path, known)
+            assign(raw, path, value, known)
         return _build(raw, self.source)
 
     def with_overrides(
@@ -163,13 +165,13 @@ def _validate(raw: dict) -> Document:
 
 def _build(raw: dict, source: str) -> Scenario:
     d = _validate(raw)
-    rules.check_time(d)
-    rules.check_limits(d.limits)
-    rules.check_gains(d.gains.eso)
+    check_time(d)
+    check_limits(d.limits)
+    check_gains(d.gains.eso)
     if isinstance(d.followers, GeneratedFollowers):
-        initial, offsets = rules.generated_followers(d.followers, d.leader)
+        initial, offsets = generated_followers(d.followers, d.leader)
     else:
-        initial, offsets = rules.listed_followers(d.followers)
+        initial, offsets = listed_followers(d.followers)
     time = d.time
     return Scenario(
         name=d.name, description=d.description,
@@ -177,8 +179,8 @@ def _build(raw: dict, source: str) -> Scenario:
         seed=d.seed, positioning=d.positioning,
         vehicle=d.vehicle, limits=d.limits, leader=d.leader,
         initial=_frozen(initial), offsets=_frozen(offsets),
-        schedule=rules.schedule(d.topology, offsets),
-        disturbance=d.disturbance, current=d.current, comms=rules.comms(d, offsets.shape[0]),
+        schedule=switching_schedule(d.topology, offsets),
+        disturbance=d.disturbance, current=d.current, comms=resolved_comms(d, offsets.shape[0]),
         decentralization=d.decentralization, gains=d.gains,
         source=source, document=d, safety_distance=d.safety.distance, frozen_raw=_freeze(raw),
     )
@@ -194,7 +196,7 @@ def build_scenario(raw: Mapping[str, Any], source: str = "<memory>") -> Scenario
     """
     if "base" in raw:
         raise ScenarioError("base", "build_scenario takes a merged mapping; use load_scenario for files")
-    return _build(settings.plain(raw), source)
+    return _build(plain(raw), source)
 
 
 def load_scenario(name_or_path: str) -> Scenario:

@@ -117,7 +117,7 @@ def generated_followers(spec: GeneratedFollowers, leader: Leader) -> tuple[np.nd
     return np.column_stack([position, theta, psi]), offsets
 
 
-def schedule(topology: TopologySection, offsets: np.ndarray) -> SwitchingSchedule:
+def switching_schedule(topology: TopologySection, offsets: np.ndarray) -> SwitchingSchedule:
     """Build the graphs and sigma(t); TopologyError fields are relative to ``topology``."""
     n = offsets.shape[0]
     try:
@@ -142,7 +142,7 @@ def schedule(topology: TopologySection, offsets: np.ndarray) -> SwitchingSchedul
         raise ScenarioError(f"topology.{err.field}", err.problem) from None
 
 
-def comms(d: Document, n: int) -> Comms | None:
+def resolved_comms(d: Document, n: int) -> Comms | None:
     """Check the message timing against the step and the modes against N; the comms
     section with its seed resolved (None: the scenario's seed + 1)."""
     c, dt = d.comms, d.time.dt
