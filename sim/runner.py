@@ -33,7 +33,7 @@ def model_parameters(sc: Scenario) -> np.ndarray:
     g = sc.gains
     phys, des = sc.limits.physical, sc.limits.designed
     cf = g.command_filter
-    values = sc.vehicle.model_dump()
+    values = sc.vehicle.model_dump(exclude={"model"})
     values.update(
         tau_max=phys.tau, u_bar=des.u, q_bar=des.q, r_bar=des.r,
         tau_bar=des.tau, nu_max=[phys.u, phys.v, phys.w],
@@ -98,12 +98,13 @@ def simulate(sc: Scenario, method: str | Method = "M1", backend: str = backends.
     ``keep_state`` also logs the whole swarm state as ``X`` (T, N, rows of X): every
     filter and ESO state, for the verification's Lyapunov terms. ``parallel``: the C
     kernels with OpenMP loops (None: their default, sim/backends.py). ``vehicle``: a
-    registered vehicle's name or a ``Vehicle`` description (default: the paper's).
+    registered vehicle's name or a ``Vehicle`` description (default: the scenario's
+    ``vehicle.model``).
     """
     t_wall = time.perf_counter()
     m = resolve_method(method)
     try:
-        veh = registry.resolve_vehicle(vehicle or registry.DEFAULT_VEHICLE)
+        veh = registry.resolve_vehicle(vehicle or sc.vehicle.model)
     except KeyError as err:
         raise RunError(err.args[0]) from None
     backend = _backend_for(m, veh, backend)

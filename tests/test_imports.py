@@ -40,7 +40,11 @@ def _targets(name: str, path: Path, known: set[str]) -> set[str]:
             if node.level:
                 up = package.split(".")[:len(package.split(".")) - node.level + 1]
                 base = ".".join(up + ([base] if base else []))
-            bases = [base] + [f"{base}.{a.name}" for a in node.names]
+            subs = [f"{base}.{a.name}" for a in node.names]
+            # ``from pkg import mod`` imports the module; the package is already loading
+            bases = [b for b in subs if b in known]
+            if len(bases) < len(subs):       # some names are the package's own objects
+                bases.append(base)
         else:
             continue
         out |= {b for b in bases if b in known}

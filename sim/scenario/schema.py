@@ -2,9 +2,9 @@
 
 ``Document`` is a whole (merged) scenario file; each default of a scenario lives here and
 only here (the 0.5 m safety distance included; a formation's parameters take their
-generator's defaults, from sim/formations.py). The vehicle's keys are
-``model.vehicle.PARAMETERS``. ``TAGS`` are the union tags pydantic puts in an error's
-location, dropped from the dotted paths of messages.
+generator's defaults, from sim/formations.py). The vehicle's keys are ``model`` (a
+registered vehicle) and ``model.vehicle.PARAMETERS``. ``TAGS`` are the union tags
+pydantic puts in an error's location, dropped from the dotted paths of messages.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from typing import Annotated, Any, Optional, Union
 
 from pydantic import BaseModel, BeforeValidator, Discriminator, Tag, create_model
 
+from ...model.registry import DEFAULT_VEHICLE, VEHICLES
 from ...model.vehicle import PARAMETERS
 from .. import formations
 from .errors import must_be, problem
@@ -28,8 +29,10 @@ class Time(Section):
     log_dt: POSITIVE = 0.01
 
 
-#: The vehicle's parameters (Table I), all positive.
+#: The vehicle: which plant (``model``, a vehicle of model/registry.py) and the
+#: parameters of the design model (Table I), all positive.
 Vehicle = create_model("Vehicle", __base__=Section, __module__=__name__,
+                       model=(choice(*VEHICLES), DEFAULT_VEHICLE),
                        **{key: (POSITIVE, ...) for key in PARAMETERS})
 
 
