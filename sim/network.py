@@ -5,9 +5,10 @@ limited range and lose messages, so here:
 
 * every ``period`` s each follower j broadcasts (η̂_j, dη̂_j/dt, p_j) and the leader
   (p0, s0);
-* a link carries a broadcast when the two are within ``range`` (``leader_range`` for
-  the leader) and the message is not lost (probability ``drop``, independent per
-  undirected link and period, from a seeded generator);
+* the link model (sim/links.py; ``comms.model``) draws which links carry a broadcast:
+  by default those within ``range`` (``leader_range`` for the leader) whose message is
+  not lost (probability ``drop``, independent per undirected link and period, from a
+  seeded generator);
 * the broadcast is delivered ``delay`` s after it was sent. A(t), b(t) are the links
   that delivered the latest broadcast: a follower runs on that information until the
   next one, and with no link at all it holds its estimate (model/observer.py);
@@ -33,6 +34,7 @@ import numpy as np
 from scipy.sparse.csgraph import connected_components
 
 from ..model import eso
+from .links import DEFAULT_LINK_MODEL, LINK_MODELS, LinkModel
 
 
 @dataclass(frozen=True)
@@ -47,7 +49,8 @@ class Mode:
 
 @dataclass(frozen=True)
 class CommsModel:
-    """Link and message parameters (scenario section ``comms``)."""
+    """Link and message parameters (scenario section ``comms``); ``model`` names the
+    link model (sim/links.py)."""
 
     range: float
     leader_range: float
@@ -55,6 +58,7 @@ class CommsModel:
     period: float
     delay: float
     seed: int
+    model: str = DEFAULT_LINK_MODEL
 
 
 @dataclass
@@ -104,8 +108,11 @@ class Network:
     Explicit and owned by the run loop; ``rng`` is the run's link-drop generator.
     """
 
-    def __init__(self, model: CommsModel, schedule: tuple[Mode, ...], n: int) -> None:
+    def __init__(self, model: CommsModel, schedule: tuple[Mode, ...], n: int,
+                 links: LinkModel | None = None) -> None:
         self.model, self.schedule, self.n = model, schedule, n
+        # a link model of the caller's own, or the registered one the scenario names
+        self._links = links or LINK_MODELS[model.model]
         self.rng = np.random.default_rng(model.seed)
         self.sent: list[Broadcast] = []
         self._p0_dot = _p0_dot_function().map(n)
@@ -117,17 +124,10 @@ class Network:
 
         ``v`` (3 × N) is each sender's estimated velocity over ground.
         """
-        m, n = self.model, self.n
-        dist = np.linalg.norm(P[:, :, None] - P[:, None, :], axis=0)
-        keep = self.rng.random((n, n)) >= m.drop
-        keep = np.triu(keep, 1)
-        keep = keep | keep.T
-        A = ((dist <= m.range) & keep).astype(float)
-        np.fill_diagonal(A, 0.0)
-        leader_up = self.rng.random(n) >= m.drop
-        b = ((np.linalg.norm(P - p0[:, None], axis=0) <= m.leader_range) & leader_up)
+        n = self.n
+        A, b = self._links.links(self.model, P, p0, self.rng)
         _, star = modes_at(self.schedule, t, n)
-        b = (b | star).astype(float)
+        b = ((b > 0) | star).astype(float)
         v_e = v - np.array(self._p0_dot(eta[3:6]))
         v0 = np.array(self._p0_dot_1(s0)).ravel()
         msg = Broadcast(t, eta.copy(), eta_dot.copy(), P.copy(), p0.copy(), s0.copy(), A, b,

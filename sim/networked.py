@@ -31,7 +31,7 @@ def network_of(sc: Scenario) -> Network:
     """The run's network from the scenario's ``comms`` and ``decentralization``."""
     c = sc.comms
     model = CommsModel(range=c.range, leader_range=c.leader_range, drop=c.drop,
-                       period=c.period, delay=c.delay, seed=c.seed)
+                       period=c.period, delay=c.delay, seed=c.seed, model=c.model)
     modes = tuple(Mode(t=m.t, positioning=m.positioning, leader=m.leader,
                        followers=None if m.followers is None
                        else tuple(i - 1 for i in m.followers))

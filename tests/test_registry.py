@@ -125,3 +125,36 @@ def test_toy_vehicle_plugs_in(short):
 def test_unknown_vehicle_is_refused(short):
     with pytest.raises(RunError, match="vehicle.model: unknown 'sub', allowed: paper-5dof"):
         simulate(short, vehicle="sub")
+
+
+# --- a toy link model: everyone hears everyone, the leader only follower 1 ----------
+
+def all_links(params, P, p0, rng):
+    n = P.shape[1]
+    b = np.zeros(n)
+    b[0] = 1.0
+    return np.ones((n, n)) - np.eye(n), b
+
+
+def test_toy_link_model_plugs_in():
+    from auvswarm.sim.links import LINK_MODELS, LinkModel
+    from auvswarm.sim.network import CommsModel, Mode, Network
+    toy = LinkModel("all", "complete graph (test only)", all_links)
+    model = CommsModel(range=1.0, leader_range=1.0, drop=0.0, period=0.1, delay=0.0, seed=0)
+    net = Network(model, (Mode(0.0, "global", "distributed"),), 3, links=toy)
+    P = np.array([[0.0, 100.0, 200.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    z6 = np.zeros((6, 3))
+    msg = net.broadcast(0.0, z6, z6, P, np.zeros((3, 3)), np.zeros(3), np.zeros(3))
+    assert msg.A.sum() == 6 and list(msg.b) == [1.0, 0.0, 0.0]   # range ignored
+    ranged = Network(model, (Mode(0.0, "global", "distributed"),), 3)
+    msg = ranged.broadcast(0.0, z6, z6, P, np.zeros((3, 3)), np.zeros(3), np.zeros(3))
+    assert msg.A.sum() == 0 and list(msg.b) == [1.0, 0.0, 0.0]    # only F1 within 1 m
+    assert list(LINK_MODELS) == ["range"]
+
+
+def test_unknown_link_model_is_refused(tmp_path):
+    from auvswarm.sim.scenario import ScenarioError
+    f = tmp_path / "s.yaml"
+    f.write_text("base: range-comms\ncomms: {model: carrier-pigeon}\n")
+    with pytest.raises(ScenarioError, match="comms.model: must be one of range"):
+        load_scenario(str(f))

@@ -17,6 +17,7 @@ from pydantic import BaseModel, BeforeValidator, Discriminator, Tag, create_mode
 from ...model.registry import DEFAULT_VEHICLE, VEHICLES
 from ...model.vehicle import PARAMETERS
 from .. import formations
+from ..links import DEFAULT_LINK_MODEL, LINK_MODELS
 from .errors import must_be, problem
 from .types import (ANGLE, FLAG, FRACTION, NONNEGATIVE, OPEN_UNIT, POSITIONING, POSITIVE, REAL,
                     TEXT, Section, choice, integer, named, optional, sequence, vector)
@@ -221,7 +222,9 @@ class Current(Section):
 
 
 class Comms(Section):
-    """The communication model (sim/network.py); ``seed`` None: the scenario's seed + 1."""
+    """The communication model (sim/network.py); ``model`` the link model (sim/links.py);
+    ``seed`` None: the scenario's seed + 1."""
+    model: choice(*LINK_MODELS) = DEFAULT_LINK_MODEL
     range: POSITIVE
     leader_range: POSITIVE
     drop: FRACTION
