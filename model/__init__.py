@@ -1,0 +1,1 @@
+"""The symbolic model: one CasADi definition per equation of the paper (see README, Layout)."""

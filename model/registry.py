@@ -43,11 +43,5 @@ def resolve_method(method: str | Method) -> Method:
 
 
 def resolve_vehicle(v: str | Vehicle) -> Vehicle:
-    """The registered vehicle of that name, or the description itself.
-
-    Raises
-    ------
-    KeyError
-        With a message naming the unknown vehicle and the registered ones.
-    """
+    """As ``resolve_method``, for vehicles; the error names ``vehicle.model``."""
     return _resolve("vehicle.model", v, VEHICLES, Vehicle)

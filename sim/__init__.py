@@ -1,0 +1,1 @@
+"""The Python driver: scenarios, stepping loops, network, metrics, plots, the command line."""
