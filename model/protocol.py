@@ -21,7 +21,7 @@ import casadi as ca
 from . import command_filter as cf
 from . import controller, eso, guidance, observer, params, vehicle
 from .frames import sat
-from .spec import Layers, Method
+from .spec import Layers, Method, block_offset, split_blocks
 
 CTRL_LAYOUT: tuple[tuple[str, int], ...] = (
     ("eta_hat", 6),    # [p̂_e, χ̂0, υ̂0, Û0], Eq. (12)
@@ -40,21 +40,12 @@ NETA = 6
 
 def split(c: ca.SX) -> dict[str, ca.SX]:
     """Name the blocks of a controller state vector."""
-    out, k = {}, 0
-    for name, n in CTRL_LAYOUT:
-        out[name] = c[k:k + n]
-        k += n
-    return out
+    return split_blocks(CTRL_LAYOUT, c)
 
 
 def offset(name: str) -> int:
     """Index of the first element of block ``name`` in the controller state."""
-    k = 0
-    for block, n in CTRL_LAYOUT:
-        if block == name:
-            return k
-        k += n
-    raise KeyError(name)
+    return block_offset(CTRL_LAYOUT, name)
 
 
 def estimates(C: dict[str, ca.SX]) -> tuple[ca.SX, ca.SX]:

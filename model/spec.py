@@ -20,6 +20,23 @@ MEASUREMENTS = ("attitude", "body velocity", "relative positions", "neighbour me
                 "leader message", "leader state")
 
 
+def block_offset(layout: Layout, block: str) -> int:
+    """Index of the first element of ``block`` in a state of that layout."""
+    k = 0
+    for name, n in layout:
+        if name == block:
+            return k
+        k += n
+    raise KeyError(f"no state block {block!r}; the blocks are "
+                   f"{', '.join(name for name, _ in layout)}")
+
+
+def split_blocks(layout: Layout, c):
+    """Name the blocks of a state vector ``c`` of that layout (slices of ``c``)."""
+    return {name: c[block_offset(layout, name):block_offset(layout, name) + n]
+            for name, n in layout}
+
+
 @dataclass(frozen=True)
 class Layers:
     """Which layers of the double-layer protocol (model/protocol.py) a method keeps.
@@ -103,12 +120,7 @@ class Method:
 
     def offset(self, block: str) -> int:
         """Index of the first element of ``block`` in the controller state."""
-        k = 0
-        for name, n in self.layout:
-            if name == block:
-                return k
-            k += n
-        raise KeyError(f"method {self.name}: no controller block {block!r}")
+        return block_offset(self.layout, block)
 
     def state_names(self) -> list[str]:
         """Names of the controller state's elements, ``block[k]``."""

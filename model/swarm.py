@@ -63,6 +63,13 @@ def symbols(n: int, method: Method = M1, veh: Vehicle = PLANT) -> dict[str, ca.M
     return {k: ca.MX.sym(k, *sizes[k]) for k in SWARM_INPUTS}
 
 
+def neighbour_sums(Eta, P, A, n: int):
+    """(deg, Σ_j a_ij η̂_j, Σ_j a_ij (p_i − p_j)), one column a follower (A = Aᵀ): what
+    follower i's messages and relative measurements add up to."""
+    deg = ca.mtimes(ca.DM.ones(1, n), A)
+    return deg, ca.mtimes(Eta, A), P * ca.repmat(deg, 3, 1) - ca.mtimes(P, A)
+
+
 def closed_loop(S: dict[str, ca.MX], n: int, method: Method, follower: ca.Function,
                 plant: ca.Function, lead: ca.Function, veh: Vehicle = PLANT
                 ) -> dict[str, ca.MX]:
@@ -82,10 +89,7 @@ def closed_loop(S: dict[str, ca.MX], n: int, method: Method, follower: ca.Functi
                                                    s0, S["D_off"], S["prm"])
         return _with_plant(S, n, plant, veh, P, p0, s0, rel0, c_dot, tau_cmd, tau, ref)
     e0, e1 = eta_rows(method, veh)
-    Eta = X[e0:e1, :]
-    deg = ca.mtimes(ca.DM.ones(1, n), A)
-    nbr_eta = ca.mtimes(Eta, A)                       # column i: Σ_j a_ij η̂_j (A = Aᵀ)
-    nbr_rel = P * ca.repmat(deg, 3, 1) - ca.mtimes(P, A)   # Σ_j a_ij (p_i − p_j)
+    deg, nbr_eta, nbr_rel = neighbour_sums(X[e0:e1, :], P, A, n)
     fm = follower.map(n)
     g, c_rest, tau_cmd, tau, ref = fm(att, C, nbr_eta, nbr_rel, deg, b, rel0,
                                       ca.repmat(s0, 1, n), S["D_off"], S["prm"])

@@ -14,6 +14,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 from ..model import kernels, protocol, swarm
@@ -45,11 +46,13 @@ def record(steps: int = STEPS, follower: int = FOLLOWER) -> dict[str, np.ndarray
         Xd = np.array(rhs(*args))
         out = dict(zip(outputs.name_out(), (np.array(o) for o in outputs(*args))))
         P = X[0:3]
+        deg, nbr_eta, nbr_rel = (np.array(v) for v in
+                                 swarm.neighbour_sums(ca.DM(X[e0:e0 + 6]), ca.DM(P), ca.DM(A), n))
         rec["att"].append(X[3:5, i])
-        rec["nbr_eta"].append((X[e0:e0 + 6] @ A)[:, i])
+        rec["nbr_eta"].append(nbr_eta[:, i])
         rec["nbr_eta_dot"].append((Xd[e0:e0 + 6] @ A)[:, i])
-        rec["nbr_rel"].append(P[:, i] * A[:, i].sum() - (P @ A)[:, i])
-        rec["deg"].append([A[:, i].sum()])
+        rec["nbr_rel"].append(nbr_rel[:, i])
+        rec["deg"].append([deg[0, i]])
         rec["b"].append([b[0, i]])
         rec["rel0"].append(P[:, i] - out["p0"].ravel())
         rec["s0"].append(out["s0"].ravel())

@@ -129,11 +129,10 @@ def _follower_extras(S: dict[str, ca.MX], n: int) -> dict[str, ca.MX]:
     p0, _, s0, _ = leader.leader_function()(S["t"], S["lp"])
     Xp, C = X[0:layout.NX, :], X[layout.NX:, :]
     P = Xp[layout.POSITION, :]
-    Eta = X[swarm.ETA0:swarm.ETA0 + protocol.NETA, :]
-    deg = ca.mtimes(ca.DM.ones(1, n), A)
-    res = f.map(n)(Xp[layout.ATTITUDE, :], C, ca.mtimes(Eta, A),
-                   P * ca.repmat(deg, 3, 1) - ca.mtimes(P, A),
-                   deg, b, P - ca.repmat(p0, 1, n), ca.repmat(s0, 1, n), S["D_off"], S["prm"])
+    deg, nbr_eta, nbr_rel = swarm.neighbour_sums(
+        X[swarm.ETA0:swarm.ETA0 + protocol.NETA, :], P, A, n)
+    res = f.map(n)(Xp[layout.ATTITUDE, :], C, nbr_eta, nbr_rel, deg, b,
+                   P - ca.repmat(p0, 1, n), ca.repmat(s0, 1, n), S["D_off"], S["prm"])
     return dict(zip(names, res))
 
 
