@@ -3,7 +3,8 @@
 Each ESO has the structure ż = −k1 ε + (model term) + z2, ż2 = −k2 ε + (input) + z3,
 ż3 = −k3 ε, with ε the innovation (estimate minus measurement). The model terms are
 derived from the plant (model/vehicle.py) and checked against the derivative of the
-observed quantity in tests/test_eso.py and by ``auvswarm verify``.
+observed quantity by ``auvswarm verify`` (model/verification/derivation_eso.py, tested in
+tests/test_verify.py).
 """
 from __future__ import annotations
 

@@ -68,7 +68,7 @@ def run_dir(base: str | os.PathLike | None, scenario: Scenario | str, method: st
         path = Path(base)
         path.mkdir(parents=True, exist_ok=True)
         return path
-    name = slug(getattr(scenario, "name", scenario))
+    name = slug(scenario if isinstance(scenario, str) else scenario.name)
     stem = Path("runs") / f"{name}-{slug(method)}-{datetime.now():%Y%m%d-%H%M%S}"
     path, n = stem, 1
     # Two runs started in the same second must not share a directory.

@@ -139,10 +139,7 @@ def _error(message: str) -> int:
 
 def _scenario(args: argparse.Namespace) -> Scenario:
     """The scenario named on the command line, with its ``--t-final`` override."""
-    sc = load_scenario(args.scenario)
-    if getattr(args, "t_final", None) is not None:
-        sc = sc.with_overrides(t_final=args.t_final)
-    return sc
+    return load_scenario(args.scenario).with_overrides(t_final=args.t_final)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
@@ -191,4 +188,4 @@ def add_lyapunov(sub: argparse._SubParsersAction) -> None:
                    help="built-in scenario name or YAML path (default: paper)")
     p.add_argument("--latex", action="store_true", help="print the expressions as LaTeX")
     p.add_argument("--list", action="store_true", help="list the terms")
-    p.set_defaults(func=cmd_lyapunov)
+    p.set_defaults(func=cmd_lyapunov, t_final=None)   # the full horizon, always
