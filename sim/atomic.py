@@ -82,10 +82,13 @@ def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:
     atomic_write_bytes(path, (json.dumps(obj, indent=2, allow_nan=False) + "\n").encode())
 
 
-def atomic_write_npz(path: str | os.PathLike, arrays: Mapping[str, np.ndarray]) -> None:
-    """Write arrays to a compressed ``.npz`` file atomically."""
+def atomic_write_npz(path: str | os.PathLike, arrays: Mapping[str, np.ndarray],
+                     compressed: bool = True) -> None:
+    """Write arrays to an ``.npz`` file atomically, compressed unless ``compressed`` is
+    False (``np.savez``: 20x faster to write, the same arrays when loaded)."""
+    save = np.savez_compressed if compressed else np.savez
     with _atomic(path) as f:
-        np.savez_compressed(f, **{k: np.asarray(v) for k, v in arrays.items()})
+        save(f, **{k: np.asarray(v) for k, v in arrays.items()})
 
 
 def atomic_savefig(fig: Figure, path: str | os.PathLike, dpi: int = 120) -> None:

@@ -20,7 +20,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from auvswarm.sim import metrics, plots
+from auvswarm.sim import metrics
 from auvswarm.sim.atomic import atomic_write_json, atomic_write_npz, named
 
 if TYPE_CHECKING:
@@ -111,20 +111,25 @@ def _publish(stage: Path, out: Path, check: Callable[[], None] | None) -> None:
         stage.rmdir()
 
 
-def _write_files(result: SimResult, scenario: Scenario, folder: Path) -> dict:
-    atomic_write_npz(folder / "timeseries.npz", result.log)
+def _write_files(result: SimResult, scenario: Scenario, folder: Path, figures: bool) -> dict:
+    # uncompressed: zlib took 0.75 s of the paper's run for a 2.4x smaller file
+    atomic_write_npz(folder / "timeseries.npz", result.log, compressed=False)
     summary = metrics.summarize(result, scenario)
     atomic_write_json(folder / "summary.json", summary)
-    plots.make_figures(result, scenario, folder)
+    if figures:
+        # imported here: matplotlib takes 0.35 s to import, wasted on a run without figures
+        from auvswarm.sim import plots
+
+        plots.make_figures(result, scenario, folder)
     return summary
 
 
 def _staged(result: SimResult, scenario: Scenario, out: Path, created: bool,
-            check: Callable[[], None] | None = None) -> dict:
+            check: Callable[[], None] | None = None, figures: bool = True) -> dict:
     """Write the run into a staging folder in ``out``, then publish it."""
     stage = Path(tempfile.mkdtemp(prefix=".staging-", suffix=".tmp", dir=out))
     try:
-        summary = _write_files(result, scenario, stage)
+        summary = _write_files(result, scenario, stage, figures)
         _publish(stage, out, check)
     except BaseException as exc:
         shutil.rmtree(stage, ignore_errors=True)
@@ -138,9 +143,10 @@ def _staged(result: SimResult, scenario: Scenario, out: Path, created: bool,
     return summary
 
 
-def write_run(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike) -> dict:
-    """Write ``timeseries.npz``, ``summary.json`` and the figures of one run, whole or
-    not at all.
+def write_run(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike,
+              figures: bool = True) -> dict:
+    """Write ``timeseries.npz`` (uncompressed), ``summary.json`` and the figures of one
+    run, whole or not at all.
 
     Parameters
     ----------
@@ -150,6 +156,8 @@ def write_run(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike)
         The scenario that was run.
     out_dir : str or path
         Run directory (created if missing, and removed again if the writing fails).
+    figures : bool
+        Whether to write the figures (``plots.make_figures``) too.
 
     Returns
     -------
@@ -159,18 +167,20 @@ def write_run(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike)
     out = Path(out_dir)
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
-    return _staged(result, scenario, out, created)
+    return _staged(result, scenario, out, created, figures=figures)
 
 
 def save_run(result: SimResult, scenario: Scenario, base: str | os.PathLike | None,
-             method: str, check: Callable[[], None] | None = None) -> tuple[Path, dict]:
+             method: str, check: Callable[[], None] | None = None,
+             figures: bool = True) -> tuple[Path, dict]:
     """``run_dir`` then ``write_run``: the directory and the summary of one run.
 
     The directory is removed again if writing fails and this call created it (always
     the case for the default ``runs/...`` directory). ``check``, called just before the
     files are published, may raise to withdraw the run (the CLI's: a signal was
-    received, and a library swallowed the exception its handler raised).
+    received, and a library swallowed the exception its handler raised). ``figures``:
+    as in ``write_run``.
     """
     created = base is None or not Path(base).exists()
     out = run_dir(base, scenario, method)
-    return out, _staged(result, scenario, out, created, check)
+    return out, _staged(result, scenario, out, created, check, figures)

@@ -95,7 +95,7 @@ def test_failed_write_keeps_previous_run(tmp_path, monkeypatch):
 
 
 def test_full_disk_names_the_output(tmp_path, monkeypatch):
-    def full(path, arrays):
+    def full(path, arrays, **kw):
         raise OSError(28, "No space left on device", str(path))
 
     monkeypatch.setattr(results, "atomic_write_npz", full)
@@ -120,3 +120,17 @@ def test_save_run(tmp_path, monkeypatch):
     assert out.parent.name == "runs"
     assert json.loads((out / "summary.json").read_text()) == summary
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
+
+
+def test_timeseries_is_plain_npz(tmp_path):
+    import zipfile
+
+    write_run(fake_result(), FakeScenario(), tmp_path / "run", figures=False)
+    path = tmp_path / "run" / "timeseries.npz"
+    with zipfile.ZipFile(path) as z:
+        assert {i.compress_type for i in z.infolist()} == {zipfile.ZIP_STORED}
+    with np.load(path) as data:
+        for key, value in fake_result().log.items():
+            np.testing.assert_array_equal(data[key], value)
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [
+        "summary.json", "timeseries.npz"]
