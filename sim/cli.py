@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import signal
 import sys
 import threading
@@ -115,7 +116,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                              progress=not args.no_progress)
     check = getattr(args, "signals", Signals()).check
     check()   # a signal the simulation swallowed: write nothing
-    out, summary = results.save_run(result, scenario, args.out, args.method, check)
+    out, summary = results.save_run(result, scenario, args.out, args.method, check,
+                                    figures=not args.no_figures)
     _print_table(summary)
     print(one_line(f"wrote {out}"))
     if result.divergence is not None:
@@ -135,6 +137,8 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, help="disturbance seed override")
     p.add_argument("--backend", default="c", help="dynamics backend: c, casadi or numpy (default: c)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.add_argument("--no-figures", action="store_true",
+                   help="write timeseries.npz and summary.json only (no PNGs)")
     p.set_defaults(func=_cmd_run)
 
 
@@ -151,31 +155,52 @@ def _add_scenarios(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_scenarios)
 
 
-def commands() -> tuple[Callable[[argparse._SubParsersAction], None], ...]:
+#: The subcommands, in the order of ``--help``: (name, module, its ``add_<name>``); module
+#: None is this one. The modules are named, not imported, so that a command imports only
+#: what it runs (see ``commands``).
+COMMANDS = (
+    ("run", None, "_add_run"),
+    ("scenarios", None, "_add_scenarios"),
+    ("codegen", "auvswarm.sim.codegen_cmd", "add_codegen"),
+    ("bench", "auvswarm.sim.codegen_cmd", "add_bench"),
+    ("verify", "auvswarm.sim.verify_cmd", "add_verify"),
+    ("lyapunov", "auvswarm.sim.verify_cmd", "add_lyapunov"),
+    ("compare", "auvswarm.sim.compare", "add_compare"),
+    ("animate", "auvswarm.sim.animate", "add_animate"),
+    ("sweep", "auvswarm.sim.sweep", "add_sweep"),
+)
+
+
+def commands(only: str | None = None
+             ) -> tuple[Callable[[argparse._SubParsersAction], None], ...]:
     """Each subcommand's ``add_<name>(subparsers)``, in the order of ``--help``.
 
+    Parameters
+    ----------
+    only : str, optional
+        A subcommand's name: just its ``add_<name>``. None, or a name that is no
+        subcommand (argparse then lists them all), gives all of them.
+
     The subcommand modules are imported here, not at the top of this module: importing
-    them (CasADi, matplotlib, dask) takes most of a second, and main installs its signal
-    handlers first, so that a Ctrl-C during the imports ends as cleanly as one later.
+    them (CasADi, matplotlib, dask) takes most of a second, so ``auvswarm run`` imports
+    none of the others; and main installs its signal handlers first, so that a Ctrl-C
+    during the imports ends as cleanly as one later.
     """
-    from auvswarm.sim.animate import add_animate
-    from auvswarm.sim.codegen_cmd import add_bench, add_codegen
-    from auvswarm.sim.compare import add_compare
-    from auvswarm.sim.sweep import add_sweep
-    from auvswarm.sim.verify_cmd import add_lyapunov, add_verify
-
-    return (_add_run, _add_scenarios, add_codegen, add_bench, add_verify, add_lyapunov,
-            add_compare, add_animate, add_sweep)
+    known = {name for name, _, _ in COMMANDS}
+    chosen = [c for c in COMMANDS if only not in known or c[0] == only]
+    here = sys.modules[__name__]
+    return tuple(getattr(here if module is None else importlib.import_module(module), add)
+                 for _, module, add in chosen)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``auvswarm`` parser with one subparser per entry of ``commands()``."""
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The ``auvswarm`` parser with one subparser per entry of ``commands(only)``."""
     parser = _Parser(prog=PROG, description="3D formation control of underactuated AUV swarms")
     parser.add_argument("--debug", action="store_true",
                         help="print the traceback of an unexpected error")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                 parser_class=_Parser)
-    for add in commands():
+    for add in commands(only):
         add(sub)
     for p in sub.choices.values():
         # also after the subcommand; SUPPRESS keeps a global --debug from being reset
@@ -321,7 +346,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args: argparse.Namespace | None = None
     with _signal_handlers(signals), _one_line_warnings("--debug" in argv):
         try:
-            args = build_parser().parse_args(argv)
+            # only the named command's module is imported (--help and typos: all)
+            args = build_parser(_command_of(argv, None)).parse_args(argv)
             args.signals = signals   # for the handlers' checks (see Signals)
             code = args.func(args)
             signals.check()   # a library swallowed the signal's exception and carried on

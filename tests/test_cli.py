@@ -188,7 +188,7 @@ def test_full_disk_names_the_file_exit_2(tmp_path, capsys, fake_sim, monkeypatch
         file.write(b"PK half")
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(np, "savez_compressed", full)
+    monkeypatch.setattr(np, "savez", full)
     out = tmp_path / "r"
     code, _, err = _run(capsys, "run", "fake", "--out", str(out))
     assert code == 2
@@ -348,3 +348,38 @@ def test_broken_exception_message(capsys, fake_sim, monkeypatch):
     _fail_with(monkeypatch, Weird())
     code, _, err = _run(capsys, "run", "fake")
     assert code == 3 and _one_error_line(err).startswith("auvswarm: error: run: Weird: <")
+
+
+def test_no_figures_writes_data_only(tmp_path, capsys, fake_sim):
+    out = tmp_path / "r"
+    code, _, err = _run(capsys, "run", "fake", "--out", str(out), "--no-figures")
+    assert code == 0, err
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "timeseries.npz"]
+
+
+def _modules_after(code: str) -> set[str]:
+    import subprocess
+    import sys
+
+    probe = f"import sys; {code}; print(' '.join(sys.modules))"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True)
+    return set(out.stdout.split())
+
+
+def test_run_imports_no_other_command():
+    mods = _modules_after("from auvswarm.sim import cli; cli.build_parser('run')")
+    assert not {"matplotlib", "casadi", "auvswarm.sim.animate", "auvswarm.sim.compare",
+                "auvswarm.sim.sweep", "auvswarm.sim.verify_cmd"} & mods
+
+
+def test_run_without_figures_imports_no_matplotlib():
+    mods = _modules_after("from auvswarm.sim import cli, results")
+    assert "matplotlib" not in mods and "auvswarm.sim.plots" not in mods
+
+
+def test_parser_still_has_every_command():
+    names = set(cli.build_parser()._subparsers._group_actions[0].choices)
+    assert names == {name for name, _, _ in cli.COMMANDS}
+    assert set(cli.build_parser("run")._subparsers._group_actions[0].choices) == {"run"}
+    assert set(cli.build_parser("nonsense")._subparsers._group_actions[0].choices) == names
