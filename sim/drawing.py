@@ -5,10 +5,16 @@ Figures are built on ``matplotlib.figure.Figure`` with an Agg canvas, never thro
 ``pyplot``, so no global figure registry grows, nothing needs closing and no backend is
 chosen for the whole process. Follower i has the same colour, ``follower_colors(n)[i - 1]``,
 everywhere; the leader is black.
+
+Above ``MAX_FOLLOWER_LINES`` followers a per-follower time series is drawn as its spread
+across the followers (``plot_spread``: median, 95th percentile and worst) with a
+three-entry legend, since hundreds of lines and legend entries are unreadable (and took
+24 s to lay out at N = 1000).
 """
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -18,6 +24,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 if TYPE_CHECKING:
     from auvswarm.sim.scenario.schema import Limits
@@ -27,6 +34,15 @@ TIME_LABEL = "Time (s)"
 #: Line styles of the physical and designed bounds (Fig. 5).
 LIMIT_STYLES = {"physical": dict(color="k", ls="--", lw=1.0),
                 "designed": dict(color="0.55", ls="--", lw=1.0)}
+#: Most followers drawn one line (and one legend entry) each; above, the spread is drawn.
+MAX_FOLLOWER_LINES = 24
+#: Most samples of a time series drawn as they are: a longer one is reduced to each
+#: bin's min and max (``envelope``), which a 7-inch figure cannot tell apart from all
+#: 10,001 samples of the paper's run, at a fifth of the drawing time.
+MAX_SAMPLES = 2000
+#: Colour of the spread's median, band and worst-case line.
+SPREAD_COLOR = "tab:blue"
+WORST_COLOR = "tab:red"
 
 
 def follower_colors(n: int) -> list[tuple[float, float, float, float]]:
@@ -73,16 +89,88 @@ def legend_below(fig: Figure, handles: Sequence) -> None:
     fig.legend(handles=handles, loc="outside lower center", ncol=ncol)
 
 
+def many(n: int) -> bool:
+    """Whether ``n`` followers are drawn as their spread rather than one line each."""
+    return n > MAX_FOLLOWER_LINES
+
+
+def spread_handles() -> list:
+    """Legend entries for the lines and band of ``plot_spread``."""
+    return [Line2D([], [], color=SPREAD_COLOR, lw=1.2, label="median"),
+            Patch(color=SPREAD_COLOR, alpha=0.3, label="5th to 95th percentile"),
+            Line2D([], [], color=WORST_COLOR, lw=0.8, label="worst follower")]
+
+
 def follower_legend(fig: Figure, n: int, extra: Sequence = ()) -> None:
-    """Legend naming F1..Fn by colour, after any ``extra`` handles."""
+    """Legend naming F1..Fn by colour, after any ``extra`` handles; with ``many(n)``
+    followers, the three entries of ``plot_spread`` instead."""
+    if many(n):
+        legend_below(fig, [*extra, *spread_handles()])
+        return
     handles = [Line2D([], [], color=c, label=f"F{i + 1}") for i, c in enumerate(follower_colors(n))]
     legend_below(fig, [*extra, *handles])
 
 
+def spread(Y: np.ndarray) -> dict[str, np.ndarray]:
+    """Percentiles across followers of ``Y`` (T, N) at each instant, NaNs (a diverged
+    run's tail) left out: ``p5``, ``median``, ``p95``, ``min`` and ``max``, each (T,)."""
+    Y = np.asarray(Y, dtype=float)
+    with warnings.catch_warnings():   # an all-NaN instant is NaN, drawn as a gap
+        warnings.simplefilter("ignore", RuntimeWarning)
+        # the nan- functions loop in Python per instant: only when needed
+        pct = np.nanpercentile if np.isnan(Y).any() else np.percentile
+        lo, med, hi = pct(Y, [5.0, 50.0, 95.0], axis=1)
+        low, high = (np.nanmin(Y, axis=1), np.nanmax(Y, axis=1)) if Y.shape[1] else (lo, hi)
+    return {"p5": lo, "median": med, "p95": hi, "min": low, "max": high}
+
+
+def plot_spread(ax: Axes, t: np.ndarray, Y: np.ndarray, lw: float = 1.0) -> None:
+    """The followers' spread of ``Y`` (T, N) at each instant: the median, a band from
+    the 5th to the 95th percentile and the worst follower's value.
+
+    The worst is the largest value; for a signed ``Y`` (some value below zero, e.g. a
+    pitch rate) also the smallest, each its own line.
+    """
+    s = spread(Y)
+    signed = bool(np.nanmin(s["min"], initial=0.0) < 0.0)
+    step = max(1, -(-len(t) // MAX_SAMPLES))   # the band needs one time axis for both
+    ax.fill_between(t[::step], s["p5"][::step], s["p95"][::step], color=SPREAD_COLOR,
+                    alpha=0.3, lw=0)
+    ax.plot(*envelope(t, s["median"]), color=SPREAD_COLOR, lw=1.2 * lw)
+    for key in ("min", "max") if signed else ("max",):
+        ax.plot(*envelope(t, s[key]), color=WORST_COLOR, lw=0.8 * lw)
+
+
+def envelope(t: np.ndarray, y: np.ndarray, bins: int = MAX_SAMPLES // 2
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, y)`` reduced to at most ``2 * bins`` samples: in each of ``bins`` runs of
+    consecutive samples, the smallest and the largest in time order, so every peak and
+    trough is kept; shorter series are returned as they are. NaNs count as neither."""
+    t, y = np.asarray(t), np.asarray(y, dtype=float)
+    if len(y) <= 2 * bins:
+        return t, y
+    width = -(-len(y) // bins)       # ceil: the last run is shorter
+    pad = np.full(bins * width - len(y), np.nan)
+    runs = np.concatenate([y, pad]).reshape(bins, width)
+    full = np.isfinite(runs).any(axis=1)
+    with warnings.catch_warnings():   # an all-NaN run: dropped below
+        warnings.simplefilter("ignore", RuntimeWarning)
+        lo = np.nanargmin(np.where(full[:, None], runs, 0.0), axis=1)
+        hi = np.nanargmax(np.where(full[:, None], runs, 0.0), axis=1)
+    start = np.arange(bins) * width
+    keep = np.sort(np.stack([start + lo, start + hi], axis=1)[full], axis=1).ravel()
+    return t[keep], y[keep]
+
+
 def plot_followers(ax: Axes, t: np.ndarray, Y: np.ndarray, lw: float = 1.0) -> None:
-    """One line per follower (column of ``Y``, shape (T, N)) in the follower's colour."""
+    """One line per follower (column of ``Y``, shape (T, N)) in the follower's colour,
+    each reduced to its ``envelope``; with ``many(N)`` followers, their spread
+    (``plot_spread``)."""
+    if many(Y.shape[1]):
+        plot_spread(ax, t, Y, lw)
+        return
     for i, c in enumerate(follower_colors(Y.shape[1])):
-        ax.plot(t, Y[:, i], color=c, lw=lw)
+        ax.plot(*envelope(t, Y[:, i]), color=c, lw=lw)
 
 
 def zoom_inset(ax: Axes, t: np.ndarray, Y: np.ndarray, window: Sequence[float]) -> None:

@@ -15,9 +15,11 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
 from auvswarm.sim.drawing import (TIME_LABEL, draw_limits, follower_colors, follower_legend,
-                                  legend_below, limit_handles, new_figure, outline_order,
-                                  plot_followers, zoom_inset)
+                                  legend_below, limit_handles, many, new_figure,
+                                  outline_order, plot_followers, zoom_inset)
 from auvswarm.sim.metrics import tracking_errors
 from auvswarm.sim.atomic import atomic_savefig
 
@@ -36,23 +38,44 @@ def draw_trajectories(
 ) -> None:
     """Fig. 4a's content on a 3D axes: paths, formation polygons, labelled axes.
 
-    The lines carry the labels ``Leader``, ``F1``..``FN`` and ``Formation`` for a legend.
+    The lines carry the labels ``Leader``, ``F1``..``FN`` and ``Formation`` for a legend;
+    with ``many(N)`` followers, ``Leader``, ``Followers (N)`` and ``Formation``: the paths
+    are thin lines of one collection and the formation is its vehicles' dots (a polygon
+    through hundreds of vertices is a scribble).
     """
     t, p0, p = log["t"], log["p0"], log["p"]
     ax.plot(*p0.T, color="k", lw=1.5, label="Leader")
-    for i, c in enumerate(follower_colors(p.shape[1])):
-        ax.plot(*p[:, i].T, color=c, lw=1.0, label=f"F{i + 1}")
+    if many(p.shape[1]):
+        _draw_swarm_paths(ax, p)
+    else:
+        for i, c in enumerate(follower_colors(p.shape[1])):
+            ax.plot(*p[:, i].T, color=c, lw=1.0, label=f"F{i + 1}")
     order = outline_order(offsets)
     closed = np.append(order, order[0])
     for n, k in enumerate(sorted({int(np.argmin(np.abs(t - s))) for s in instants})):
+        label = "Formation" if n == 0 else None
+        if many(p.shape[1]):
+            ax.plot(*p[k].T, color="0.2", ls="none", marker=".", ms=1.5, label=label)
+            continue
         pts = np.vstack([p0[k], p[k]])[closed]
-        ax.plot(*pts.T, color="0.35", lw=0.8, ls="--", marker=".",
-                label="Formation" if n == 0 else None)
+        ax.plot(*pts.T, color="0.35", lw=0.8, ls="--", marker=".", label=label)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
     # Eq. (35): z points down, so depth increases downwards on the plot.
     ax.invert_zaxis()
+
+
+def _draw_swarm_paths(ax: Axes, p: np.ndarray) -> None:
+    """The followers' paths ``p`` (T, N, 3) as one collection of thin lines in the
+    followers' colours: one artist instead of N keeps the 3D projection fast."""
+    paths = np.transpose(p, (1, 0, 2))
+    lines = Line3DCollection(list(paths), colors=follower_colors(p.shape[1]), lw=0.3,
+                             alpha=0.7, label=f"Followers ({p.shape[1]})")
+    ax.add_collection3d(lines)
+    finite = p[np.isfinite(p).all(axis=-1)]
+    if finite.size:
+        ax.auto_scale_xyz(finite[:, 0], finite[:, 1], finite[:, 2], had_data=True)
 
 
 def trajectories_figure(

@@ -106,3 +106,87 @@ def test_estimation_panels_have_insets():
     main = [ax for ax in fig.axes if ax.get_xlabel() or ax.get_ylabel().startswith("$E")]
     assert len(main) == 3
     assert all(ax.child_axes[0].get_xlim() == (40.0, 100.0) for ax in main)
+
+
+# --- many followers: their spread instead of one line (and legend entry) each ---
+
+def _swarm_log(n: int, T: int = 301) -> dict:
+    """A log of ``n`` followers whose F_i has E_P = i (m) and pitch rate +-0.01 i."""
+    t = np.linspace(0.0, 30.0, T)
+    i = np.arange(1, n + 1, dtype=float)
+    e_p = np.zeros((T, n, 3))
+    e_p[..., 0] = i
+    nu = np.zeros((T, n, 5))
+    nu[..., 3] = 0.01 * i * np.where(i % 2, 1.0, -1.0)
+    p0 = np.stack([t, np.zeros(T), np.zeros(T)], axis=1)
+    offsets = np.stack([-i, np.zeros(n), np.sin(i)], axis=1)
+    p = p0[:, None] + offsets[None] + e_p
+    return {"t": t, "p0": p0, "p": p, "e_p": e_p, "nu": nu, "tau": np.zeros((T, n, 3))}, offsets
+
+
+def test_threshold_constant():
+    assert not drawing.many(drawing.MAX_FOLLOWER_LINES)
+    assert drawing.many(drawing.MAX_FOLLOWER_LINES + 1)
+
+
+def test_many_followers_tracking_error_draws_the_spread():
+    n = 101
+    log, _ = _swarm_log(n)
+    fig = plots.tracking_error_figure(log["t"], tracking_errors(log)["E_P"], (20.0, 30.0))
+    ax = fig.axes[0]
+    median = _lines_with_color(ax, drawing.SPREAD_COLOR)
+    worst = _lines_with_color(ax, drawing.WORST_COLOR)
+    assert len(ax.get_lines()) == 2 and len(median) == len(worst) == 1
+    np.testing.assert_allclose(median[0].get_ydata(), 51.0)   # median of 1..101
+    np.testing.assert_allclose(worst[0].get_ydata(), 101.0)
+    assert len(ax.collections) == 1                            # the 5-95 % band
+    band = ax.collections[0].get_paths()[0].vertices[:, 1]
+    assert band.min() == pytest.approx(6.0) and band.max() == pytest.approx(96.0)
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["median", "5th to 95th percentile", "worst follower"]
+    assert len(ax.child_axes[0].get_lines()) == 2              # the inset too
+
+
+def test_many_followers_signed_signal_has_both_worst_lines():
+    log, _ = _swarm_log(40)
+    fig = plots.pitch_figure(log, FakeScenario().limits)
+    worst = _lines_with_color(fig.axes[0], drawing.WORST_COLOR)
+    assert sorted(ln.get_ydata()[0] for ln in worst) == pytest.approx([-0.4, 0.39])
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["physical limit", "designed limit", "median",
+                      "5th to 95th percentile", "worst follower"]
+
+
+def test_many_followers_trajectories_without_per_follower_legend():
+    n = 60
+    log, offsets = _swarm_log(n)
+    fig = plots.trajectories_figure(log, offsets, [0.0, 15.0, 30.0])
+    ax = fig.axes[0]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["Leader", f"Followers ({n})", "Formation"]
+    (paths,) = [c for c in ax.collections if c.get_label().startswith("Followers")]
+    fig.canvas.draw()    # a 3D collection's segments are its projection, made on drawing
+    assert len(paths.get_segments()) == n
+    dots = [ln for ln in ax.get_lines() if ln.get_marker() == "."]
+    assert len(dots) == 3 and all(len(ln.get_data_3d()[0]) == n for ln in dots)
+
+
+def test_spread_ignores_a_diverged_tail():
+    Y = np.array([[1.0, 2.0, 3.0], [np.nan, 5.0, np.nan], [np.nan] * 3])
+    s = drawing.spread(Y)
+    np.testing.assert_allclose(s["median"][:2], [2.0, 5.0])
+    np.testing.assert_allclose(s["max"][:2], [3.0, 5.0])
+    assert np.isnan(s["median"][2]) and np.isnan(s["max"][2])
+
+
+def test_envelope_keeps_every_peak():
+    t = np.arange(10_001, dtype=float)
+    y = np.sin(t / 7.0)
+    y[1234], y[8765] = 5.0, -5.0
+    te, ye = drawing.envelope(t, y, bins=500)
+    assert 900 <= len(te) <= 1000 and np.all(np.diff(te) > 0)
+    assert ye.max() == 5.0 and ye.min() == -5.0 and te[ye.argmax()] == 1234.0
+    np.testing.assert_array_equal(ye, y[te.astype(int)])     # samples, not averages
+    short = np.arange(50.0)
+    assert drawing.envelope(short, short)[1] is not None
+    np.testing.assert_array_equal(drawing.envelope(short, short)[1], short)
