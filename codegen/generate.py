@@ -7,6 +7,7 @@ stamp puts that hash and the command in front of both files.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import tempfile
@@ -51,16 +52,21 @@ class Kernel:
     params: dict
     cflags: tuple[str, ...] = ()
 
+    @functools.cached_property
+    def _body(self) -> dict[str, bytes]:
+        # generated once per Kernel: sources(), content_hash(), write() and the cache's
+        # key (codegen/build.py) all read it, and a Kernel's functions never change
+        return _raw_sources(self.name, self.functions)
+
     def sources(self) -> dict[str, bytes]:
         """``{file name: bytes}`` of the C file and header, stamped."""
-        body = _raw_sources(self.name, self.functions)
-        digest = content_hash(body)
+        digest = content_hash(self._body)
         stamp = _stamp(self, digest).encode()
-        return {fname: stamp + text for fname, text in body.items()}
+        return {fname: stamp + text for fname, text in self._body.items()}
 
     def content_hash(self) -> str:
         """sha256 (hex) of the unstamped generated sources."""
-        return content_hash(_raw_sources(self.name, self.functions))
+        return content_hash(self._body)
 
     def write(self, root: Path) -> Path:
         """Write the folder ``root/name`` (replacing its files); return it."""

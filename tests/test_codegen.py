@@ -102,3 +102,14 @@ def test_fallback_run_says_so_once(monkeypatch):
         result = simulate(sc, backend="c", progress=False)
     assert [w.category for w in caught].count(backends.BackendUnavailable) == 1
     assert result.meta["backend"] == "casadi"
+
+
+def test_sources_generated_once_per_kernel(monkeypatch):
+    calls = []
+    real = generate._raw_sources
+    monkeypatch.setattr(generate, "_raw_sources", lambda *a: calls.append(a) or real(*a))
+    k = _tiny(2.0)
+    assert generate.stamped_hash(k.sources()["tiny.c"]) == k.content_hash()
+    k.sources()
+    assert len(calls) == 1
+    assert _tiny(3.0).content_hash() != k.content_hash() and len(calls) == 2
