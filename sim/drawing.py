@@ -97,8 +97,8 @@ def many(n: int) -> bool:
 def spread_handles() -> list:
     """Legend entries for the lines and band of ``plot_spread``."""
     return [Line2D([], [], color=SPREAD_COLOR, lw=1.2, label="median"),
-            Patch(color=SPREAD_COLOR, alpha=0.3, label="5th to 95th percentile"),
-            Line2D([], [], color=WORST_COLOR, lw=0.8, label="worst follower")]
+            Patch(color=SPREAD_COLOR, alpha=0.3, label="5-95 %"),
+            Line2D([], [], color=WORST_COLOR, lw=0.8, label="worst")]
 
 
 def follower_legend(fig: Figure, n: int, extra: Sequence = ()) -> None:

@@ -143,7 +143,7 @@ def test_many_followers_tracking_error_draws_the_spread():
     band = ax.collections[0].get_paths()[0].vertices[:, 1]
     assert band.min() == pytest.approx(6.0) and band.max() == pytest.approx(96.0)
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert labels == ["median", "5th to 95th percentile", "worst follower"]
+    assert labels == ["median", "5-95 %", "worst"]
     assert len(ax.child_axes[0].get_lines()) == 2              # the inset too
 
 
@@ -154,7 +154,7 @@ def test_many_followers_signed_signal_has_both_worst_lines():
     assert sorted(ln.get_ydata()[0] for ln in worst) == pytest.approx([-0.4, 0.39])
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert labels == ["physical limit", "designed limit", "median",
-                      "5th to 95th percentile", "worst follower"]
+                      "5-95 %", "worst"]
 
 
 def test_many_followers_trajectories_without_per_follower_legend():
