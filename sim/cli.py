@@ -175,16 +175,21 @@ def commands(only: str | None = None
              ) -> tuple[Callable[[argparse._SubParsersAction], None], ...]:
     """Each subcommand's ``add_<name>(subparsers)``, in the order of ``--help``.
 
+    The subcommand modules are imported here, not at the top of this module: importing
+    them (CasADi, matplotlib, dask) takes most of a second, so ``auvswarm run`` imports
+    none of the others; and main installs its signal handlers first, so that a Ctrl-C
+    during the imports ends as cleanly as one later.
+
     Parameters
     ----------
     only : str, optional
         A subcommand's name: just its ``add_<name>``. None, or a name that is no
         subcommand (argparse then lists them all), gives all of them.
 
-    The subcommand modules are imported here, not at the top of this module: importing
-    them (CasADi, matplotlib, dask) takes most of a second, so ``auvswarm run`` imports
-    none of the others; and main installs its signal handlers first, so that a Ctrl-C
-    during the imports ends as cleanly as one later.
+    Returns
+    -------
+    tuple of callable
+        The ``add_<name>`` functions, in ``COMMANDS`` order.
     """
     known = {name for name, _, _ in COMMANDS}
     chosen = [c for c in COMMANDS if only not in known or c[0] == only]
