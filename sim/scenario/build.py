@@ -17,6 +17,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from ..topology import SwitchingSchedule
+from .bounds import check_followers_size, check_leader_path, check_positions, check_time_sizes
 from .rules import (check_gains, check_limits, check_time, generated_followers, listed_followers,
                     resolved_comms, switching_schedule)
 from .settings import assign, check_setting_path, leaves, plain
@@ -165,13 +166,20 @@ def _validate(raw: dict) -> Document:
 
 def _build(raw: dict, source: str) -> Scenario:
     d = _validate(raw)
+    check_time_sizes(d)       # before check_time divides spans by dt
     check_time(d)
+    check_leader_path(d)
     check_limits(d.limits)
     check_gains(d.gains.eso)
+    check_followers_size(d)
     if isinstance(d.followers, GeneratedFollowers):
         initial, offsets = generated_followers(d.followers, d.leader)
+        check_positions("followers.formation", offsets)
+        check_positions("followers.initial.spread", initial[:, :3])
     else:
         initial, offsets = listed_followers(d.followers)
+        check_positions("followers[].offset", offsets)
+        check_positions("followers[].initial", initial[:, :3])
     time = d.time
     return Scenario(
         name=d.name, description=d.description,

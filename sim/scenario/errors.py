@@ -18,6 +18,7 @@ from typing import Any
 from pydantic import ValidationError
 from pydantic_core import PydanticCustomError
 
+from ..limits import MAX_MESSAGE
 from ..topology import FieldError
 
 #: Longest echo of an offending value in a message.
@@ -29,9 +30,23 @@ _REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = 8
 _REPR.maxlevel = 3
 
 
+def bounded(text: str, limit: int) -> str:
+    """``text`` on one line (control characters escaped), at most ``limit`` characters."""
+    flat = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text[:4 * limit])
+    return flat if len(flat) <= limit else flat[:limit - 3] + "..."
+
+
 class ScenarioError(FieldError):
     """An invalid scenario; ``field`` is the dotted path of the offending field, e.g.
-    ``"gains.eso.kq[1]"`` (or a file path for file-level errors)."""
+    ``"gains.eso.kq[1]"`` (or a file path for file-level errors).
+
+    The message is one line of at most ``limits.MAX_MESSAGE`` characters: a path built
+    from user-chosen keys (graph names, unknown keys) or a file name may be anything.
+    """
+
+    def __init__(self, field: str, problem: str) -> None:
+        field = bounded(str(field), MAX_MESSAGE // 3)
+        super().__init__(field, bounded(str(problem), MAX_MESSAGE - len(field) - 2))
 
 
 def echo(value: Any) -> str:

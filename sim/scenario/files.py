@@ -4,6 +4,10 @@ A file may name a ``base`` scenario (a built-in name or a path relative to the f
 file is deep-merged over it (mappings merge recursively, lists and scalars replace). The
 built-in scenarios are the YAML files of the data folder ``sim/scenarios/`` (beside this
 package, ``sim/scenario/``).
+
+A file is read within the limits of sim/limits.py: its size, its nesting depth, its node
+count with every alias expanded (a "billion laughs" file is refused while it is parsed,
+before anything walks the shared nodes) and the length of its chain of bases.
 """
 
 from __future__ import annotations
@@ -13,8 +17,78 @@ from importlib import resources
 from pathlib import Path
 
 import yaml
+from yaml.events import AliasEvent
 
+from ..limits import MAX_BASE_CHAIN, MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES
 from .errors import ScenarioError, invalid
+
+
+class TooLarge(Exception):
+    """A YAML document past a limit of the loader (its text says which, and where)."""
+
+
+class BoundedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with bounded nesting and alias expansion.
+
+    Composing is recursive (``RecursionError`` past ~300 levels) and an alias is a shared
+    node that later walks expand, so both are counted as nodes are composed: the depth,
+    and the nodes with each alias counting as the whole node it names.
+    """
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self.depth = 0
+        self.expanded = 0
+        self.sizes: dict[str, int] = {}
+
+    def _refuse(self, what: str) -> TooLarge:
+        mark = self.peek_event().start_mark
+        return TooLarge(f"{what} at line {mark.line + 1}, column {mark.column + 1}")
+
+    def _count(self, nodes: int) -> None:
+        self.expanded += nodes
+        if self.expanded > MAX_NODES:
+            raise self._refuse(f"more than {MAX_NODES} YAML nodes with aliases expanded")
+
+    def compose_node(self, parent, index):  # noqa: ANN001, ANN201 - PyYAML's signature
+        event = self.peek_event()
+        if isinstance(event, AliasEvent):
+            if event.anchor in self.anchors and event.anchor not in self.sizes:
+                raise self._refuse(f"alias *{event.anchor} refers to a node that contains it")
+            self._count(self.sizes.get(event.anchor, 1))
+            return super().compose_node(parent, index)
+        if self.depth >= MAX_DEPTH:
+            raise self._refuse(f"nested deeper than {MAX_DEPTH} levels")
+        before = self.expanded
+        self._count(1)
+        self.depth += 1
+        node = super().compose_node(parent, index)
+        self.depth -= 1
+        if event.anchor is not None:
+            self.sizes[event.anchor] = self.expanded - before
+        return node
+
+
+def _text(path: Path) -> str:
+    """The file as text: at most MAX_FILE_BYTES of UTF-8."""
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise ScenarioError(str(path), f"is {size} bytes; a scenario file may have at most "
+                            f"{MAX_FILE_BYTES} bytes")
+    data = path.read_bytes()[:MAX_FILE_BYTES + 1]
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ScenarioError(str(path), f"is not valid UTF-8: {err.reason} at byte {err.start}") from None
+
+
+def parse(text: str) -> object:
+    """``yaml.safe_load`` within the limits of BoundedLoader."""
+    loader = BoundedLoader(text)
+    try:
+        return loader.get_single_data()
+    finally:
+        loader.dispose()
 
 
 def builtin_dir() -> Path:
@@ -37,8 +111,15 @@ def locate(ref: str, relative_to: Path) -> Path | None:
 
 def read(path: Path) -> dict:
     """The YAML mapping of one file (its ``base`` not resolved)."""
+    text = _text(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = parse(text)
+    except TooLarge as err:
+        raise ScenarioError(str(path), str(err)) from None
+    except yaml.reader.ReaderError as err:
+        char = err.character if isinstance(err.character, int) else ord(str(err.character)[:1] or "?")
+        raise ScenarioError(str(path), f"character U+{char:04X} at position {err.position} "
+                            "is not allowed in YAML (control characters must be escaped)") from None
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -74,6 +155,9 @@ def resolve(path: Path, chain: tuple[Path, ...] = ()) -> dict:
             "base", f"{ref!r} (in {path}) is neither a built-in scenario ({', '.join(list_scenarios())}) "
             f"nor a file next to it")
     seen = chain + (path.resolve(),)
+    if len(seen) >= MAX_BASE_CHAIN:
+        raise ScenarioError("base", f"chain of base scenarios longer than {MAX_BASE_CHAIN} files "
+                            f"(at {path})")
     if base.resolve() in seen:
         cycle = " -> ".join(str(p) for p in seen + (base.resolve(),))
         raise ScenarioError("base", f"cycle of base scenarios: {cycle}")

@@ -96,7 +96,8 @@ def generated_followers(spec: GeneratedFollowers, leader: Leader) -> tuple[np.nd
     """
     form, init = spec.formation.model_dump(), spec.initial
     shape, n = form.pop("shape"), form.pop("n")
-    offsets = formations.generate(shape, n, **form)
+    with np.errstate(over="ignore", invalid="ignore"):   # a huge spacing: bounds.py refuses it
+        offsets = formations.generate(shape, n, **form)
     for key in ("theta", "psi"):
         lo, hi = getattr(init, key)
         if not lo <= hi:
@@ -111,7 +112,8 @@ def generated_followers(spec: GeneratedFollowers, leader: Leader) -> tuple[np.nd
     rng = np.random.default_rng(init.seed)
     spread = init.spread
     # The draw order is part of the file format: positions, then theta, then psi.
-    position = p0 + offsets + rng.uniform(-spread, spread, size=(n, 3))
+    with np.errstate(over="ignore", invalid="ignore"):
+        position = p0 + offsets + rng.uniform(-spread, spread, size=(n, 3))
     theta = rng.uniform(*init.theta, size=n)
     psi = rng.uniform(*init.psi, size=n)
     return np.column_stack([position, theta, psi]), offsets

@@ -17,6 +17,7 @@ from pydantic import BaseModel, BeforeValidator, Discriminator, Tag, create_mode
 from ...model.registry import DEFAULT_VEHICLE, VEHICLES
 from ...model.vehicle import PARAMETERS
 from .. import formations
+from ..limits import MAX_FOLLOWERS
 from ..links import DEFAULT_LINK_MODEL, LINK_MODELS
 from .errors import must_be, problem
 from .types import (ANGLE, FLAG, FRACTION, NONNEGATIVE, OPEN_UNIT, POSITIONING, POSITIVE, REAL,
@@ -96,7 +97,7 @@ def _shape_model(shape: str, params: dict[str, Any]) -> type[Section]:
     signature = inspect.signature(formations.SHAPES[shape]).parameters
     fields = {key: (tp, signature[key].default) for key, tp in params.items()}
     return create_model(f"Formation_{shape}", __base__=Section, __module__=__name__,
-                        shape=(choice(shape), ...), n=(integer(1), ...), **fields)
+                        shape=(choice(shape), ...), n=(integer(1, MAX_FOLLOWERS), ...), **fields)
 
 
 SHAPE_MODELS = {shape: _shape_model(shape, params) for shape, params in _SHAPE_PARAMS.items()}

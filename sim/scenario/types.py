@@ -39,11 +39,13 @@ def number(allowed: str = "a real number", **bounds: float) -> Any:
     return scalar(float, allowed, Strict(), Field(allow_inf_nan=False, **bounds))
 
 
-def integer(minimum: int | None = None) -> Any:
-    """An int (never a bool or a float), at least ``minimum``."""
+def integer(minimum: int | None = None, maximum: int | None = None) -> Any:
+    """An int (never a bool or a float), at least ``minimum`` and at most ``maximum``."""
     if minimum is None:
         return scalar(int, "an integer", Strict())
-    return scalar(int, f"an integer >= {minimum}", Strict(), Field(ge=minimum))
+    if maximum is None:
+        return scalar(int, f"an integer >= {minimum}", Strict(), Field(ge=minimum))
+    return scalar(int, f"an integer in {minimum}..{maximum}", Strict(), Field(ge=minimum, le=maximum))
 
 
 def choice(*options: str) -> Any:

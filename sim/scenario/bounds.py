@@ -1,0 +1,85 @@
+"""The size of the work a scenario asks for, checked before anything is derived from it.
+
+The schema checks each number for finiteness; these rules keep the counts derived from
+several numbers finite and within the limits of sim/limits.py (steps, log samples,
+message periods, followers, positions), so that ``round(span / dt)`` never meets an
+infinity and no array is allocated for a run that cannot be done. Each raises
+ScenarioError naming the field and the allowed range.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..limits import MAX_FOLLOWERS, MAX_LOG_SAMPLES, MAX_MESSAGE_PERIODS, MAX_POSITION, MAX_STEPS
+from .errors import ScenarioError
+from .schema import Document, GeneratedFollowers
+
+
+def _at_most_steps(field: str, span: float, dt: float) -> None:
+    if not span / dt <= MAX_STEPS:
+        raise ScenarioError(field, f"must be at most {MAX_STEPS:.0e} steps of time.dt = {dt:g}, "
+                            f"i.e. <= {MAX_STEPS * dt:.6g} s, got {span:g}")
+
+
+def check_time_sizes(d: Document) -> None:
+    """Steps, log samples, schedule durations, the disturbance period and message timing
+    within the limits (before check_time divides them by dt)."""
+    t_final, dt, log_dt = d.time.t_final, d.time.dt, d.time.log_dt
+    if not t_final / dt <= MAX_STEPS:
+        raise ScenarioError("time.t_final / time.dt", f"must be at most {MAX_STEPS:.0e} steps, got "
+                            f"{t_final / dt:.3g} (t_final = {t_final:g} s, dt = {dt:g} s)")
+    if not log_dt <= t_final:
+        raise ScenarioError("time.log_dt", f"must be in (0, time.t_final = {t_final:g}] s, got {log_dt:g}")
+    if not t_final / log_dt <= MAX_LOG_SAMPLES:
+        raise ScenarioError("time.log_dt", f"must be >= time.t_final / {MAX_LOG_SAMPLES:.0e} = "
+                            f"{t_final / MAX_LOG_SAMPLES:.6g} s (at most {MAX_LOG_SAMPLES:.0e} log "
+                            f"samples), got {log_dt:g}")
+    for k, entry in enumerate(d.topology.schedule):
+        _at_most_steps(f"topology.schedule[{k}].duration", entry.duration, dt)
+    if not 1.0 / d.disturbance.rate_hz / dt <= MAX_STEPS:
+        raise ScenarioError("disturbance.rate_hz", f"must be >= 1 / ({MAX_STEPS:.0e} time.dt) = "
+                            f"{1.0 / (MAX_STEPS * dt):.6g} Hz, got {d.disturbance.rate_hz:g}")
+    if d.comms is not None:
+        for key in ("period", "delay"):
+            value = getattr(d.comms, key)
+            if not value <= t_final:
+                raise ScenarioError(f"comms.{key}", f"must be at most time.t_final = {t_final:g} s, "
+                                    f"got {value:g}")
+        if not t_final / d.comms.period <= MAX_MESSAGE_PERIODS:
+            raise ScenarioError("comms.period", f"must be >= time.t_final / {MAX_MESSAGE_PERIODS:.0e} = "
+                                f"{t_final / MAX_MESSAGE_PERIODS:.6g} s (at most "
+                                f"{MAX_MESSAGE_PERIODS:.0e} message periods), got {d.comms.period:g}")
+
+
+def check_leader_path(d: Document) -> None:
+    """Each axis of the leader's path within +-MAX_POSITION over the run."""
+    for name in "xyz":
+        axis = getattr(d.leader, name)
+        reach = abs(axis.offset) + abs(axis.rate) * d.time.t_final + abs(axis.cos) + abs(axis.sin)
+        if not reach <= MAX_POSITION:
+            raise ScenarioError(f"leader.{name}", f"the path must stay within +-{MAX_POSITION:.0e} m "
+                                f"over the run (|offset| + |rate| t_final + |cos| + |sin|), got "
+                                f"{reach:.3g} m")
+
+
+def check_followers_size(d: Document) -> None:
+    """At most MAX_FOLLOWERS followers; a generated formation's spread within range."""
+    followers = d.followers
+    if isinstance(followers, GeneratedFollowers):
+        spread = followers.initial.spread
+        if not spread <= MAX_POSITION:
+            raise ScenarioError("followers.initial.spread",
+                                f"must be a number in [0, {MAX_POSITION:.0e}] m, got {spread:g}")
+        return
+    if len(followers) > MAX_FOLLOWERS:
+        raise ScenarioError("followers", f"must be at most {MAX_FOLLOWERS} followers, got {len(followers)}")
+
+
+def check_positions(field: str, positions: np.ndarray) -> None:
+    """Every coordinate of ``positions`` (N, 3) finite and within +-MAX_POSITION."""
+    bad = ~(np.abs(positions) <= MAX_POSITION)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise ScenarioError(field, f"every coordinate must be within +-{MAX_POSITION:.0e} m, got "
+                            f"{positions[i, j]:.3g} (follower {i + 1}, axis {'xyz'[j]})")
