@@ -25,6 +25,8 @@ import yaml
 
 from ..model import swarm
 from ..model.registry import METHODS
+from . import limits
+from .cliargs import UsageError
 from .runner import leader_parameters, model_parameters, simulate
 from .scenario import Scenario, load_scenario
 from ..codegen import build, generate
@@ -32,6 +34,10 @@ from . import kernel_targets as targets
 
 #: Default simulated seconds per point (N -> T): a few seconds, fewer at large N.
 DEFAULT_SIM_S = {6: 20.0, 60: 2.5, 600: 1.0}
+#: The log step of the bench scenarios (paper-dy2's).
+BENCH_LOG_DT = 0.01
+#: The longest bench run (paper-dy2's horizon: 100 s).
+MAX_SIM_S = 100.0
 
 
 def swarm_scenario(n: int, workdir: Path) -> Scenario:
@@ -246,8 +252,29 @@ def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 
                         "python": platform.python_version()}}
 
 
+def check_sizes(sizes: list[int], sim_s: float | None) -> None:
+    """Refuse, before any scenario is written, a size past the limits (sim/limits.py).
+
+    Raises
+    ------
+    UsageError
+        Naming ``--sizes``, the size and the allowed range or the memory estimate.
+    """
+    if sim_s is not None and not 0 < sim_s <= MAX_SIM_S:
+        raise UsageError(f"--sim-seconds: must be a number in (0, {MAX_SIM_S:g}] s, got {sim_s}")
+    for n in sizes:
+        if not 1 <= n <= limits.MAX_FOLLOWERS:
+            raise UsageError(f"--sizes: must be follower counts in 1..{limits.MAX_FOLLOWERS}, got {n}")
+        t = sim_s if sim_s is not None else DEFAULT_SIM_S.get(n, 1.0)
+        need = limits.run_bytes(n, int(t / BENCH_LOG_DT) + 1, 3)
+        problem = limits.memory_problem(need, hint="bench fewer followers or fewer --sim-seconds")
+        if problem is not None:
+            raise UsageError(f"--sizes {n}: {problem}")
+
+
 def main(args: argparse.Namespace) -> int:
     """Run the bench, print the table, write the JSON if asked."""
+    check_sizes(args.sizes, args.sim_seconds)
     if "c" in args.backends and build.find_compiler() is None:
         print("auvswarm bench: no C compiler; timing the other backends only")
         args.backends = [b for b in args.backends if b != "c"]

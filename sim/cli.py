@@ -31,6 +31,7 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 
 from auvswarm.sim.cliargs import PROG, UsageError, positive_float
+from auvswarm.sim.limits import max_memory
 
 #: The longest message printed; the rest is elided (an error must not echo megabytes).
 MAX_MESSAGE = 2000
@@ -113,7 +114,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scenario = scenarios.load_scenario(args.scenario).with_overrides(
         t_final=args.t_final, dt=args.dt, seed=args.seed)
     result = runner.simulate(scenario, method=args.method, backend=args.backend,
-                             progress=not args.no_progress)
+                             progress=not args.no_progress, max_memory=args.max_memory)
     check = getattr(args, "signals", Signals()).check
     check()   # a signal the simulation swallowed: write nothing
     out, summary = results.save_run(result, scenario, args.out, args.method, check,
@@ -136,6 +137,8 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dt", type=positive_float, help="integration step override (s)")
     p.add_argument("--seed", type=int, help="disturbance seed override")
     p.add_argument("--backend", default="c", help="dynamics backend: c, casadi or numpy (default: c)")
+    p.add_argument("--max-memory", type=max_memory, metavar="GB",
+                   help="memory the run may take, in GiB (default: what the machine has available)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--no-figures", action="store_true",
                    help="write timeseries.npz and summary.json only (no PNGs)")

@@ -30,6 +30,7 @@ from auvswarm.sim.metrics import floats, time_outside, summarize, tracking_error
 from auvswarm.sim.atomic import (atomic_savefig, atomic_write_bytes, atomic_write_json,
                                  atomic_write_npz)
 from auvswarm.sim.results import run_dir
+from auvswarm.sim.staged import staged
 from auvswarm.model.registry import METHODS
 from auvswarm.model.spec import Method
 from auvswarm.sim.recorder import SimResult
@@ -73,20 +74,20 @@ def backend_for(method: Method) -> str:
 
 
 def run_methods(scenario: Scenario, methods: Sequence[str | Method] = DEFAULT_METHODS,
-                progress: bool = False,
-                skipped: dict[str, str] | None = None) -> dict[str, SimResult]:
+                progress: bool = False, skipped: dict[str, str] | None = None,
+                max_memory: float | None = None) -> dict[str, SimResult]:
     """Simulate ``scenario`` with each method, on its backend (``backend_for``).
 
     A method the scenario does not allow (``RunError``, e.g. Method 3 under a
     communication model) raises, unless ``skipped`` is given: then its reason is put
     there and the others still run. ``RunError`` also if no method could run.
-    Results are keyed by method name.
+    Results are keyed by method name; ``max_memory``: see ``simulate``.
     """
     results = {}
     for m in parse_methods(methods):
         try:
             results[m.name] = simulate(scenario, method=m, backend=backend_for(m),
-                                       progress=progress)
+                                       progress=progress, max_memory=max_memory)
         except RunError as exc:
             if skipped is None:
                 raise
@@ -308,27 +309,26 @@ def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
 def write_comparison(results: dict[str, SimResult], scenario: Scenario,
                      out_dir: str | os.PathLike,
                      skipped: dict[str, str] | None = None) -> dict[str, dict]:
-    """Write the runs, ``comparison.json``, ``comparison.md`` and Figs. 4-6 into ``out_dir``.
+    """Write the runs, ``comparison.json``, ``comparison.md`` and Figs. 4-6 into ``out_dir``,
+    whole or not at all (sim/staged.py: ``comparison.json`` appears last).
 
     Returns
     -------
     dict
         The content of ``comparison.json``.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     comp = comparison(results, scenario)
-    for m, r in results.items():
-        (out / m).mkdir(exist_ok=True)
-        atomic_write_npz(out / m / "timeseries.npz", r.log)
-        atomic_write_json(out / m / "summary.json",
-                          {k: v for k, v in comp[m].items() if k not in ("constraints",
-                                                                         "backend")})
-    atomic_write_json(out / "comparison.json", comp)
-    atomic_write_bytes(out / "comparison.md", table_markdown(
-        comp, scenario, skipped, [r.method for r in results.values()]).encode())
-    for name, fig in figures(results, scenario).items():
-        atomic_savefig(fig, out / name, dpi=plots.DPI)
+    with staged(out_dir, last=("summary.json", "comparison.json")) as out:
+        for m, r in results.items():
+            (out / m).mkdir()
+            atomic_write_npz(out / m / "timeseries.npz", r.log)
+            atomic_write_json(out / m / "summary.json",
+                              {k: v for k, v in comp[m].items() if k not in ("constraints", "backend")})
+        atomic_write_json(out / "comparison.json", comp)
+        atomic_write_bytes(out / "comparison.md", table_markdown(
+            comp, scenario, skipped, [r.method for r in results.values()]).encode())
+        for name, fig in figures(results, scenario).items():
+            atomic_savefig(fig, out / name, dpi=plots.DPI)
     return comp
 
 
@@ -368,7 +368,7 @@ def _cmd_compare(args) -> int:
         warnings.simplefilter("ignore", UserWarning)   # each method is on its own backend
         skipped: dict[str, str] = {}
         results = run_methods(scenario, methods, progress=not args.no_progress,
-                              skipped=skipped)
+                              skipped=skipped, max_memory=args.max_memory)
     out = run_dir(args.out, scenario, "compare")   # runs/<scenario>-compare-<time>
     comp = write_comparison(results, scenario, out, skipped)
     print(table_markdown(comp, scenario, skipped, [r.method for r in results.values()]))
@@ -384,6 +384,7 @@ def _cmd_compare(args) -> int:
 def add_compare(sub) -> None:
     """The ``compare`` subcommand (sim/cli.py lists it in ``COMMANDS``)."""
     from auvswarm.sim.cliargs import positive_float
+    from auvswarm.sim.limits import max_memory
 
     p = sub.add_parser("compare", help="run several methods on one scenario: table and Figs. 4-6")
     p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
@@ -393,5 +394,7 @@ def add_compare(sub) -> None:
     p.add_argument("--seed", type=int, help="disturbance seed override")
     p.add_argument("--methods", default=",".join(DEFAULT_METHODS), metavar="M1,M2,M3",
                    help="comma-separated methods, in panel order (default: M1,M2,M3)")
+    p.add_argument("--max-memory", type=max_memory, metavar="GB",
+                   help="memory a run may take, in GiB (default: what the machine has available)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
     p.set_defaults(func=_cmd_compare)

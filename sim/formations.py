@@ -12,6 +12,7 @@ from types import MappingProxyType
 from typing import Callable
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 #: Values of every generator's ``plane`` parameter.
 PLANES = ("vertical", "horizontal")
@@ -202,10 +203,18 @@ def nearest_edges(offsets: np.ndarray, k: int) -> list[tuple[int, int]]:
     n = d.shape[0]
     if not 1 <= k < n:
         raise ValueError(f"k must be in 1..N-1 = {n - 1}, got {k}")
-    dist = np.linalg.norm(d[:, None, :] - d[None, :, :], axis=-1)
-    np.fill_diagonal(dist, np.inf)
-    near = np.argsort(dist, axis=1, kind="stable")[:, :k]
-    pairs = {(min(i, j), max(i, j)) for i in range(n) for j in near[i]}
+    # A k-d tree, not the dense (N, N) distance matrix (8.9 GiB at N = 20000): the k-th
+    # neighbour's distance bounds a ball whose members are ranked by (distance, index),
+    # so ties go to the lower index as they always have.
+    tree = cKDTree(d)
+    reach = tree.query(d, k=k + 1)[0][:, -1]
+    balls = tree.query_ball_point(d, r=reach * (1.0 + 1e-9) + 1e-300)
+    pairs = set()
+    for i in range(n):
+        cand = np.array([j for j in balls[i] if j != i], dtype=int)
+        dist = np.linalg.norm(d[cand] - d[i], axis=-1)
+        for j in cand[np.lexsort((cand, dist))[:k]]:
+            pairs.add((min(i, int(j)), max(i, int(j))))
     return [(int(i) + 1, int(j) + 1) for i, j in sorted(pairs)]
 
 

@@ -15,8 +15,8 @@ by a ``MemoryError`` half-way through. The numbers (all documented in README.md,
   overflow, so distances and plot limits stay finite;
 - the memory a run will need (``run_bytes``), at most what the machine has available
   (``available_bytes``) unless the caller gives its own bound (``--max-memory GB``);
-- scenario files: at most ``MAX_FILE_BYTES`` (1 MiB), ``MAX_DEPTH`` (64) levels of nesting,
-  ``MAX_NODES`` (200000) YAML nodes with every alias expanded, ``MAX_BASE_CHAIN`` (32) files
+- scenario files: at most ``MAX_FILE_BYTES`` (8 MiB), ``MAX_DEPTH`` (64) levels of nesting,
+  ``MAX_NODES`` (1e6) YAML nodes with every alias expanded, ``MAX_BASE_CHAIN`` (32) files
   in a chain of ``base:`` scenarios;
 - ``MAX_MESSAGE`` (400): the longest error message (field path and text).
 """
@@ -32,9 +32,9 @@ MAX_STEPS = 100_000_000
 MAX_LOG_SAMPLES = 1_000_000
 MAX_MESSAGE_PERIODS = 10_000_000
 MAX_POSITION = 1.0e7
-MAX_FILE_BYTES = 1 << 20
+MAX_FILE_BYTES = 8 << 20
 MAX_DEPTH = 64
-MAX_NODES = 200_000
+MAX_NODES = 1_000_000
 MAX_BASE_CHAIN = 32
 MAX_MESSAGE = 400
 
@@ -72,7 +72,7 @@ def run_bytes(n: int, log_samples: int, graphs: int, keep_state: bool = False,
         Bytes: the log, the state of the stepping loop and the graph matrices.
     """
     per_sample = LOGGED_PER_FOLLOWER + (state_rows if keep_state else 0)
-    log = log_samples * n * per_sample
+    log = 2 * log_samples * n * per_sample        # the recorder's chunks, then their join
     state = n * STATE_PER_FOLLOWER
     matrices = graphs * MATRICES_PER_GRAPH * n * n
     return FLOAT * (log + state + matrices)
@@ -92,7 +92,9 @@ def available_bytes(meminfo: Path = Path("/proc/meminfo")) -> int | None:
         return None
 
 
-def memory_problem(need: int, max_gib: float | None = None) -> str | None:
+def memory_problem(need: int, max_gib: float | None = None,
+                   hint: str = "lower followers, time.t_final or raise time.log_dt, or pass "
+                               "--max-memory GB") -> str | None:
     """Why ``need`` bytes are refused (None if they are not).
 
     Parameters
@@ -101,14 +103,15 @@ def memory_problem(need: int, max_gib: float | None = None) -> str | None:
         The estimate of ``run_bytes``.
     max_gib : float, optional
         The caller's bound in GiB (``--max-memory``); default: what the machine has.
+    hint : str
+        What the user can do about it.
     """
     bound = available_bytes() if max_gib is None else max_gib * GIB
     if bound is None or need <= bound:
         return None
     where = "the machine has available" if max_gib is None else "--max-memory allows"
     return (f"the run needs about {need / GIB:.3g} GiB, more than the {bound / GIB:.3g} GiB "
-            f"{where} (lower followers, time.t_final or raise time.log_dt, or pass "
-            "--max-memory GB)")
+            f"{where} ({hint})")
 
 
 def max_memory(text: str) -> float:

@@ -16,7 +16,7 @@ import numpy as np
 from ..model import params, registry, swarm
 from ..model.spec import Method, Vehicle
 from ..model.vehicle import PAPER_5DOF
-from . import backends, networked, prescribed
+from . import backends, limits, networked, prescribed
 from .recorder import Recorder, SimResult, log_rows, step_counts
 from .scenario import Scenario
 
@@ -88,10 +88,21 @@ def _backend_for(m: Method, veh: Vehicle, backend: str) -> str:
     return backend
 
 
+def check_memory(sc: Scenario, state_rows: int = 0, max_memory: float | None = None) -> None:
+    """Refuse, before any allocation, a run estimated to need more memory than allowed
+    (``max_memory`` GiB; default: what the machine has available), with a RunError."""
+    steps, every = step_counts(sc.t_final, sc.dt, sc.log_dt)
+    need = limits.run_bytes(sc.n_followers, steps // every + 1, len(sc.schedule.topologies),
+                            state_rows > 0, state_rows)
+    problem = limits.memory_problem(need, max_memory)
+    if problem is not None:
+        raise RunError(f"memory: {problem}")
+
+
 def simulate(sc: Scenario, method: str | Method = "M1", backend: str = backends.DEFAULT,
              progress: bool = True, keep_state: bool = False,
-             parallel: bool | None = None, vehicle: str | Vehicle | None = None
-             ) -> SimResult:
+             parallel: bool | None = None, vehicle: str | Vehicle | None = None,
+             max_memory: float | None = None) -> SimResult:
     """Run ``sc`` with ``method`` on ``backend``; deterministic for a given scenario.
 
     ``method`` is a registered name or a ``Method`` description of the caller's own.
@@ -99,7 +110,8 @@ def simulate(sc: Scenario, method: str | Method = "M1", backend: str = backends.
     filter and ESO state, for the verification's Lyapunov terms. ``parallel``: the C
     kernels with OpenMP loops (None: their default, sim/backends.py). ``vehicle``: a
     registered vehicle's name or a ``Vehicle`` description (default: the scenario's
-    ``vehicle.model``).
+    ``vehicle.model``). ``max_memory``: the GiB the run may take (default: what the
+    machine has available); a run estimated to need more is refused (sim/limits.py).
     """
     t_wall = time.perf_counter()
     m = resolve_method(method)
@@ -107,6 +119,7 @@ def simulate(sc: Scenario, method: str | Method = "M1", backend: str = backends.
         veh = registry.resolve_vehicle(vehicle or sc.vehicle.model)
     except KeyError as err:
         raise RunError(err.args[0]) from None
+    check_memory(sc, swarm.nxf(m, veh) if keep_state else 0, max_memory)
     backend = _backend_for(m, veh, backend)
     if sc.comms is not None and m.centralized:
         raise RunError(f"method: {m.name} hears the leader directly; the comms model "

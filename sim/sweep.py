@@ -36,12 +36,13 @@ from tqdm import tqdm
 from auvswarm.sim.cliargs import positive_float, positive_int
 from auvswarm.sim.atomic import atomic_write_json
 from auvswarm.model.registry import METHODS
-from auvswarm.sim.runner import BACKENDS
+from auvswarm.sim.limits import max_memory
+from auvswarm.sim.runner import BACKENDS, RunError, check_memory
 from auvswarm.sim.scenario import ScenarioError, load_scenario
 from auvswarm.sim.sweep_campaign import Campaign, pending_runs, write_row
-from auvswarm.sim.sweep_pool import run_dask, run_local
+from auvswarm.sim.sweep_pool import check_scheduler, run_dask, run_local
 from auvswarm.sim.sweep_report import plot_histograms, summarize_campaign, table_rows, write_table
-from auvswarm.sim.sweep_vary import SweepError, Vary, parse_vary, read_varies
+from auvswarm.sim.sweep_vary import SweepError, Vary, check_draws, parse_vary, read_varies
 
 __all__ = ["Campaign", "CampaignResult", "SweepError", "Vary", "add_sweep", "make_campaign",
            "parse_vary", "run_campaign"]
@@ -114,29 +115,39 @@ def run_campaign(campaign: Campaign, out: str | Path, workers: int = 2, schedule
 
 def make_campaign(scenario: str, runs: int, vary: Iterable[str] = (), method: str = "M1",
                   backend: str = "c", t_final: float | None = None,
-                  seed: int | None = None) -> Campaign:
+                  seed: int | None = None, max_memory: float | None = None) -> Campaign:
     """A validated campaign from command-line values.
 
     Raises
     ------
     SweepError, ScenarioError
-        On a bad ``--vary``, an unknown method or backend, or a bad scenario.
+        On a bad ``--vary`` (any value a run would draw), a negative seed, an unknown
+        method or backend, a bad scenario or a run needing more than ``max_memory`` GiB.
     """
     if method not in METHODS:
         raise SweepError(f"--method: unknown {method!r}, allowed: {', '.join(METHODS)}")
     if backend not in BACKENDS:
         raise SweepError(f"--backend: unknown {backend!r}, allowed: {', '.join(BACKENDS)}")
+    if seed is not None and seed < 0:
+        raise SweepError(f"--seed: must be an integer >= 0, got {seed}")
     sc = load_scenario(scenario)
-    if t_final is not None:
-        sc.with_overrides(t_final=t_final)   # validates the horizon before any run
-    return Campaign(sc, runs, read_varies(sc, vary), method, backend, t_final, seed)
+    horizon = sc.with_overrides(t_final=t_final)   # validates the horizon before any run
+    try:
+        check_memory(horizon, max_memory=max_memory)
+    except RunError as err:
+        raise SweepError(str(err)) from None
+    campaign = Campaign(sc, runs, read_varies(sc, vary), method, backend, t_final, seed, max_memory)
+    check_draws(sc, campaign.varies, campaign.seed, runs)
+    return campaign
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     """Run ``auvswarm sweep``: 0 if every run is ok, 1 if some failed, 2 on bad arguments."""
     try:
         campaign = make_campaign(args.scenario, args.runs, args.vary, args.method, args.backend,
-                                 args.t_final, args.seed)
+                                 args.t_final, args.seed, args.max_memory)
+        if args.scheduler is not None:
+            check_scheduler(args.scheduler)
         out = Path(args.out or f"runs/sweep-{campaign.scenario.name}-{campaign.method}")
         res = run_campaign(campaign, out, workers=args.workers, scheduler=args.scheduler,
                            progress=not args.no_progress)
@@ -174,5 +185,7 @@ def add_sweep(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--backend", default="c", help="dynamics backend (default: c)")
     p.add_argument("--seed", type=int, metavar="S",
                    help="seed of the varied settings (default: the scenario's seed)")
+    p.add_argument("--max-memory", type=max_memory, metavar="GB",
+                   help="memory a run may take, in GiB (default: what the machine has available)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(func=_cmd_sweep)

@@ -34,6 +34,8 @@ class Campaign:
     backend: str = "c"
     t_final: float | None = None
     campaign_seed: int | None = None
+    #: The GiB one run may take (None: what the worker's machine has available).
+    max_memory: float | None = None
 
     @property
     def seed(self) -> int:
@@ -53,7 +55,7 @@ class Campaign:
         """The work of run ``run`` for a worker: ``run``, ``raw``, ``source``, ``settings``."""
         # raw, not a path: a worker on another machine need not see the scenario file.
         return {"run": run, "raw": self.scenario.raw, "source": self.scenario.source,
-                "settings": self.settings(run)}
+                "settings": self.settings(run), "max_memory": self.max_memory}
 
     def describe(self) -> dict:
         """What was asked, as written to ``campaign.json``."""

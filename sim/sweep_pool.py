@@ -7,10 +7,29 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing as mp
+import re
 from collections.abc import Callable, Iterator
 
 from auvswarm.sim.sweep_vary import SweepError
 from auvswarm.sim.sweep_worker import run_one
+
+
+#: A Dask scheduler address: ``[protocol://]host:port``.
+_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ucx|ws|wss)://)?(?:[A-Za-z0-9._-]+|\[[0-9A-Fa-f:.]+\]):\d{1,5}$")
+
+
+def check_scheduler(address: str) -> None:
+    """Refuse an address that is not ``[tcp|tls|...://]host:port``, before any run.
+
+    Raises
+    ------
+    SweepError
+        Naming the option and what is allowed.
+    """
+    if not (len(address) <= 256 and _ADDRESS.match(address)):
+        shown = address if len(address) <= 80 else address[:77] + "..."
+        raise SweepError(f"--scheduler: must be an address [tcp://]host:port, e.g. "
+                         f"tcp://10.0.0.5:8786, got {shown!r}")
 
 
 def _died(task: dict, error: str) -> dict:
@@ -68,7 +87,7 @@ def run_dask(tasks: list[dict], address: str) -> Iterator[dict]:
         raise SweepError("--scheduler needs dask.distributed: pip install 'dask[distributed]'") from None
     try:
         client = Client(address, timeout="10s")
-    except (OSError, TimeoutError) as err:
+    except (OSError, TimeoutError, ValueError) as err:
         raise SweepError(f"--scheduler {address}: cannot connect: {err}") from None
     try:
         # pure=False: two runs with equal tasks are still two runs.

@@ -126,6 +126,33 @@ def _typed(scenario: Scenario, varies: Sequence[Vary]) -> tuple[Vary, ...]:
     return tuple(out)
 
 
+def check_draws(scenario: Scenario, varies: Sequence[Vary], campaign_seed: int, runs: int) -> None:
+    """Check every setting the campaign will draw, run by run, before any run.
+
+    A range checked at its ends only would let a drawn value inside it (a dt that does
+    not divide the log step) fail at run time.
+
+    Raises
+    ------
+    SweepError
+        Naming the run, its drawn values and the scenario's error.
+    """
+    if not varies:
+        return
+    seen = set()
+    for run in range(runs):
+        draw = {v.key: v.sample(campaign_seed, run) for v in varies}
+        key = repr(sorted(draw.items()))
+        if key in seen:                   # choices repeat: each combination checked once
+            continue
+        seen.add(key)
+        try:
+            scenario.with_settings(draw)
+        except ScenarioError as err:
+            shown = ", ".join(f"{k}={v!r}" for k, v in draw.items())
+            raise SweepError(f"--vary: run {run} draws {shown}, an invalid scenario: {err}") from None
+
+
 def read_varies(scenario: Scenario, texts: Iterable[str]) -> tuple[Vary, ...]:
     """The ``--vary`` options ``texts`` parsed, typed by their settings and checked.
 

@@ -33,7 +33,8 @@ def run_one(task: dict) -> dict:
     try:
         sc = build_scenario(task["raw"], task["source"]).with_settings(s["vary"])
         sc = sc.with_overrides(t_final=s["t_final"], seed=s["seed"])
-        result = simulate(sc, method=s["method"], backend=s["backend"], progress=False)
+        result = simulate(sc, method=s["method"], backend=s["backend"], progress=False,
+                          max_memory=task.get("max_memory"))
         summary = summarize(result, sc)
         for key, value in (result.meta.get("comms") or {}).items():
             # Link statistics of the comms model (Assumption 2 broken, ...) live in meta.
