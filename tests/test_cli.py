@@ -24,9 +24,9 @@ def fake_sim(monkeypatch):
     """runner.simulate replaced by the fake run; records its calls."""
     calls = []
 
-    def simulate(scenario, method="M1", backend="casadi", progress=True):
+    def simulate(scenario, method="M1", backend="casadi", progress=True, max_memory=None):
         calls.append({"scenario": scenario, "method": method, "backend": backend,
-                      "progress": progress})
+                      "progress": progress, "max_memory": max_memory})
         if method not in ("M1", "M2", "M3"):
             raise runner.RunError(f"method: unknown '{method}', allowed: M1, M2, M3")
         return fake_result(method=method)

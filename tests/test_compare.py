@@ -74,7 +74,7 @@ def test_same_scenario_seed_and_disturbance(paper_dy2, monkeypatch):
     # Every method gets the very same scenario object (hence the same disturbance
     # table, drawn from its seed), each on its backend.
     calls = []
-    monkeypatch.setattr(compare, "simulate", lambda sc, method, backend, progress:
+    monkeypatch.setattr(compare, "simulate", lambda sc, method, backend, progress, max_memory=None:
                         calls.append((sc, method, backend)) or _fake_run(method))
     sc = FakeScenario()
     compare.run_methods(sc, METHODS)
@@ -209,7 +209,7 @@ def test_findings_rank_unconverged_last():
 
 
 def test_method_the_scenario_refuses_is_skipped(tmp_path, monkeypatch, capsys):
-    def simulate(sc, method, backend, progress):
+    def simulate(sc, method, backend, progress, max_memory=None):
         if method.name == "M3":
             raise compare.RunError("method: M3 hears the leader directly")
         return _fake_run(method)
