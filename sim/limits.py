@@ -13,6 +13,8 @@ by a ``MemoryError`` half-way through. The numbers (all documented in README.md,
 - ``MAX_POSITION`` = 1e7 m, the largest coordinate a position (the leader's path, a
   follower's start or offset) may reach: the size of an ocean, and far from the floats'
   overflow, so distances and plot limits stay finite;
+- ``MAX_ANGLE`` = 1e3 rad, the largest initial yaw (unwrapped: a thousand radians are
+  150 turns; past ~1e15 cos and sin are noise);
 - the memory a run will need (``run_bytes``), at most what the machine has available
   (``available_bytes``) unless the caller gives its own bound (``--max-memory GB``);
 - scenario files: at most ``MAX_FILE_BYTES`` (8 MiB), ``MAX_DEPTH`` (64) levels of nesting,
@@ -32,6 +34,7 @@ MAX_STEPS = 100_000_000
 MAX_LOG_SAMPLES = 1_000_000
 MAX_MESSAGE_PERIODS = 10_000_000
 MAX_POSITION = 1.0e7
+MAX_ANGLE = 1.0e3
 MAX_FILE_BYTES = 8 << 20
 MAX_DEPTH = 64
 MAX_NODES = 1_000_000

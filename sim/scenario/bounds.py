@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..limits import MAX_FOLLOWERS, MAX_LOG_SAMPLES, MAX_MESSAGE_PERIODS, MAX_POSITION, MAX_STEPS
+from ..limits import (MAX_ANGLE, MAX_FOLLOWERS, MAX_LOG_SAMPLES, MAX_MESSAGE_PERIODS, MAX_POSITION,
+                      MAX_STEPS)
 from .errors import ScenarioError
 from .schema import Document, GeneratedFollowers
 
@@ -29,8 +30,7 @@ def check_time_sizes(d: Document) -> None:
     if not t_final / dt <= MAX_STEPS:
         raise ScenarioError("time.t_final / time.dt", f"must be at most {MAX_STEPS:.0e} steps, got "
                             f"{t_final / dt:.3g} (t_final = {t_final:g} s, dt = {dt:g} s)")
-    if not log_dt <= t_final:
-        raise ScenarioError("time.log_dt", f"must be in (0, time.t_final = {t_final:g}] s, got {log_dt:g}")
+    _at_most_steps("time.log_dt", log_dt, dt)
     if not t_final / log_dt <= MAX_LOG_SAMPLES:
         raise ScenarioError("time.log_dt", f"must be >= time.t_final / {MAX_LOG_SAMPLES:.0e} = "
                             f"{t_final / MAX_LOG_SAMPLES:.6g} s (at most {MAX_LOG_SAMPLES:.0e} log "
@@ -42,10 +42,7 @@ def check_time_sizes(d: Document) -> None:
                             f"{1.0 / (MAX_STEPS * dt):.6g} Hz, got {d.disturbance.rate_hz:g}")
     if d.comms is not None:
         for key in ("period", "delay"):
-            value = getattr(d.comms, key)
-            if not value <= t_final:
-                raise ScenarioError(f"comms.{key}", f"must be at most time.t_final = {t_final:g} s, "
-                                    f"got {value:g}")
+            _at_most_steps(f"comms.{key}", getattr(d.comms, key), dt)
         if not t_final / d.comms.period <= MAX_MESSAGE_PERIODS:
             raise ScenarioError("comms.period", f"must be >= time.t_final / {MAX_MESSAGE_PERIODS:.0e} = "
                                 f"{t_final / MAX_MESSAGE_PERIODS:.6g} s (at most "
@@ -71,9 +68,21 @@ def check_followers_size(d: Document) -> None:
         if not spread <= MAX_POSITION:
             raise ScenarioError("followers.initial.spread",
                                 f"must be a number in [0, {MAX_POSITION:.0e}] m, got {spread:g}")
+        lo, hi = followers.initial.psi
+        if not max(abs(lo), abs(hi)) <= MAX_ANGLE:
+            raise ScenarioError("followers.initial.psi", f"must be [low, high] within "
+                                f"+-{MAX_ANGLE:g} rad, got [{lo:g}, {hi:g}]")
         return
     if len(followers) > MAX_FOLLOWERS:
         raise ScenarioError("followers", f"must be at most {MAX_FOLLOWERS} followers, got {len(followers)}")
+
+
+def check_yaw(initial: np.ndarray) -> None:
+    """Every listed follower's initial yaw (column 4 of (N, 5)) within +-MAX_ANGLE."""
+    bad = np.flatnonzero(~(np.abs(initial[:, 4]) <= MAX_ANGLE))
+    if bad.size:
+        raise ScenarioError(f"followers[{bad[0]}].initial[4]", f"yaw psi must be within "
+                            f"+-{MAX_ANGLE:g} rad, got {initial[bad[0], 4]:g}")
 
 
 def check_positions(field: str, positions: np.ndarray) -> None:

@@ -17,7 +17,8 @@ import numpy as np
 from pydantic import ValidationError
 
 from ..topology import SwitchingSchedule
-from .bounds import check_followers_size, check_leader_path, check_positions, check_time_sizes
+from .bounds import (check_followers_size, check_leader_path, check_positions, check_time_sizes,
+                     check_yaw)
 from .rules import (check_gains, check_limits, check_time, generated_followers, listed_followers,
                     resolved_comms, switching_schedule)
 from .settings import assign, check_setting_path, leaves, plain
@@ -180,6 +181,7 @@ def _build(raw: dict, source: str) -> Scenario:
         initial, offsets = listed_followers(d.followers)
         check_positions("followers[].offset", offsets)
         check_positions("followers[].initial", initial[:, :3])
+        check_yaw(initial)
     time = d.time
     return Scenario(
         name=d.name, description=d.description,
