@@ -35,7 +35,8 @@ BASES = ("paper", "paper-dy2", "range-comms", "swarm-100")
 RAW = {name: load_scenario(name).raw for name in BASES}
 #: Slow machines (2 shared cores): a load takes 30-100 ms, 50x that is a hang.
 DEADLINE = timedelta(seconds=5)
-EXAMPLES = {"mutation": 600, "numbers": 500, "unknown": 200, "deep": 60, "alias": 60, "bytes": 100}
+EXAMPLES = {"mutation": 600, "numbers": 500, "unknown": 200, "deep": 60, "alias": 60, "bytes": 100,
+            "base": 60}
 CASES = sum(EXAMPLES.values())
 PLACEHOLDER = "HOSTILE_PLACEHOLDER_VALUE"
 
@@ -186,3 +187,10 @@ def test_invalid_bytes(base, data, bad):
     err = check_load(text[:offset] + bad + text[offset:])
     assert isinstance(err, ScenarioError)
     assert str(err).endswith(f"at byte {offset}") and "is not valid UTF-8" in str(err), str(err)
+
+
+@given(ref=VALUES | st.text(max_size=400) | st.sampled_from(["paper", "../paper", "/", "\x00",
+                                                             "case.yaml", "a" * 5000]))
+@_settings("base")
+def test_hostile_base_references(ref):
+    check_load(_dump({"base": ref, "name": "x"}))

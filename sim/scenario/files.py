@@ -106,7 +106,10 @@ def locate(ref: str, relative_to: Path) -> Path | None:
     if ref in list_scenarios():
         return builtin_dir() / f"{ref}.yaml"
     path = relative_to / ref
-    return path if path.is_file() else None
+    try:
+        return path if path.is_file() else None
+    except (OSError, ValueError):   # a name too long for the file system, a NUL byte
+        return None
 
 
 def read(path: Path) -> dict:

@@ -110,12 +110,12 @@ def generated_followers(spec: GeneratedFollowers, leader: Leader) -> tuple[np.nd
     # Leader path c0 + c1 t + a cos(omega t) + b sin(omega t) (Sec. VI) at t = 0.
     p0 = np.array([getattr(leader, axis).offset + getattr(leader, axis).cos for axis in "xyz"])
     rng = np.random.default_rng(init.seed)
-    spread = init.spread
+    spread = init.spread + 0.0   # -0.0 passes ge=0, but numpy's uniform(0.0, -0.0) refuses it
     # The draw order is part of the file format: positions, then theta, then psi.
     with np.errstate(over="ignore", invalid="ignore"):
         position = p0 + offsets + rng.uniform(-spread, spread, size=(n, 3))
-    theta = rng.uniform(*init.theta, size=n)
-    psi = rng.uniform(*init.psi, size=n)
+    theta = rng.uniform(*(x + 0.0 for x in init.theta), size=n)   # -0.0: see spread
+    psi = rng.uniform(*(x + 0.0 for x in init.psi), size=n)
     return np.column_stack([position, theta, psi]), offsets
 
 
