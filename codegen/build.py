@@ -224,7 +224,10 @@ def _build_entry(folder: Path, name: str, sources: dict[str, bytes], cc: str,
     tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=folder.parent))
     try:
         for fname, data in sources.items():
-            (tmp / fname).write_bytes(data)
+            try:
+                (tmp / fname).write_bytes(data)
+            except OSError as err:   # a write error names no file: name it
+                raise OSError(err.errno, err.strerror, str(tmp / fname)) from None
         t0 = time.perf_counter()
         proc = subprocess.run([cc, *flags, c_file, "-o", lib.name, *LIBS], cwd=tmp,
                               capture_output=True, text=True, check=False)
