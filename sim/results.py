@@ -13,15 +13,15 @@ import contextlib
 import os
 import re
 import shutil
-import signal
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from auvswarm.sim import metrics
 from auvswarm.sim.atomic import atomic_write_json, atomic_write_npz, named
+from auvswarm.sim.staged import signals_held
 
 if TYPE_CHECKING:
     from auvswarm.sim.recorder import SimResult
@@ -81,29 +81,11 @@ def run_dir(base: str | os.PathLike | None, scenario: Scenario | str, method: st
             path = stem.with_name(f"{stem.name}-{n}")
 
 
-@contextlib.contextmanager
-def _signals_held() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM back (in this thread) for the few renames of a publish.
-
-    A signal between two renames would leave half a run; held, it is delivered (and
-    handled as usual) right after the run is whole.
-    """
-    sigs = {signal.SIGINT, signal.SIGTERM}
-    if not hasattr(signal, "pthread_sigmask"):  # no signal masks here: publish as is
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
 def _publish(stage: Path, out: Path, check: Callable[[], None] | None) -> None:
     """Move the staged files into ``out``, ``summary.json`` last, unless ``check``
     raises."""
     entries = sorted(stage.iterdir(), key=lambda p: p.name == "summary.json")
-    with _signals_held():
+    with signals_held():
         if check is not None:   # held: no signal can slip in between check and renames
             check()
         for entry in entries:
