@@ -27,8 +27,6 @@ import casadi as ca
 from . import leader, observer, params, protocol, swarm, vehicle
 from .spec import Method
 
-#: Output names of ``swarm_functions(n)["outputs"]`` in order; the block stacks each.
-LOG_OUTPUTS = swarm.LOG_OUTPUTS
 #: Inputs of the block and single-step kernels (``t``, ``dist`` per step).
 BLOCK_INPUTS = ("X", "t", "lp", "A", "b", "Hinv", "dist", "D_off", "prm", "dt")
 #: The same for the sparse kernels: ``LH`` (Cholesky factor of H_σ) replaces ``Hinv``.
@@ -99,7 +97,7 @@ def sparse_swarm_functions(n: int, A_sp: ca.Sparsity, L_sp: ca.Sparsity,
     step = ca.Function(f"swarm_step_sparse_n{n}", args + [dt], [X_next], ins + ["dt"],
                        ["X_next"])
     outputs = ca.Function(f"swarm_outputs_sparse_n{n}", args,
-                          [ca.densify(out[k]) for k in LOG_OUTPUTS], ins, list(LOG_OUTPUTS))
+                          [ca.densify(out[k]) for k in swarm.LOG_OUTPUTS], ins, list(swarm.LOG_OUTPUTS))
     return {"rhs": rhs, "step": step, "outputs": outputs}
 
 
@@ -122,7 +120,7 @@ def interval_function(n: int, m: int, method: Method = protocol.M1,
     """One logged interval: the outputs at its first instant, then m RK4 steps.
 
     Inputs as the block's with L = 1; outputs ``X_end``, ``X_start`` and the names of
-    ``LOG_OUTPUTS`` (dense). ``model``: a ``_functions`` result to share.
+    ``swarm.LOG_OUTPUTS`` (dense). ``model``: a ``_functions`` result to share.
     """
     step, outputs, ins, tag = model or _functions(n, method, patterns, parallel)
     S = _block_symbols(n, m, patterns, method)
@@ -136,7 +134,7 @@ def interval_function(n: int, m: int, method: Method = protocol.M1,
     return ca.Function(f"swarm_interval{tag}_{method.law.__name__}_n{n}_m{m}",
                        [S[k] for k in names],
                        [ca.densify(r) for r in (X, S["X"], *outs)], names,
-                       ["X_end", "X_start", *LOG_OUTPUTS])
+                       ["X_end", "X_start", *swarm.LOG_OUTPUTS])
 
 
 def block_function(n: int, m: int, L: int, method: Method = protocol.M1,
@@ -148,7 +146,7 @@ def block_function(n: int, m: int, L: int, method: Method = protocol.M1,
     ``b``, ``Hinv`` (or ``LH`` with ``patterns`` = (A's, LH's sparsity)), ``dist``
     (5 × N·L·m, column block j holds step j), ``D_off``, ``prm``, ``dt``. Outputs
     ``X_next`` (after the L·m steps), ``X_log`` (NXF × N·L, the state at the start of
-    each interval) and every name of ``LOG_OUTPUTS`` stacked horizontally over the L
+    each interval) and every name of ``swarm.LOG_OUTPUTS`` stacked horizontally over the L
     intervals (``p0``, ``s0``: 3 × L; the others rows × N·L), all dense.
 
     The intervals are chained by ``mapaccum``: CasADi nests it in groups of ten, so the
@@ -167,7 +165,7 @@ def block_function(n: int, m: int, L: int, method: Method = protocol.M1,
     tag = interval.name()[len("swarm_interval"):-len(f"_{method.law.__name__}_n{n}_m{m}")]
     return ca.Function(f"swarm_block{tag}_{method.law.__name__}_n{n}_m{m}_l{L}",
                        [S[k] for k in names], [ca.densify(r) for r in res], names,
-                       ["X_next", "X_log", *LOG_OUTPUTS])
+                       ["X_next", "X_log", *swarm.LOG_OUTPUTS])
 
 
 def step_function(n: int, method: Method = protocol.M1, patterns: Patterns | None = None,
@@ -188,7 +186,7 @@ def outputs_function(n: int, method: Method = protocol.M1, patterns: Patterns | 
     S = _block_symbols(n, 1, patterns, method)
     res = out(*[S[k] for k in ins])
     return ca.Function(f"swarm_outputs{tag}_{method.law.__name__}_n{n}", [S[k] for k in ins],
-                       [ca.densify(r) for r in res], ins, list(LOG_OUTPUTS))
+                       [ca.densify(r) for r in res], ins, list(swarm.LOG_OUTPUTS))
 
 
 def swarm_kernel_functions(n: int, m: int, Ls: tuple[int, ...], method: Method = protocol.M1,

@@ -60,6 +60,17 @@ LAYERS_M1 = Layers()
 LAYERS_M2 = Layers(improved_los=False, compensators=False)
 
 
+def saturated_velocity(C: dict[str, ca.SX], P: dict[str, ca.SX]) -> ca.SX:
+    """[û, v̂, ŵ] at the physical velocity bounds: the estimate that shapes the commands.
+
+    Peaking: the observer starts ~10 m from the truth and converges at rate K_η, and the
+    high-gain translational ESO reads that transient as motion. As for any high-gain
+    observer (Khalil & Praly 2014), the estimates that shape the commands are saturated
+    outside the physical range (ν̂ here, D̂ at D_max in ``layers``).
+    """
+    return sat(estimates(C)[0][0:3], -P["nu_max"], P["nu_max"])
+
+
 def method1(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
             rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX]) -> dict[str, ca.SX]:
     """Method 1 for one follower; returns its drive g, state rates and torques."""
@@ -86,11 +97,8 @@ def layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: 
     mu = observer.mu(eta_hat, nbr_eta, nbr_rel, deg, b, rel0, s0)
     g = observer.drive(mu, P["K_eta"], P["beta_eta"], P["sign_eps"])
 
-    # Peaking: the observer starts ~10 m from the truth and converges at rate K_η, and
-    # the high-gain translational ESO reads that transient as motion. As for any
-    # high-gain observer (Khalil & Praly 2014), the estimates that shape the commands
-    # are saturated outside the physical range: ν̂ at the velocity bounds, D̂ at D_max.
-    nu_g = sat(nu_hat[0:3], -P["nu_max"], P["nu_max"])
+    # Peaking (see ``saturated_velocity``): ν̂ at the velocity bounds, D̂ at D_max.
+    nu_g = saturated_velocity(C, P)
     D_c = sat(D_hat, -P["D_max"], P["D_max"])
     G = _guidance(theta, psi, p_e_hat, s0_hat, d, nu_g, P, keep)
     K = _kinematic(C, theta, psi, nu_hat, G, P)

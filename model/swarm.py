@@ -19,8 +19,7 @@ from __future__ import annotations
 import casadi as ca
 
 from . import leader, observer, params, protocol, vehicle
-from .frames import sat
-from .spec import Method, Vehicle
+from .spec import Method, Vehicle, split_blocks
 
 NXF: int = vehicle.NX + protocol.NC
 ETA0: int = vehicle.NX + protocol.offset("eta_hat")
@@ -220,10 +219,9 @@ def _prediction(method: Method) -> ca.Function:
     """``prediction(att, c, prm)``: η's drift a follower predicts alone (Eq. (12)'s f_i)."""
     att, c, prm = (ca.SX.sym("att", 2), ca.SX.sym("c", method.nc),
                    ca.SX.sym("prm", params.SIZE))
-    P = params.unpack(prm)
-    e0, p0 = method.offset("eta_hat"), method.offset("eso_p")
-    # ν̂ at the physical bounds, as where it shapes the commands (model/protocol.py): an
-    # isolated follower's ESO then reads its own prediction, a loop that must stay bounded
-    nu_g = sat(c[p0 + 3:p0 + 6], -P["nu_max"], P["nu_max"])
+    C = split_blocks(method.layout, c)
+    # ν̂ at the physical bounds, as where it shapes the commands: an isolated follower's
+    # ESO then reads its own prediction, a loop that must stay bounded
+    nu_g = protocol.saturated_velocity(C, params.unpack(prm))
     return ca.Function("prediction", [att, c, prm], [observer.prediction(
-        att[1], att[0], nu_g, c[e0 + 3:e0 + 6])])
+        att[1], att[0], nu_g, C["eta_hat"][3:6])])
