@@ -31,15 +31,16 @@ def _resolve(kind: str, value, registered: Mapping, cls: type):
     return registered[value]
 
 
-def resolve_method(method: str | Method) -> Method:
-    """The registered method of that name, or the description itself.
+def resolve_method(method: str | Method, field: str = "method") -> Method:
+    """The registered method of that name, or the description itself; ``field`` is what
+    an error names (e.g. ``methods`` for a list given on the command line).
 
     Raises
     ------
     KeyError
         With a message naming the unknown method and the registered ones.
     """
-    return _resolve("method", method, METHODS, Method)
+    return _resolve(field, method, METHODS, Method)
 
 
 def resolve_vehicle(v: str | Vehicle) -> Vehicle:

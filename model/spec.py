@@ -160,6 +160,9 @@ class Vehicle:
         Rows of x holding [x, y, z], [θ, ψ] and ν = [u, v, w, q, r].
     energy : callable or None
         ``(x, P) -> E``: kinetic plus restoring energy, for the conservation checks.
+    backends : tuple of str
+        The backends (sim/backends.py) that implement it: the generated kernels and the
+        NumPy peer are written for the paper's plant; any other runs on the interpreter.
     """
 
     name: str
@@ -174,6 +177,7 @@ class Vehicle:
     attitude: tuple[int, ...] = (3, 4)
     velocity: tuple[int, ...] = (5, 6, 7, 8, 9)
     energy: Callable | None = None
+    backends: tuple[str, ...] = ("casadi",)
 
     @property
     def nx(self) -> int:

@@ -109,7 +109,7 @@ PAPER_5DOF = Vehicle(
     name="paper-5dof",
     description="the paper's underactuated AUV: Eqs. (1), (35), (36), roll removed",
     states=STATES, inputs=INPUTS, disturbances=DOFS, parameters=PARAMETERS,
-    plant=plant, at_rest=at_rest, energy=energy)
+    plant=plant, at_rest=at_rest, energy=energy, backends=("c", "casadi", "numpy"))
 
 
 def plant_function(v: Vehicle = PAPER_5DOF) -> ca.Function:

@@ -81,7 +81,7 @@ class Backend:
 
     def outputs(self, X: np.ndarray, t: float, d: np.ndarray,
                 topo: Topo) -> dict[str, np.ndarray]:
-        """The logged outputs at (X, t, d): names of ``kernels.LOG_OUTPUTS``."""
+        """The logged outputs at (X, t, d): names of ``swarm.LOG_OUTPUTS``."""
         raise NotImplementedError
 
     def block(self, X: np.ndarray, ts: np.ndarray, ds: np.ndarray, topo: Topo,
@@ -135,7 +135,7 @@ class NumpyBackend(Backend):
 
     def __init__(self, n: int, m: int, const: Constants, method: Method) -> None:
         super().__init__(n, m, const, method)
-        if method.layers is None or "numpy" not in method.backends:
+        if method.layers is None:
             raise ValueError(f"backend 'numpy': no implementation of {method.name}")
         self._np = numpy_swarm
         self._P = numpy_swarm.unpack(const.prm)
@@ -272,5 +272,15 @@ FACTORIES: dict[str, Callable[..., Backend]] = {
 
 
 def make(name: str, n: int, m: int, const: Constants, method: Method) -> Backend:
-    """The backend ``name`` (one of ``NAMES``) for n followers, logging every m steps."""
+    """The backend ``name`` (one of ``NAMES``) for n followers, logging every m steps.
+
+    Raises
+    ------
+    ValueError
+        If the method or the vehicle of ``const`` is not implemented by that backend.
+    """
+    for what, able in ((f"method {method.name}", method.backends),
+                       (f"vehicle {const.vehicle.name}", const.vehicle.backends)):
+        if name not in able:
+            raise ValueError(f"backend '{name}': no implementation of {what}")
     return FACTORIES[name](n, m, const, method)

@@ -57,10 +57,7 @@ def parse_methods(text: str | Sequence[str | Method]) -> tuple[Method, ...]:
     items = [m for m in items if m]
     if not items:
         raise RunError(f"methods: none given, allowed: {', '.join(METHODS)}")
-    unknown = [m for m in items if isinstance(m, str) and m not in METHODS]
-    if unknown:
-        raise RunError(f"methods: unknown '{unknown[0]}', allowed: {', '.join(METHODS)}")
-    methods = tuple(resolve_method(m) for m in items)
+    methods = tuple(resolve_method(m, "methods") for m in items)
     names = [m.name for m in methods]
     if len(set(names)) != len(names):
         raise RunError(f"methods: repeated in {','.join(names)}")

@@ -15,7 +15,6 @@ import numpy as np
 
 from ..model import params, registry, swarm
 from ..model.spec import Method, Vehicle
-from ..model.vehicle import PAPER_5DOF
 from . import backends, limits, networked, prescribed
 from .recorder import Recorder, SimResult, log_rows, step_counts
 from .scenario import Scenario
@@ -57,16 +56,16 @@ def leader_parameters(sc: Scenario) -> np.ndarray:
                                  for k in ("offset", "rate", "cos", "sin")], dtype=float)
 
 
-def resolve_method(method: str | Method) -> Method:
+def resolve_method(method: str | Method, field: str = "method") -> Method:
     """The method of that name (model/registry.py) or the description itself.
 
     Raises
     ------
     RunError
-        Naming the unknown method and the registered ones.
+        Naming ``field``, the unknown method and the registered ones.
     """
     try:
-        return registry.resolve_method(method)
+        return registry.resolve_method(method, field)
     except KeyError as err:
         raise RunError(err.args[0]) from None
 
@@ -74,17 +73,17 @@ def resolve_method(method: str | Method) -> Method:
 def _backend_for(m: Method, veh: Vehicle, backend: str) -> str:
     if backend not in BACKENDS:
         raise RunError(f"backend: unknown '{backend}', allowed: {', '.join(BACKENDS)}")
-    if veh is not PAPER_5DOF and backend != "casadi":
-        # the generated kernels and the NumPy peer are written for the paper's plant
-        warnings.warn(f"vehicle {veh.name} runs on the casadi backend (requested "
-                      f"'{backend}')", stacklevel=3)
-        return "casadi"
-    if backend not in m.backends:
-        # say so, and run it where it can run rather than refuse a default command line
-        fallback = "casadi" if "casadi" in m.backends else m.backends[0]
-        warnings.warn(f"method {m.name} runs on the {fallback} backend (requested "
-                      f"'{backend}')", stacklevel=3)
-        return fallback
+    for what, able in ((f"vehicle {veh.name}", veh.backends), (f"method {m.name}", m.backends)):
+        if backend not in able:
+            # say so, and run it where both can run rather than refuse a default
+            # command line
+            both = [b for b in m.backends if b in veh.backends]
+            if not both:
+                raise RunError(f"backend: no backend runs both {m.name} and {veh.name}")
+            fallback = "casadi" if "casadi" in both else both[0]
+            warnings.warn(f"{what} runs on the {fallback} backend (requested "
+                          f"'{backend}')", stacklevel=3)
+            return fallback
     return backend
 
 
