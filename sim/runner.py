@@ -51,9 +51,7 @@ def model_parameters(sc: Scenario) -> np.ndarray:
 
 def leader_parameters(sc: Scenario) -> np.ndarray:
     """The leader vector of model/leader.py: [ω, then offset, rate, cos, sin per axis]."""
-    L = sc.leader
-    return np.array([L.omega] + [getattr(axis, k) for axis in (L.x, L.y, L.z)
-                                 for k in ("offset", "rate", "cos", "sin")], dtype=float)
+    return sc.leader.vector()
 
 
 def resolve_method(method: str | Method, field: str = "method") -> Method:

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ...model.leader import path as leader_path
 from .. import formations
 from ..topology import SwitchingSchedule, Topology, TopologyError
 from .errors import ScenarioError
@@ -107,8 +108,7 @@ def generated_followers(spec: GeneratedFollowers, leader: Leader) -> tuple[np.nd
     if not (-math.pi / 2 < lo and hi < math.pi / 2):
         raise ScenarioError("followers.initial.theta", "pitch range must lie inside (-pi/2, pi/2) "
                             f"(Eq. (1) divides by cos theta), got [{lo:g}, {hi:g}]")
-    # Leader path c0 + c1 t + a cos(omega t) + b sin(omega t) (Sec. VI) at t = 0.
-    p0 = np.array([getattr(leader, axis).offset + getattr(leader, axis).cos for axis in "xyz"])
+    p0 = np.array(leader_path(0.0, leader.vector())).ravel()   # Sec. VI at t = 0
     rng = np.random.default_rng(init.seed)
     spread = init.spread + 0.0   # -0.0 passes ge=0, but numpy's uniform(0.0, -0.0) refuses it
     # The draw order is part of the file format: positions, then theta, then psi.

@@ -12,6 +12,7 @@ from __future__ import annotations
 import inspect
 from typing import Annotated, Any, Optional, Union
 
+import numpy as np
 from pydantic import BaseModel, BeforeValidator, Discriminator, Tag, create_model
 
 from ...model.registry import DEFAULT_VEHICLE, VEHICLES
@@ -72,6 +73,11 @@ class Leader(Section):
     x: Axis
     y: Axis
     z: Axis
+
+    def vector(self) -> np.ndarray:
+        """The leader vector of model/leader.py: [ω, then offset, rate, cos, sin per axis]."""
+        return np.array([self.omega] + [getattr(axis, k) for axis in (self.x, self.y, self.z)
+                                        for k in ("offset", "rate", "cos", "sin")], dtype=float)
 
 
 # --- Followers: Table II's list, or a generated formation. ---
