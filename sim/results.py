@@ -1,27 +1,24 @@
 """Run directories and the written run.
 
 A run is written whole or not at all: its files are written (each atomically, see
-sim/atomic.py) into a hidden staging folder inside the run directory and moved into
-place once all of them exist, ``summary.json`` last. A run that fails or is interrupted
+sim/atomic.py) into a hidden staging folder inside the run directory (sim/staged.py)
+and moved into place once all of them exist, ``summary.json`` last. A run that fails or is interrupted
 while writing removes its staging folder and leaves the run directory as it was before
 (removing it when this run created it): never a ``summary.json`` beside missing figures,
 never a stale one beside new data.
 """
 from __future__ import annotations
 
-import contextlib
 import os
 import re
-import shutil
-import tempfile
 from collections.abc import Callable
 from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from auvswarm.sim import metrics
-from auvswarm.sim.atomic import atomic_write_json, atomic_write_npz, named
-from auvswarm.sim.staged import signals_held
+from auvswarm.sim.atomic import atomic_write_json, atomic_write_npz
+from auvswarm.sim.staged import staged
 
 if TYPE_CHECKING:
     from auvswarm.sim.recorder import SimResult
@@ -81,18 +78,6 @@ def run_dir(base: str | os.PathLike | None, scenario: Scenario | str, method: st
             path = stem.with_name(f"{stem.name}-{n}")
 
 
-def _publish(stage: Path, out: Path, check: Callable[[], None] | None) -> None:
-    """Move the staged files into ``out``, ``summary.json`` last, unless ``check``
-    raises."""
-    entries = sorted(stage.iterdir(), key=lambda p: p.name == "summary.json")
-    with signals_held():
-        if check is not None:   # held: no signal can slip in between check and renames
-            check()
-        for entry in entries:
-            os.replace(entry, out / entry.name)
-        stage.rmdir()
-
-
 def _write_files(result: SimResult, scenario: Scenario, folder: Path, figures: bool) -> dict:
     # uncompressed: zlib took 0.75 s of the paper's run for a 2.4x smaller file
     atomic_write_npz(folder / "timeseries.npz", result.log, compressed=False)
@@ -108,21 +93,10 @@ def _write_files(result: SimResult, scenario: Scenario, folder: Path, figures: b
 
 def _staged(result: SimResult, scenario: Scenario, out: Path, created: bool,
             check: Callable[[], None] | None = None, figures: bool = True) -> dict:
-    """Write the run into a staging folder in ``out``, then publish it."""
-    stage = Path(tempfile.mkdtemp(prefix=".staging-", suffix=".tmp", dir=out))
-    try:
-        summary = _write_files(result, scenario, stage, figures)
-        _publish(stage, out, check)
-    except BaseException as exc:
-        shutil.rmtree(stage, ignore_errors=True)
-        if created:
-            with contextlib.suppress(OSError):
-                out.rmdir()   # only when empty: never what someone else put there
-        if isinstance(exc, OSError) and exc.filename and Path(exc.filename).parent == stage:
-            # name the output the user asked for, not the staging folder's copy
-            raise named(exc, out / Path(exc.filename).name) from exc
-        raise
-    return summary
+    """Write the run into a staging folder in ``out``, then publish it, ``summary.json``
+    last (sim/staged.py)."""
+    with staged(out, ("summary.json",), check, created) as stage:
+        return _write_files(result, scenario, stage, figures)
 
 
 def write_run(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike,
