@@ -19,6 +19,10 @@ _LATEX_NAMES = {
 _BIN = {ca.OP_ADD: "+", ca.OP_SUB: "-"}
 _FUN = {ca.OP_SIN: r"\sin", ca.OP_COS: r"\cos", ca.OP_TAN: r"\tan", ca.OP_TANH: r"\tanh",
         ca.OP_EXP: r"\exp", ca.OP_LOG: r"\log", ca.OP_ATAN: r"\arctan", ca.OP_ASIN: r"\arcsin"}
+#: Unary operations printed as their argument between two delimiters.
+_WRAP = {ca.OP_FLOOR: (r"\left\lfloor ", r" \right\rfloor"), ca.OP_SQRT: (r"\sqrt{", "}"),
+         ca.OP_FABS: (r"\left|", r"\right|"),
+         ca.OP_SIGN: (r"\operatorname{sign}\left(", r"\right)")}
 
 
 def _latex_name(name: str) -> str:
@@ -56,19 +60,14 @@ def to_latex(e: ca.SX) -> str:
         return f"-{_factor(a)}"
     if op == ca.OP_SQ:
         return f"{_factor(a, power=True)}^{{2}}"
-    if op == ca.OP_FLOOR:
-        return rf"\left\lfloor {to_latex(a)} \right\rfloor"
     if op == ca.OP_TWICE:
         return f"2 {_factor(a)}"
-    if op == ca.OP_SQRT:
-        return rf"\sqrt{{{to_latex(a)}}}"
-    if op == ca.OP_FABS:
-        return rf"\left|{to_latex(a)}\right|"
+    if op in _WRAP:
+        left, right = _WRAP[op]
+        return f"{left}{to_latex(a)}{right}"
     if op in (ca.OP_FMIN, ca.OP_FMAX):
         f = r"\min" if op == ca.OP_FMIN else r"\max"
         return rf"{f}\left({to_latex(a)}, {to_latex(e.dep(1))}\right)"
-    if op == ca.OP_SIGN:
-        return rf"\operatorname{{sign}}\left({to_latex(a)}\right)"
     if op in _FUN:
         return rf"{_FUN[op]}\left({to_latex(a)}\right)"
     return rf"\operatorname{{op{op}}}\left({to_latex(a)}\right)"
