@@ -57,9 +57,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
-from scipy.special import expit
-
 
 
 def packet_time(ch: Any) -> float:
@@ -80,6 +77,8 @@ def link_delay(d: np.ndarray | float, ch: Any) -> np.ndarray:
 
 def loss_probability(d: np.ndarray | float, reach: float, drop: float, ch: Any) -> np.ndarray:
     """p(d) = drop + (1 − drop) σ((d / reach − loss_half) / loss_width)."""
+    from scipy.special import expit   # here: scipy costs a run without it ~0.15 s
+
     x = (np.asarray(d, dtype=float) / reach - ch.loss_half) / ch.loss_width
     return drop + (1.0 - drop) * expit(x)
 
@@ -109,6 +108,8 @@ def heard(P: np.ndarray, senders: np.ndarray, reach: float
           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(src, dst, distance) of every follower within ``reach`` of a sender, self excluded,
     sorted by (src, dst): a fixed order for the loss draw. Sparse (k-d trees)."""
+    from scipy.spatial import cKDTree   # here: scipy costs a run without it ~0.15 s
+
     senders = np.asarray(senders, dtype=int)
     if not senders.size:
         empty = np.zeros(0, dtype=int)

@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
-from auvswarm.sim.drawing import TIME_LABEL, envelope, follower_legend, new_figure, plot_followers
+from auvswarm.sim.drawing import (TIME_LABEL, envelope, fixed_margins, follower_legend, new_figure,
+                                  plot_followers)
 from auvswarm.sim.network import assumption2_rounds
 
 if TYPE_CHECKING:
@@ -81,7 +82,7 @@ def comms_figure(log: dict[str, np.ndarray], schedule: SwitchingSchedule | None)
     t = np.asarray(log["t"], dtype=float)
     deg, b = links(log, schedule)
     t_rounds, broken = broken_rounds(log)
-    fig = new_figure(7.0, 5.5)
+    fig = new_figure(7.0, 5.5, layout=None)
     ax_deg, ax_b = fig.subplots(2, 1, sharex=True)
     plot_followers(ax_deg, t, deg)
     ax_deg.set_ylabel("neighbours heard $|N_i|$")
@@ -97,5 +98,5 @@ def comms_figure(log: dict[str, np.ndarray], schedule: SwitchingSchedule | None)
         note = "prescribed graphs: Assumption 2 holds throughout"
     ax_deg.set_title(f"(a)  {note}", loc="left", fontsize=9)
     ax_b.set_title("(b)", loc="left")
-    follower_legend(fig, deg.shape[1])
+    fixed_margins(fig, follower_legend(fig, deg.shape[1]), titles=True)
     return fig

@@ -84,10 +84,50 @@ def new_figure(width: float, height: float, layout: str | None = "constrained") 
     return fig
 
 
-def legend_below(fig: Figure, handles: Sequence) -> None:
-    """Legend under the axes: one row, or two when a row would not fit the width."""
+def legend_below(fig: Figure, handles: Sequence) -> int:
+    """Legend under the axes: one row, or two when a row would not fit the width; the
+    number of rows. Under the constrained layout it takes its room itself; on a figure
+    without a layout engine it sits on the bottom edge, above ``LEGEND_PAD``, and
+    ``fixed_margins`` leaves room for it."""
     ncol = len(handles) if len(handles) <= 7 else math.ceil(len(handles) / 2)
-    fig.legend(handles=handles, loc="outside lower center", ncol=ncol)
+    if fig.get_layout_engine() is None:
+        fig.legend(handles=handles, loc="lower center", ncol=ncol,
+                   bbox_to_anchor=(0.5, LEGEND_PAD / fig.get_figheight()))
+    else:
+        fig.legend(handles=handles, loc="outside lower center", ncol=ncol)
+    return math.ceil(len(handles) / ncol) if handles else 0
+
+
+#: Fixed margins of the run's figures (inches): the constrained layout measured every
+#: text of a figure before drawing it, 45 % of the time of writing the paper run's
+#: figures, for margins that are the same from one run to the next. ``left``: the y
+#: tick labels and label; ``xlabel``: the x tick labels and label below the axes;
+#: ``legend_row``/``legend_box``: each legend row and the legend's frame.
+MARGINS = {"left": 0.85, "right": 0.15, "top": 0.12, "title": 0.3, "xlabel": 0.55,
+           "legend_row": 0.185, "legend_box": 0.12}
+#: Gap (inches) between the figure's bottom edge and the legend below the axes.
+LEGEND_PAD = 0.04
+
+
+def legend_height(rows: int) -> float:
+    """Inches that ``legend_below``'s legend of ``rows`` rows takes, with its pad."""
+    return rows * MARGINS["legend_row"] + MARGINS["legend_box"] + LEGEND_PAD if rows else 0.0
+
+
+def fixed_margins(fig: Figure, legend_rows: int, titles: bool = False,
+                  xlabel: bool = True) -> None:
+    """Place the figure's subplot grid with ``MARGINS`` (inches), leaving room for a
+    legend of ``legend_rows`` rows below (``legend_below``) and, with ``titles``, for a
+    panel title above each stacked axes."""
+    w, h = fig.get_figwidth(), fig.get_figheight()
+    top = MARGINS["title"] if titles else MARGINS["top"]
+    bottom = legend_height(legend_rows) + (MARGINS["xlabel"] if xlabel else 0.0)
+    rows = max(1, fig.axes[0].get_subplotspec().get_gridspec().nrows) if fig.axes else 1
+    # the gap between stacked axes: the next one's title, or a hair (shared x ticks)
+    gap = MARGINS["title"] if titles else MARGINS["top"]
+    height = (h - top - bottom - gap * (rows - 1)) / rows
+    fig.subplots_adjust(left=MARGINS["left"] / w, right=1.0 - MARGINS["right"] / w,
+                        top=1.0 - top / h, bottom=bottom / h, hspace=gap / height)
 
 
 def many(n: int) -> bool:
@@ -102,14 +142,13 @@ def spread_handles() -> list:
             Line2D([], [], color=WORST_COLOR, lw=0.8, label="worst")]
 
 
-def follower_legend(fig: Figure, n: int, extra: Sequence = ()) -> None:
+def follower_legend(fig: Figure, n: int, extra: Sequence = ()) -> int:
     """Legend naming F1..Fn by colour, after any ``extra`` handles; with ``many(n)``
-    followers, the three entries of ``plot_spread`` instead."""
+    followers, the three entries of ``plot_spread`` instead. Its number of rows."""
     if many(n):
-        legend_below(fig, [*extra, *spread_handles()])
-        return
+        return legend_below(fig, [*extra, *spread_handles()])
     handles = [Line2D([], [], color=c, label=f"F{i + 1}") for i, c in enumerate(follower_colors(n))]
-    legend_below(fig, [*extra, *handles])
+    return legend_below(fig, [*extra, *handles])
 
 
 def spread(Y: np.ndarray) -> dict[str, np.ndarray]:

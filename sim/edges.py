@@ -49,8 +49,8 @@ NONE = Edges(_empty(), _empty(), _empty())
 def of_topology(top: Topology) -> Edges:
     """A prescribed graph's links from its sparse adjacency (CSR order: by receiver i,
     then sender j)."""
-    A = top.adjacency.tocoo()
-    return Edges(A.col.astype(np.int32), A.row.astype(np.int32),
+    rows, cols = top.coo()
+    return Edges(cols.astype(np.int32), rows.astype(np.int32),
                  np.flatnonzero(top.b).astype(np.int32))
 
 

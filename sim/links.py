@@ -25,8 +25,6 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sps
-from scipy.spatial import cKDTree
 
 from .acoustic import acoustic_links, tdma_slots
 from .optical import optical_links
@@ -91,6 +89,8 @@ def range_links(params: Any, rnd: Round) -> Links:
     """Links within ``range`` (``leader_range`` to the leader), each lost with
     probability ``drop``, independently per undirected link and round; every link
     delivers ``delay`` after the send (all followers send at once)."""
+    from scipy.spatial import cKDTree   # here: scipy costs a run without it ~0.15 s
+
     n = rnd.P.shape[1]
     pairs = cKDTree(rnd.P.T).query_pairs(params.range, output_type="ndarray")
     pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]   # a fixed order for the draw
@@ -105,6 +105,8 @@ def range_links(params: Any, rnd: Round) -> Links:
 def schedule_links(params: Any, rnd: Round) -> Links:
     """The prescribed schedule's graph σ(t) at the send time, no loss, ``delay`` after
     the send: the ideal network of the paper's setting (Sec. III), as messages."""
+    import scipy.sparse as sps   # here: scipy costs a run without it ~0.15 s
+
     A, b = rnd.graph(rnd.t)
     # A is sparse (Topology.adjacency, O(N + edges)); undirected, so every pair is
     # listed both ways, in the row-major order np.nonzero gives on a dense A

@@ -42,9 +42,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
-from scipy.spatial import cKDTree
-from scipy.special import expit
 
 
 #: Light in sea water, m/s (c / 1.33).
@@ -61,6 +58,8 @@ def margin_db(d: np.ndarray | float, ch: Any) -> np.ndarray:
 
 def loss_probability(d: np.ndarray | float, drop: float, ch: Any) -> np.ndarray:
     """p(d) = drop + (1 − drop) σ(−M(d) / fade_db)."""
+    from scipy.special import expit   # here: scipy costs a run without it ~0.15 s
+
     return drop + (1.0 - drop) * expit(-margin_db(d, ch) / ch.fade_db)
 
 
@@ -71,6 +70,8 @@ def nominal_range(ch: Any) -> float:
     hi = 2.0
     while margin_db(hi, ch) > 0:   # M falls monotonically: bracket the root
         hi *= 2.0
+    from scipy.optimize import brentq   # here: scipy costs a run without it ~0.15 s
+
     return float(brentq(lambda d: float(margin_db(d, ch)), 1.0, hi, xtol=1e-9))
 
 
@@ -87,6 +88,8 @@ def optical_links(params: Any, rnd: Any) -> tuple[np.ndarray, ...]:
     ``rnd`` a ``links.Round``; returns the fields of a ``links.Links`` (links.py wraps
     them: this file imports nothing from there, so that links.py can register it).
     """
+    from scipy.spatial import cKDTree   # here: scipy costs a run without it ~0.15 s
+
     ch = params.channel
     pairs = cKDTree(rnd.P.T).query_pairs(params.range, output_type="ndarray").reshape(-1, 2)
     src = np.concatenate([pairs[:, 0], pairs[:, 1]])     # both directions

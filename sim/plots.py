@@ -17,9 +17,9 @@ from matplotlib.figure import Figure
 
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-from auvswarm.sim.drawing import (TIME_LABEL, draw_limits, follower_colors, follower_legend,
-                                  legend_below, limit_handles, many, new_figure,
-                                  outline_order, plot_followers, zoom_inset)
+from auvswarm.sim.drawing import (TIME_LABEL, draw_limits, fixed_margins, follower_colors,
+                                  follower_legend, legend_below, legend_height, limit_handles,
+                                  many, new_figure, outline_order, plot_followers, zoom_inset)
 from auvswarm.sim.metrics import errors_of, tracking_errors
 from auvswarm.sim.atomic import atomic_savefig
 
@@ -102,10 +102,12 @@ def trajectories_figure(
     -------
     Figure
     """
-    fig = new_figure(7.0, 6.0)
+    fig = new_figure(7.0, 6.0, layout=None)
     ax = fig.add_subplot(projection="3d")
     draw_trajectories(ax, log, offsets, instants)
-    legend_below(fig, ax.get_legend_handles_labels()[0])
+    rows = legend_below(fig, ax.get_legend_handles_labels()[0])
+    # the 3D axes keep their own room for the tick labels inside their box
+    fig.subplots_adjust(left=0.0, right=1.0, top=1.0, bottom=legend_height(rows) / 6.0)
     return fig
 
 
@@ -121,10 +123,10 @@ def draw_tracking_error(ax: Axes, t: np.ndarray, E_P: np.ndarray,
 
 def tracking_error_figure(t: np.ndarray, E_P: np.ndarray, window: Sequence[float]) -> Figure:
     """Fig. 4d: E_Pi over time with an inset on the steady window."""
-    fig = new_figure(7.0, 4.5)
+    fig = new_figure(7.0, 4.5, layout=None)
     ax = fig.add_subplot()
     draw_tracking_error(ax, t, E_P, window)
-    follower_legend(fig, E_P.shape[1])
+    fixed_margins(fig, follower_legend(fig, E_P.shape[1]))
     return fig
 
 
@@ -143,7 +145,7 @@ def pitch_figure(log: dict[str, np.ndarray], limits: Limits) -> Figure:
     Figure
     """
     t = log["t"]
-    fig = new_figure(7.0, 6.5)
+    fig = new_figure(7.0, 6.5, layout=None)
     ax_q, ax_tau = fig.subplots(2, 1, sharex=True)
     for ax, (Y, key, label) in zip((ax_q, ax_tau), pitch_signals(log)):
         plot_followers(ax, t, Y)
@@ -152,7 +154,7 @@ def pitch_figure(log: dict[str, np.ndarray], limits: Limits) -> Figure:
     ax_q.set_title("(a)", loc="left")
     ax_tau.set_title("(d)", loc="left")
     ax_tau.set_xlabel(TIME_LABEL)
-    follower_legend(fig, log["nu"].shape[1], limit_handles())
+    fixed_margins(fig, follower_legend(fig, log["nu"].shape[1], limit_handles()), titles=True)
     return fig
 
 
@@ -179,7 +181,7 @@ def estimation_figure(
         )
         if E is not None
     ]
-    fig = new_figure(7.0, 2.6 * len(panels) + 0.6)
+    fig = new_figure(7.0, 2.6 * len(panels) + 0.6, layout=None)
     axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True))
     for ax, (E, label) in zip(axes, panels):
         plot_followers(ax, t, E)
@@ -187,7 +189,7 @@ def estimation_figure(
         ax.set_ylim(bottom=0.0)
         zoom_inset(ax, t, E, window)
     axes[-1].set_xlabel(TIME_LABEL)
-    follower_legend(fig, panels[0][0].shape[1])
+    fixed_margins(fig, follower_legend(fig, panels[0][0].shape[1]))
     return fig
 
 

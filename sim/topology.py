@@ -12,8 +12,6 @@ from functools import cached_property
 from typing import NamedTuple, Sequence
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
 #: Absolute tolerance (s) for locating switching instants: accumulated float round-off in
 #: t = k * dt must not move a switch by a step.
@@ -42,13 +40,14 @@ class TopologyError(FieldError):
     ``"G2.edges[3]"``."""
 
 
-@dataclass(frozen=True, eq=False)
 class Topology:
-    """One augmented communication graph (compared by identity).
+    """One augmented communication graph (compared by identity, immutable).
 
-    The adjacency is held sparse (``adjacency``, CSR), so a graph of N followers costs
-    O(N + edges); ``A``, ``B``, ``laplacian`` and ``H`` are the dense matrices, made on
-    demand for the interpreters and the verification (small N).
+    The adjacency is held sparse, as the CSR arrays ``indptr`` and ``indices`` (NumPy
+    only: building a scenario imports no scipy), so a graph of N followers costs
+    O(N + edges); ``adjacency`` is the same as a scipy CSR matrix and ``A``, ``B``,
+    ``laplacian`` and ``H`` the dense matrices, each made on first use (the dense ones
+    for the interpreters and the verification, small N).
 
     Parameters
     ----------
@@ -61,27 +60,52 @@ class Topology:
     """
 
     name: str
-    adjacency: sp.csr_matrix
+    #: CSR row pointers (N + 1,) and column indices (edges,), sorted within each row.
+    indptr: np.ndarray
+    indices: np.ndarray
     b: np.ndarray
 
-    def __post_init__(self) -> None:
-        A = sp.csr_matrix(self.adjacency, dtype=float)
-        A.eliminate_zeros()
-        A.sort_indices()
-        b = np.array(self.b, dtype=float)
+    def __init__(self, name: str, adjacency: object, b: np.ndarray) -> None:
+        rows, cols, data, shape = _entries(adjacency)
+        b = np.array(b, dtype=float)
         n = b.shape[0] if b.ndim == 1 else -1
-        if n < 1 or A.shape != (n, n):
+        if n < 1 or shape != (n, n):
             raise TopologyError(
-                self.name, f"A must be N x N and b of length N >= 1, got A {A.shape}, b {b.shape}")
-        if not (np.isin(A.data, (1.0,)).all() and np.isin(b, (0.0, 1.0)).all()):
-            raise TopologyError(self.name, "A and b must contain only 0 and 1")
-        if (A != A.T).nnz or A.diagonal().any():
-            raise TopologyError(self.name, "A must be symmetric (undirected graph) with a zero diagonal")
-        # Read-only: a frozen dataclass should not be mutable through its arrays.
-        for arr in (A.data, A.indices, A.indptr, b):
+                name, f"A must be N x N and b of length N >= 1, got A {shape}, b {b.shape}")
+        if not ((data == 1.0).all() and np.isin(b, (0.0, 1.0)).all()):
+            raise TopologyError(name, "A and b must contain only 0 and 1")
+        order = np.lexsort((cols, rows))
+        rows, cols = rows[order], cols[order]
+        if (rows == cols).any() or not np.array_equal(
+                rows * n + cols, np.sort(cols * n + rows)):
+            raise TopologyError(name, "A must be symmetric (undirected graph) with a zero diagonal")
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))])
+        # Read-only: an immutable graph should not be mutable through its arrays.
+        for key, arr in (("indptr", indptr), ("indices", cols), ("b", b)):
             arr.flags.writeable = False
-        object.__setattr__(self, "adjacency", A)
-        object.__setattr__(self, "b", b)
+            object.__setattr__(self, key, arr)
+        object.__setattr__(self, "name", name)
+
+    def __setattr__(self, key: str, value: object) -> None:
+        raise AttributeError(f"Topology is immutable: cannot set {key!r}")
+
+    def __repr__(self) -> str:
+        return f"Topology(name={self.name!r}, n={self.n}, edges={len(self.indices) // 2})"
+
+    @cached_property
+    def adjacency(self):
+        """A as a scipy CSR matrix (read-only arrays; imports scipy on first use)."""
+        import scipy.sparse as sp
+
+        A = sp.csr_matrix((np.ones(len(self.indices)), self.indices, self.indptr),
+                          shape=(self.n, self.n))
+        for arr in (A.data, A.indices, A.indptr):
+            arr.flags.writeable = False
+        return A
+
+    def coo(self) -> tuple[np.ndarray, np.ndarray]:
+        """(rows, cols) of A's entries in CSR order (by row i, then column j)."""
+        return np.repeat(np.arange(self.n), np.diff(self.indptr)), self.indices
 
     @classmethod
     def from_edges(
@@ -129,8 +153,7 @@ class Topology:
             seen.add(key)
         rows = np.array([i - 1 for i, _ in seen] + [j - 1 for _, j in seen], dtype=np.int64)
         cols = np.array([j - 1 for _, j in seen] + [i - 1 for i, _ in seen], dtype=np.int64)
-        A = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
-        return cls(name, A, b)
+        return cls(name, _Entries(rows, cols, n), b)
 
     @property
     def n(self) -> int:
@@ -140,7 +163,8 @@ class Topology:
     @cached_property
     def A(self) -> np.ndarray:
         """The dense adjacency matrix (read-only; O(N²) memory: small N only)."""
-        A = self.adjacency.toarray()
+        A = np.zeros((self.n, self.n))
+        A[self.coo()] = 1.0
         A.flags.writeable = False
         return A
 
@@ -152,7 +176,7 @@ class Topology:
     @property
     def degree(self) -> np.ndarray:
         """Follower degrees, the row sums of A."""
-        return np.asarray(self.adjacency.sum(axis=1)).ravel()
+        return np.diff(self.indptr).astype(float)
 
     @property
     def laplacian(self) -> np.ndarray:
@@ -177,11 +201,11 @@ class Topology:
     def components(self) -> list[list[int]]:
         """Connected components of the follower graph, as sorted 1-based indices, in
         the order of their lowest follower."""
-        count, labels = connected_components(self.adjacency, directed=False)
-        parts: list[list[int]] = [[] for _ in range(count)]
+        labels = _roots(self.n, *self.coo())
+        parts: dict[int, list[int]] = {}
         for i, label in enumerate(labels.tolist()):
-            parts[label].append(i + 1)
-        return sorted(parts)
+            parts.setdefault(label, []).append(i + 1)
+        return sorted(parts.values())
 
     def check_assumption2(self) -> None:
         """Check Assumption 2: connected follower graph and at least one leader link.
@@ -200,6 +224,52 @@ class Topology:
             problems.append("no follower has a leader link (b = 0)")
         if problems:
             raise TopologyError(self.name, "violates Assumption 2: " + " and ".join(problems))
+
+
+class _Entries(NamedTuple):
+    """The entries of a 0/1 N x N matrix (row, column pairs), as ``Topology`` takes them."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    n: int
+
+
+def _entries(adjacency: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple]:
+    """(rows, cols, values, shape) of the nonzero entries of a dense array, a scipy
+    sparse matrix (duplicates summed, as scipy does) or an ``_Entries``."""
+    if isinstance(adjacency, _Entries):
+        rows, cols = np.asarray(adjacency.rows, np.int64), np.asarray(adjacency.cols, np.int64)
+        return rows, cols, np.ones(len(rows)), (adjacency.n, adjacency.n)
+    if hasattr(adjacency, "tocsr"):   # scipy sparse: already imported by the caller
+        coo = adjacency.tocsr().tocoo()
+        keep = coo.data != 0
+        return (coo.row[keep].astype(np.int64), coo.col[keep].astype(np.int64),
+                np.asarray(coo.data[keep], dtype=float), tuple(coo.shape))
+    A = np.asarray(adjacency, dtype=float)
+    if A.ndim != 2:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), A.shape
+    rows, cols = np.nonzero(A)
+    return rows.astype(np.int64), cols.astype(np.int64), A[rows, cols], A.shape
+
+
+def _roots(n: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """A label per vertex, equal within and distinct across the connected components of
+    the undirected graph with edges (rows, cols), both directions listed.
+
+    Vectorized union-find: each round hooks every root onto the smallest root across
+    its edges, then jumps pointers to the roots; a vertex's parent never exceeds it, so
+    there are no cycles, and every round with an edge across two roots removes a root.
+    """
+    parent = np.arange(n)
+    while True:
+        np.minimum.at(parent, parent[rows], parent[cols])
+        while True:
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+        if np.array_equal(parent[rows], parent[cols]):
+            return parent
 
 
 def _check_index(field: str, i: object, n: int) -> None:

@@ -190,3 +190,43 @@ def test_envelope_keeps_every_peak():
     short = np.arange(50.0)
     assert drawing.envelope(short, short)[1] is not None
     np.testing.assert_array_equal(drawing.envelope(short, short)[1], short)
+
+
+def _overlaps(a, b) -> bool:
+    return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
+
+
+def _check_clear(name, fig) -> None:
+    """Each axes with its tick labels and labels lies inside the figure, the legend below
+    overlaps none."""
+    assert fig.get_layout_engine() is None, name
+    renderer = fig.canvas.get_renderer()
+    box = fig.bbox
+    (legend,) = fig.legends
+    lbox = legend.get_window_extent(renderer)
+    assert box.y0 <= lbox.y0 and lbox.x0 >= box.x0 and lbox.x1 <= box.x1, name
+    for ax in fig.axes:
+        if ax.name == "3d":   # draws its labels inside its own (larger) box
+            fig.canvas.draw()
+            texts = [a.label for a in (ax.xaxis, ax.yaxis)] + ax.get_xticklabels()
+            assert not any(_overlaps(t.get_window_extent(renderer), lbox) for t in texts
+                           if t.get_text()), name
+            continue
+        tight = ax.get_tightbbox(renderer)
+        assert box.x0 - 1.0 <= tight.x0 and tight.x1 <= box.x1 + 1.0, (name, tight)
+        assert tight.y1 <= box.y1 + 1.0, (name, tight)
+        assert not _overlaps(tight, lbox), (name, tight, lbox)
+
+
+def test_fixed_margins_keep_every_text_inside_and_the_legend_clear():
+    # the run's figures have fixed margins (no constrained layout, which measured every
+    # text before drawing): nothing may fall off the figure or under the legend
+    figures = plots.run_figures(fake_result(), FakeScenario())
+    assert len(figures) == 5
+    for name, fig in figures.items():
+        _check_clear(name, fig)
+    log, offsets = _swarm_log(40)
+    _check_clear("pitch 40", plots.pitch_figure(log, FakeScenario().limits))
+    _check_clear("trajectories 40", plots.trajectories_figure(log, offsets, [0.0, 15.0]))
+    E = tracking_errors(log)["E_P"]
+    _check_clear("E_P 40", plots.tracking_error_figure(log["t"], E, (20.0, 30.0)))

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from auvswarm.sim.scenario import load_scenario
 from auvswarm.sim.topology import ScheduleEntry, SwitchingSchedule, Topology, TopologyError
@@ -161,3 +162,46 @@ def test_unknown_graph_in_schedule_is_detected():
 def test_empty_schedule_is_rejected():
     with pytest.raises(TopologyError, match="at least one"):
         SwitchingSchedule(paper_topologies(), [], True, 5.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 40), st.data())
+def test_components_are_scipys_connected_components(n, data):
+    # the union-find of Topology.components against scipy's (off the run path now)
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    pairs = [(i, j) for i in range(1, n + 1) for j in range(i + 1, n + 1)]
+    edges = data.draw(st.lists(st.sampled_from(pairs), unique=True) if pairs else st.just([]))
+    top = Topology.from_edges("G", n, [1], edges)
+    count, labels = connected_components(top.adjacency, directed=False)
+    want = sorted([[i + 1 for i in range(n) if labels[i] == c] for c in range(count)])
+    assert top.components() == want
+    assert np.array_equal(top.A, top.A.T) and top.A.sum() == 2 * len(edges)
+    # the same graph from a scipy matrix and from a dense array
+    for given_as in (sp.coo_matrix(top.A), top.A):
+        again = Topology("G", given_as, top.b)
+        assert np.array_equal(again.indptr, top.indptr)
+        assert np.array_equal(again.indices, top.indices)
+    assert np.array_equal(top.degree, top.A.sum(axis=1))
+
+
+def test_topology_is_immutable_and_its_arrays_read_only():
+    top = paper_topologies()[0]
+    with pytest.raises(AttributeError):
+        top.b = np.ones(6)
+    for arr in (top.indptr, top.indices, top.b, top.A, top.adjacency.data):
+        assert not arr.flags.writeable
+
+
+def test_loading_a_scenario_imports_no_scipy():
+    # scipy is 0.15-0.3 s of a run's start: only the paths that use it import it
+    import subprocess
+    import sys
+
+    code = ("import sys; from auvswarm.sim.scenario import load_scenario; "
+            "load_scenario('paper'); load_scenario('range-comms'); "
+            "print(sorted(m for m in sys.modules if m.startswith('scipy')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]"
