@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from ..codegen import build, swarm_binding, swarm_kernel
+from ..codegen import build, recipe, swarm_binding, swarm_kernel
 from ..model import swarm
 from ..model.spec import Method, Vehicle
 from ..model.vehicle import PAPER_5DOF
@@ -202,9 +203,21 @@ def c_backend(n: int, m: int, const: Constants, method: Method) -> Backend:
         warnings.warn("backend 'c': no C compiler found (set $CC or install cc); using "
                       "the CasADi interpreter instead", BackendUnavailable, stacklevel=3)
         return CasadiBackend(n, m, const, method)
-    built = build.build(swarm_kernel.swarm_kernel(method, const.vehicle), cc=cc)
     return CBackend(n, m, const, method, swarm_binding.SwarmKernel(
-        built.library, n, const.lp, const.D_off, const.prm))
+        kernel_library(method, const.vehicle, cc), n, const.lp, const.D_off, const.prm))
+
+
+def kernel_library(method: Method, veh: Vehicle, cc: str) -> Path:
+    """The swarm kernel's library: found by its recipe (codegen/recipe.py) without
+    generating its source when the cache has it, else built and recorded."""
+    key = recipe.recipe_key(method, veh, cc)
+    found = recipe.library(key) if key else None
+    if found is not None:
+        return found
+    built = build.build(swarm_kernel.swarm_kernel(method, veh), cc=cc)
+    if key:
+        recipe.record(key, built.library)
+    return built.library
 
 
 FACTORIES: dict[str, Callable[..., Backend]] = {
