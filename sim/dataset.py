@@ -19,9 +19,10 @@ arrays, bit for bit.
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -275,15 +276,24 @@ def to_dataset(lay: Layout) -> xr.Dataset:
 
 
 def netcdf_bytes(lay: Layout) -> bytes:
-    """The layout as a netCDF-4 file (h5netcdf, uncompressed), built in memory: what
-    ``xarray.open_dataset`` reads back as ``to_dataset(lay)``."""
+    """The layout as a netCDF-4 file (``write_netcdf``), built in memory."""
     import io
 
+    buf = io.BytesIO()
+    write_netcdf(lay, buf)
+    return buf.getvalue()
+
+
+def write_netcdf(lay: Layout, target: str | os.PathLike | IO[bytes]) -> None:
+    """Write the layout as a netCDF-4 file (h5netcdf, uncompressed) to a path or a
+    readable, writable, seekable binary file: what ``xarray.open_dataset`` reads back
+    as ``to_dataset(lay)``. Into a file, not a bytes object: at N = 10,000 the file is
+    hundreds of MB, and a copy in memory (or two, with ``getvalue``) would double the
+    run's peak."""
     import h5netcdf
     import h5py
 
-    buf = io.BytesIO()
-    with h5netcdf.File(buf, "w") as f:
+    with h5netcdf.File(target, "w") as f:
         variables = {**lay.coords, **lay.data}
         # every dimension, also those without a coordinate (the edge lists')
         f.dimensions = {d: n for dims, values, _ in variables.values()
@@ -296,7 +306,6 @@ def netcdf_bytes(lay: Layout) -> bytes:
             var[...] = values.astype(object) if text else values
             var.attrs.update(attrs)
         f.attrs.update(lay.attrs)
-    return buf.getvalue()
 
 
 def to_log(ds: xr.Dataset) -> dict[str, np.ndarray]:

@@ -246,7 +246,8 @@ def outline_order(offsets: np.ndarray) -> np.ndarray:
     """
     pts = np.vstack([np.zeros(3), np.asarray(offsets, dtype=float)])
     centred = pts - pts.mean(axis=0)
-    _, _, vt = np.linalg.svd(centred)
+    # the economy SVD: the full one's U is (N + 1)², 800 MB at N = 10,000
+    _, _, vt = np.linalg.svd(centred, full_matrices=False)
     xy = centred @ vt[:2].T
     return np.argsort(np.arctan2(xy[:, 1], xy[:, 0]))
 

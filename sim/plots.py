@@ -52,14 +52,14 @@ def draw_trajectories(
     else:
         for i, c in enumerate(follower_colors(p.shape[1])):
             ax.plot(*p[:, i].T, color=c, lw=1.0, label=f"F{i + 1}")
-    order = outline_order(offsets)
-    closed = np.append(order, order[0])
+    # the polygon's order only where there is a polygon
+    order = None if many(p.shape[1]) else outline_order(offsets)
     for n, k in enumerate(sorted({int(np.argmin(np.abs(t - s))) for s in instants})):
         label = "Formation" if n == 0 else None
-        if many(p.shape[1]):
+        if order is None:
             ax.plot(*p[k].T, color="0.2", ls="none", marker=".", ms=1.5, label=label)
             continue
-        pts = np.vstack([p0[k], p[k]])[closed]
+        pts = np.vstack([p0[k], p[k]])[np.append(order, order[0])]
         ax.plot(*pts.T, color="0.35", lw=0.8, ls="--", marker=".", label=label)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")

@@ -6,6 +6,7 @@ step of a block, the loop steps one step at a time. The log is the same either w
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,13 +50,38 @@ class _NoBar:
         """Nothing to close."""
 
 
-def _bar(progress: bool, total: int, desc: str):
-    """A tqdm bar over ``total`` steps, or a ``_NoBar`` when ``progress`` is off."""
-    if not progress:
-        return _NoBar()
-    from tqdm import tqdm
+class _LateBar:
+    """A tqdm bar that appears only once the run has taken ``delay`` seconds: a run
+    shorter than that (the paper's, 0.2 s) neither imports tqdm (0.035 s) nor prints a
+    bar that would be gone before it is read. The steps done before it appears are its
+    initial count."""
 
-    return tqdm(total=total, unit="step", mininterval=0.5, desc=desc, leave=False)
+    def __init__(self, total: int, desc: str, delay: float = 0.5) -> None:
+        self.total, self.desc, self.done = total, desc, 0
+        self.start, self.delay = time.perf_counter(), delay
+        self.bar = None
+
+    def update(self, n: int) -> None:
+        """``n`` more steps done."""
+        self.done += n
+        if self.bar is not None:
+            self.bar.update(n)
+        elif time.perf_counter() - self.start >= self.delay:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.total, initial=self.done, unit="step",
+                            mininterval=0.5, desc=self.desc, leave=False)
+
+    def close(self) -> None:
+        """Close the bar if it appeared."""
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _bar(progress: bool, total: int, desc: str) -> _NoBar | _LateBar:
+    """A progress bar over ``total`` steps (``_LateBar``), or a ``_NoBar`` when
+    ``progress`` is off."""
+    return _LateBar(total, desc) if progress else _NoBar()
 
 
 def switch_steps(sc: Scenario, n_steps: int) -> np.ndarray:

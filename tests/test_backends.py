@@ -230,3 +230,18 @@ def test_threads_give_the_serial_result_bit_for_bit(cache):
         res.append(k.run(X, 0.005 * np.arange(4), ds, 2, 2, 0.005))
     for a, c in zip(*res):
         np.testing.assert_array_equal(a, c)
+
+
+def test_the_progress_bar_appears_only_after_its_delay(capsys):
+    from auvswarm.sim import prescribed
+
+    quick = prescribed._LateBar(100, "quick", delay=3600.0)
+    quick.update(40)
+    quick.close()
+    assert quick.bar is None and capsys.readouterr().err == ""
+    slow = prescribed._LateBar(100, "slow", delay=0.0)
+    slow.update(40)
+    slow.update(10)
+    assert slow.bar is not None and slow.bar.n == 50 and slow.done == 50
+    slow.close()
+    assert "slow" in capsys.readouterr().err

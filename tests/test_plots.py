@@ -230,3 +230,27 @@ def test_fixed_margins_keep_every_text_inside_and_the_legend_clear():
     _check_clear("trajectories 40", plots.trajectories_figure(log, offsets, [0.0, 15.0]))
     E = tracking_errors(log)["E_P"]
     _check_clear("E_P 40", plots.tracking_error_figure(log["t"], E, (20.0, 30.0)))
+
+
+def test_swarm_trajectories_need_no_outline(monkeypatch):
+    # the outline's order is only for the polygon of a few followers (its SVD was once
+    # the full one: an (N + 1)² matrix, 800 MB at N = 10,000)
+    log, offsets = _swarm_log(30)
+    monkeypatch.setattr(plots, "outline_order", lambda off: pytest.fail("outline computed"))
+    plots.trajectories_figure(log, offsets, [0.0, 15.0])
+
+
+def test_outline_order_is_the_full_svds():
+    rng = np.random.default_rng(3)
+    for n in (3, 6, 20):
+        off = rng.standard_normal((n, 3)) * [5.0, 1.0, 3.0]
+        pts = np.vstack([np.zeros(3), off])
+        centred = pts - pts.mean(axis=0)
+        _, _, vt = np.linalg.svd(centred)
+        xy = centred @ vt[:2].T
+        want = np.argsort(np.arctan2(xy[:, 1], xy[:, 0]))
+        got = drawing.outline_order(off)
+        # the same polygon: the same cyclic order, in either direction
+        k = int(np.flatnonzero(got == want[0])[0])
+        rolled = np.roll(got, -k)
+        assert np.array_equal(rolled, want) or np.array_equal(np.roll(rolled[::-1], 1), want)
