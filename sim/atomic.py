@@ -88,8 +88,10 @@ def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:
     atomic_write_bytes(path, (json.dumps(obj, indent=2, allow_nan=False) + "\n").encode())
 
 
-def atomic_savefig(fig: Figure, path: str | os.PathLike, dpi: int = 120) -> None:
-    """Save a matplotlib figure atomically, in the format named by the suffix."""
+def atomic_savefig(fig: Figure, path: str | os.PathLike, dpi: int = 120,
+                   **savefig: Any) -> None:
+    """Save a matplotlib figure atomically, in the format named by the suffix;
+    ``savefig``: more options of ``Figure.savefig``."""
     fmt = Path(path).suffix.lstrip(".") or "png"
     with _atomic(path) as f:
-        fig.savefig(f, format=fmt, dpi=dpi)
+        fig.savefig(f, format=fmt, dpi=dpi, **savefig)

@@ -24,7 +24,6 @@ from ..codegen import build, recipe, swarm_binding, swarm_kernel
 from ..model import swarm
 from ..model.spec import Method, Vehicle
 from ..model.vehicle import PAPER_5DOF
-from . import numpy_swarm
 
 NAMES = ("c", "casadi", "numpy")
 DEFAULT = "c"
@@ -145,6 +144,8 @@ class NumpyBackend(Backend):
         super().__init__(n, m, const, method)
         if method.layers is None:
             raise ValueError(f"backend 'numpy': no implementation of {method.name}")
+        from . import numpy_swarm   # here: the other backends' runs need not load it
+
         self._np = numpy_swarm
         self._P = numpy_swarm.unpack(const.prm)
         self._layers = method.layers
