@@ -15,7 +15,7 @@ import contextlib
 import json
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
@@ -45,14 +45,13 @@ def named(exc: OSError, path: str | os.PathLike) -> OSError:
 
 
 @contextlib.contextmanager
-def _atomic(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO[bytes]]:
-    """Binary file object (opened with ``mode``) whose content replaces ``path`` only
-    on success."""
+def _atomic(path: str | os.PathLike) -> Iterator[IO[bytes]]:
+    """Binary file object whose content replaces ``path`` only on success."""
     path = Path(path)
     tmp: str | None = None
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        with os.fdopen(fd, mode) as f:
+        with os.fdopen(fd, "wb") as f:
             # mkstemp makes the file private; outputs are meant to be shared.
             os.fchmod(f.fileno(), 0o644)
             yield f
@@ -70,15 +69,8 @@ def _atomic(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO[bytes]]:
         raise renamed from exc
 
 
-def atomic_write_with(path: str | os.PathLike, write: Callable[[IO[bytes]], None]) -> None:
-    """Write ``path`` atomically by ``write(f)`` on a binary file opened for reading
-    and writing (a writer that seeks back, as HDF5 does, needs both)."""
-    with _atomic(path, "w+b") as f:
-        write(f)
-
-
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write bytes to ``path`` atomically."""
+def atomic_write_bytes(path: str | os.PathLike, data: bytes | memoryview) -> None:
+    """Write bytes (or a view of them) to ``path`` atomically."""
     with _atomic(path) as f:
         f.write(data)
 

@@ -19,7 +19,6 @@ arrays, bit for bit.
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import IO, TYPE_CHECKING, Any
@@ -276,20 +275,26 @@ def to_dataset(lay: Layout) -> xr.Dataset:
 
 
 def netcdf_bytes(lay: Layout) -> bytes:
-    """The layout as a netCDF-4 file (``write_netcdf``), built in memory."""
+    """The layout as a netCDF-4 file (``netcdf_buffer``), as bytes."""
+    return netcdf_buffer(lay).tobytes()
+
+
+def netcdf_buffer(lay: Layout) -> memoryview:
+    """The layout as a netCDF-4 file (h5netcdf, uncompressed), built in memory: what
+    ``xarray.open_dataset`` reads back as ``to_dataset(lay)``. The view of the buffer
+    it was built in, not a copy (``getvalue``'s), so that writing a run holds the file
+    once (93 MB at N = 10,000). In memory, not straight into the file: HDF5 writing
+    into a file whose disk fills up crashes the interpreter (a segmentation fault
+    where an error is due)."""
     import io
 
     buf = io.BytesIO()
-    write_netcdf(lay, buf)
-    return buf.getvalue()
+    _write_netcdf(lay, buf)
+    return buf.getbuffer()
 
 
-def write_netcdf(lay: Layout, target: str | os.PathLike | IO[bytes]) -> None:
-    """Write the layout as a netCDF-4 file (h5netcdf, uncompressed) to a path or a
-    readable, writable, seekable binary file: what ``xarray.open_dataset`` reads back
-    as ``to_dataset(lay)``. Into a file, not a bytes object: at N = 10,000 the file is
-    hundreds of MB, and a copy in memory (or two, with ``getvalue``) would double the
-    run's peak."""
+def _write_netcdf(lay: Layout, target: IO[bytes]) -> None:
+    """Write the layout with h5netcdf into a binary buffer."""
     import h5netcdf
     import h5py
 
