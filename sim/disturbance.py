@@ -18,6 +18,8 @@ CHANNELS = ("u", "v", "w", "q", "r")
 #: Slack in floor(t * rate_hz): t = k * dt carries round-off, and a draw instant reached
 #: a hair early must still select its own draw.
 INDEX_TOL = 1e-9
+#: Values drawn per chunk of ``Disturbance.table`` (8 MB).
+CHUNK_VALUES = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -84,6 +86,15 @@ class Disturbance:
         longer horizon extends the one for a shorter horizon without changing it.
         """
         rng = np.random.default_rng(self.seed)
-        # one call fills the rows in order: the same numbers as one (N, 5) draw per row
-        rows = rng.standard_normal((self.n_draws(t_final), self.n_followers, len(CHANNELS)))
-        return np.clip(self.sigma * rows, -self.bound, self.bound)
+        out = np.empty((self.n_draws(t_final), self.n_followers, len(CHANNELS)))
+        # filled chunk by chunk, in place: the same numbers as one (N, 5) draw per row
+        # (the generator's stream does not depend on how it is cut), without the two
+        # temporaries of the whole table that sigma * rows and clip made (2.4 GB peak at
+        # N = 10,000 over 20 s)
+        step = max(1, CHUNK_VALUES // (self.n_followers * len(CHANNELS)))
+        for k in range(0, len(out), step):
+            chunk = out[k:k + step]
+            rng.standard_normal(chunk.shape, out=chunk)
+            np.multiply(chunk, self.sigma, out=chunk)
+            np.clip(chunk, -self.bound, self.bound, out=chunk)
+        return out

@@ -78,3 +78,15 @@ def test_zero_sigma_gives_zeros():
 def test_invalid_parameters_are_rejected(bad):
     with pytest.raises(ValueError):
         Disturbance(**{**PAPER, **bad}, seed=0)
+
+
+def test_table_drawn_in_chunks_is_the_one_draw(monkeypatch):
+    # the table is filled chunk by chunk in place (memory): the same numbers, bit for bit
+    dist = Disturbance(**PAPER, seed=5)
+    whole = np.clip(dist.sigma * np.random.default_rng(5).standard_normal((301, 6, 5)),
+                    -dist.bound, dist.bound)
+    from auvswarm.sim import disturbance
+
+    for values in (1, 7, 30, 1 << 20):     # one row per chunk, ragged chunks, one chunk
+        monkeypatch.setattr(disturbance, "CHUNK_VALUES", values)
+        assert np.array_equal(dist.table(3.0), whole)
