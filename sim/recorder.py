@@ -122,6 +122,10 @@ class Recorder:
 
     def log(self) -> dict[str, np.ndarray]:
         """The log: each series joined along time (T, ...); ``sigma`` as int."""
-        out = {k: np.concatenate(v) for k, v in self._chunks.items()}
+        out = {}
+        for key, chunks in self._chunks.items():
+            out[key] = np.concatenate(chunks)
+            # each series' chunks go once it is joined: the log is held once, not twice
+            chunks[:] = [out[key]]
         out["sigma"] = out["sigma"].astype(int)
         return out

@@ -90,3 +90,4 @@ def test_table_drawn_in_chunks_is_the_one_draw(monkeypatch):
     for values in (1, 7, 30, 1 << 20):     # one row per chunk, ragged chunks, one chunk
         monkeypatch.setattr(disturbance, "CHUNK_VALUES", values)
         assert np.array_equal(dist.table(3.0), whole)
+
