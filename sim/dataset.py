@@ -306,9 +306,11 @@ def _write_netcdf(lay: Layout, target: IO[bytes]) -> None:
         for name, (dims, values, attrs) in variables.items():
             values = np.asarray(values)
             text = values.dtype.kind == "U"
+            # the data given at creation: a later var[...] = values checked the
+            # dimensions again, a fifth of the paper run's write
             var = f.create_variable(name, dims,
-                                    dtype=h5py.string_dtype() if text else values.dtype)
-            var[...] = values.astype(object) if text else values
+                                    dtype=h5py.string_dtype() if text else values.dtype,
+                                    data=values.astype(object) if text else values)
             var.attrs.update(attrs)
         f.attrs.update(lay.attrs)
 
