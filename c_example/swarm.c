@@ -36,6 +36,8 @@ static int program(int i, double t, double *tau, double *c_next, double *msg_out
     arg[5] = &in_D_off[3 * i];
     arg[6] = in_prm;
     arg[7] = in_T;
+    arg[8] = in_lp;                  /* the leader's plan */
+    arg[9] = in_rec;                 /* recovery settings: off (model/recovery.py) */
     res[0] = tau; res[1] = c_next; res[2] = msg_out;
     res[3] = scratch[0]; res[4] = scratch[1];   /* tau_cmd, ref: not used here */
     return follower_program_method1(arg, res, 0, 0, 0);
@@ -49,7 +51,8 @@ static int exchange(double t) {
     memset(rx, 0, sizeof rx);
     for (int e = 0; e < NEDGES; ++e) {
         int j = in_src[e], i = in_dst[e];
-        for (int r = 0; r < NMSG; ++r) rx[i][RX_MSG + r] += msg[j][r];
+        /* the last row, the age line, is a minimum: unused with recovery off */
+        for (int r = 0; r < NMSG - 1; ++r) rx[i][RX_MSG + r] += msg[j][r];
         rx[i][RX_DEG] += 1.0;
     }
     for (int k = 0; k < NLEADER; ++k) {

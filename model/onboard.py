@@ -14,6 +14,9 @@ and rate), so that the program extrapolates them to the present itself:
   sender's estimate of the leader's course rate (``course_rate``); Σ_j a_ij c_j, the
   rates the neighbours transmitted (held, not extrapolated);
 * Σ_j a_ij p_j moving at R_j ν̂_j, and its degree Σ_j a_ij;
+* Σ_j a_ij w_j, the senders' freshness weights (the weighted degree Eq. (12) runs with),
+  and the age of its freshest information about the leader as a line in time
+  (a minimum over its messages and its own, not a sum; model/recovery.py);
 * the leader link b_i with p0 moving at the velocity its s0 implies, and s0 moving at
   ṡ0 (the leader transmits its course rate: not in the paper, ``course_rate``);
 * under relative positioning (flag ``relative``) the measured Σ_j a_ij (p_i − p_j) and
@@ -25,7 +28,8 @@ prediction of η's drift when ``predict`` (``swarm.prediction_function``). The c
 state advances by one explicit Euler step of the period, as ``kernels.onboard_function``'s
 ``c_next``: the discrete-time program a vehicle runs.
 
-Message (``MSG_LAYOUT``): η̂_i, its drift [R_i ν̂_i − ṗ^e_0(ŝ_i); ŝ'_i] (Eqs. (6),
+Message (``MSG_LAYOUT``), scaled by its freshness weight w_i (1 without age weighting)
+and followed by w_i and the age line of its information (model/recovery.py): η̂_i, its drift [R_i ν̂_i − ṗ^e_0(ŝ_i); ŝ'_i] (Eqs. (6),
 (19): its velocity over ground from its ESO and the leader's from ŝ_i; the course rate
 estimate), its transmitted rate c_i = (g_i + Σ a_ij c_j) / α_i, p_i and R_i ν̂_i,
 already as the rows of a receive buffer (lines in time at its send time): a receiver
@@ -35,7 +39,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import eso, leader, observer, params, protocol, swarm
+from . import eso, leader, observer, params, protocol, recovery, swarm
 from .frames import R_IB
 from .spec import Layout, Method, block_offset, split_blocks
 
@@ -44,20 +48,22 @@ RX_LAYOUT: Layout = (
     ("eta", 6), ("eta_rate", 6),   # Σ a_ij (η̂_j − t_j [v_ej; ŝ'_j]), Σ a_ij [v_ej; ŝ'_j]
     ("rate", 6),                   # Σ a_ij c_j (transmitted rates)
     ("p", 3), ("p_rate", 3),       # Σ a_ij (p_j − t_j v_j), Σ a_ij v_j
+    ("w", 1), ("age", 1),          # Σ a_ij w_j; min(own, a_j − t_j): model/recovery.py
     ("p0", 3), ("p0_rate", 3),     # p0 − t_0 v0, v0 (when b_i = 1)
     ("s0", 3), ("s0_rate", 3),     # s0 − t_0 ṡ0, ṡ0 (when b_i = 1)
     ("relative", 1), ("rel_m", 3), ("rel0_m", 3),   # relative positioning: measured
 )
 NRX: int = sum(k for _, k in RX_LAYOUT)
-#: A follower's message: the rows of a receive buffer it adds to (``eta`` .. ``p_rate``),
-#: its values written as lines in time at its send time t.
-MSG_LAYOUT: Layout = RX_LAYOUT[2:7]
+#: A follower's message: the rows of a receive buffer it adds to (``eta`` .. ``w``; the
+#: ``age`` row is a minimum, not a sum), its values written as lines in time at its send
+#: time t and scaled by its freshness weight w_j (model/recovery.py).
+MSG_LAYOUT: Layout = RX_LAYOUT[2:9]
 NMSG: int = sum(k for _, k in MSG_LAYOUT)
 #: The leader's message: the rows ``p0`` .. ``s0_rate`` of a receive buffer.
-LEADER_MSG_LAYOUT: Layout = RX_LAYOUT[7:11]
+LEADER_MSG_LAYOUT: Layout = RX_LAYOUT[9:13]
 NLEADER_MSG: int = sum(k for _, k in LEADER_MSG_LAYOUT)
 
-PROGRAM_INPUTS = ("att", "p", "c", "rx", "t", "d", "prm", "T")
+PROGRAM_INPUTS = ("att", "p", "c", "rx", "t", "d", "prm", "T", "lp", "rec")
 PROGRAM_OUTPUTS = ("tau", "c_next", "msg", "tau_cmd", "ref")
 
 
@@ -74,12 +80,14 @@ def msg_offset(block: str) -> int:
 def received(rx: ca.SX, t: ca.SX, p: ca.SX) -> dict[str, ca.SX]:
     """What follower i's buffer says at t: the follower law's message inputs.
 
-    ``nbr_eta`` Σ a_ij η̂_j(t), ``nbr_rate`` Σ a_ij c_j, ``nbr_rel`` Σ a_ij (p_i − p_j),
-    ``deg``, ``b``, ``rel0`` p_i − p0 and ``s0``, from the buffer extrapolated to t and
-    the follower's own position ``p`` (global positioning) or the measured ones.
+    ``nbr_eta`` Σ a_ij w_j η̂_j(t), ``nbr_rate`` Σ a_ij w_j c_j, ``nbr_rel`` Σ a_ij w_j
+    (p_i − p_j), ``deg`` Σ a_ij w_j (w_j ≡ 1 without age weighting, model/recovery.py),
+    ``b``, ``rel0`` p_i − p0 and ``s0``, from the buffer extrapolated to t and the
+    follower's own position ``p`` (global positioning) or the measured ones; ``age``
+    the age line's offset (its information's age is t + age) and ``relative``.
     """
     R = split_blocks(RX_LAYOUT, rx)
-    deg = R["deg"]
+    deg = R["w"]
     nbr_eta = R["eta"] + t * R["eta_rate"]
     rel_global = deg * p - (R["p"] + t * R["p_rate"])
     rel0_global = p - (R["p0"] + t * R["p0_rate"])
@@ -87,7 +95,7 @@ def received(rx: ca.SX, t: ca.SX, p: ca.SX) -> dict[str, ca.SX]:
     return {"nbr_eta": nbr_eta, "nbr_rate": R["rate"], "deg": deg, "b": R["b"],
             "nbr_rel": ca.if_else(relative, R["rel_m"], rel_global),
             "rel0": ca.if_else(relative, R["rel0_m"], rel0_global),
-            "s0": R["s0"] + t * R["s0_rate"],
+            "s0": R["s0"] + t * R["s0_rate"], "age": R["age"], "relative": relative,
             "course_rate": course_rate(R["eta_rate"][3:6], deg, R["b"], R["s0_rate"])}
 
 
@@ -119,27 +127,34 @@ def program(method: Method = protocol.M1, predict: bool = True) -> ca.Function:
     """``follower_program_<law>``: one tick of follower i's onboard program.
 
     Inputs ``att`` [θ, ψ], ``p`` its position, ``c`` (NC), ``rx`` (``NRX``), ``t`` the
-    tick's time, ``d`` its formation offset, ``prm``, ``T`` the control period. Outputs
-    ``tau`` (to the actuators, held over the tick), ``c_next`` = c + T ċ, ``msg``
-    (``NMSG``), and ``tau_cmd``, ``ref`` for the log.
+    tick's time, ``d`` its formation offset, ``prm``, ``T`` the control period, ``lp``
+    the leader's plan and ``rec`` the recovery settings (model/recovery.py: dead
+    reckoning on the plan while it hears nothing, the freshness weight of its message).
+    Outputs ``tau`` (to the actuators, held over the tick), ``c_next`` = c + T ċ,
+    ``msg`` (``NMSG``), and ``tau_cmd``, ``ref`` for the log.
     """
     sizes = {"att": 2, "p": 3, "c": method.nc, "rx": NRX, "t": 1, "d": 3,
-             "prm": params.SIZE, "T": 1}
+             "prm": params.SIZE, "T": 1, "lp": leader.NLP, "rec": recovery.NREC}
     S = {k: ca.SX.sym(k, sizes[k]) for k in PROGRAM_INPUTS}
-    att, c = S["att"], S["c"]
-    rx = received(S["rx"], S["t"], S["p"])
+    att, c, t, rec = S["att"], S["c"], S["t"], S["rec"]
+    rx = received(S["rx"], t, S["p"])
     g, c_rest, tau_cmd, tau, ref = method.follower()(
         att, c, rx["nbr_eta"], rx["nbr_rel"], rx["deg"], rx["b"], rx["rel0"], rx["s0"],
         S["d"], S["prm"])
     rate = observer.eta_hat_dot_local(g, rx["nbr_rate"], rx["deg"], rx["b"])
     f = swarm.prediction_function(method)(att, c, S["prm"]) if predict else 0
-    c_next = c + S["T"] * ca.vertcat(f + rate, c_rest)
     e0 = method.offset("eta_hat")
     eta_hat = c[e0:e0 + protocol.NETA]
+    # silent (α_i = 0) with the plan: dead reckoning on it (model/recovery.py)
+    silent = ca.logic_and(rec[0] > 0.5, rx["deg"] + rx["b"] <= 1e-9)
+    dr, s_rate = recovery.plan_rate(t, S["lp"], S["p"], eta_hat, rec[1], rx["relative"])
+    c_next = c + S["T"] * ca.vertcat(f + rate + ca.if_else(silent, dr, 0), c_rest)
     v = ground_velocity(method, att, c)
     v_e = v - eso.p0_dot_hat(eta_hat[3:6])
-    t, drift = S["t"], ca.vertcat(v_e, rx["course_rate"])
-    msg = ca.vertcat(eta_hat - t * drift, drift, rate, S["p"] - t * v, v)
+    drift = ca.vertcat(v_e, ca.if_else(silent, s_rate, rx["course_rate"]))
+    w = recovery.freshness(t + rx["age"], rec[2])
+    msg = ca.vertcat(w * (eta_hat - t * drift), w * drift, w * rate, w * (S["p"] - t * v),
+                     w * v, w, rx["age"])
     return ca.Function(f"follower_program_{method.law.__name__}",
                        [S[k] for k in PROGRAM_INPUTS], [tau, c_next, msg, tau_cmd, ref],
                        list(PROGRAM_INPUTS), list(PROGRAM_OUTPUTS))

@@ -17,7 +17,7 @@ import sys
 
 import numpy as np
 
-from ..model import onboard, swarm
+from ..model import onboard, recovery, swarm
 from .c_example import c_array, write_header
 from .networked import control_period, prepare
 from .runner import leader_parameters, model_parameters, resolve_method, simulate
@@ -48,7 +48,7 @@ def record(ticks: int = TICKS) -> dict[str, np.ndarray]:
     return {"n": np.array([n]), "m": np.array([loop.m]), "ticks": np.array([ticks]),
             "T": np.array([loop.T]), "prm": prm, "lp": lp, "D_off": sc.offsets.T.copy(),
             "X0": X0, "src": src, "dst": dst, "leader": np.flatnonzero(np.asarray(b)),
-            "dist": dist}
+            "dist": dist, "rec": recovery.settings_vector()}
 
 
 def reference(ticks: int = TICKS) -> np.ndarray:
@@ -69,7 +69,7 @@ def header(data: dict[str, np.ndarray]) -> str:
            f"auvswarm.sim.c_swarm_example` from {SCENARIO}. */\n"]
     out += [f"#define {k} {int(v)}\n" for k, v in sizes.items()]
     out.append(c_array("in_T", data["T"]))
-    for key in ("prm", "lp", "D_off", "dist"):      # column-major, as CasADi reads them
+    for key in ("prm", "lp", "D_off", "dist", "rec"):      # column-major, as CasADi reads them
         out.append(c_array(f"in_{key}", np.asarray(data[key]).ravel(order="F")))
     out.append(c_array("in_X0", data["X0"].ravel(order="F")))
     for key in ("src", "dst", "leader"):

@@ -50,6 +50,7 @@ from .links import DEFAULT_LINK_MODEL, LINK_MODELS, LinkModel, Links, Round
 #: Rows of the receive buffer that a follower's message adds to (``onboard.RX_LAYOUT``).
 _F0 = onboard.rx_offset("eta")
 _F1 = onboard.rx_offset("p0")
+_W, _AGE = onboard.rx_offset("w"), onboard.rx_offset("age")   # model/recovery.py
 _DEG, _B, _REL = (onboard.rx_offset(k) for k in ("deg", "b", "relative"))
 _RELM, _REL0M = onboard.rx_offset("rel_m"), onboard.rx_offset("rel0_m")
 
@@ -77,6 +78,27 @@ class CommsModel:
     seed: int
     model: str = DEFAULT_LINK_MODEL
     channel: Any = None        # the link model's own section (comms.acoustic, ...), or None
+    outage: Outage | None = None   # recovery.outage: a fault injected for tests
+
+
+@dataclass(frozen=True)
+class Outage:
+    """Every message sent in [t, t + duration) to ``followers`` (0-based; None: all)
+    is lost (scenario ``recovery.outage``)."""
+
+    t: float
+    duration: float
+    followers: tuple[int, ...] | None = None
+
+    def cut(self, links: Links, t: float, n: int) -> Links:
+        """``links`` without those to the silenced followers when t is in the window."""
+        if not self.t - 1e-9 <= t < self.t + self.duration - 1e-9:
+            return links
+        deaf = np.ones(n, bool) if self.followers is None else np.isin(np.arange(n),
+                                                                       self.followers)
+        keep, keep0 = ~deaf[links.dst], ~deaf[links.leader]
+        return Links(links.src[keep], links.dst[keep], links.delay[keep],
+                     links.leader[keep0], links.leader_delay[keep0])
 
 
 @dataclass
@@ -84,6 +106,7 @@ class _Batch:
     """Links of one round delivered at one tick: receivers' buffer rows to add."""
 
     round: int
+    t: float                   # the send time (the leader's information is 0 s old then)
     src: np.ndarray
     dst: np.ndarray
     payload: np.ndarray        # (rows _F0:_F1, N): each sender's contribution
@@ -119,6 +142,13 @@ def _gather(values: np.ndarray, dst: np.ndarray, n: int) -> np.ndarray:
     out = np.zeros((n, values.shape[0]))
     np.add.at(out, dst, values.T)
     return out.T
+
+
+def _clear(rx: np.ndarray, cols) -> None:
+    """Clear followers' buffers but their ``age`` line: what a follower heard last
+    keeps ageing while it hears nothing (model/recovery.py)."""
+    rx[:_AGE, cols] = 0.0
+    rx[_AGE + 1:, cols] = 0.0
 
 
 def assumption2(A, b: np.ndarray) -> bool:
@@ -213,6 +243,8 @@ class Network:
         links = self._links.links(self.model, Round(t, P, p0, senders, leader, self.rng,
                                                     self._graph))
         links = self._with_star(links, t, leader)
+        if self.model.outage is not None:
+            links = self.model.outage.cut(links, t, self.n)
         if leader:
             self.log.t.append(t)
             self._close[r * self.per_round + self._close_after] = r
@@ -227,7 +259,7 @@ class Network:
         for j in np.unique(np.concatenate([at, at0])):
             sel, sel0 = at == j, at0 == j
             self._pending.setdefault(int(j), []).append(
-                _Batch(r, links.src[sel], links.dst[sel], payload, links.leader[sel0],
+                _Batch(r, t, links.src[sel], links.dst[sel], payload, links.leader[sel0],
                        lead_payload))
 
     def _with_star(self, links: Links, t: float, leader: bool) -> Links:
@@ -251,7 +283,7 @@ class Network:
         r = self._close.pop(k, None)
         if r is not None:    # heard nothing of round r: isolated until the next one
             silent = self._heard < r
-            rx[:, silent] = 0.0
+            _clear(rx, silent)
             self._heard[silent] = r
         relative, _ = modes_at(self.schedule, k * self.T, self.n)
         rx[_REL] = relative
@@ -260,15 +292,18 @@ class Network:
         r, n = batch.round, self.n
         to = np.union1d(batch.dst, batch.leader)
         new = to[self._heard[to] < r]
-        rx[:, new] = 0.0
+        _clear(rx, new)
         self._heard[new] = r
         keep = self._heard[batch.dst] == r         # a late message of an older round: dropped
         src, dst = batch.src[keep], batch.dst[keep]
         count = np.bincount(dst, minlength=n)
-        rx[_F0:_F1] += _gather(batch.payload[:, src], dst, n)
+        rx[_F0:_AGE] += _gather(batch.payload[:_AGE - _F0, src], dst, n)
+        np.minimum.at(rx[_AGE], dst, batch.payload[_AGE - _F0, src])   # the freshest
         rx[_DEG] += count
-        rx[_RELM:_RELM + 3] += P * count - _gather(P[:, src], dst, n)
+        w = batch.payload[_W - _F0, src]       # freshness weights (1 without weighting)
+        rx[_RELM:_RELM + 3] += P * _gather(w[None], dst, n) - _gather(P[:, src] * w, dst, n)
         lead = batch.leader[self._heard[batch.leader] == r]
+        rx[_AGE, lead] = np.minimum(rx[_AGE, lead], -batch.t)
         rx[_B, lead] = 1.0
         rx[_F1:_F1 + onboard.NLEADER_MSG, lead] = batch.lead_payload[:, None]
         rx[_REL0M:_REL0M + 3, lead] = P[:, lead] - p0[:, None]

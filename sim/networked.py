@@ -19,11 +19,11 @@ import scipy.sparse as sps
 from tqdm import tqdm
 
 from ..codegen.sil import MAX_BLOCK_TICKS, block_lengths
-from ..model import onboard, swarm
+from ..model import onboard, recovery, swarm
 from ..model.spec import Method, Vehicle
 from . import sil
 from .disturbance import Disturbance
-from .network import CommsModel, Mode, Network
+from .network import CommsModel, Mode, Network, Outage
 from .recorder import Divergence, Recorder, first_divergence
 from .scenario import Scenario
 from .scenario.channel_rules import channel_of
@@ -39,10 +39,12 @@ def control_period(sc: Scenario) -> float:
 
 def network_of(sc: Scenario) -> Network:
     """The run's network from the scenario's ``comms`` and ``decentralization``."""
-    c = sc.comms
+    c, out = sc.comms, sc.document.recovery.outage
     model = CommsModel(range=c.range, leader_range=c.leader_range, drop=c.drop,
                        period=c.period, delay=c.delay, seed=c.seed, model=c.model,
-                       channel=channel_of(c))
+                       channel=channel_of(c), outage=None if out is None else Outage(
+                           out.t, out.duration, None if out.followers is None
+                           else tuple(i - 1 for i in out.followers)))
     modes = tuple(Mode(t=m.t, positioning=m.positioning, leader=m.leader,
                        followers=None if m.followers is None
                        else tuple(i - 1 for i in m.followers))
@@ -87,8 +89,11 @@ def _setup(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.n
            net: Network | None, T: float, m: int) -> sil.Setup:
     # without a network (a centralized method) no event splits the run
     spans = net.nominal_spans() if net is not None else [MAX_BLOCK_TICKS]
+    r = sc.document.recovery      # dead reckoning on the plan, age weighting
+    rec = recovery.settings_vector(r.dead_reckoning, r.relax, r.age_scale)
     return sil.Setup(sc.n_followers, m, method, veh, net is not None and sc.comms.predict,
-                     lp, np.asarray(sc.offsets, dtype=float).T, prm, T, block_lengths(spans))
+                     lp, np.asarray(sc.offsets, dtype=float).T, prm, T, block_lengths(spans),
+                     rec)
 
 
 @dataclass

@@ -11,13 +11,13 @@ sees the same messages from either:
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..codegen import binding, build
 from ..codegen import sil as sil_codegen
-from ..model import sil, swarm
+from ..model import recovery, sil, swarm
 from ..model.spec import Method, Vehicle
 from .backends import BackendUnavailable
 
@@ -42,6 +42,7 @@ class Setup:
     prm: np.ndarray
     T: float                    # control period
     lengths: tuple[int, ...]    # ticks per block call, largest first
+    rec: np.ndarray = field(default_factory=lambda: recovery.settings_vector())
 
 
 def _split(setup: Setup, outs: list, L: int) -> Block:
@@ -78,7 +79,8 @@ class CasadiEngine:
         s, w = self.setup, self.setup.n * self.setup.m
         parts: list[list] = []
         for j, t in enumerate(ts):
-            out = self._tick(X, rx, t, s.lp, ds[:, j * w:(j + 1) * w], s.D_off, s.prm, s.T)
+            out = self._tick(X, rx, t, s.lp, ds[:, j * w:(j + 1) * w], s.D_off, s.prm, s.T,
+                             s.rec)
             X = np.array(out[0])
             parts.append([np.array(o) for o in out])
         return _split(s, [np.hstack(col) for col in zip(*parts)], len(ts))
@@ -86,7 +88,7 @@ class CasadiEngine:
     def message(self, X: np.ndarray, rx: np.ndarray, t: float) -> np.ndarray:
         """The followers' messages (NMSG, N) at (X, rx, t)."""
         s = self.setup
-        return np.array(self._msg(X, rx, t, s.D_off, s.prm, s.T))
+        return np.array(self._msg(X, rx, t, s.D_off, s.prm, s.T, s.lp, s.rec))
 
 
 class CEngine:
@@ -108,6 +110,8 @@ class CEngine:
             f.inputs["T"][0, 0] = s.T
             if "lp" in f.inputs:
                 f.inputs["lp"][:, 0] = s.lp
+            if "rec" in f.inputs:
+                f.inputs["rec"][:, 0] = s.rec
 
     def block(self, X: np.ndarray, rx: np.ndarray, ts: np.ndarray, ds: np.ndarray) -> Block:
         """len(ts) ticks (a length of ``lengths``) in one call."""

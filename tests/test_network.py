@@ -29,7 +29,9 @@ def _msg(n, v=None, P=None, t=0.0):
     P = np.zeros((3, n)) if P is None else P
     v_e = v - np.array([[0.5], [0.0], [0.0]])
     drift = np.vstack([v_e, np.zeros((3, n))])
-    return np.vstack([eta - t * drift, drift, np.ones((6, n)), P - t * v, v])
+    # w = 1 (no age weighting), information age 0 at t = 0 (model/recovery.py)
+    return np.vstack([eta - t * drift, drift, np.ones((6, n)), P - t * v, v, np.ones((1, n)),
+                      np.zeros((1, n))])
 
 
 def _lead(p0=np.zeros(3), t=0.0):

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:5e5d126b88f909a952c6d2bce8c706e44050d98a6e8fdea65aaa1527d7602e63
+ * model content hash: sha256:8d02331ee4e422a6295378987635326b34fc76acf49147f7da9cb5eca363084a
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2
@@ -37,7 +37,7 @@ const casadi_int* follower_program_method1_sparsity_in(casadi_int i);
 const casadi_int* follower_program_method1_sparsity_out(casadi_int i);
 int follower_program_method1_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int follower_program_method1_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define follower_program_method1_SZ_ARG 8
+#define follower_program_method1_SZ_ARG 10
 #define follower_program_method1_SZ_RES 5
 #define follower_program_method1_SZ_IW 0
 #define follower_program_method1_SZ_W 0

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:b958b13a7fc8ee493fc7ad5f6da264451832b92480acbacd3914f21b73c7ee6d
+ * model content hash: sha256:60ae246ea0fac43022ad58167b478100b3aa037613496957455411c895561df4
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2
@@ -37,7 +37,7 @@ const casadi_int* follower_program_method2_sparsity_in(casadi_int i);
 const casadi_int* follower_program_method2_sparsity_out(casadi_int i);
 int follower_program_method2_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int follower_program_method2_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define follower_program_method2_SZ_ARG 8
+#define follower_program_method2_SZ_ARG 10
 #define follower_program_method2_SZ_RES 5
 #define follower_program_method2_SZ_IW 0
 #define follower_program_method2_SZ_W 0

@@ -145,9 +145,29 @@ def switching_schedule(topology: TopologySection, offsets: np.ndarray) -> Switch
         raise ScenarioError(f"topology.{err.field}", err.problem) from None
 
 
+def check_recovery(d: Document, n: int) -> None:
+    """``recovery`` acts on the deployed programs: on, it needs a ``comms`` section;
+    ``relax`` at most the control rate; the outage's followers within 1..N
+    (model/recovery.py)."""
+    r = d.recovery
+    on = r.dead_reckoning != "off" or r.age_scale > 0 or r.outage is not None
+    if on and d.comms is None:
+        raise ScenarioError("recovery", "needs a comms section (the deployed programs "
+                            "and their messages)")
+    if r.relax > d.control.rate:
+        raise ScenarioError("recovery.relax", f"must be at most control.rate = "
+                            f"{d.control.rate:g} (1/s: the program's Euler step then "
+                            f"contracts), got {r.relax:g}")
+    for j, i in enumerate((r.outage.followers or ()) if r.outage else ()):
+        if i > n:
+            raise ScenarioError(f"recovery.outage.followers[{j}]",
+                                f"follower index {i} out of range 1..{n}")
+
+
 def resolved_comms(d: Document, n: int) -> Comms | None:
     """Check the message timing against the step and the modes against N; the comms
     section with its seed resolved (None: the scenario's seed + 1)."""
+    check_recovery(d, n)
     c, dt = d.comms, d.time.dt
     for k, m in enumerate(d.decentralization):
         for j, i in enumerate(m.followers or ()):

@@ -23,6 +23,7 @@ from ..limits import MAX_FOLLOWERS
 from ..links import DEFAULT_LINK_MODEL, LINK_MODELS
 from .errors import must_be, problem
 from .plant import Actuators, Sensors, SixDof
+from .recovery import Recovery
 from .types import (ANGLE, FLAG, FRACTION, NONNEGATIVE, OPEN_UNIT, POSITIONING, POSITIVE, REAL,
                     TEXT, Section, choice, integer, named, optional, sequence, vector)
 
@@ -390,6 +391,7 @@ class Document(Section):
     comms: Optional[Comms] = None
     control: Control = Control()
     startup: Startup = Startup()
+    recovery: Recovery = Recovery()
     decentralization: sequence(Mode, what="modes") = ()
     gains: Gains
 

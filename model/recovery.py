@@ -1,0 +1,139 @@
+"""Recovery of a follower that hears nothing, and the age of relayed information (issue 13).
+
+Two extensions of the paper (README, departures), both off by default (``recovery``
+section of a scenario), so the paper's Eq. (12) and every result before them stand.
+
+**Dead reckoning on the leader's plan** (``recovery.dead_reckoning: plan``). A launch
+gives each follower the leader's plan ``lp`` (model/startup.py): its planned p0(t),
+s0(t), ṡ0(t) (``leader.leader_function``). Without it a follower whose receive buffer
+is empty (α_i = Σ_j a_ij w_j + b_i = 0: no neighbour, no leader link) has g_i = 0 and
+ŝ'_i = 0 (``onboard.course_rate``): its leader estimate flies straight on at the last
+course and speed and drifts off a curved path without bound. With it, while α_i = 0,
+
+    dŝ_i/dt  = ṡ0p(t) + λ (s0p(t) − ŝ_i),
+    dp̂_ei/dt = R_i ν̂_i − ṗ^e_0(ŝ_i) + λ (p_i − p0p(t) − p̂_ei)   (global positioning),
+
+λ = ``recovery.relax`` ≥ 0 (1/s): the course estimate follows the plan's course rate
+and relaxes towards the plan, and the position estimate dead-reckons with the
+vehicle's own velocity (the prediction of ``observer.prediction``) and relaxes towards
+its own position fix minus the planned leader position (under relative positioning,
+no own fix: λ acts on ŝ only). The moment a message arrives (α_i > 0) Eq. (12) with
+its corrections takes over again; nothing else changes.
+
+Why λ is large (default 10/s, at most the control rate so that the program's Euler
+step contracts): the translational ESO measures ξ^e_p = R^B_I p̂_e (Eqs. (15), (18),
+(19)), not the vehicle's own position. Dead-reckoned with R ν̂ alone (λ = 0), p̂_e
+moves exactly as the ESO's model predicts, the innovation vanishes and ν̂ integrates
+τ_p + D̂p open loop with D̂p frozen: measured on range-comms, ν̂ is 1-5 m/s off within
+5 s of silence and the estimate ~75 m off after 30 s, with or without the plan's
+course (λ = 1/s: still ~2 m; λ = 10/s: 1 mm). Relaxing p̂_e to the own fix makes the
+ESO measure the true relative position again, which bounds ε_v below.
+
+*Bound* (``silence_bound``). Let follower i be silent on [t1, t1 + τ], e = η̂_i − η_i
+= [e_p; e_s] (η_i = [p_i − p0; s0], Eq. (11)), E_p = ||e_p(t1)||, E_s = ||e_s(t1)||.
+With the leader on its plan up to δ_s = sup ||(ṡ0p + λ s0p) − (ṡ0 + λ s0)|| (zero in
+these scenarios) and the program's explicit Euler step T_c (``onboard.program``),
+
+    de_s/dt = −λ e_s + (δ_s-term)   ⇒   ||e_s(t1+τ)|| ≤ e^{−λτ} E_s + φ(τ) (δ_s + δ_d),
+
+φ(τ) = (1 − e^{−λτ})/λ (= τ at λ = 0), δ_d = (T_c/2) a_max the Euler step's local
+error per second (a_max bounds ||s̈0|| and ||p̈_e|| on the window; a step of
+(1 − λT_c) ≤ e^{−λT_c} contracts no less than the flow). For the position, with
+ε_v = sup ||R_i ν̂_i − ṗ_i|| the ESO's ground-velocity error (Eqs. (6), (15)-(19)),
+δ_p = λ sup ||p0 − p0p|| (zero on the plan), and ṗ^e_0 Lipschitz in s with
+L = (1 + 2 Ū²)^{1/2} (Eq. (19): ∂/∂U a unit vector, ∂/∂χ, ∂/∂υ at most U ≤ Ū),
+
+    de_p/dt = −λ e_p + (R ν̂ − ṗ_i) − (ṗ^e_0(ŝ) − ṗ^e_0(s0)) + (δ_p-term)
+    ⇒ ||e_p(t1+τ)|| ≤ e^{−λτ} E_p + φ(τ)(ε_v + δ_p + δ_d)
+                      + L (τ e^{−λτ} E_s + τ φ(τ)(δ_s + δ_d))
+
+(variation of constants; ∫_0^τ e^{−λ(τ−σ)} e^{−λσ} dσ = τ e^{−λτ} and
+∫_0^τ e^{−λ(τ−σ)} φ(σ) dσ ≤ τ φ(τ)). Then ||η̂_i − η_i|| ≤ B_p + B_s, and the
+follower's distance from its formation point p0 + d_i (Eq. (2), d_i in {I}):
+||p_i − p0 − d_i|| ≤ ||e_p|| + ||p̂_ei − d_i|| ≤ B_p(τ) + E_c, E_c the follower's
+tracking error of its own estimated formation point, which the lower layers bound
+(the paper's Theorem, uniformly ultimately bounded) whatever the estimate's error. We
+take E_c = E_c⁻ + E_p: its tracking error before the silence plus the step of its
+reference when the estimate moves onto the plan, which the lower layers are assumed
+not to amplify (an assumption on the closed loop, not proved here; checked on the
+runs of tests/test_recovery.py). At
+λ = 0 (the plan's course rate only) B_p grows linearly in τ; at λ > 0 it tends to
+(ε_v + δ_p + δ_d)/λ + L τ φ(τ)(δ_s + δ_d): bounded, ε_v/λ on the plan.
+
+**Age of information** (``recovery.age_scale``). Every message carries the age of its
+sender's information about the leader: 0 at the leader, at a follower the freshest of
+what it heard plus the time since (``onboard.RX_LAYOUT``'s ``age`` row, a line in time
+of slope 1: a follower hearing nothing ages at 1 s/s). A message of age a carries the
+freshness weight w(a) = 1 / (1 + a/τ_a) ∈ (0, 1] (``freshness``; τ_a = 0: w ≡ 1, the
+paper's a_ij), by which its sender scales its rows (the receiver would compute the
+same number from the age it carries; the buffer stays a sum): follower i runs Eq. (12)
+with the weights a_ij w_j. Eq. (12) stays well-posed: every weight is positive, so the
+weighted graph has the edges of the delivered graph; under Assumption 2 (connected,
+b ≠ 0) H_σ = L_w + B_σ is irreducibly diagonally dominant with non-positive
+off-diagonal entries, a nonsingular M-matrix (Taussky), so H_σ dη̂ = g has one solution
+and a positive diagonal D with D H_σ + H_σ^T D > 0 exists (the Lyapunov weight of the
+directed case: L_w is not symmetric when w_j ≠ w_i).
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from . import leader
+
+#: The values of ``recovery.dead_reckoning``.
+DEAD_RECKONING = ("off", "plan")
+#: The onboard program's ``rec`` input: [dead reckoning on the plan (0/1), λ (1/s),
+#: τ_a (s; 0: no age weighting)].
+REC_LAYOUT = (("plan", 1), ("relax", 1), ("age_scale", 1))
+NREC: int = sum(k for _, k in REC_LAYOUT)
+
+
+def settings_vector(dead_reckoning: str = "off", relax: float = 0.0,
+                    age_scale: float = 0.0) -> np.ndarray:
+    """The program's ``rec`` input (``REC_LAYOUT``) from the scenario's settings."""
+    if dead_reckoning not in DEAD_RECKONING:
+        raise ValueError(f"recovery.dead_reckoning: one of {', '.join(DEAD_RECKONING)}, "
+                         f"got {dead_reckoning!r}")
+    return np.array([float(dead_reckoning == "plan"), float(relax), float(age_scale)])
+
+
+def freshness(age: ca.SX, age_scale: ca.SX) -> ca.SX:
+    """w(a) = 1 / (1 + a/τ_a) ∈ (0, 1], 1 when τ_a = 0 (no weighting); a < 0 counts as 0."""
+    return ca.if_else(age_scale > 0,
+                      1.0 / (1.0 + ca.fmax(age, 0.0) / ca.fmax(age_scale, 1e-300)), 1.0)
+
+
+def plan_rate(t: ca.SX, lp: ca.SX, p: ca.SX, eta_hat: ca.SX, relax: ca.SX,
+              relative: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(the added η̂ rate, ŝ') of a silent follower dead-reckoning on the plan.
+
+    Returns the 6 rows [λ (1 − relative)(p − p0p − p̂_e); ṡ0p + λ (s0p − ŝ)] that are
+    added to the prediction (``observer.prediction``: R ν̂ − ṗ^e_0(ŝ), 0) while α_i = 0,
+    and the course rate ṡ0p + λ (s0p − ŝ) its message carries.
+    """
+    p0p, _, s0p, s0dp = leader.leader_function()(t, lp)
+    s_rate = s0dp + relax * (s0p - eta_hat[3:6])
+    p_rate = relax * (1 - relative) * (p - p0p - eta_hat[0:3])
+    return ca.vertcat(p_rate, s_rate), s_rate
+
+
+def silence_bound() -> ca.Function:
+    """``silence_bound(E_p, E_s, eps_v, U_bar, lam, tau, delta_p, delta_s, delta_d)
+    -> (B_p, B_s)``: the bounds on ||e_p||, ||e_s|| after τ s of silence (module text).
+
+    ``E_p``, ``E_s`` the errors at the silence's start, ``eps_v`` the ESO's
+    ground-velocity error bound, ``U_bar`` a speed bound, ``lam`` λ, ``delta_p``,
+    ``delta_s`` the leader's deviation from its plan, ``delta_d`` the Euler step's.
+    """
+    names = ("E_p", "E_s", "eps_v", "U_bar", "lam", "tau", "delta_p", "delta_s", "delta_d")
+    E_p, E_s, eps_v, U_bar, lam, tau, d_p, d_s, d_d = (ca.SX.sym(k) for k in names)
+    decay = ca.exp(-lam * tau)
+    phi = ca.if_else(lam > 0, (1 - decay) / ca.fmax(lam, 1e-300), tau)
+    L = ca.sqrt(1 + 2 * U_bar**2)
+    B_s = decay * E_s + phi * (d_s + d_d)
+    B_p = decay * E_p + phi * (eps_v + d_p + d_d) + L * (tau * decay * E_s
+                                                         + tau * phi * (d_s + d_d))
+    return ca.Function("silence_bound", [E_p, E_s, eps_v, U_bar, lam, tau, d_p, d_s, d_d],
+                       [B_p, B_s], list(names), ["B_p", "B_s"])
+
