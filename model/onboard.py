@@ -77,26 +77,36 @@ def msg_offset(block: str) -> int:
     return block_offset(MSG_LAYOUT, block)
 
 
-def received(rx: ca.SX, t: ca.SX, p: ca.SX) -> dict[str, ca.SX]:
+def received(rx: ca.SX, t: ca.SX, p: ca.SX,
+             plan: dict[str, ca.SX] | None = None) -> dict[str, ca.SX]:
     """What follower i's buffer says at t: the follower law's message inputs.
 
     ``nbr_eta`` Σ a_ij w_j η̂_j(t), ``nbr_rate`` Σ a_ij w_j c_j, ``nbr_rel`` Σ a_ij w_j
     (p_i − p_j), ``deg`` Σ a_ij w_j (w_j ≡ 1 without age weighting, model/recovery.py),
-    ``b``, ``rel0`` p_i − p0 and ``s0``, from the buffer extrapolated to t and the
-    follower's own position ``p`` (global positioning) or the measured ones; ``age``
-    the age line's offset (its information's age is t + age) and ``relative``.
+    ``b``, ``rel0`` p_i − p0 and ``s0``, from the buffer extrapolated to t (on lines, or
+    along the leader's plan: ``recovery.plan_frame``) and the follower's own position
+    ``p`` (global positioning) or the measured ones; ``age`` the age line's offset
+    (its information's age is t + age) and ``relative``.
     """
     R = split_blocks(RX_LAYOUT, rx)
-    deg = R["w"]
-    nbr_eta = R["eta"] + t * R["eta_rate"]
-    rel_global = deg * p - (R["p"] + t * R["p_rate"])
-    rel0_global = p - (R["p0"] + t * R["p0_rate"])
+    if plan is None:     # on lines only
+        plan = recovery.plan_frame(t, ca.SX.zeros(leader.NLP), R["age"], 0)
+    deg, b, on, t0 = R["w"], R["b"], plan["on"], plan["t0"]
+    zero3 = ca.SX.zeros(3)
+    # along the plan: the senders' rows are relative to it; the leader's re-based at t0
+    nbr_eta = R["eta"] + t * R["eta_rate"] + ca.if_else(on, ca.vertcat(zero3, deg * plan["s0"]), 0)
+    rel_global = deg * p - (R["p"] + t * R["p_rate"] + ca.if_else(on, deg * plan["p0"], 0))
+    p0 = R["p0"] + t * R["p0_rate"] + ca.if_else(
+        on, plan["p0"] - plan["p0_t0"] - (t - t0) * R["p0_rate"], 0)
+    s0 = R["s0"] + t * R["s0_rate"] + ca.if_else(
+        on, plan["s0"] - plan["s0_t0"] - (t - t0) * R["s0_rate"], 0)
+    s0_rate = R["s0_rate"] - ca.if_else(on, plan["s0_dot_t0"], 0)   # relative, on
     relative = R["relative"] > 0.5
-    return {"nbr_eta": nbr_eta, "nbr_rate": R["rate"], "deg": deg, "b": R["b"],
+    return {"nbr_eta": nbr_eta, "nbr_rate": R["rate"], "deg": deg, "b": b,
             "nbr_rel": ca.if_else(relative, R["rel_m"], rel_global),
-            "rel0": ca.if_else(relative, R["rel0_m"], rel0_global),
-            "s0": R["s0"] + t * R["s0_rate"], "age": R["age"], "relative": relative,
-            "course_rate": course_rate(R["eta_rate"][3:6], deg, R["b"], R["s0_rate"])}
+            "rel0": ca.if_else(relative, R["rel0_m"], p - p0), "s0": s0,
+            "age": R["age"], "relative": relative,
+            "course_rate": course_rate(R["eta_rate"][3:6], deg, b, s0_rate)}
 
 
 def course_rate(nbr_course_rate: ca.SX, deg: ca.SX, b: ca.SX, s0_rate: ca.SX) -> ca.SX:
@@ -137,7 +147,9 @@ def program(method: Method = protocol.M1, predict: bool = True) -> ca.Function:
              "prm": params.SIZE, "T": 1, "lp": leader.NLP, "rec": recovery.NREC}
     S = {k: ca.SX.sym(k, sizes[k]) for k in PROGRAM_INPUTS}
     att, c, t, rec = S["att"], S["c"], S["t"], S["rec"]
-    rx = received(S["rx"], t, S["p"])
+    age = S["rx"][rx_offset("age")]
+    plan = recovery.plan_frame(t, S["lp"], age, rec[3])
+    rx = received(S["rx"], t, S["p"], plan)
     g, c_rest, tau_cmd, tau, ref = method.follower()(
         att, c, rx["nbr_eta"], rx["nbr_rel"], rx["deg"], rx["b"], rx["rel0"], rx["s0"],
         S["d"], S["prm"])
@@ -151,10 +163,15 @@ def program(method: Method = protocol.M1, predict: bool = True) -> ca.Function:
     c_next = c + S["T"] * ca.vertcat(f + rate + ca.if_else(silent, dr, 0), c_rest)
     v = ground_velocity(method, att, c)
     v_e = v - eso.p0_dot_hat(eta_hat[3:6])
-    drift = ca.vertcat(v_e, ca.if_else(silent, s_rate, rx["course_rate"]))
+    on, zero3 = plan["on"], ca.SX.zeros(3)
+    # along the plan (recovery.plan_frame) the rows are relative to it at t
+    drift = ca.vertcat(v_e, ca.if_else(silent, s_rate - ca.if_else(on, plan["s0_dot"], 0),
+                                       rx["course_rate"]))
+    eta_rel = eta_hat - ca.if_else(on, ca.vertcat(zero3, plan["s0"]), 0)
+    p_rel, v_rel = (S["p"] - ca.if_else(on, plan["p0"], 0), v - ca.if_else(on, plan["v0"], 0))
     w = recovery.freshness(t + rx["age"], rec[2])
-    msg = ca.vertcat(w * (eta_hat - t * drift), w * drift, w * rate, w * (S["p"] - t * v),
-                     w * v, w, rx["age"])
+    msg = ca.vertcat(w * (eta_rel - t * drift), w * drift, w * rate, w * (p_rel - t * v_rel),
+                     w * v_rel, w, rx["age"])
     return ca.Function(f"follower_program_{method.law.__name__}",
                        [S[k] for k in PROGRAM_INPUTS], [tau, c_next, msg, tau_cmd, ref],
                        list(PROGRAM_INPUTS), list(PROGRAM_OUTPUTS))

@@ -84,18 +84,44 @@ from . import leader
 #: The values of ``recovery.dead_reckoning``.
 DEAD_RECKONING = ("off", "plan")
 #: The onboard program's ``rec`` input: [dead reckoning on the plan (0/1), λ (1/s),
-#: τ_a (s; 0: no age weighting)].
-REC_LAYOUT = (("plan", 1), ("relax", 1), ("age_scale", 1))
+#: τ_a (s; 0: no age weighting), held values extrapolated along the plan (0/1)].
+#: The values of ``recovery.extrapolate``.
+EXTRAPOLATE = ("line", "plan")
+REC_LAYOUT = (("plan", 1), ("relax", 1), ("age_scale", 1), ("plan_frame", 1))
 NREC: int = sum(k for _, k in REC_LAYOUT)
 
 
 def settings_vector(dead_reckoning: str = "off", relax: float = 0.0,
-                    age_scale: float = 0.0) -> np.ndarray:
+                    age_scale: float = 0.0, extrapolate: str = "line") -> np.ndarray:
     """The program's ``rec`` input (``REC_LAYOUT``) from the scenario's settings."""
-    if dead_reckoning not in DEAD_RECKONING:
-        raise ValueError(f"recovery.dead_reckoning: one of {', '.join(DEAD_RECKONING)}, "
-                         f"got {dead_reckoning!r}")
-    return np.array([float(dead_reckoning == "plan"), float(relax), float(age_scale)])
+    for key, value, allowed in (("dead_reckoning", dead_reckoning, DEAD_RECKONING),
+                                ("extrapolate", extrapolate, EXTRAPOLATE)):
+        if value not in allowed:
+            raise ValueError(f"recovery.{key}: one of {', '.join(allowed)}, got {value!r}")
+    return np.array([float(dead_reckoning == "plan"), float(relax), float(age_scale),
+                     float(extrapolate == "plan")])
+
+
+def plan_frame(t: ca.SX, lp: ca.SX, age: ca.SX, on: ca.SX) -> dict[str, ca.SX]:
+    """The leader's plan at t and at t0 = −age, where held values are re-based.
+
+    ``recovery.extrapolate: plan`` (``on`` > 0.5): a sender writes its position and
+    course rows relative to the plan at its send time, (p_j − p0p(t_j)) and
+    (ŝ_j − s0p(t_j)) as lines in time with rates v_j − ṗ0p(t_j), ŝ'_j − ṡ0p(t_j), and a
+    receiver adds the plan at the present back: a held value then moves with the
+    planned leader instead of on a straight line (the error of a line held τ s is
+    ½ |p̈0| τ², ~8-10 m over acoustic-100's 57 s rounds; along the plan, only the
+    vehicle's deviation from the planned motion's curvature). The leader's own held
+    message (p0, s0 at t0) is re-based at t0 = −age: the age line of a follower that
+    heard the leader in its latest round is the leader's send time (model/onboard.py).
+    ``on`` is returned as the flag the corrections are selected by (``ca.if_else``,
+    which yields 0 off whatever the plan's values: the line extrapolation, unchanged).
+    """
+    f = leader.leader_function()
+    p0, v0, s0, s0_dot = f(t, lp)
+    p0_t0, _, s0_t0, s0_dot_t0 = f(-age, lp)
+    return {"on": on > 0.5, "p0": p0, "v0": v0, "s0": s0, "s0_dot": s0_dot,
+            "p0_t0": p0_t0, "s0_t0": s0_t0, "s0_dot_t0": s0_dot_t0, "t0": -age}
 
 
 def freshness(age: ca.SX, age_scale: ca.SX) -> ca.SX:

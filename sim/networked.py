@@ -90,7 +90,7 @@ def _setup(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.n
     # without a network (a centralized method) no event splits the run
     spans = net.nominal_spans() if net is not None else [MAX_BLOCK_TICKS]
     r = sc.document.recovery      # dead reckoning on the plan, age weighting
-    rec = recovery.settings_vector(r.dead_reckoning, r.relax, r.age_scale)
+    rec = recovery.settings_vector(r.dead_reckoning, r.relax, r.age_scale, r.extrapolate)
     return sil.Setup(sc.n_followers, m, method, veh, net is not None and sc.comms.predict,
                      lp, np.asarray(sc.offsets, dtype=float).T, prm, T, block_lengths(spans),
                      rec)

@@ -203,6 +203,7 @@ def test_the_bound_and_its_lipschitz_constant():
     ("recovery.relax", -1.0, "recovery.relax"),
     ("recovery.relax", 1000.0, "recovery.relax"),
     ("recovery.age_scale", -2.0, "recovery.age_scale"),
+    ("recovery.extrapolate", "spline", "recovery.extrapolate"),
     ("recovery.outage", {"t": 1.0, "duration": 5.0, "followers": [7]},
      "recovery.outage.followers[0]"),
     ("recovery.outage", {"t": 1.0, "duration": 0.0}, "recovery.outage.duration"),
@@ -230,3 +231,29 @@ def test_defaults_are_off():
     assert (r.dead_reckoning, r.age_scale, r.outage) == ("off", 0.0, None)
     assert np.array_equal(recovery.settings_vector(r.dead_reckoning, r.relax, r.age_scale)[[0, 2]],
                           [0.0, 0.0])
+
+
+def test_held_values_move_along_the_plan():
+    """``recovery.extrapolate: plan``: the leader's message held 50 s and a neighbour
+    that flies the plan with its offset are exact at t (on lines: metres off)."""
+    lp = leader_parameters(aw.load("acoustic-100"))
+    t0, t, o = 100.0, 150.0, onboard.rx_offset
+    p0, v0, s0, sd = (np.array(x).ravel() for x in leader.leader_function()(t0, lp))
+    p0t, _, s0t, _ = (np.array(x).ravel() for x in leader.leader_function()(t, lp))
+    rx = np.zeros(onboard.NRX)
+    rx[[o("b"), o("deg"), W, AGE]] = (1.0, 1.0, 1.0, -t0)      # the leader heard at t0
+    rx[o("p0"):o("p0") + 6] = np.concatenate([p0 - t0 * v0, v0])
+    rx[o("s0"):o("s0") + 6] = np.concatenate([s0 - t0 * sd, sd])
+    d_j = np.array([3.0, -2.0, 1.0])          # p_j = p0 + d_j, written relative to the plan
+    rx[o("p"):o("p") + 6] = np.concatenate([d_j, np.zeros(3)])
+    R, ts, p, lps = (ca.SX.sym(k, n) for k, n in (("rx", onboard.NRX), ("t", 1), ("p", 3),
+                                                    ("lp", leader.NLP)))
+    got = onboard.received(R, ts, p, recovery.plan_frame(ts, lps, R[AGE], 1.0))
+    f = ca.Function("f", [R, ts, p, lps], [got["rel0"], got["s0"], got["nbr_rel"]])
+    P = np.array([1.0, 2.0, 3.0])
+    rel0, s0_got, rel = (np.array(x).ravel() for x in f(rx, t, P, lp))
+    assert np.allclose(rel0, P - p0t, atol=1e-12) and np.allclose(s0_got, s0t, atol=1e-12)
+    assert np.allclose(rel, P - (p0t + d_j), atol=1e-12)
+    line = onboard.received(R, ts, p)                          # the line: metres off
+    g = ca.Function("g", [R, ts, p], [line["rel0"]])
+    assert np.linalg.norm(np.array(g(rx, t, P)).ravel() - (P - p0t)) > 1.0

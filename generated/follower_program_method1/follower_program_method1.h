@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:8d02331ee4e422a6295378987635326b34fc76acf49147f7da9cb5eca363084a
+ * model content hash: sha256:43007ab9d70f21c97df7f32b6267c7ecf5aa121e3d21d0eaf6555b59f56698ec
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2

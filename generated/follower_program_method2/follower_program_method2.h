@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:60ae246ea0fac43022ad58167b478100b3aa037613496957455411c895561df4
+ * model content hash: sha256:0a709b08d597701b9b22b7c4c401823d6bc0297f6f84ab2020b8cb2106f93c5a
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2

@@ -150,7 +150,8 @@ def check_recovery(d: Document, n: int) -> None:
     ``relax`` at most the control rate; the outage's followers within 1..N
     (model/recovery.py)."""
     r = d.recovery
-    on = r.dead_reckoning != "off" or r.age_scale > 0 or r.outage is not None
+    on = (r.dead_reckoning != "off" or r.age_scale > 0 or r.outage is not None
+          or r.extrapolate != "line")
     if on and d.comms is None:
         raise ScenarioError("recovery", "needs a comms section (the deployed programs "
                             "and their messages)")
