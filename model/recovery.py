@@ -1,7 +1,9 @@
 """Recovery of a follower that hears nothing, and the age of relayed information (issue 13).
 
-Two extensions of the paper (README, departures), both off by default (``recovery``
-section of a scenario), so the paper's Eq. (12) and every result before them stand.
+Three extensions of the paper (README, departures), all off by default (``recovery``
+section of a scenario), so the paper's Eq. (12) and every result before them stand:
+dead reckoning on the plan in silence, the age of information, and extrapolation of
+held values along the plan between messages (``plan_frame``).
 
 **Dead reckoning on the leader's plan** (``recovery.dead_reckoning: plan``). A launch
 gives each follower the leader's plan ``lp`` (model/startup.py): its planned p0(t),

@@ -19,7 +19,7 @@ import scipy.sparse as sps
 from hypothesis import given, settings, strategies as st
 
 import auvswarm as aw
-from auvswarm.model import eso, leader, onboard, protocol, recovery
+from auvswarm.model import eso, leader, onboard, protocol, recovery, swarm
 from auvswarm.model.frames import R_IB
 from auvswarm.sim.network import CommsModel, Mode, Network, Outage
 from auvswarm.sim.runner import leader_parameters, model_parameters
@@ -131,7 +131,7 @@ def test_ages_add_along_a_chain_and_grow_while_silent():
 
 def _program_inputs(rec: np.ndarray, seed: int = 0, silent: bool = False) -> list:
     rng = np.random.default_rng(seed)
-    m = aw.load("paper-dy2")
+    sc = aw.load("paper-dy2")
     prog = onboard.program()
     c = rng.normal(size=prog.size1_in("c")) * 0.1
     rx = np.zeros(onboard.NRX) if silent else rng.normal(size=onboard.NRX)   # cleared
@@ -140,7 +140,7 @@ def _program_inputs(rec: np.ndarray, seed: int = 0, silent: bool = False) -> lis
     rx[onboard.rx_offset("b")] = 0.0 if silent else 1.0
     rx[AGE] = -3.0                                  # at t = 5: 2 s old
     return [np.array([0.05, 0.3]), np.array([1.0, 2.0, -3.0]), c, rx, 5.0,
-            np.array([0.0, 5.0, 0.0]), model_parameters(m), 0.01, leader_parameters(m), rec]
+            np.array([0.0, 5.0, 0.0]), model_parameters(sc), 0.01, leader_parameters(sc), rec]
 
 
 def test_age_weighting_scales_the_message_and_off_changes_nothing():
@@ -167,6 +167,8 @@ def test_a_silent_follower_follows_the_plan():
     e0 = protocol.M1.offset("eta_hat")
     p0, _, s0, s0_dot = (np.array(v).ravel() for v in leader.leader_function()(5.0, args[8]))
     assert np.allclose(c_next[e0 + 3:e0 + 6], s0 + 0.01 * s0_dot, atol=1e-12)
+    f = np.array(swarm.prediction_function(protocol.M1)(args[0], args[2], args[6])).ravel()
+    assert np.allclose(c_next[e0:e0 + 3], args[1] - p0 + 0.01 * f[0:3], atol=1e-12)  # own fix
     off = np.array(prog(*_program_inputs(recovery.settings_vector(), silent=True))[1]).ravel()
     assert np.array_equal(off[e0 + 3:e0 + 6], args[2][e0 + 3:e0 + 6])  # the paper's: held
 
