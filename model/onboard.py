@@ -35,7 +35,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import eso, leader, observer, params, protocol, swarm
+import inspect
+
+from . import eso, leader, observer, params, protocol, safety, swarm
 from .frames import R_IB
 from .spec import Layout, Method, block_offset, split_blocks
 
@@ -47,6 +49,9 @@ RX_LAYOUT: Layout = (
     ("p0", 3), ("p0_rate", 3),     # p0 − t_0 v0, v0 (when b_i = 1)
     ("s0", 3), ("s0_rate", 3),     # s0 − t_0 ṡ0, ṡ0 (when b_i = 1)
     ("relative", 1), ("rel_m", 3), ("rel0_m", 3),   # relative positioning: measured
+    # the safety filter (model/safety.py): its settings and the K nearest heard senders'
+    # own messages (leader included), slot by slot, kept across rounds by the network
+    ("safety", safety.NCONFIG), ("nearest", safety.K * safety.NSLOT),
 )
 NRX: int = sum(k for _, k in RX_LAYOUT)
 #: A follower's message: the rows of a receive buffer it adds to (``eta`` .. ``p_rate``),
@@ -128,9 +133,15 @@ def program(method: Method = protocol.M1, predict: bool = True) -> ca.Function:
     S = {k: ca.SX.sym(k, sizes[k]) for k in PROGRAM_INPUTS}
     att, c = S["att"], S["c"]
     rx = received(S["rx"], S["t"], S["p"])
-    g, c_rest, tau_cmd, tau, ref = method.follower()(
-        att, c, rx["nbr_eta"], rx["nbr_rel"], rx["deg"], rx["b"], rx["rel0"], rx["s0"],
-        S["d"], S["prm"])
+    args = [att, c, rx["nbr_eta"], rx["nbr_rel"], rx["deg"], rx["b"], rx["rel0"], rx["s0"],
+            S["d"], S["prm"]]
+    if shielded(method):   # the safety filter, off while the buffer's ``safety`` says so
+        R = split_blocks(RX_LAYOUT, S["rx"])
+        follower = protocol.follower_function(method.law, method.reads_velocity, shield=True)
+        args.append(ca.vertcat(S["p"], S["t"], R["safety"], R["nearest"]))
+    else:
+        follower = method.follower()
+    g, c_rest, tau_cmd, tau, ref = follower(*args)
     rate = observer.eta_hat_dot_local(g, rx["nbr_rate"], rx["deg"], rx["b"])
     f = swarm.prediction_function(method)(att, c, S["prm"]) if predict else 0
     c_next = c + S["T"] * ca.vertcat(f + rate, c_rest)
@@ -143,6 +154,13 @@ def program(method: Method = protocol.M1, predict: bool = True) -> ca.Function:
     return ca.Function(f"follower_program_{method.law.__name__}",
                        [S[k] for k in PROGRAM_INPUTS], [tau, c_next, msg, tau_cmd, ref],
                        list(PROGRAM_INPUTS), list(PROGRAM_OUTPUTS))
+
+
+def shielded(method: Method) -> bool:
+    """Whether ``method``'s onboard program has the safety filter (model/safety.py):
+    a law of model/protocol.py's layers that takes a ``shield``."""
+    return (not method.centralized and method.layers is not None
+            and "shield" in inspect.signature(method.law).parameters)
 
 
 CENTRAL_INPUTS = ("att", "nu", "c", "rel0", "s0", "d", "prm", "T")

@@ -16,10 +16,13 @@ enters (``auvswarm verify`` proves it from the expression graph).
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
+
 import casadi as ca
 
 from . import command_filter as cf
-from . import controller, eso, guidance, observer, params, vehicle
+from . import controller, eso, guidance, observer, params, safety, vehicle
 from .frames import sat
 from .spec import Layers, Method, block_offset, split_blocks
 
@@ -73,22 +76,27 @@ def saturated_velocity(C: dict[str, ca.SX], P: dict[str, ca.SX]) -> ca.SX:
 
 
 def method1(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
-            rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX]) -> dict[str, ca.SX]:
+            rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX],
+            shield: Callable | None = None) -> dict[str, ca.SX]:
     """Method 1 for one follower; returns its drive g, state rates and torques."""
-    return layers(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, LAYERS_M1)
+    return layers(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, LAYERS_M1, shield=shield)
 
 
 def method2(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
-            rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX]) -> dict[str, ca.SX]:
+            rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX],
+            shield: Callable | None = None) -> dict[str, ca.SX]:
     """Method 2: conventional LOS and no compensators, otherwise Method 1's layers."""
-    return layers(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, LAYERS_M2)
+    return layers(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, LAYERS_M2, shield=shield)
 
 
 def layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
            rel0: ca.SX, s0: ca.SX, d: ca.SX, P: dict[str, ca.SX],
-           keep: Layers, nu: ca.SX | None = None) -> dict[str, ca.SX]:
+           keep: Layers, nu: ca.SX | None = None,
+           shield: Callable | None = None) -> dict[str, ca.SX]:
     """The double-layer protocol of one follower with the layers ``keep`` says; ``nu``
-    the measured [u, v, w, q, r], read only without ``keep.eso_velocities``."""
+    the measured [u, v, w, q, r], read only without ``keep.eso_velocities``; ``shield``
+    ``(G, ν̂, θ, ψ, P) -> G``, a safety layer between the guidance and the kinematic
+    controller (model/safety.py; not in the paper)."""
     theta, psi = att[0], att[1]
     C = split(c)
     eta_hat = C["eta_hat"]
@@ -107,6 +115,8 @@ def layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: 
         nu_g = sat(nu[0:3], -P["nu_max"], P["nu_max"])
     D_c = sat(D_hat, -P["D_max"], P["D_max"])
     G = _guidance(theta, psi, p_e_hat, s0_hat, d, nu_g, P, keep)
+    if shield is not None:
+        G = shield(G, nu_g, theta, psi, P)
     K = _kinematic(C, theta, psi, nu_hat, G, P, keep)
     Dy = _dynamic(C, nu_g, nu_hat, D_c, K["ref"], K["ref_dot"], P, keep)
     # ESOs, Eqs. (13), (14), (18): they see the torques the actuators apply, which the
@@ -208,13 +218,15 @@ def follower_symbols() -> dict[str, ca.SX]:
     return {name: ca.SX.sym(name, sizes[name]) for name in FOLLOWER_INPUTS}
 
 
-def follower_function(law=method1, reads_velocity: bool = False) -> ca.Function:
-    """``follower(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, prm[, nu])``.
+def follower_function(law=method1, reads_velocity: bool = False,
+                      shield: bool = False) -> ca.Function:
+    """``follower(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, prm[, nu][, safe])``.
 
     Outputs: ``g`` (the observer drive of Eq. (12)), ``c_dot_rest`` (rates of every
     controller state but η̂), ``tau_cmd`` (Eq. (29)), ``tau`` (sent to the actuators),
     ``ref`` ([u_c, q_d, r_d]). With ``reads_velocity`` the law also takes the measured
-    ν = [u, v, w, q, r] (input ``nu``, last).
+    ν = [u, v, w, q, r] (input ``nu``). With ``shield`` the guidance's commands pass
+    the safety filter (``safety.shield``), whose inputs are ``safe`` (last).
     """
     S = follower_symbols()
     names = list(FOLLOWER_INPUTS)
@@ -223,6 +235,10 @@ def follower_function(law=method1, reads_velocity: bool = False) -> ca.Function:
         S["nu"] = ca.SX.sym("nu", 5)
         names.append("nu")
         extra = {"nu": S["nu"]}
+    if shield:
+        S["safe"] = ca.SX.sym("safe", safety.NSHIELD)
+        names.append("safe")
+        extra["shield"] = partial(safety.shield, S["safe"])
     out = law(*[S[n] for n in FOLLOWER_INPUTS[:-1]], params.unpack(S["prm"]), **extra)
     return ca.Function("follower", [S[n] for n in names],
                        [out[n] for n in FOLLOWER_OUTPUTS], names, list(FOLLOWER_OUTPUTS))

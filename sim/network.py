@@ -46,12 +46,17 @@ from scipy.sparse.csgraph import connected_components
 from ..model import onboard
 from . import edges
 from .links import DEFAULT_LINK_MODEL, LINK_MODELS, LinkModel, Links, Round
+from .nearest import Nearest
 
 #: Rows of the receive buffer that a follower's message adds to (``onboard.RX_LAYOUT``).
 _F0 = onboard.rx_offset("eta")
 _F1 = onboard.rx_offset("p0")
 _DEG, _B, _REL = (onboard.rx_offset(k) for k in ("deg", "b", "relative"))
 _RELM, _REL0M = onboard.rx_offset("rel_m"), onboard.rx_offset("rel0_m")
+_SAFE, _NEAR = onboard.rx_offset("safety"), onboard.rx_offset("nearest")
+_MSG_P = onboard.msg_offset("p")       # a message's [p − t v; v] rows
+#: A sender's entry in the nearest slots lasts this many rounds (sim/nearest.py).
+NEAREST_ROUNDS = 3
 
 
 @dataclass(frozen=True)
@@ -89,6 +94,7 @@ class _Batch:
     payload: np.ndarray        # (rows _F0:_F1, N): each sender's contribution
     leader: np.ndarray         # followers hearing the leader in this batch
     lead_payload: np.ndarray   # (12,): [p0 − t v0, v0, s0 − t ṡ0, ṡ0]
+    sent: float = 0.0          # the send time
 
 
 @dataclass
@@ -152,15 +158,21 @@ class Network:
 
     Explicit and owned by the run loop; ``rng`` is the run's link-drop generator, ``T``
     the control period (events fall on ticks), ``graph(t)`` the prescribed graph, A
-    sparse (``Topology.adjacency``) or dense, and b (the ``schedule`` link model). The followers' receive buffer ``rx`` (``onboard.NRX`` × N)
+    sparse (``Topology.adjacency``) or dense, and b (the ``schedule`` link model);
+    ``safety`` the safety filter's settings (``safety.CONFIG_LAYOUT``; None: off, its
+    rows stay 0), with which the network also keeps each follower's nearest senders. The followers' receive buffer ``rx`` (``onboard.NRX`` × N)
     is the loop's and is updated in place by ``deliver``.
     """
 
     def __init__(self, model: CommsModel, schedule: tuple[Mode, ...], n: int, T: float,
                  graph: Callable[[float], tuple[sps.spmatrix | np.ndarray, np.ndarray]]
                  | None = None,
-                 links: LinkModel | None = None) -> None:
+                 links: LinkModel | None = None, safety: np.ndarray | None = None) -> None:
         self.model, self.schedule, self.n, self.T = model, schedule, n, T
+        # the safety filter's settings (model/safety.py CONFIG_LAYOUT) and slots, or None
+        self._safety = safety
+        self._nearest = (None if safety is None
+                         else Nearest(n, NEAREST_ROUNDS * model.period + model.delay))
         # a link model of the caller's own, or the registered one the scenario names
         self._links = links or LINK_MODELS[model.model]
         self._graph = graph
@@ -228,7 +240,7 @@ class Network:
             sel, sel0 = at == j, at0 == j
             self._pending.setdefault(int(j), []).append(
                 _Batch(r, links.src[sel], links.dst[sel], payload, links.leader[sel0],
-                       lead_payload))
+                       lead_payload, sent=t))
 
     def _with_star(self, links: Links, t: float, leader: bool) -> Links:
         """Add the leader links of followers in star mode (centralized: always heard)."""
@@ -248,6 +260,7 @@ class Network:
         """
         for batch in self._pending.pop(k, []):
             self._apply(batch, rx, P, p0)
+            self._hear_nearest(batch, k * self.T, P)
         r = self._close.pop(k, None)
         if r is not None:    # heard nothing of round r: isolated until the next one
             silent = self._heard < r
@@ -255,6 +268,20 @@ class Network:
             self._heard[silent] = r
         relative, _ = modes_at(self.schedule, k * self.T, self.n)
         rx[_REL] = relative
+        if self._nearest is not None:   # after any clearing: the slots outlive rounds
+            self._nearest.expire(k * self.T, P)
+            rx[_SAFE:_SAFE + len(self._safety)] = self._safety[:, None]
+            rx[_NEAR:_NEAR + self._nearest.rows.shape[0]] = self._nearest.rows
+
+    def _hear_nearest(self, batch: _Batch, t: float, P: np.ndarray) -> None:
+        """The batch's messages into the nearest slots (sim/nearest.py)."""
+        if self._nearest is None:
+            return
+        lead = np.full(len(batch.leader), self.n)
+        lines = np.concatenate([batch.payload[_MSG_P:_MSG_P + 6, batch.src],
+                                np.repeat(batch.lead_payload[:6, None], len(lead), 1)], axis=1)
+        self._nearest.add(t, batch.sent, P, np.concatenate([batch.dst, batch.leader]),
+                          np.concatenate([batch.src, lead]), lines)
 
     def _apply(self, batch: _Batch, rx: np.ndarray, P: np.ndarray, p0: np.ndarray) -> None:
         r, n = batch.round, self.n

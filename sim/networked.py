@@ -49,12 +49,15 @@ def network_of(sc: Scenario) -> Network:
                   for m in sc.decentralization)
     if not modes or modes[0].t > 0:
         modes = (Mode(0.0, sc.positioning, "distributed"),) + modes
+    s = sc.document.safety
+    safe = (np.array([1.0, s.distance, s.gamma, s.margin, s.speed_error]) if s.enabled
+            else None)     # model/safety.py CONFIG_LAYOUT
 
     def graph(t: float) -> tuple[sps.csr_matrix, np.ndarray]:
         # the sparse adjacency: the dense A is for the interpreters, O(N^2) at swarm sizes
         top = sc.schedule.active(t)
         return top.adjacency, top.b
-    return Network(model, modes, sc.n_followers, control_period(sc), graph)
+    return Network(model, modes, sc.n_followers, control_period(sc), graph, safety=safe)
 
 
 @dataclass
@@ -102,6 +105,10 @@ class Prepared:
 def prepare(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.ndarray,
             backend: str = "c") -> Prepared:
     """Build the engine (sim/sil.py), the network and the disturbance of a run."""
+    if sc.document.safety.enabled and not onboard.shielded(method):
+        from .runner import RunError   # here: the runner imports this module on demand
+        raise RunError(f"safety.enabled: method {method.name}'s onboard program has no "
+                       "safety filter (a layered law of model/protocol.py that takes a shield)")
     T = control_period(sc)
     m = max(1, int(round(T / sc.dt)))
     net = network_of(sc) if sc.comms is not None else None

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:5e5d126b88f909a952c6d2bce8c706e44050d98a6e8fdea65aaa1527d7602e63
+ * model content hash: sha256:6a1790020ac945da606a3765fa888095a6f66801e666170b8985893bb21b28fc
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2

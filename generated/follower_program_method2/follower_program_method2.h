@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:b958b13a7fc8ee493fc7ad5f6da264451832b92480acbacd3914f21b73c7ee6d
+ * model content hash: sha256:b195d9c3a29d0d9320d203c9732e1a6a83609861feb19e6fbbb0c59d4d1f0178
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2

@@ -145,6 +145,20 @@ def switching_schedule(topology: TopologySection, offsets: np.ndarray) -> Switch
         raise ScenarioError(f"topology.{err.field}", err.problem) from None
 
 
+def check_safety(d: Document) -> None:
+    """The safety filter runs in the deployed swarm's onboard programs, on neighbours'
+    positions from their messages and its own measured one: a comms section and global
+    positioning throughout."""
+    if not d.safety.enabled:
+        return
+    if d.comms is None:
+        raise ScenarioError("safety.enabled", "true needs a comms section (the filter runs in "
+                            "the deployed onboard programs, on the neighbours' messages)")
+    if d.positioning != "global" or any(m.positioning != "global" for m in d.decentralization):
+        raise ScenarioError("safety.enabled", "true needs global positioning throughout (the "
+                            "filter compares the vehicle's own position with its neighbours')")
+
+
 def resolved_comms(d: Document, n: int) -> Comms | None:
     """Check the message timing against the step and the modes against N; the comms
     section with its seed resolved (None: the scenario's seed + 1)."""
@@ -154,6 +168,7 @@ def resolved_comms(d: Document, n: int) -> Comms | None:
             if i > n:
                 raise ScenarioError(f"decentralization[{k}].followers[{j}]",
                                     f"follower index {i} out of range 1..{n}")
+    check_safety(d)
     if c is None:
         if d.decentralization:
             raise ScenarioError("decentralization", "needs a comms section (messages)")

@@ -168,8 +168,17 @@ Followers = Annotated[
 
 
 class Safety(Section):
-    """Minimum-distance metrics (sim/metrics.py)."""
+    """The minimum distance between any two vehicles (sim/metrics.py's proximity) and the
+    safety filter that keeps it (model/safety.py; the deployed swarm only): ``enabled``,
+    its barrier gain ``gamma`` (1/s), a ``margin`` (m) on the distance and ``speed_error``
+    (m/s), the bound on how far a vehicle's velocity is from its command and its
+    broadcast one (the radius grows with it times a message's age). The number of
+    neighbour slots is the program's compile-time ``safety.K``."""
     distance: POSITIVE = 0.5
+    enabled: FLAG = False
+    gamma: POSITIVE = 0.5
+    margin: NONNEGATIVE = 0.2
+    speed_error: NONNEGATIVE = 0.1
 
 
 # --- Topology: graphs listed or generated, and the switching schedule. ---

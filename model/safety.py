@@ -1,0 +1,172 @@
+"""Collision avoidance: a control barrier function (CBF) filter on the guidance's commands.
+
+The guidance (Eqs. (20)-(26)) gives a surge, pitch and yaw command (u_d, θ_d, ψ_d). Read
+as a desired velocity over ground, v_d = u_d [cos θ_d cos ψ_d, cos θ_d sin ψ_d,
+−sin θ_d], the filter returns the velocity closest to it that keeps every neighbour it
+knows of outside a sphere (Ames et al., *Control barrier function based quadratic
+programs for safety critical systems*, IEEE TAC 2017; Ames et al., *Control barrier
+functions: theory and applications*, ECC 2019):
+
+    v* = argmin ||v − v_d||²  s.t.  a_jᵀ v ≥ b_j  for every valid neighbour slot j,
+
+with h_j = ||p_i − p_j||² − D_j², a_j = 2 (p_i − p_j) and
+
+    b_j = 2 (p_i − p_j)ᵀ m_j − s_j γ h_j + 2 ||p_i − p_j|| ε,
+    m_j = (1 − s_j) v_i + s_j v_j,     D_j = D + margin + ε τ_j.
+
+p_j = (p_j − t_j v_j) + t v_j is the neighbour's message extrapolated to now with its
+own velocity, τ_j = t − t_j the message's age, v_i the follower's own velocity over
+ground (its ESO, Eq. (6)). The share s_j is the neighbour's part of the responsibility
+(Wang, Ames & Egerstedt, *Safety barrier certificates for collisions-free multirobot
+systems*, IEEE T-RO 2017): 1/2 for a follower (it runs the same filter: the two
+constraints of a pair add up to ḣ ≥ −γ h), 1 for the leader (it follows its path and
+does not react: the follower takes all of it). The QP is solved by Hildreth's method
+(Hildreth 1957; dual coordinate ascent, λ_j ← max(0, λ_j + (b_j − a_jᵀ v)/||a_j||²),
+v = v_d + Σ λ_j a_j), exact at convergence, here a fixed number of sweeps
+(``ITERATIONS``) so that it is straight-line code and compiles into the onboard program.
+v* goes back to (u, θ, ψ) = (||v*|| within [0, ū], its pitch, its yaw).
+
+Guarantee. Assume (A1) kinematic tracking: every follower's velocity over ground is the
+filter's v* (and the leader's its broadcast velocity); (A2) every pair is in each other's
+slots with their present positions and velocities (messages of age 0, or neighbours
+moving at their broadcast velocity since); (A3) the QP is feasible, the sweeps have
+converged and ||v*|| ≤ ū. Then every pair has ḣ ≥ −γ h (the shared constraints add up;
+the leader's is whole), so h(t) ≥ h(0) e^{−γ t}: a pair that starts at least D + margin
+apart stays at least D + margin ≥ D = ``safety.distance`` apart. Robustness terms
+(Input-to-state safety, Kolathaya & Ames 2019): with the follower's velocity within ε of
+v* and its neighbours' within ε of their broadcast one, the extrapolated position is
+off by at most ε τ_j, which the radius D + margin + ε τ_j covers by the triangle
+inequality, and the term 2 ||p_i − p_j|| ε covers ε of velocity error in ḣ (and the
+radius's growth with the age). What it does not cover: a pair that starts closer than
+D; a neighbour not among the K nearest heard (or not heard: an asymmetric pair gets one
+half of the constraint); an AUV cannot turn at once (its commands pass the command
+filter and the turn-rate dynamics, so v* is reached only within some ε that the
+scenario's ``speed_error`` must bound); an infeasible QP (neighbours on every side) or a
+v* clipped at the surge bound; the truncation of the sweeps. Not in the paper
+(README, departures).
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from .frames import R_IB, sat
+from .spec import Layout, split_blocks
+
+#: Neighbour slots in the receive buffer (a compile-time constant of the program).
+K: int = 4
+#: One slot: the sender's position as a line in time (p_j − t_j v_j), its velocity v_j,
+#: valid (1) or empty (0), its send time t_j, its share s_j of the responsibility.
+SLOT_LAYOUT: Layout = (("p", 3), ("v", 3), ("valid", 1), ("t", 1), ("share", 1))
+NSLOT: int = sum(k for _, k in SLOT_LAYOUT)
+#: The filter's settings (scenario section ``safety``): on (1) / off (0), D, γ, margin, ε.
+CONFIG_LAYOUT: Layout = (("on", 1), ("distance", 1), ("gamma", 1), ("margin", 1),
+                         ("speed_error", 1))
+NCONFIG: int = sum(k for _, k in CONFIG_LAYOUT)
+#: Hildreth sweeps over the K constraints.
+ITERATIONS: int = 30
+#: Shares of the responsibility: a follower runs the same filter, the leader does not.
+FOLLOWER_SHARE, LEADER_SHARE = 0.5, 1.0
+#: Below this speed (m/s) the filtered velocity has no direction: keep θ_d, ψ_d.
+MIN_SPEED = 1e-3
+
+
+def heading_velocity(u: ca.SX, theta: ca.SX, psi: ca.SX) -> ca.SX:
+    """u times the body x axis of attitude (θ, ψ) in the inertial frame (the first
+    column of R^I_B(ψ, θ), Eq. (6) with v = w = 0): the velocity the command asks for."""
+    return u * ca.vertcat(ca.cos(theta) * ca.cos(psi), ca.cos(theta) * ca.sin(psi),
+                          -ca.sin(theta))
+
+
+def barrier_rows(p: ca.SX, v: ca.SX, t: ca.SX, cfg: ca.SX, slots: ca.SX
+                 ) -> tuple[list[ca.SX], list[ca.SX]]:
+    """The K constraints a_jᵀ v ≥ b_j (module docstring); an empty slot gives a = 0,
+    b = −1 (always met, λ_j stays 0)."""
+    C = split_blocks(CONFIG_LAYOUT, cfg)
+    A, b = [], []
+    for j in range(K):
+        S = split_blocks(SLOT_LAYOUT, slots[j * NSLOT:(j + 1) * NSLOT])
+        age = ca.fmax(t - S["t"], 0)
+        rel = p - (S["p"] + t * S["v"])
+        dist = ca.norm_2(rel)
+        radius = C["distance"] + C["margin"] + C["speed_error"] * age
+        h = dist**2 - radius**2
+        s = S["share"]
+        m = (1 - s) * v + s * S["v"]
+        bj = 2 * ca.dot(rel, m) - s * C["gamma"] * h + 2 * dist * C["speed_error"]
+        A.append(S["valid"] * 2 * rel)
+        b.append(S["valid"] * bj - (1 - S["valid"]))
+    return A, b
+
+
+def hildreth(A: list[ca.SX], b: list[ca.SX], v_d: ca.SX, iterations: int = ITERATIONS
+             ) -> ca.SX:
+    """min ||v − v_d||² s.t. a_jᵀ v ≥ b_j by Hildreth's method, ``iterations`` sweeps.
+
+    Dual coordinate ascent on λ ≥ 0 with v = v_d + Σ λ_j a_j: each step maximizes the
+    dual in λ_j alone (Hildreth 1957); at convergence v is the exact minimizer.
+    """
+    lam = [ca.SX(0) for _ in A]
+    v = v_d
+    norms = [ca.dot(a, a) + 1e-9 for a in A]   # an empty slot's a = 0: no division by 0
+    for _ in range(iterations):
+        for j, a in enumerate(A):
+            new = ca.fmax(0, lam[j] + (b[j] - ca.dot(a, v)) / norms[j])
+            v = v + (new - lam[j]) * a
+            lam[j] = new
+    return v
+
+
+def qp_function(n: int = K, iterations: int = ITERATIONS) -> ca.Function:
+    """``hildreth_qp(A (n × 3), b (n), v_d (3)) -> v``: the filter's QP alone (tests)."""
+    A, b, v_d = ca.SX.sym("A", n, 3), ca.SX.sym("b", n), ca.SX.sym("v_d", 3)
+    v = hildreth([A[j, :].T for j in range(n)], [b[j] for j in range(n)], v_d, iterations)
+    return ca.Function("hildreth_qp", [A, b, v_d], [v], ["A", "b", "v_d"], ["v"])
+
+
+def command(v: ca.SX, u_max: ca.SX, theta_d: ca.SX, psi_d: ca.SX
+            ) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(u, θ, ψ) of velocity v: its speed within [0, ū], pitch and yaw (at a speed
+    below ``MIN_SPEED`` the commanded θ_d, ψ_d)."""
+    speed = ca.norm_2(v)
+    moving = speed > MIN_SPEED
+    theta = ca.if_else(moving, ca.asin(sat(-v[2] / ca.fmax(speed, MIN_SPEED), -1, 1)),
+                       theta_d)
+    psi = ca.if_else(moving, ca.atan2(v[1], v[0]), psi_d)
+    return sat(speed, 0, u_max), theta, psi
+
+
+def filter_function(iterations: int = ITERATIONS) -> ca.Function:
+    """``safety_filter(cmd, p, v, t, cfg, slots, u_max) -> cmd_safe``.
+
+    ``cmd`` [u_d, θ_d, ψ_d] from the guidance, ``p`` the follower's position, ``v`` its
+    velocity over ground, ``t`` now, ``cfg`` (``CONFIG_LAYOUT``), ``slots`` (K ×
+    ``SLOT_LAYOUT``), ``u_max`` the surge bound ū. With ``on`` = 0 ``cmd_safe`` is
+    ``cmd`` itself (the same value, not a recomputation).
+    """
+    cmd, p, v = ca.SX.sym("cmd", 3), ca.SX.sym("p", 3), ca.SX.sym("v", 3)
+    t, u_max = ca.SX.sym("t"), ca.SX.sym("u_max")
+    cfg, slots = ca.SX.sym("cfg", NCONFIG), ca.SX.sym("slots", K * NSLOT)
+    A, b = barrier_rows(p, v, t, cfg, slots)
+    v_star = hildreth(A, b, heading_velocity(cmd[0], cmd[1], cmd[2]), iterations)
+    safe = ca.vertcat(*command(v_star, u_max, cmd[1], cmd[2]))
+    out = ca.if_else(cfg[0] > 0.5, safe, cmd)
+    return ca.Function("safety_filter", [cmd, p, v, t, cfg, slots, u_max], [out],
+                       ["cmd", "p", "v", "t", "cfg", "slots", "u_max"], ["cmd_safe"])
+
+
+#: The shield's inputs in the follower law (``protocol.follower_function``): its
+#: position p, now t, ``CONFIG_LAYOUT`` and the K slots.
+SHIELD_LAYOUT: Layout = (("p", 3), ("t", 1), ("cfg", NCONFIG), ("slots", K * NSLOT))
+NSHIELD: int = sum(k for _, k in SHIELD_LAYOUT)
+
+
+def shield(x: ca.SX, G: dict, nu_g: ca.SX, theta: ca.SX, psi: ca.SX,
+           P: dict[str, ca.SX]) -> dict:
+    """The guidance's commands ``G`` (``protocol._guidance``) through the filter:
+    ``x`` (``SHIELD_LAYOUT``), the follower's velocity over ground R^I_B(ψ, θ) ν̂ (Eq.
+    (6), from the saturated ESO estimate ``nu_g``), the surge bound ū."""
+    X = split_blocks(SHIELD_LAYOUT, x)
+    v = ca.mtimes(R_IB(psi, theta), nu_g)
+    cmd = ca.vertcat(G["u_d"], G["theta_d"], G["psi_d"])
+    out = filter_function()(cmd, X["p"], v, X["t"], X["cfg"], X["slots"], P["u_bar"])
+    return {**G, "u_d": out[0], "theta_d": out[1], "psi_d": out[2]}
