@@ -25,7 +25,7 @@ from . import sil
 from .disturbance import Disturbance
 from .network import CommsModel, Mode, Network
 from .recorder import Divergence, Recorder, first_divergence
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError
 from .scenario.channel_rules import channel_of
 
 #: Series the networked loop records beside the state and outputs.
@@ -106,9 +106,9 @@ def prepare(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.
             backend: str = "c") -> Prepared:
     """Build the engine (sim/sil.py), the network and the disturbance of a run."""
     if sc.document.safety.enabled and not onboard.shielded(method):
-        from .runner import RunError   # here: the runner imports this module on demand
-        raise RunError(f"safety.enabled: method {method.name}'s onboard program has no "
-                       "safety filter (a layered law of model/protocol.py that takes a shield)")
+        raise ScenarioError("safety.enabled", f"method {method.name}'s onboard program has "
+                            "no safety filter (a layered law of model/protocol.py that takes "
+                            "a shield)")
     T = control_period(sc)
     m = max(1, int(round(T / sc.dt)))
     net = network_of(sc) if sc.comms is not None else None

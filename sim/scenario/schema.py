@@ -23,6 +23,7 @@ from ..limits import MAX_FOLLOWERS
 from ..links import DEFAULT_LINK_MODEL, LINK_MODELS
 from .errors import must_be, problem
 from .plant import Actuators, Sensors, SixDof
+from .safety import Safety
 from .types import (ANGLE, FLAG, FRACTION, NONNEGATIVE, OPEN_UNIT, POSITIONING, POSITIVE, REAL,
                     TEXT, Section, choice, integer, named, optional, sequence, vector)
 
@@ -165,20 +166,6 @@ Followers = Annotated[
                   custom_error_context={"problem": "must be a list of {initial, offset} or a mapping "
                                         "{formation, initial}", "echo": True}),
 ]
-
-
-class Safety(Section):
-    """The minimum distance between any two vehicles (sim/metrics.py's proximity) and the
-    safety filter that keeps it (model/safety.py; the deployed swarm only): ``enabled``,
-    its barrier gain ``gamma`` (1/s), a ``margin`` (m) on the distance and ``speed_error``
-    (m/s), the bound on how far a vehicle's velocity is from its command and its
-    broadcast one (the radius grows with it times a message's age). The number of
-    neighbour slots is the program's compile-time ``safety.K``."""
-    distance: POSITIVE = 0.5
-    enabled: FLAG = False
-    gamma: POSITIVE = 0.5
-    margin: NONNEGATIVE = 0.2
-    speed_error: NONNEGATIVE = 0.1
 
 
 # --- Topology: graphs listed or generated, and the switching schedule. ---
