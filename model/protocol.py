@@ -95,7 +95,7 @@ def layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: 
            shield: Callable | None = None) -> dict[str, ca.SX]:
     """The double-layer protocol of one follower with the layers ``keep`` says; ``nu``
     the measured [u, v, w, q, r], read only without ``keep.eso_velocities``; ``shield``
-    ``(G, ν̂, θ, ψ, P) -> G``, a safety layer between the guidance and the kinematic
+    ``(G, ŝ0, P) -> G``, a safety layer between the guidance and the kinematic
     controller (model/safety.py; not in the paper)."""
     theta, psi = att[0], att[1]
     C = split(c)
@@ -116,7 +116,7 @@ def layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: 
     D_c = sat(D_hat, -P["D_max"], P["D_max"])
     G = _guidance(theta, psi, p_e_hat, s0_hat, d, nu_g, P, keep)
     if shield is not None:
-        G = shield(G, nu_g, theta, psi, P)
+        G = shield(G, s0_hat, P)
     K = _kinematic(C, theta, psi, nu_hat, G, P, keep)
     Dy = _dynamic(C, nu_g, nu_hat, D_c, K["ref"], K["ref_dot"], P, keep)
     # ESOs, Eqs. (13), (14), (18): they see the torques the actuators apply, which the

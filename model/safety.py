@@ -1,8 +1,8 @@
 """Collision avoidance: a control barrier function (CBF) filter on the guidance's commands.
 
 The guidance (Eqs. (20)-(26)) gives a surge, pitch and yaw command (u_d, θ_d, ψ_d). Read
-as a desired velocity over ground, v_d = u_d [cos θ_d cos ψ_d, cos θ_d sin ψ_d,
-−sin θ_d], the filter returns the velocity closest to it that keeps every neighbour it
+as a desired velocity over ground, v_d = sat(u_d, ±ū) [cos θ_d cos ψ_d, cos θ_d sin ψ_d,
+−sin θ_d] (ū the designed surge bound), the filter returns the velocity closest to it that keeps every neighbour it
 knows of outside a sphere (Ames et al., *Control barrier function based quadratic
 programs for safety critical systems*, IEEE TAC 2017; Ames et al., *Control barrier
 functions: theory and applications*, ECC 2019):
@@ -11,25 +11,29 @@ functions: theory and applications*, ECC 2019):
 
 with h_j = ||p_i − p_j||² − D_j², a_j = 2 (p_i − p_j) and
 
-    b_j = 2 (p_i − p_j)ᵀ m_j − s_j γ h_j + 2 ||p_i − p_j|| ε,
-    m_j = (1 − s_j) v_i + s_j v_j,     D_j = D + margin + ε τ_j.
+    b_j = 2 (p_i − p_j)ᵀ m_j − s_j γ h_j + 2 ||p_i − p_j|| ε,     D_j = D + margin + ε τ_j.
 
 p_j = (p_j − t_j v_j) + t v_j is the neighbour's message extrapolated to now with its
-own velocity, τ_j = t − t_j the message's age, v_i the follower's own velocity over
-ground (its ESO, Eq. (6)). The share s_j is the neighbour's part of the responsibility
-(Wang, Ames & Egerstedt, *Safety barrier certificates for collisions-free multirobot
-systems*, IEEE T-RO 2017): 1/2 for a follower (it runs the same filter: the two
-constraints of a pair add up to ḣ ≥ −γ h), 1 for the leader (it follows its path and
-does not react: the follower takes all of it). The QP is solved by Hildreth's method
+own velocity, τ_j = t − t_j the message's age. The share s_j is the neighbour's part of
+the responsibility (Wang, Ames & Egerstedt, *Safety barrier certificates for
+collisions-free multirobot systems*, IEEE T-RO 2017): for a follower s_j = 1/2 and m_j =
+v_ref, the follower's estimate of the leader's velocity ṗ^e_0(ŝ_i) (Eq. (19)), which
+every follower estimates alike: it runs the same filter, and the two constraints of a
+pair, 2 Δᵀ (v_i − v_ref) ≥ −γ h / 2 and 2 Δᵀ (v_ref − v_j) ≥ −γ h / 2, add up to ḣ ≥ −γ h
+(relative to a common reference, a formation that moves at v_ref is not slowed, as it
+would be with absolute velocities); for the leader s_j = 1 and m_j = v_j, its
+broadcast velocity (it follows its path and does not react: the follower takes all of
+it). The QP is solved by Hildreth's method
 (Hildreth 1957; dual coordinate ascent, λ_j ← max(0, λ_j + (b_j − a_jᵀ v)/||a_j||²),
 v = v_d + Σ λ_j a_j), exact at convergence, here a fixed number of sweeps
 (``ITERATIONS``) so that it is straight-line code and compiles into the onboard program.
-v* goes back to (u, θ, ψ) = (||v*|| within [0, ū], its pitch, its yaw).
+v* goes back to (u, θ, ψ) within the surge and pitch bounds (``command``);
+with no constraint active the command passes unchanged.
 
 Guarantee. Assume (A1) kinematic tracking: every follower's velocity over ground is the
 filter's v* (and the leader's its broadcast velocity); (A2) every pair is in each other's
 slots with their present positions and velocities (messages of age 0, or neighbours
-moving at their broadcast velocity since); (A3) the QP is feasible, the sweeps have
+moving at their broadcast velocity since) and the same v_ref; (A3) the QP is feasible, the sweeps have
 converged and ||v*|| ≤ ū. Then every pair has ḣ ≥ −γ h (the shared constraints add up;
 the leader's is whole), so h(t) ≥ h(0) e^{−γ t}: a pair that starts at least D + margin
 apart stays at least D + margin ≥ D = ``safety.distance`` apart. Robustness terms
@@ -49,7 +53,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .frames import R_IB, sat
+from . import eso
+from .frames import sat
 from .spec import Layout, split_blocks
 
 #: Neighbour slots in the receive buffer (a compile-time constant of the program).
@@ -66,7 +71,7 @@ NCONFIG: int = sum(k for _, k in CONFIG_LAYOUT)
 ITERATIONS: int = 30
 #: Shares of the responsibility: a follower runs the same filter, the leader does not.
 FOLLOWER_SHARE, LEADER_SHARE = 0.5, 1.0
-#: Below this speed (m/s) the filtered velocity has no direction: keep θ_d, ψ_d.
+#: Below this horizontal speed (m/s) the filtered velocity has no heading: keep ψ_d.
 MIN_SPEED = 1e-3
 
 
@@ -77,7 +82,7 @@ def heading_velocity(u: ca.SX, theta: ca.SX, psi: ca.SX) -> ca.SX:
                           -ca.sin(theta))
 
 
-def barrier_rows(p: ca.SX, v: ca.SX, t: ca.SX, cfg: ca.SX, slots: ca.SX
+def barrier_rows(p: ca.SX, v_ref: ca.SX, t: ca.SX, cfg: ca.SX, slots: ca.SX
                  ) -> tuple[list[ca.SX], list[ca.SX]]:
     """The K constraints a_jᵀ v ≥ b_j (module docstring); an empty slot gives a = 0,
     b = −1 (always met, λ_j stays 0)."""
@@ -91,7 +96,7 @@ def barrier_rows(p: ca.SX, v: ca.SX, t: ca.SX, cfg: ca.SX, slots: ca.SX
         radius = C["distance"] + C["margin"] + C["speed_error"] * age
         h = dist**2 - radius**2
         s = S["share"]
-        m = (1 - s) * v + s * S["v"]
+        m = (2 * s - 1) * S["v"] + 2 * (1 - s) * v_ref   # s = 1: v_j; s = 1/2: v_ref
         bj = 2 * ca.dot(rel, m) - s * C["gamma"] * h + 2 * dist * C["speed_error"]
         A.append(S["valid"] * 2 * rel)
         b.append(S["valid"] * bj - (1 - S["valid"]))
@@ -99,8 +104,9 @@ def barrier_rows(p: ca.SX, v: ca.SX, t: ca.SX, cfg: ca.SX, slots: ca.SX
 
 
 def hildreth(A: list[ca.SX], b: list[ca.SX], v_d: ca.SX, iterations: int = ITERATIONS
-             ) -> ca.SX:
-    """min ||v − v_d||² s.t. a_jᵀ v ≥ b_j by Hildreth's method, ``iterations`` sweeps.
+             ) -> tuple[ca.SX, ca.SX]:
+    """min ||v − v_d||² s.t. a_jᵀ v ≥ b_j by Hildreth's method, ``iterations`` sweeps:
+    (v, Σ λ_j), the latter 0 when no constraint is active.
 
     Dual coordinate ascent on λ ≥ 0 with v = v_d + Σ λ_j a_j: each step maximizes the
     dual in λ_j alone (Hildreth 1957); at convergence v is the exact minimizer.
@@ -113,45 +119,57 @@ def hildreth(A: list[ca.SX], b: list[ca.SX], v_d: ca.SX, iterations: int = ITERA
             new = ca.fmax(0, lam[j] + (b[j] - ca.dot(a, v)) / norms[j])
             v = v + (new - lam[j]) * a
             lam[j] = new
-    return v
+    return v, sum(lam)
 
 
 def qp_function(n: int = K, iterations: int = ITERATIONS) -> ca.Function:
     """``hildreth_qp(A (n × 3), b (n), v_d (3)) -> v``: the filter's QP alone (tests)."""
     A, b, v_d = ca.SX.sym("A", n, 3), ca.SX.sym("b", n), ca.SX.sym("v_d", 3)
-    v = hildreth([A[j, :].T for j in range(n)], [b[j] for j in range(n)], v_d, iterations)
+    v, _ = hildreth([A[j, :].T for j in range(n)], [b[j] for j in range(n)], v_d, iterations)
     return ca.Function("hildreth_qp", [A, b, v_d], [v], ["A", "b", "v_d"], ["v"])
 
 
-def command(v: ca.SX, u_max: ca.SX, theta_d: ca.SX, psi_d: ca.SX
+def command(v: ca.SX, u_max: ca.SX, theta_max: ca.SX, theta_d: ca.SX, psi_d: ca.SX
             ) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """(u, θ, ψ) of velocity v: its speed within [0, ū], pitch and yaw (at a speed
-    below ``MIN_SPEED`` the commanded θ_d, ψ_d)."""
-    speed = ca.norm_2(v)
-    moving = speed > MIN_SPEED
-    theta = ca.if_else(moving, ca.asin(sat(-v[2] / ca.fmax(speed, MIN_SPEED), -1, 1)),
-                       theta_d)
-    psi = ca.if_else(moving, ca.atan2(v[1], v[0]), psi_d)
-    return sat(speed, 0, u_max), theta, psi
+    """(u, θ, ψ) for velocity v within the vehicle's bounds.
+
+    The axis is ±v, the sign that keeps the heading within 90° of ψ_d (a torpedo turns
+    slowly: a neighbour ahead makes it back off, u < 0, not turn about; the horizontal
+    part decides, since a steep v_d's horizontal part may reverse while v_d does not),
+    its pitch within ±θ_max (``mag_theta``) and u the component of v along that axis
+    within ±ū. Below ``MIN_SPEED`` of horizontal speed ψ_d is kept.
+    """
+    horizontal = ca.norm_2(v[0:2])
+    forward = ca.if_else(ca.cos(psi_d) * v[0] + ca.sin(psi_d) * v[1] >= 0, 1, -1)
+    x = forward * v / ca.fmax(ca.norm_2(v), MIN_SPEED)
+    theta = sat(ca.asin(sat(-x[2], -1, 1)), -theta_max, theta_max)
+    psi = ca.if_else(horizontal > MIN_SPEED, ca.atan2(x[1], x[0]), psi_d)
+    u = ca.dot(v, heading_velocity(1, theta, psi))
+    return sat(u, -u_max, u_max), theta, psi
 
 
 def filter_function(iterations: int = ITERATIONS) -> ca.Function:
-    """``safety_filter(cmd, p, v, t, cfg, slots, u_max) -> cmd_safe``.
+    """``safety_filter(cmd, p, v_ref, t, cfg, slots, u_max, theta_max) -> cmd_safe``.
 
-    ``cmd`` [u_d, θ_d, ψ_d] from the guidance, ``p`` the follower's position, ``v`` its
-    velocity over ground, ``t`` now, ``cfg`` (``CONFIG_LAYOUT``), ``slots`` (K ×
-    ``SLOT_LAYOUT``), ``u_max`` the surge bound ū. With ``on`` = 0 ``cmd_safe`` is
-    ``cmd`` itself (the same value, not a recomputation).
+    ``cmd`` [u_d, θ_d, ψ_d] from the guidance, ``p`` the follower's position, ``v_ref``
+    its estimate of the leader's velocity (the followers' common reference), ``t`` now, ``cfg`` (``CONFIG_LAYOUT``), ``slots`` (K ×
+    ``SLOT_LAYOUT``), ``u_max`` the surge bound ū, ``theta_max`` the pitch bound. With ``on`` = 0, or no constraint
+    active, ``cmd_safe`` is ``cmd`` itself (the same value, not a recomputation).
     """
-    cmd, p, v = ca.SX.sym("cmd", 3), ca.SX.sym("p", 3), ca.SX.sym("v", 3)
-    t, u_max = ca.SX.sym("t"), ca.SX.sym("u_max")
+    cmd, p, v_ref = ca.SX.sym("cmd", 3), ca.SX.sym("p", 3), ca.SX.sym("v_ref", 3)
+    t, u_max, theta_max = ca.SX.sym("t"), ca.SX.sym("u_max"), ca.SX.sym("theta_max")
     cfg, slots = ca.SX.sym("cfg", NCONFIG), ca.SX.sym("slots", K * NSLOT)
-    A, b = barrier_rows(p, v, t, cfg, slots)
-    v_star = hildreth(A, b, heading_velocity(cmd[0], cmd[1], cmd[2]), iterations)
-    safe = ca.vertcat(*command(v_star, u_max, cmd[1], cmd[2]))
-    out = ca.if_else(cfg[0] > 0.5, safe, cmd)
-    return ca.Function("safety_filter", [cmd, p, v, t, cfg, slots, u_max], [out],
-                       ["cmd", "p", "v", "t", "cfg", "slots", "u_max"], ["cmd_safe"])
+    A, b = barrier_rows(p, v_ref, t, cfg, slots)
+    # the guidance's u_d is a gain times an error, tens of m/s far from the target: the
+    # velocity the vehicle can be asked for is within its surge bound
+    v_d = heading_velocity(sat(cmd[0], -u_max, u_max), cmd[1], cmd[2])
+    v_star, lam = hildreth(A, b, v_d, iterations)
+    safe = ca.vertcat(*command(v_star, u_max, theta_max, cmd[1], cmd[2]))
+    # no constraint active: the guidance's command itself, not its round trip
+    out = ca.if_else(ca.logic_and(cfg[0] > 0.5, lam > 0), safe, cmd)
+    return ca.Function("safety_filter", [cmd, p, v_ref, t, cfg, slots, u_max, theta_max],
+                       [out], ["cmd", "p", "v_ref", "t", "cfg", "slots", "u_max",
+                               "theta_max"], ["cmd_safe"])
 
 
 #: The shield's inputs in the follower law (``protocol.follower_function``): its
@@ -160,13 +178,12 @@ SHIELD_LAYOUT: Layout = (("p", 3), ("t", 1), ("cfg", NCONFIG), ("slots", K * NSL
 NSHIELD: int = sum(k for _, k in SHIELD_LAYOUT)
 
 
-def shield(x: ca.SX, G: dict, nu_g: ca.SX, theta: ca.SX, psi: ca.SX,
-           P: dict[str, ca.SX]) -> dict:
+def shield(x: ca.SX, G: dict, s0_hat: ca.SX, P: dict[str, ca.SX]) -> dict:
     """The guidance's commands ``G`` (``protocol._guidance``) through the filter:
-    ``x`` (``SHIELD_LAYOUT``), the follower's velocity over ground R^I_B(ψ, θ) ν̂ (Eq.
-    (6), from the saturated ESO estimate ``nu_g``), the surge bound ū."""
+    ``x`` (``SHIELD_LAYOUT``), the reference velocity ṗ^e_0(ŝ0) from the follower's
+    estimate ŝ0 (Eq. (19)), the surge bound ū and the command filter's pitch bound."""
     X = split_blocks(SHIELD_LAYOUT, x)
-    v = ca.mtimes(R_IB(psi, theta), nu_g)
     cmd = ca.vertcat(G["u_d"], G["theta_d"], G["psi_d"])
-    out = filter_function()(cmd, X["p"], v, X["t"], X["cfg"], X["slots"], P["u_bar"])
+    out = filter_function()(cmd, X["p"], eso.p0_dot_hat(s0_hat), X["t"], X["cfg"],
+                            X["slots"], P["u_bar"], P["mag_theta"])
     return {**G, "u_d": out[0], "theta_d": out[1], "psi_d": out[2]}

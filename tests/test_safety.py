@@ -25,8 +25,9 @@ def _slots(entries):
     return x
 
 
-def _filter(cmd, p, v, t, cfg, slots, u_max=3.5, iterations=safety.ITERATIONS):
-    out = safety.filter_function(iterations)(cmd, p, v, t, cfg, slots, u_max)
+def _filter(cmd, p, v, t, cfg, slots, u_max=3.5, theta_max=1.0,
+            iterations=safety.ITERATIONS):
+    out = safety.filter_function(iterations)(cmd, p, v, t, cfg, slots, u_max, theta_max)
     return np.array(out).ravel()
 
 
@@ -61,19 +62,31 @@ def test_head_on_with_the_leader_slows_to_the_barrier():
     # 2 Δᵀ v ≥ 2 Δᵀ v0 − γ h, Δ = [−2, 0, 0], h = 4 − 0.25: −4 u ≥ 4 − 3.75, u = −1/16
     slots = _slots([([2.0, 0, 0], [-1.0, 0, 0], 0.0, 1.0)])
     u, theta, psi = _filter([1.0, 0.0, 0.0], np.zeros(3), [1.0, 0, 0], 0.0, ON, slots)
-    assert u == pytest.approx(1 / 16) and theta == pytest.approx(0.0)
-    assert abs(psi) == pytest.approx(np.pi)        # backwards: the vehicle must turn
+    assert u == pytest.approx(-1 / 16)             # backing off, not turning about
+    assert theta == pytest.approx(0.0) and psi == pytest.approx(0.0)
+    # the leader at rest 2 m ahead, 0.5 m aside: a = [−4, −1, 0], b = −γ h = −4; u_d = 5
+    # asks for v_d = [3.5, 0, 0] (ū = 3.5), so v* = v_d + (10/17) a = [39, −20, 0]/34,
+    # turned away from it; then within ū
+    slots = _slots([([2.0, 0.5, 0], [0.0, 0, 0], 0.0, 1.0)])
+    u, theta, psi = _filter([5.0, 0.0, 0.0], np.zeros(3), [1.0, 0, 0], 0.0, ON, slots)
+    assert u == pytest.approx(np.sqrt(39**2 + 20**2) / 34)
+    assert psi == pytest.approx(np.arctan2(-20, 39))
+    assert theta == pytest.approx(0.0, abs=1e-12)
 
 
 def test_the_age_inflates_the_radius_and_extrapolates():
-    # a follower (share 1/2) at rest 3 m ahead, heard at t = 0, seen at t = 2, the own
-    # velocity [1, 0, 0]: with ε = 0.5 the radius is 0.5 + 0.5·2 = 1.5; Δ = [−3, 0, 0],
-    # m = [0.5, 0, 0], h = 9 − 2.25: −6 u ≥ −3 − 3.375 + 2·3·0.5, i.e. u ≤ 9/16
+    # a follower (share 1/2) 3 m ahead, heard at t = 0 at 4 m and coming back at 0.5 m/s,
+    # seen at t = 2, the reference velocity 0: with ε = 0.5 the radius is 0.5 + 0.5·2 =
+    # 1.5; Δ = [−3, 0, 0], h = 9 − 2.25: −6 u ≥ −3.375 + 2·3·0.5, i.e. u ≤ 1/16
     cfg = ON.copy()
     cfg[4] = 0.5
-    slots = _slots([([3.0, 0, 0], [0.0, 0, 0], 0.0, 0.5)])
-    u, _, _ = _filter([1.0, 0.0, 0.0], np.zeros(3), [1.0, 0, 0], 2.0, cfg, slots)
-    assert u == pytest.approx(9 / 16)
+    slots = _slots([([4.0, 0, 0], [-0.5, 0, 0], 0.0, 0.5)])
+    u, _, _ = _filter([1.0, 0.0, 0.0], np.zeros(3), np.zeros(3), 2.0, cfg, slots)
+    assert u == pytest.approx(1 / 16)
+    # the formation moving at the reference velocity: the same pair is not slowed
+    slots = _slots([([1.0, 0, 0], [1.0, 0, 0], 0.0, 0.5)])
+    v_ref = np.array([1.0, 0, 0])
+    assert _filter([1.0, 0.0, 0.0], np.zeros(3), v_ref, 2.0, cfg, slots)[0] == 1.0
 
 
 def test_off_passes_the_command_itself():
@@ -82,10 +95,10 @@ def test_off_passes_the_command_itself():
     off = ON.copy()
     off[0] = 0.0
     assert _filter(cmd, np.zeros(3), [1.0, 0, 0], 0.0, off, slots).tolist() == cmd
-    assert _filter(cmd, np.zeros(3), [1.0, 0, 0], 0.0, ON, np.zeros_like(slots)) == \
-        pytest.approx([1.234, 0.1, -2.9])          # no neighbour: unchanged
-    assert _filter([9.0, 0, 0], np.zeros(3), [1.0, 0, 0], 0.0, ON, np.zeros_like(slots),
-                   u_max=3.5)[0] == 3.5            # within the surge bound
+    for u in (1.234, -0.7, 9.0):                   # no neighbour: the command itself
+        cmd = [u, 0.1, -2.9]
+        assert _filter(cmd, np.zeros(3), [1.0, 0, 0], 0.0, ON, np.zeros_like(slots),
+                       u_max=3.5).tolist() == cmd
 
 
 def test_nearest_keeps_the_k_nearest_latest_messages():

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:6a1790020ac945da606a3765fa888095a6f66801e666170b8985893bb21b28fc
+ * model content hash: sha256:6f5f4dce87bcaf35c9acbddbe3663398659ed5f006489d9975732cdc7ba4d221
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:b195d9c3a29d0d9320d203c9732e1a6a83609861feb19e6fbbb0c59d4d1f0178
+ * model content hash: sha256:56493514f1561e8a5d4e7efdc763ad80f10e986248bc9ef631359fdcb2d739ea
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2

@@ -20,6 +20,6 @@ class Safety(Section):
     slots is the onboard program's compile-time ``model.safety.K``."""
     distance: POSITIVE = 0.5
     enabled: FLAG = False
-    gamma: POSITIVE = 0.5
+    gamma: POSITIVE = 1.0
     margin: NONNEGATIVE = 0.2
     speed_error: NONNEGATIVE = 0.1
