@@ -62,10 +62,11 @@ def block_lengths(spans: list[int]) -> tuple[int, ...]:
 
 
 def sil_functions(n: int, m: int, lengths: tuple[int, ...], method: Method,
-                  veh: Vehicle, predict: bool) -> tuple[ca.Function, ...]:
+                  veh: Vehicle, predict: bool, shield: bool = False
+                  ) -> tuple[ca.Function, ...]:
     """The blocks for each L of ``lengths``, the single tick and the message function,
     sharing one tick Function (the code generator writes it once)."""
-    tick = sil.tick_function(n, m, method, veh, predict)
+    tick = sil.tick_function(n, m, method, veh, predict, shield)
     blocks = tuple(sil.block_function(tick, n, m, L, method, veh) for L in lengths if L > 1)
     if method.centralized:   # no messages
         return (*blocks, tick)
@@ -73,13 +74,15 @@ def sil_functions(n: int, m: int, lengths: tuple[int, ...], method: Method,
 
 
 def sil_kernel(n: int, m: int, lengths: tuple[int, ...], method: Method = protocol.M1,
-               veh: Vehicle = swarm.PLANT, predict: bool = True) -> Kernel:
+               veh: Vehicle = swarm.PLANT, predict: bool = True, shield: bool = False
+               ) -> Kernel:
     """``sil_<law>_n{n}_m{m}_b<hash>``: the deployed swarm's kernel for N = n, m RK4
     steps of the plant per tick, blocks of ``lengths`` ticks (hash of the lengths,
-    the vehicle and ``predict``)."""
+    the vehicle, ``predict`` and ``shield``, the safety filter)."""
     law = method.law.__name__
-    tag = hashlib.sha256(f"{lengths}:{veh.name}:{predict}".encode()).hexdigest()[:8]
+    key = f"{lengths}:{veh.name}:{predict}" + (":shield" if shield else "")
+    tag = hashlib.sha256(key.encode()).hexdigest()[:8]
     params = {"law": law, "vehicle": veh.name, "N": n, "m": m, "L": list(lengths),
-              "predict": predict}
+              "predict": predict, "shield": shield}
     return casadi_kernel(f"sil_{law}_n{n}_m{m}_b{tag}",
-                sil_functions(n, m, lengths, method, veh, predict), params)
+                sil_functions(n, m, lengths, method, veh, predict, shield), params)

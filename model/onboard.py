@@ -120,11 +120,14 @@ def ground_velocity(method: Method, att: ca.SX, c: ca.SX) -> ca.SX:
     return ca.mtimes(R_IB(att[1], att[0]), c[k + idx[0]:k + idx[0] + 3])
 
 
-def program(method: Method = protocol.M1, predict: bool = True) -> ca.Function:
+def program(method: Method = protocol.M1, predict: bool = True, shield: bool = True
+            ) -> ca.Function:
     """``follower_program_<law>``: one tick of follower i's onboard program.
 
     Inputs ``att`` [θ, ψ], ``p`` its position, ``c`` (NC), ``rx`` (``NRX``), ``t`` the
-    tick's time, ``d`` its formation offset, ``prm``, ``T`` the control period. Outputs
+    tick's time, ``d`` its formation offset, ``prm``, ``T`` the control period; with
+    ``shield`` (and a method that has one, ``shielded``) the safety filter, switched by
+    the buffer's ``safety`` rows (without: the same program, no filter code). Outputs
     ``tau`` (to the actuators, held over the tick), ``c_next`` = c + T ċ, ``msg``
     (``NMSG``), and ``tau_cmd``, ``ref`` for the log.
     """
@@ -135,7 +138,7 @@ def program(method: Method = protocol.M1, predict: bool = True) -> ca.Function:
     rx = received(S["rx"], S["t"], S["p"])
     args = [att, c, rx["nbr_eta"], rx["nbr_rel"], rx["deg"], rx["b"], rx["rel0"], rx["s0"],
             S["d"], S["prm"]]
-    if shielded(method):   # the safety filter, off while the buffer's ``safety`` says so
+    if shield and shielded(method):   # the safety filter, off while ``safety`` says so
         R = split_blocks(RX_LAYOUT, S["rx"])
         follower = protocol.follower_function(method.law, method.reads_velocity, shield=True)
         args.append(ca.vertcat(S["p"], S["t"], R["safety"], R["nearest"]))

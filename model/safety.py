@@ -23,18 +23,23 @@ pair, 2 Δᵀ (v_i − v_ref) ≥ −γ h / 2 and 2 Δᵀ (v_ref − v_j) ≥ �
 (relative to a common reference, a formation that moves at v_ref is not slowed, as it
 would be with absolute velocities); for the leader s_j = 1 and m_j = v_j, its
 broadcast velocity (it follows its path and does not react: the follower takes all of
-it). The QP is solved by Hildreth's method
-(Hildreth 1957; dual coordinate ascent, λ_j ← max(0, λ_j + (b_j − a_jᵀ v)/||a_j||²),
-v = v_d + Σ λ_j a_j), exact at convergence, here a fixed number of sweeps
-(``ITERATIONS``) so that it is straight-line code and compiles into the onboard program.
+it). The QP is solved exactly in straight-line code, so that it compiles into the
+onboard program (``faces``): in R³ the minimizer is the projection of v_d on the face
+of at most three constraints, so it is the closest feasible one of the projections on
+the faces of every subset of at most three (15 for K = 4, each a small linear solve).
+Dual coordinate ascent (Hildreth 1957: λ_j ← max(0, λ_j + (b_j − a_jᵀ v)/||a_j||²), v =
+v_d + Σ λ_j a_j), exact only at convergence, converges slowly where active normals are
+nearly dependent (30 sweeps: p95 error 0.19 m/s on random 4-constraint problems; 3,000
+sweeps still 1.4 m/s off in 16 of 2,000), so its ``ITERATIONS`` sweeps serve only where
+no velocity meets every barrier (an infeasible QP).
 v* goes back to (u, θ, ψ) within the surge and pitch bounds (``command``);
 with no constraint active the command passes unchanged.
 
 Guarantee. Assume (A1) kinematic tracking: every follower's velocity over ground is the
 filter's v* (and the leader's its broadcast velocity); (A2) every pair is in each other's
 slots with their present positions and velocities (messages of age 0, or neighbours
-moving at their broadcast velocity since) and the same v_ref; (A3) the QP is feasible, the sweeps have
-converged and ||v*|| ≤ ū. Then every pair has ḣ ≥ −γ h (the shared constraints add up;
+moving at their broadcast velocity since) and the same v_ref; (A3) the QP is feasible
+and ||v*|| ≤ ū. Then every pair has ḣ ≥ −γ h (the shared constraints add up;
 the leader's is whole), so h(t) ≥ h(0) e^{−γ t}: a pair that starts at least D + margin
 apart stays at least D + margin ≥ D = ``safety.distance`` apart. Robustness terms
 (Input-to-state safety, Kolathaya & Ames 2019): with the follower's velocity within ε of
@@ -46,10 +51,12 @@ D; a neighbour not among the K nearest heard (or not heard: an asymmetric pair g
 half of the constraint); an AUV cannot turn at once (its commands pass the command
 filter and the turn-rate dynamics, so v* is reached only within some ε that the
 scenario's ``speed_error`` must bound); an infeasible QP (neighbours on every side) or a
-v* clipped at the surge bound; the truncation of the sweeps. Not in the paper
+v* clipped at the surge or pitch bound. Not in the paper
 (README, departures).
 """
 from __future__ import annotations
+
+import itertools
 
 import casadi as ca
 
@@ -67,7 +74,7 @@ NSLOT: int = sum(k for _, k in SLOT_LAYOUT)
 CONFIG_LAYOUT: Layout = (("on", 1), ("distance", 1), ("gamma", 1), ("margin", 1),
                          ("speed_error", 1))
 NCONFIG: int = sum(k for _, k in CONFIG_LAYOUT)
-#: Hildreth sweeps over the K constraints.
+#: Hildreth sweeps over the K constraints where the QP is infeasible (``solve``).
 ITERATIONS: int = 30
 #: Shares of the responsibility: a follower runs the same filter, the leader does not.
 FOLLOWER_SHARE, LEADER_SHARE = 0.5, 1.0
@@ -122,11 +129,54 @@ def hildreth(A: list[ca.SX], b: list[ca.SX], v_d: ca.SX, iterations: int = ITERA
     return v, sum(lam)
 
 
-def qp_function(n: int = K, iterations: int = ITERATIONS) -> ca.Function:
-    """``hildreth_qp(A (n × 3), b (n), v_d (3)) -> v``: the filter's QP alone (tests)."""
+def faces(A: list[ca.SX], b: list[ca.SX], v_d: ca.SX, fallback: ca.SX
+          ) -> tuple[ca.SX, ca.SX]:
+    """The QP's exact solution: (v*, whether a constraint is active).
+
+    In R³ the minimizer is the projection of v_d on the face of at most three
+    constraints with independent normals (KKT and Carathéodory), so it is the closest to
+    v_d of the projections on the faces of every subset of at most three constraints that
+    meets all of them: K = 4 gives 15 candidates, each a 1-3 dimensional linear solve,
+    straight-line code. ``fallback`` where none is feasible (an infeasible QP).
+    """
+    n = len(A)
+    best, best_d, found = fallback, ca.SX(0), ca.SX(0)
+    candidates = [()] + [S for r in range(1, min(n, 3) + 1)
+                         for S in itertools.combinations(range(n), r)]
+    for S in candidates:
+        if S:
+            A_S = ca.horzcat(*[A[j] for j in S]).T
+            G = ca.mtimes(A_S, A_S.T) + 1e-12 * ca.SX.eye(len(S))  # an empty slot: a = 0
+            lam = ca.solve(G, ca.vertcat(*[b[j] for j in S]) - ca.mtimes(A_S, v_d))
+            v = v_d + ca.mtimes(A_S.T, lam)
+        else:
+            v = v_d
+        ok = ca.SX(1)
+        for a_j, b_j in zip(A, b):
+            ok = ca.logic_and(ok, ca.dot(a_j, v) >= b_j - 1e-9 * (1 + ca.fabs(b_j)))
+        d = ca.sumsqr(v - v_d)
+        better = ca.logic_and(ok, ca.logic_or(ca.logic_not(found), d < best_d))
+        best = ca.if_else(better, v, best)
+        best_d = ca.if_else(better, d, best_d)
+        found = ca.logic_or(found, ok)
+    return best, ca.logic_or(ca.logic_not(found), best_d > 0)
+
+
+def solve(A: list[ca.SX], b: list[ca.SX], v_d: ca.SX, iterations: int = ITERATIONS
+          ) -> tuple[ca.SX, ca.SX]:
+    """min ||v − v_d||² s.t. a_jᵀ v ≥ b_j: (v*, active), exact (``faces``); Hildreth's
+    ``iterations`` sweeps stand in where the constraints admit no velocity."""
+    return faces(A, b, v_d, hildreth(A, b, v_d, iterations)[0])
+
+
+def qp_function(n: int = K, iterations: int = ITERATIONS, exact: bool = True
+                ) -> ca.Function:
+    """``qp(A (n × 3), b (n), v_d (3)) -> v``: the filter's QP alone (tests), solved
+    exactly (``solve``) or by Hildreth's sweeps alone."""
     A, b, v_d = ca.SX.sym("A", n, 3), ca.SX.sym("b", n), ca.SX.sym("v_d", 3)
-    v, _ = hildreth([A[j, :].T for j in range(n)], [b[j] for j in range(n)], v_d, iterations)
-    return ca.Function("hildreth_qp", [A, b, v_d], [v], ["A", "b", "v_d"], ["v"])
+    rows, rhs = [A[j, :].T for j in range(n)], [b[j] for j in range(n)]
+    v = (solve if exact else hildreth)(rows, rhs, v_d, iterations)[0]
+    return ca.Function("qp", [A, b, v_d], [v], ["A", "b", "v_d"], ["v"])
 
 
 def command(v: ca.SX, u_max: ca.SX, theta_max: ca.SX, theta_d: ca.SX, psi_d: ca.SX
@@ -163,10 +213,10 @@ def filter_function(iterations: int = ITERATIONS) -> ca.Function:
     # the guidance's u_d is a gain times an error, tens of m/s far from the target: the
     # velocity the vehicle can be asked for is within its surge bound
     v_d = heading_velocity(sat(cmd[0], -u_max, u_max), cmd[1], cmd[2])
-    v_star, lam = hildreth(A, b, v_d, iterations)
+    v_star, active = solve(A, b, v_d, iterations)
     safe = ca.vertcat(*command(v_star, u_max, theta_max, cmd[1], cmd[2]))
     # no constraint active: the guidance's command itself, not its round trip
-    out = ca.if_else(ca.logic_and(cfg[0] > 0.5, lam > 0), safe, cmd)
+    out = ca.if_else(ca.logic_and(cfg[0] > 0.5, active), safe, cmd)
     return ca.Function("safety_filter", [cmd, p, v_ref, t, cfg, slots, u_max, theta_max],
                        [out], ["cmd", "p", "v_ref", "t", "cfg", "slots", "u_max",
                                "theta_max"], ["cmd_safe"])

@@ -64,11 +64,12 @@ def plant_step_function(veh: Vehicle = swarm.PLANT, m: int = 2) -> ca.Function:
 
 
 def tick_function(n: int, m: int, method: Method = protocol.M1, veh: Vehicle = swarm.PLANT,
-                  predict: bool = True) -> ca.Function:
+                  predict: bool = True, shield: bool = False) -> ca.Function:
     """``sil_tick_<law>_n{n}_m{m}``: one control tick of the swarm.
 
     A centralized method (Method 3) reads its measured velocities and the leader's
-    true p0, s0 (its centralized link) instead of a receive buffer. Inputs ``X``
+    true p0, s0 (its centralized link) instead of a receive buffer; ``shield``: the
+    programs with the safety filter (``onboard.program``). Inputs ``X``
     (NXF × N), ``rx`` (``onboard.NRX`` × N, held over the tick), ``t`` the tick's
     time, ``lp``, ``dist`` (rows × N·m, column block i = follower i's m RK4 steps),
     ``D_off``, ``prm``, ``T``. Outputs ``X_next`` and the logged outputs at ``t``.
@@ -83,7 +84,7 @@ def tick_function(n: int, m: int, method: Method = protocol.M1, veh: Vehicle = s
             att, swarm.rows(x, veh.velocity), C, P - ca.repmat(p0, 1, n), s0, S["D_off"],
             S["prm"], T)
     else:
-        tau, c_next, _msg, tau_cmd, ref = onboard.program(method, predict).map(n)(
+        tau, c_next, _msg, tau_cmd, ref = onboard.program(method, predict, shield).map(n)(
             att, P, C, S["rx"], t, S["D_off"], S["prm"], T)
     x_next, D, tau_applied = plant_step_function(veh, m).map(n)(x, tau, S["dist"], t,
                                                                 S["prm"], T)

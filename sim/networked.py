@@ -91,7 +91,9 @@ def _setup(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.n
     # without a network (a centralized method) no event splits the run
     spans = net.nominal_spans() if net is not None else [MAX_BLOCK_TICKS]
     return sil.Setup(sc.n_followers, m, method, veh, net is not None and sc.comms.predict,
-                     lp, np.asarray(sc.offsets, dtype=float).T, prm, T, block_lengths(spans))
+                     lp, np.asarray(sc.offsets, dtype=float).T, prm, T, block_lengths(spans),
+                     # the filter's code only where it is on: off, the programs as before
+                     shield=sc.document.safety.enabled)
 
 
 @dataclass

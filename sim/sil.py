@@ -42,6 +42,7 @@ class Setup:
     prm: np.ndarray
     T: float                    # control period
     lengths: tuple[int, ...]    # ticks per block call, largest first
+    shield: bool = False        # the programs with the safety filter (model/safety.py)
 
 
 def _split(setup: Setup, outs: list, L: int) -> Block:
@@ -66,7 +67,7 @@ class CasadiEngine:
         self.setup = setup
         self.lengths = setup.lengths
         s = setup
-        self._tick = sil.tick_function(s.n, s.m, s.method, s.vehicle, s.predict)
+        self._tick = sil.tick_function(s.n, s.m, s.method, s.vehicle, s.predict, s.shield)
         self._msg = (None if s.method.centralized
                      else sil.message_function(s.n, s.method, s.vehicle, s.predict))
         if s.n <= self.EXPAND_MAX:
@@ -96,7 +97,8 @@ class CEngine:
 
     def __init__(self, setup: Setup, cc: str) -> None:
         self.setup = s = setup
-        kernel = sil_codegen.sil_kernel(s.n, s.m, s.lengths, s.method, s.vehicle, s.predict)
+        kernel = sil_codegen.sil_kernel(s.n, s.m, s.lengths, s.method, s.vehicle, s.predict,
+                                        s.shield)
         fns = binding.load(build.build(kernel, cc=cc).library, kernel.functions)
         self._msg = next((f for name, f in fns.items() if name.startswith("sil_message")),
                          None)   # a centralized method sends none

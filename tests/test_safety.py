@@ -11,8 +11,6 @@ from auvswarm.sim.nearest import Nearest
 from auvswarm.sim.runner import simulate
 from auvswarm.sim.scenario import ScenarioError, build_scenario, load_scenario
 
-#: Hildreth's sweeps for the comparison with a general solver (exact at convergence).
-CONVERGED = 400
 ON = np.array([1.0, 0.5, 1.0, 0.0, 0.0])     # on, D, γ, margin, ε
 
 
@@ -34,19 +32,32 @@ def _filter(cmd, p, v, t, cfg, slots, u_max=3.5, theta_max=1.0,
 @settings(max_examples=60, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 10_000), st.integers(1, safety.K))
-def test_hildreth_solves_the_qp_as_scipy(seed, n):
+def test_the_qp_is_solved_as_scipy_solves_it(seed, n):
     rng = np.random.default_rng(seed)
     A = rng.normal(size=(n, 3))
     v0 = rng.normal(size=3)                        # feasible by construction
     b = A @ v0 - rng.uniform(0, 1, n) * (rng.random(n) < 0.5)
     v_d = rng.normal(scale=3.0, size=3)
-    v = np.array(safety.qp_function(n, CONVERGED)(A, b, v_d)).ravel()
+    v = np.array(safety.qp_function(n)(A, b, v_d)).ravel()
     ref = minimize(lambda x: np.sum((x - v_d) ** 2), v0, jac=lambda x: 2 * (x - v_d),
                    constraints=[{"type": "ineq", "fun": lambda x: A @ x - b, "jac": lambda x: A}],
                    method="SLSQP", options={"ftol": 1e-12, "maxiter": 500})
     assert ref.success
-    assert np.all(A @ v - b >= -1e-6)
-    assert np.allclose(v, ref.x, atol=1e-5)
+    assert np.all(A @ v - b >= -1e-8)
+    assert np.allclose(v, ref.x, atol=1e-6)
+
+
+def test_hildreth_converges_to_the_same_and_stands_in_where_infeasible():
+    A = np.array([[1.0, 0.2, 0.0], [0.0, 1.0, 0.3], [0.2, 0.0, 1.0], [0.0, 0.0, 0.0]])
+    b, v_d = np.array([1.0, 0.5, -0.2, -1.0]), np.array([-1.0, -1.0, 0.0])
+    exact = np.array(safety.qp_function()(A, b, v_d)).ravel()
+    assert np.allclose(np.array(safety.qp_function(4, 500, exact=False)(A, b, v_d)).ravel(),
+                       exact, atol=1e-9)
+    # x ≥ 1 and x ≤ −1: no velocity meets both; the sweeps' finite answer stands
+    A, b = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 0, 0], [0, 0, 0]]), np.array([1.0, 1.0, -1, -1])
+    v = np.array(safety.qp_function()(A, b, v_d)).ravel()
+    assert np.all(np.isfinite(v)) and np.allclose(
+        v, np.array(safety.qp_function(4, exact=False)(A, b, v_d)).ravel())
 
 
 def test_one_constraint_is_the_projection():

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:6f5f4dce87bcaf35c9acbddbe3663398659ed5f006489d9975732cdc7ba4d221
+ * model content hash: sha256:18a52e511b1e0646f4ff5451a382cd958224c39906f04a97e640f36af2991cb5
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:56493514f1561e8a5d4e7efdc763ad80f10e986248bc9ef631359fdcb2d739ea
+ * model content hash: sha256:66411479adfef56075de8d80d920b4c71b19b0f0384e8a26d51ddee3be7a4da5
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2
