@@ -60,6 +60,24 @@ def test_hildreth_converges_to_the_same_and_stands_in_where_infeasible():
         v, np.array(safety.qp_function(4, exact=False)(A, b, v_d)).ravel())
 
 
+_FINITE = st.floats(-1e3, 1e3, allow_nan=False)
+
+
+@settings(max_examples=80, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.tuples(st.tuples(_FINITE, _FINITE, _FINITE), st.tuples(_FINITE, _FINITE, _FINITE),
+                          st.floats(-10, 10), st.sampled_from([0.5, 1.0])), max_size=safety.K),
+       st.tuples(_FINITE, _FINITE, _FINITE), st.floats(-50, 50), st.floats(-np.pi, np.pi))
+def test_any_buffer_gives_a_finite_command_within_the_bounds(entries, p, u_d, psi_d):
+    """Neighbours anywhere (on top of the vehicle, behind its send time, racing): the
+    command is finite, its surge within ±ū (or the guidance's own), its pitch within
+    ±θ_max (or the guidance's own)."""
+    slots = _slots([(np.add(p, d), v, t, s) for d, v, t, s in entries])
+    u, theta, psi = _filter([u_d, 0.3, psi_d], np.array(p), [0.5, 0, 0], 1.0, ON, slots)
+    assert np.all(np.isfinite([u, theta, psi]))
+    assert abs(u) <= max(3.5, abs(u_d)) and abs(theta) <= 1.0 + 1e-12 and abs(psi) <= np.pi
+
+
 def test_one_constraint_is_the_projection():
     A, b, v_d = np.array([[0.0, 2.0, 0.0]]), np.array([1.0]), np.array([1.0, -1.0, 0.0])
     v = np.array(safety.qp_function(1, 1)(A, b, v_d)).ravel()
