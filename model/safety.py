@@ -2,10 +2,10 @@
 
 The guidance (Eqs. (20)-(26)) gives a surge, pitch and yaw command (u_d, θ_d, ψ_d). Read
 as a desired velocity over ground, v_d = sat(u_d, ±ū) [cos θ_d cos ψ_d, cos θ_d sin ψ_d,
-−sin θ_d] (ū the designed surge bound), the filter returns the velocity closest to it that keeps every neighbour it
-knows of outside a sphere (Ames et al., *Control barrier function based quadratic
-programs for safety critical systems*, IEEE TAC 2017; Ames et al., *Control barrier
-functions: theory and applications*, ECC 2019):
+−sin θ_d] (ū the designed surge bound), the filter returns the velocity closest to it
+that keeps every neighbour it knows of outside a sphere (Ames et al., *Control barrier
+function based quadratic programs for safety critical systems*, IEEE TAC 2017; Ames et
+al., *Control barrier functions: theory and applications*, ECC 2019):
 
     v* = argmin ||v − v_d||²  s.t.  a_jᵀ v ≥ b_j  for every valid neighbour slot j,
 
@@ -23,24 +23,25 @@ pair, 2 Δᵀ (v_i − v_ref) ≥ −γ h / 2 and 2 Δᵀ (v_ref − v_j) ≥ �
 (relative to a common reference, a formation that moves at v_ref is not slowed, as it
 would be with absolute velocities); for the leader s_j = 1 and m_j = v_j, its
 broadcast velocity (it follows its path and does not react: the follower takes all of
-it). The QP is solved exactly in straight-line code, so that it compiles into the
-onboard program (``faces``): in R³ the minimizer is the projection of v_d on the face
+it). The QP is solved exactly, in straight-line code that compiles into the onboard
+program (``faces``): in R³ the minimizer is the projection of v_d on the face
 of at most three constraints, so it is the closest feasible one of the projections on
 the faces of every subset of at most three (15 for K = 4, each a small linear solve).
 Dual coordinate ascent (Hildreth 1957: λ_j ← max(0, λ_j + (b_j − a_jᵀ v)/||a_j||²), v =
 v_d + Σ λ_j a_j), exact only at convergence, converges slowly where active normals are
 nearly dependent (30 sweeps: p95 error 0.19 m/s on random 4-constraint problems; 3,000
 sweeps still 1.4 m/s off in 16 of 2,000), so its ``ITERATIONS`` sweeps serve only where
-no velocity meets every barrier (an infeasible QP).
-v* goes back to (u, θ, ψ) within the surge and pitch bounds (``command``);
-with no constraint active the command passes unchanged.
+no velocity meets every barrier (an infeasible QP). v* goes back to (u, θ, ψ) within
+the surge and pitch bounds (``command``); with no constraint active the command passes
+unchanged.
 
 Guarantee. Assume (A1) kinematic tracking: every follower's velocity over ground is the
 filter's v* (and the leader's its broadcast velocity); (A2) every pair is in each other's
 slots with their present positions and velocities (messages of age 0, or neighbours
 moving at their broadcast velocity since) and the same v_ref; (A3) the QP is feasible
-and ||v*|| ≤ ū. Then every pair has ḣ ≥ −γ h (the shared constraints add up;
-the leader's is whole), so h(t) ≥ h(0) e^{−γ t}: a pair that starts at least D + margin
+and v* within the surge and pitch bounds and within 90° of ψ_d (``command`` then gives
+it back exactly). Then every pair has ḣ ≥ −γ h (the shared constraints add up; the
+leader's is whole), so h(t) ≥ h(0) e^{−γ t}: a pair that starts at least D + margin
 apart stays at least D + margin ≥ D = ``safety.distance`` apart. Robustness terms
 (Input-to-state safety, Kolathaya & Ames 2019): with the follower's velocity within ε of
 v* and its neighbours' within ε of their broadcast one, the extrapolated position is
@@ -50,9 +51,9 @@ radius's growth with the age). What it does not cover: a pair that starts closer
 D; a neighbour not among the K nearest heard (or not heard: an asymmetric pair gets one
 half of the constraint); an AUV cannot turn at once (its commands pass the command
 filter and the turn-rate dynamics, so v* is reached only within some ε that the
-scenario's ``speed_error`` must bound); an infeasible QP (neighbours on every side) or a
-v* clipped at the surge or pitch bound. Not in the paper
-(README, departures).
+scenario's ``speed_error`` must bound); an infeasible QP (neighbours on every side, or a
+formation whose own spacing is inside the barriers) or a v* that ``command`` clips.
+Not in the paper (README, departures).
 """
 from __future__ import annotations
 
@@ -202,9 +203,10 @@ def filter_function(iterations: int = ITERATIONS) -> ca.Function:
     """``safety_filter(cmd, p, v_ref, t, cfg, slots, u_max, theta_max) -> cmd_safe``.
 
     ``cmd`` [u_d, θ_d, ψ_d] from the guidance, ``p`` the follower's position, ``v_ref``
-    its estimate of the leader's velocity (the followers' common reference), ``t`` now, ``cfg`` (``CONFIG_LAYOUT``), ``slots`` (K ×
-    ``SLOT_LAYOUT``), ``u_max`` the surge bound ū, ``theta_max`` the pitch bound. With ``on`` = 0, or no constraint
-    active, ``cmd_safe`` is ``cmd`` itself (the same value, not a recomputation).
+    its estimate of the leader's velocity (the followers' common reference), ``t`` now,
+    ``cfg`` (``CONFIG_LAYOUT``), ``slots`` (K × ``SLOT_LAYOUT``), ``u_max`` the surge
+    bound ū, ``theta_max`` the pitch bound. With ``on`` = 0, or no constraint active,
+    ``cmd_safe`` is ``cmd`` itself (the same value, not a recomputation).
     """
     cmd, p, v_ref = ca.SX.sym("cmd", 3), ca.SX.sym("p", 3), ca.SX.sym("v_ref", 3)
     t, u_max, theta_max = ca.SX.sym("t"), ca.SX.sym("u_max"), ca.SX.sym("theta_max")

@@ -65,7 +65,8 @@ _FINITE = st.floats(-1e3, 1e3, allow_nan=False)
 
 @settings(max_examples=80, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow])
-@given(st.lists(st.tuples(st.tuples(_FINITE, _FINITE, _FINITE), st.tuples(_FINITE, _FINITE, _FINITE),
+@given(st.lists(st.tuples(st.tuples(_FINITE, _FINITE, _FINITE),
+                          st.tuples(_FINITE, _FINITE, _FINITE),
                           st.floats(-10, 10), st.sampled_from([0.5, 1.0])), max_size=safety.K),
        st.tuples(_FINITE, _FINITE, _FINITE), st.floats(-50, 50), st.floats(-np.pi, np.pi))
 def test_any_buffer_gives_a_finite_command_within_the_bounds(entries, p, u_d, psi_d):
