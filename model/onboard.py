@@ -39,7 +39,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import eso, leader, observer, params, protocol, recovery, swarm
+import inspect
+
+from . import eso, leader, observer, params, protocol, recovery, safety, swarm
 from .frames import R_IB
 from .spec import Layout, Method, block_offset, split_blocks
 
@@ -52,6 +54,9 @@ RX_LAYOUT: Layout = (
     ("p0", 3), ("p0_rate", 3),     # p0 − t_0 v0, v0 (when b_i = 1)
     ("s0", 3), ("s0_rate", 3),     # s0 − t_0 ṡ0, ṡ0 (when b_i = 1)
     ("relative", 1), ("rel_m", 3), ("rel0_m", 3),   # relative positioning: measured
+    # the safety filter (model/safety.py): its settings and the K nearest heard senders'
+    # own messages (leader included), slot by slot, kept across rounds by the network
+    ("safety", safety.NCONFIG), ("nearest", safety.K * safety.NSLOT),
 )
 NRX: int = sum(k for _, k in RX_LAYOUT)
 #: A follower's message: the rows of a receive buffer it adds to (``eta`` .. ``w``; the
@@ -133,14 +138,17 @@ def ground_velocity(method: Method, att: ca.SX, c: ca.SX) -> ca.SX:
     return ca.mtimes(R_IB(att[1], att[0]), c[k + idx[0]:k + idx[0] + 3])
 
 
-def program(method: Method = protocol.M1, predict: bool = True) -> ca.Function:
+def program(method: Method = protocol.M1, predict: bool = True, shield: bool = True
+            ) -> ca.Function:
     """``follower_program_<law>``: one tick of follower i's onboard program.
 
     Inputs ``att`` [θ, ψ], ``p`` its position, ``c`` (NC), ``rx`` (``NRX``), ``t`` the
     tick's time, ``d`` its formation offset, ``prm``, ``T`` the control period, ``lp``
     the leader's plan and ``rec`` the recovery settings (model/recovery.py: dead
-    reckoning on the plan while it hears nothing, the freshness weight of its message).
-    Outputs ``tau`` (to the actuators, held over the tick), ``c_next`` = c + T ċ,
+    reckoning on the plan while it hears nothing, the freshness weight of its message);
+    with ``shield`` (and a method that has one, ``shielded``) the safety filter,
+    switched by the buffer's ``safety`` rows (without: the same program, no filter
+    code). Outputs ``tau`` (to the actuators, held over the tick), ``c_next`` = c + T ċ,
     ``msg`` (``NMSG``), and ``tau_cmd``, ``ref`` for the log.
     """
     sizes = {"att": 2, "p": 3, "c": method.nc, "rx": NRX, "t": 1, "d": 3,
@@ -150,9 +158,15 @@ def program(method: Method = protocol.M1, predict: bool = True) -> ca.Function:
     age = S["rx"][rx_offset("age")]
     plan = recovery.plan_frame(t, S["lp"], age, rec[3])
     rx = received(S["rx"], t, S["p"], plan)
-    g, c_rest, tau_cmd, tau, ref = method.follower()(
-        att, c, rx["nbr_eta"], rx["nbr_rel"], rx["deg"], rx["b"], rx["rel0"], rx["s0"],
-        S["d"], S["prm"])
+    args = [att, c, rx["nbr_eta"], rx["nbr_rel"], rx["deg"], rx["b"], rx["rel0"], rx["s0"],
+            S["d"], S["prm"]]
+    if shield and shielded(method):   # the safety filter, off while ``safety`` says so
+        R = split_blocks(RX_LAYOUT, S["rx"])
+        follower = protocol.follower_function(method.law, method.reads_velocity, shield=True)
+        args.append(ca.vertcat(S["p"], t, R["safety"], R["nearest"]))
+    else:
+        follower = method.follower()
+    g, c_rest, tau_cmd, tau, ref = follower(*args)
     rate = observer.eta_hat_dot_local(g, rx["nbr_rate"], rx["deg"], rx["b"])
     f = swarm.prediction_function(method)(att, c, S["prm"]) if predict else 0
     e0 = method.offset("eta_hat")
@@ -175,6 +189,13 @@ def program(method: Method = protocol.M1, predict: bool = True) -> ca.Function:
     return ca.Function(f"follower_program_{method.law.__name__}",
                        [S[k] for k in PROGRAM_INPUTS], [tau, c_next, msg, tau_cmd, ref],
                        list(PROGRAM_INPUTS), list(PROGRAM_OUTPUTS))
+
+
+def shielded(method: Method) -> bool:
+    """Whether ``method``'s onboard program has the safety filter (model/safety.py):
+    a law of model/protocol.py's layers that takes a ``shield``."""
+    return (not method.centralized and method.layers is not None
+            and "shield" in inspect.signature(method.law).parameters)
 
 
 CENTRAL_INPUTS = ("att", "nu", "c", "rel0", "s0", "d", "prm", "T")

@@ -19,13 +19,13 @@ import scipy.sparse as sps
 from tqdm import tqdm
 
 from ..codegen.sil import MAX_BLOCK_TICKS, block_lengths
-from ..model import onboard, recovery, swarm
+from ..model import leader, onboard, recovery, swarm
 from ..model.spec import Method, Vehicle
 from . import sil
 from .disturbance import Disturbance
 from .network import CommsModel, Mode, Network, Outage
 from .recorder import Divergence, Recorder, first_divergence
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError
 from .scenario.channel_rules import channel_of
 
 #: Series the networked loop records beside the state and outputs.
@@ -37,8 +37,9 @@ def control_period(sc: Scenario) -> float:
     return 1.0 / sc.document.control.rate
 
 
-def network_of(sc: Scenario) -> Network:
-    """The run's network from the scenario's ``comms`` and ``decentralization``."""
+def network_of(sc: Scenario, lp: np.ndarray | None = None) -> Network:
+    """The run's network from the scenario's ``comms`` and ``decentralization``; ``lp``
+    the leader's plan (its parameters, model/leader.py), needed along the plan."""
     c, out = sc.comms, sc.document.recovery.outage
     model = CommsModel(range=c.range, leader_range=c.leader_range, drop=c.drop,
                        period=c.period, delay=c.delay, seed=c.seed, model=c.model,
@@ -51,12 +52,25 @@ def network_of(sc: Scenario) -> Network:
                   for m in sc.decentralization)
     if not modes or modes[0].t > 0:
         modes = (Mode(0.0, sc.positioning, "distributed"),) + modes
+    s = sc.document.safety
+    safe = (np.array([1.0, s.distance, s.gamma, s.margin, s.speed_error]) if s.enabled
+            else None)     # model/safety.py CONFIG_LAYOUT
 
     def graph(t: float) -> tuple[sps.csr_matrix, np.ndarray]:
         # the sparse adjacency: the dense A is for the interpreters, O(N^2) at swarm sizes
         top = sc.schedule.active(t)
         return top.adjacency, top.b
-    return Network(model, modes, sc.n_followers, control_period(sc), graph)
+    plan = None
+    if sc.document.recovery.extrapolate == "plan":
+        if lp is None:
+            raise ValueError("network_of: recovery.extrapolate: plan needs the plan lp")
+        lead = leader.leader_function()
+
+        def plan(t: float) -> np.ndarray:
+            p0, v0 = (np.asarray(v, dtype=float).ravel() for v in lead(t, lp)[:2])
+            return np.concatenate([p0 - t * v0, v0])
+    return Network(model, modes, sc.n_followers, control_period(sc), graph, safety=safe,
+                   plan=plan)
 
 
 @dataclass
@@ -93,7 +107,9 @@ def _setup(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.n
     rec = recovery.settings_vector(r.dead_reckoning, r.relax, r.age_scale, r.extrapolate)
     return sil.Setup(sc.n_followers, m, method, veh, net is not None and sc.comms.predict,
                      lp, np.asarray(sc.offsets, dtype=float).T, prm, T, block_lengths(spans),
-                     rec)
+                     rec,
+                     # the filter's code only where it is on: off, the programs as before
+                     shield=sc.document.safety.enabled)
 
 
 @dataclass
@@ -107,9 +123,13 @@ class Prepared:
 def prepare(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.ndarray,
             backend: str = "c") -> Prepared:
     """Build the engine (sim/sil.py), the network and the disturbance of a run."""
+    if sc.document.safety.enabled and not onboard.shielded(method):
+        raise ScenarioError("safety.enabled", f"method {method.name}'s onboard program has "
+                            "no safety filter (a layered law of model/protocol.py that takes "
+                            "a shield)")
     T = control_period(sc)
     m = max(1, int(round(T / sc.dt)))
-    net = network_of(sc) if sc.comms is not None else None
+    net = network_of(sc, lp) if sc.comms is not None else None
     eng = sil.make(backend, _setup(sc, method, veh, prm, lp, net, T, m))
     dist = Disturbance.of(sc)
     table = dist.table(sc.t_final)

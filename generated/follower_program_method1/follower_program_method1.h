@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:43007ab9d70f21c97df7f32b6267c7ecf5aa121e3d21d0eaf6555b59f56698ec
+ * model content hash: sha256:cafa214d42189f85208822f353a7ad319034a5d6c615281e3c005dbc4ed4f746
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2

@@ -24,6 +24,7 @@ from ..links import DEFAULT_LINK_MODEL, LINK_MODELS
 from .errors import must_be, problem
 from .plant import Actuators, Sensors, SixDof
 from .recovery import Recovery
+from .safety import Safety
 from .types import (ANGLE, FLAG, FRACTION, NONNEGATIVE, OPEN_UNIT, POSITIONING, POSITIVE, REAL,
                     TEXT, Section, choice, integer, named, optional, sequence, vector)
 
@@ -166,11 +167,6 @@ Followers = Annotated[
                   custom_error_context={"problem": "must be a list of {initial, offset} or a mapping "
                                         "{formation, initial}", "echo": True}),
 ]
-
-
-class Safety(Section):
-    """Minimum-distance metrics (sim/metrics.py)."""
-    distance: POSITIVE = 0.5
 
 
 # --- Topology: graphs listed or generated, and the switching schedule. ---
