@@ -39,8 +39,6 @@ from __future__ import annotations
 
 import casadi as ca
 
-import inspect
-
 from . import eso, leader, observer, params, protocol, recovery, safety, swarm
 from .frames import R_IB
 from .spec import Layout, Method, block_offset, split_blocks
@@ -193,9 +191,8 @@ def program(method: Method = protocol.M1, predict: bool = True, shield: bool = T
 
 def shielded(method: Method) -> bool:
     """Whether ``method``'s onboard program has the safety filter (model/safety.py):
-    a law of model/protocol.py's layers that takes a ``shield``."""
-    return (not method.centralized and method.layers is not None
-            and "shield" in inspect.signature(method.law).parameters)
+    a decentralized law that takes a ``shield`` (``Method.safety_filter``)."""
+    return not method.centralized and method.safety_filter
 
 
 CENTRAL_INPUTS = ("att", "nu", "c", "rel0", "s0", "d", "prm", "T")

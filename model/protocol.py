@@ -271,22 +271,27 @@ _MEASURES = ("attitude", "relative positions", "neighbour messages", "leader mes
 
 
 def layered_method(name: str, title: str, description: str, law, keep: Layers,
-                   backends: tuple[str, ...] = ("c", "casadi", "numpy")) -> Method:
+                   backends: tuple[str, ...] = ("c", "casadi", "numpy"),
+                   safety_filter: bool = False) -> Method:
     """A method built on these layers: Methods 1, 2 and the ablation's variants
-    (model/ablation.py) differ only in ``keep`` (and ``law``, which names kernels)."""
+    (model/ablation.py) differ only in ``keep`` (and ``law``, which names kernels);
+    ``safety_filter``: ``law`` takes a ``shield`` (``Method.safety_filter``)."""
     reads = not keep.eso_velocities
     measures = _MEASURES + (("body velocity",) if reads else ())
     return Method(name=name, title=title, description=description, law=law,
                   follower=lambda: follower_function(law, reads), layout=CTRL_LAYOUT,
                   initial_state=initial_state, measurements=measures, backends=backends,
-                  logged=LOGGED, layers=keep, reads_velocity=reads)
+                  logged=LOGGED, layers=keep, reads_velocity=reads,
+                  safety_filter=safety_filter)
 
 
 M1 = layered_method("M1", "Method 1",
                     "the paper's method: distributed observer (Eq. (12)), cascaded ESOs, "
                     "improved 3D LOS with delta and f-hat compensation, dynamic controller "
-                    "with the two anti-windup compensators", method1, LAYERS_M1)
+                    "with the two anti-windup compensators", method1, LAYERS_M1,
+                    safety_filter=True)
 M2 = layered_method("M2", "Method 2",
                     "same observer and ESOs as M1, conventional 3D LOS (no delta, no f-hat "
                     "in u_d), no compensators (phi = 0), torques only clipped at the "
-                    "actuator; it keeps M1's rate-limited command filter", method2, LAYERS_M2)
+                    "actuator; it keeps M1's rate-limited command filter", method2, LAYERS_M2,
+                    safety_filter=True)

@@ -113,6 +113,9 @@ class Method:
         A decentralized method whose follower also takes its measured body velocities ν
         (the vehicle's ``velocity`` rows) as a last input (an ablation's "true
         velocities instead of the ESOs").
+    safety_filter : bool
+        Its follower law takes a ``shield`` (the guidance's commands through the safety
+        filter, model/safety.py), so its onboard program can hold the filter.
     """
 
     name: str
@@ -130,6 +133,7 @@ class Method:
     layers: Layers | None = None
     notes: Callable[[object], str] | None = None
     reads_velocity: bool = False
+    safety_filter: bool = False
 
     def __post_init__(self) -> None:
         unknown = [m for m in self.measurements if m not in MEASUREMENTS]

@@ -158,7 +158,8 @@ def test_nearest_keeps_the_k_nearest_latest_messages():
 def test_the_buffer_keeps_its_sums_and_gains_the_slots_at_the_end():
     names = [name for name, _ in onboard.RX_LAYOUT]
     assert names[-2:] == ["safety", "nearest"]
-    assert [name for name, _ in onboard.MSG_LAYOUT] == ["eta", "eta_rate", "rate", "p", "p_rate"]
+    assert [name for name, _ in onboard.MSG_LAYOUT] == ["eta", "eta_rate", "rate", "p", "p_rate",
+                                                        "w", "age"]
     assert onboard.NRX == onboard.rx_offset("nearest") + safety.K * safety.NSLOT
 
 
