@@ -27,6 +27,7 @@ Usage (any per-vehicle function, e.g. an onboard controller or a plant block)::
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable
 
 import casadi as ca
@@ -84,14 +85,18 @@ def _constant(x: float) -> str:
     return repr(float(x))
 
 
-def _statements(f: ca.Function, access: list[str], store: str
-                ) -> tuple[list[str], list[str]]:
+def _statements(f: ca.Function, access: list[str], store: str, prefix: str = "w",
+                arrays: list[str] | None = None) -> tuple[list[str], list[str]]:
     """(hoisted, per-vehicle) C statements of ``f``'s algorithm, in its order.
 
     ``access[i]``: the index of element ``{r}`` of input i, e.g. ``"{r}*s+v"``; an
-    input whose index names no variable (``"{r}"``) is shared. ``store``: the statement
-    writing element ``{r}`` of output ``{o}`` from ``{w}``.
+    input whose index names no variable (``"{r}"``) is shared; one that starts with
+    ``=`` is a per-vehicle C value instead of an array (``"=s{r}"``: the local ``s3``
+    for element 3). ``store``: the statement writing element ``{r}`` of output ``{o}``
+    from ``{w}``. ``prefix``: of the statements' SSA names; ``arrays``: the C name of each
+    input's array (default ``i0``, ``i1``, ...).
     """
+    arrays = arrays or [f"i{i}" for i in range(f.n_in())]
     last: dict[int, str] = {}          # work slot -> the SSA name that holds it now
     invariant: set[str] = set()
     hoisted: list[str] = []
@@ -102,9 +107,11 @@ def _statements(f: ca.Function, access: list[str], store: str
         if op == "OP_OUTPUT":
             body.append(store.format(o=outs[0], r=outs[1], w=last[ins[0]]))
             continue
-        w = f"w{k}"
-        if op == "OP_INPUT":
-            expr = f"i{ins[0]}[{access[ins[0]].format(r=ins[1])}]"
+        w = f"{prefix}{k}"
+        if op == "OP_INPUT" and access[ins[0]].startswith("="):
+            expr, inv = access[ins[0]][1:].format(r=ins[1]), False
+        elif op == "OP_INPUT":
+            expr = f"{arrays[ins[0]]}[{access[ins[0]].format(r=ins[1])}]"
             inv = access[ins[0]] == "{r}"
         elif op == "OP_CONST":
             expr, inv = _constant(f.instruction_constant(k)), True
@@ -121,6 +128,20 @@ def _statements(f: ca.Function, access: list[str], store: str
     return hoisted, body
 
 
+def _pruned(hoisted: list[str], body: list[str]) -> tuple[list[str], list[str]]:
+    """(hoisted, body) less the assignments whose value nothing after them reads (what
+    an output left unwritten needed only), so that the C has no unused variable."""
+    kept: set[str] = set()
+    used: set[str] = set()
+    for st in reversed(hoisted + body):
+        name = st.split(" = ", 1)[0][len("const double "):] if st.startswith("const ") else None
+        if name is not None and name not in used:
+            continue
+        used.update(re.findall(r"\b[a-z]+\d+\b", st.split(" = ", 1)[1] if name else st))
+        kept.add(st)
+    return [st for st in hoisted if st in kept], [st for st in body if st in kept]
+
+
 def _check_columns(f: ca.Function) -> None:
     for i in range(f.n_in()):
         if f.size2_in(i) != 1 or not f.sparsity_in(i).is_dense():
@@ -130,16 +151,17 @@ def _check_columns(f: ca.Function) -> None:
             raise ValueError(f"{f.name()}: output {f.name_out(i)} must be a dense column")
 
 
-def _pointers(f: ca.Function, statements: list[str]) -> list[str]:
+def _pointers(n_in: int, n_out: int, statements: list[str]) -> list[str]:
     """The argument and result pointers the statements use, ``restrict``: a loop's
     inputs and outputs never overlap (the driver's buffers are distinct)."""
     text = "\n".join(statements)
-    return ([f"  const double* restrict i{i} = arg[{i}];" for i in range(f.n_in())
+    return ([f"  const double* restrict i{i} = arg[{i}];" for i in range(n_in)
              if f"i{i}[" in text]
-            + [f"  double* restrict o{i} = res[{i}];" for i in range(f.n_out())])
+            + [f"  double* restrict o{i} = res[{i}];" for i in range(n_out)])
 
 
-def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = ()) -> str:
+def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
+                rows: Iterable[int] | None = None) -> str:
     """C of ``name(s, count, arg, res)``: ``f`` for vehicles v = 0..count−1 (SoA with row
     stride s, see the module).
 
@@ -152,6 +174,9 @@ def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = ()) -> str:
         The C function's name (``static``: the caller's driver calls it).
     shared : iterable of str
         Names of inputs that are the same for every vehicle (read at ``[r]``).
+    rows : iterable of int, optional
+        Write only these elements of the first output, and compute only what they
+        need; default all.
 
     Raises
     ------
@@ -162,12 +187,46 @@ def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = ()) -> str:
     shared = tuple(shared)
     access = ["{r}" if f.name_in(i) in shared else "{r}*s+v" for i in range(f.n_in())]
     hoisted, body = _statements(f, access, "o{o}[{r}*s+v] = {w};")
+    if rows is not None:
+        keep = {f"o0[{r}*s+v]" for r in rows}
+        hoisted, body = _pruned(hoisted, [st for st in body if not st.startswith("o0[")
+                                          or st.split(" = ")[0] in keep])
+    head = (f"/* {f.name()}: {', '.join(f.name_in())} -> {', '.join(f.name_out())}; shared: "
+            f"{', '.join(shared) or 'none'} */")
+    return _loop(head, name, _pointers(f.n_in(), f.n_out(), hoisted + body), hoisted, body)
+
+
+def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterable[str] = ()
+               ) -> str:
+    """C of ``name(s, count, arg, res)``: ``then(first(a)[0], b)`` in one loop over the
+    vehicles, ``first``'s output held in locals (never stored): each statement is one of
+    ``vector_loop(first)`` or ``vector_loop(then)``, so the values are theirs bit for bit.
+    The arguments are ``first``'s inputs, then ``then``'s after its first; the results
+    ``then``'s (SoA with row stride s; ``shared`` inputs, by name, read at ``[r]``).
+    """
+    _check_columns(first)
+    _check_columns(then)
+    if first.n_out() != 1 or first.size1_out(0) != then.size1_in(0):
+        raise ValueError(f"{first.name()}: one output, the size of {then.name()}'s first input")
+    shared, nf = tuple(shared), first.n_in()
+    names = [*first.name_in(), *then.name_in()[1:]]
+    access = ["{r}" if k in shared else "{r}*s+v" for k in names]
+    h1, b1 = _statements(first, access[:nf], "const double s{r} = {w};", prefix="a")
+    h2, b2 = _statements(then, ["=s{r}", *access[nf:]], "o{o}[{r}*s+v] = {w};",
+                         arrays=[""] + [f"i{nf + i}" for i in range(then.n_in() - 1)])
+    hoisted, body = _pruned(h1 + h2, b1 + b2)
+    head = (f"/* {then.name()}({first.name()}(...)): {', '.join(names)} -> "
+            f"{', '.join(then.name_out())}; shared: {', '.join(shared) or 'none'} */")
+    return _loop(head, name, _pointers(len(names), then.n_out(), hoisted + body), hoisted, body)
+
+
+def _loop(head: str, name: str, pointers: list[str], hoisted: list[str], body: list[str]
+          ) -> str:
     return "\n".join(
-        [f"/* {f.name()}: {', '.join(f.name_in())} -> {', '.join(f.name_out())}; shared: "
-         f"{', '.join(shared) or 'none'} */",
+        [head,
          f"static void {name}(casadi_int s, casadi_int count, const double* const* arg, "
          "double* const* res) {",
-         *_pointers(f, hoisted + body), *("  " + s for s in hoisted),
+         *pointers, *("  " + s for s in hoisted),
          "  #pragma omp simd", "  for (casadi_int v = 0; v < count; ++v) {",
          *("    " + s for s in body), "  }", "}", ""])
 
@@ -179,7 +238,8 @@ def scalar_function(f: ca.Function, name: str) -> str:
     return "\n".join([f"/* {f.name()}: {', '.join(f.name_in())} -> "
                       f"{', '.join(f.name_out())} */",
                       f"static void {name}(const double* const* arg, double* const* res) {{",
-                      *_pointers(f, hoisted + body), *("  " + s for s in hoisted + body), "}", ""])
+                      *_pointers(f.n_in(), f.n_out(), hoisted + body),
+                      *("  " + s for s in hoisted + body), "}", ""])
 
 
 def edge_sum(f: ca.Function, name: str) -> str:

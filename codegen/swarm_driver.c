@@ -1,8 +1,11 @@
 /* ---- the generic driver (hand-written; codegen/swarm_driver.c) --------------------
  * Orders the generated per-vehicle loops into the swarm's RK4 step and the log: no
- * equation is written here. Per rate evaluation: the neighbour sums (the edge term
- * summed over A in CSR), the per-vehicle rate (g_i in the eta rows), then the coupling
- * H dEta/dt = g solved row by row with the sparse LU factors of H.
+ * equation is written here. Per RK4 stage j: the stage state's rows the edge term reads
+ * (proj_j, into Z), the neighbour sums (the edge term summed over A in CSR), the
+ * per-vehicle rate at the stage state (rate_j: the stage combination and the rate in one
+ * loop, g_i in the eta rows, so no stage state is stored), then the coupling
+ * H dEta/dt = g solved row by row with the sparse LU factors of H; then rk4 into the
+ * other state buffer (the two swap: no copy).
  * Inside, every per-vehicle array is tiled (structure of arrays per tile of
  * AUVSWARM_TILE followers: element r of follower v at AUVSWARM_AT(rows, r, v)), so a
  * loop streams a few contiguous blocks whatever N (both macros come from
@@ -26,7 +29,7 @@ typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, doub
 
 /* the work buffer, in rows of padded(n) doubles */
 enum { W_K = 0, W_XS = AUVSWARM_NSTAGE * AUVSWARM_NX, W_XT = W_XS + AUVSWARM_NX,
-       W_Y = W_XT + AUVSWARM_NX, W_OUT = W_Y + AUVSWARM_NSUM, W_DIST = W_OUT + AUVSWARM_NOUT,
+       W_Z = W_XT + AUVSWARM_NX, W_Y = W_Z + AUVSWARM_NX, W_OUT = W_Y + AUVSWARM_NSUM, W_DIST = W_OUT + AUVSWARM_NOUT,
        W_DOFF = W_DIST + AUVSWARM_NDIST, W_B = W_DOFF + 3, W_SCRATCH = W_B + 1,
        W_ROWS = W_SCRATCH + AUVSWARM_ETA1 - AUVSWARM_ETA0 };
 
@@ -80,7 +83,8 @@ static void auvswarm_tiles(const auvswarm_swarm* s, auvswarm_loop f, int nin,
   }
 }
 
-/* the neighbour sums of every follower into the tiled Y (NSUM rows) */
+/* the neighbour sums of every follower into the tiled Y (NSUM rows), from the tiled x
+ * (NX rows, of which the edge term reads a few) */
 static void auvswarm_sums(const auvswarm_swarm* s, const double* x, double* Y) {
   casadi_int n = s->n, i;
   #pragma omp parallel for schedule(static) num_threads(s->threads) if (s->threads > 1)
@@ -137,15 +141,27 @@ static void auvswarm_inputs(const auvswarm_swarm* s, const double* x, const doub
   arg[AUVSWARM_NSUMIN + 6] = s->prm; rows[AUVSWARM_NSUMIN + 6] = 0;
 }
 
-/* k <- dX/dt at the tiled x and t: the per-vehicle rate, then the coupling solve */
-static void auvswarm_rate(const auvswarm_swarm* s, const double* x, double t, double* k) {
-  casadi_int rows[AUVSWARM_NSUMIN + 7], krows[1] = {AUVSWARM_NX};
-  const double* arg[AUVSWARM_NSUMIN + 7];
-  double* res[1] = {k};
-  auvswarm_sums(s, x, auvswarm_w(s, W_Y));
-  auvswarm_inputs(s, x, &t, arg, rows);
-  auvswarm_tiles(s, k_rhs, AUVSWARM_NSUMIN + 7, arg, rows, 1, res, krows);
-  auvswarm_solve(s, k);
+/* K_j <- dX/dt at RK4 stage j's state and time t: the neighbour sums (for j > 0 from
+ * the rows of the stage state the edge term reads, k_proj_j into Z), the per-vehicle rate
+ * (k_rate_j: the stage combination and the rate in one loop, from X and K_0..K_(j-1)),
+ * then the coupling solve; K holds the NSTAGE rates, rows of NX * padded(n) each */
+static void auvswarm_rate(const auvswarm_swarm* s, int j, const double* X, double* K,
+                          double dt, double t) {
+  casadi_int rows[AUVSWARM_MAXIN], vrows[AUVSWARM_NSUMIN + 7], zrows[1] = {AUVSWARM_NX};
+  casadi_int krows[1] = {AUVSWARM_NX}, na = 0, i, np = auvswarm_padded(s->n);
+  const double *arg[AUVSWARM_MAXIN], *varg[AUVSWARM_NSUMIN + 7];
+  double *Z = auvswarm_w(s, W_Z), *res[1] = {K + j * AUVSWARM_NX * np};
+  arg[na] = X; rows[na++] = AUVSWARM_NX;          /* stage j's inputs: x, k1..kj, dt */
+  for (i = 0; i < j; ++i) { arg[na] = K + i * AUVSWARM_NX * np; rows[na++] = AUVSWARM_NX; }
+  if (j > 0) {
+    arg[na] = &dt; rows[na++] = 0;
+    auvswarm_tiles(s, AUVSWARM_PROJ[j], (int)na, arg, rows, 1, &Z, zrows);
+  }
+  auvswarm_sums(s, j > 0 ? Z : X, auvswarm_w(s, W_Y));
+  auvswarm_inputs(s, X, &t, varg, vrows);
+  for (i = 1; i < AUVSWARM_NSUMIN + 7; ++i) { arg[na] = varg[i]; rows[na++] = vrows[i]; }
+  auvswarm_tiles(s, AUVSWARM_RATE[j], (int)na, arg, rows, 1, res, krows);
+  auvswarm_solve(s, res[0]);
 }
 
 #ifdef AUVSWARM_SAMPLED
@@ -163,42 +179,39 @@ static void auvswarm_sample(const auvswarm_swarm* s, const double* Xs, double t,
 }
 #endif
 
-/* the tiled state after one RK4 step of dt from t */
-static void auvswarm_step(const auvswarm_swarm* s, double t, double dt) {
-  casadi_int n = s->n, j, i, np = auvswarm_padded(n);
-  double *K = auvswarm_w(s, W_K), *Xs = auvswarm_w(s, W_XS), *X = auvswarm_w(s, W_XT);
+/* one RK4 step of dt from t of the tiled state X: the buffer that holds the new state
+ * (Xs, the other buffer; X itself for a vehicle with sensors) */
+static double* auvswarm_step(const auvswarm_swarm* s, double* X, double* Xs, double t,
+                             double dt) {
+  casadi_int j, np = auvswarm_padded(s->n), rows[AUVSWARM_NSTAGE + 2], xrows[1] = {AUVSWARM_NX};
+  double* K = auvswarm_w(s, W_K);
   double ts[AUVSWARM_NSTAGE];
   const double* targ[2] = {&t, &dt};
   double* tres[1] = {ts};
-  const double* arg[AUVSWARM_NSTAGE + 2];
-  casadi_int rows[AUVSWARM_NSTAGE + 2], xrows[1] = {AUVSWARM_NX};
+  const double* arg[AUVSWARM_NSTAGE + 2];   /* rk4's: x, k1..kNSTAGE, dt */
   double* res[1] = {Xs};
   k_times(targ, tres);
-  arg[0] = X;
-  for (i = 0; i <= AUVSWARM_NSTAGE; ++i) rows[i] = AUVSWARM_NX;
-  for (i = 0; i < AUVSWARM_NSTAGE; ++i) arg[1 + i] = K + i * AUVSWARM_NX * np;
+  for (j = 0; j < AUVSWARM_NSTAGE; ++j) auvswarm_rate(s, (int)j, X, K, dt, ts[j]);
+  arg[0] = X; rows[0] = AUVSWARM_NX;
   for (j = 0; j < AUVSWARM_NSTAGE; ++j) {
-    if (j > 0) {
-      arg[1 + j] = &dt; rows[1 + j] = 0;
-      auvswarm_tiles(s, AUVSWARM_STAGES[j], j + 2, arg, rows, 1, res, xrows);
-      arg[1 + j] = K + j * AUVSWARM_NX * np; rows[1 + j] = AUVSWARM_NX;
-    }
-    auvswarm_rate(s, j > 0 ? Xs : X, ts[j], K + j * AUVSWARM_NX * np);
+    arg[1 + j] = K + j * AUVSWARM_NX * np; rows[1 + j] = AUVSWARM_NX;
   }
-  arg[1 + AUVSWARM_NSTAGE] = &dt; rows[1 + AUVSWARM_NSTAGE] = 0;
+  arg[AUVSWARM_NSTAGE + 1] = &dt; rows[AUVSWARM_NSTAGE + 1] = 0;
   auvswarm_tiles(s, k_rk4, AUVSWARM_NSTAGE + 2, arg, rows, 1, res, xrows);
 #ifdef AUVSWARM_SAMPLED
   auvswarm_sample(s, Xs, t, dt, X);
+  return X;
 #else
-  memcpy(X, Xs, sizeof(double) * AUVSWARM_NX * np);
+  return Xs;
 #endif
 }
 
-/* the logged outputs at the tiled state and t into the caller's out (NOUT x n), lead */
-static void auvswarm_log(const auvswarm_swarm* s, double t, double* out, double* lead) {
+/* the logged outputs at the tiled state X and t into the caller's out (NOUT x n), lead */
+static void auvswarm_log(const auvswarm_swarm* s, const double* X, double t, double* out,
+                         double* lead) {
   casadi_int r, at = 0, rows[AUVSWARM_NSUMIN + 7], orows[AUVSWARM_NOUTIN];
   const double* arg[AUVSWARM_NSUMIN + 7];
-  double *res[AUVSWARM_NOUTIN], *O = auvswarm_w(s, W_OUT), *X = auvswarm_w(s, W_XT);
+  double *res[AUVSWARM_NOUTIN], *O = auvswarm_w(s, W_OUT);
   const double* larg[2] = {&t, s->lp};
   double* lres[AUVSWARM_NLEADIN];
   auvswarm_sums(s, X, auvswarm_w(s, W_Y));
@@ -223,7 +236,7 @@ int auvswarm_outputs(const auvswarm_swarm* s, const double* X, double t, const d
                      double* out, double* lead) {
   auvswarm_begin(s, X);
   auvswarm_pack(dist, AUVSWARM_NDIST, s->n, auvswarm_w(s, W_DIST));
-  auvswarm_log(s, t, out, lead);
+  auvswarm_log(s, auvswarm_w(s, W_XT), t, out, lead);
   return 0;
 }
 
@@ -234,18 +247,20 @@ int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const doub
                  casadi_int L, casadi_int m, double dt, double* X_log, double* out,
                  double* lead) {
   casadi_int n = s->n, l, q, nd = AUVSWARM_NDIST * s->n;
+  double *Xt = auvswarm_w(s, W_XT), *Xn = auvswarm_w(s, W_XS), *next;
   auvswarm_begin(s, X);
   for (l = 0; l < L; ++l) {
     if (X_log) {
-      auvswarm_unpack(auvswarm_w(s, W_XT), AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
+      auvswarm_unpack(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
       auvswarm_pack(dist + l * m * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
-      auvswarm_log(s, t[l * m], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
+      auvswarm_log(s, Xt, t[l * m], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
     }
     for (q = l * m; q < (l + 1) * m; ++q) {
       auvswarm_pack(dist + q * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
-      auvswarm_step(s, t[q], dt);
+      next = auvswarm_step(s, Xt, Xn, t[q], dt);
+      if (next != Xt) { Xn = Xt; Xt = next; }
     }
   }
-  auvswarm_unpack(auvswarm_w(s, W_XT), AUVSWARM_NX, n, X);
+  auvswarm_unpack(Xt, AUVSWARM_NX, n, X);
   return 0;
 }

@@ -40,6 +40,14 @@ TILE = 64
 LANES = 4
 
 
+def _edge_rows(edge: ca.Function) -> list[int]:
+    """The rows of a follower's state that the edge term reads (of x_i or x_j)."""
+    xi, xj = (ca.SX.sym(k, edge.size1_in(0)) for k in ("x_i", "x_j"))
+    term = edge(xi, xj, ca.SX.sym("a"))
+    return [r for r in range(edge.size1_in(0))
+            if ca.depends_on(term, xi[r]) or ca.depends_on(term, xj[r])]
+
+
 def _macros(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> str:
     e0, e1 = swarm.eta_rows(method, veh)
     stages = sorted(k for k in F if k.startswith("stage"))
@@ -58,7 +66,9 @@ def _macros(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> str:
             "AUVSWARM_ETA1": e1, "AUVSWARM_NOUT": sum(out_rows),
             "AUVSWARM_NOUTIN": len(out_rows), "AUVSWARM_NLEAD": sum(lead_rows),
             "AUVSWARM_NLEADIN": len(lead_rows), "AUVSWARM_META": c_str,
-            "AUVSWARM_MAXIN": max(f.n_in() for f in F.values()),
+            "AUVSWARM_MAXIN": max([f.n_in() for f in F.values()]   # k_rate{j}: two in one
+                                  + [F["rhs"].n_in() + f.n_in() - 1 for k, f in F.items()
+                                     if k.startswith("stage")]),
             "AUVSWARM_MAXOUT": max(f.n_out() for f in F.values())}
     lines = [f"#define {k} {v}" for k, v in defs.items()]
     if "sample" in F:   # the driver's sample-and-hold after each step (swarm_driver.c)
@@ -73,22 +83,34 @@ def _macros(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _stage_table(F: dict[str, ca.Function]) -> str:
+def _stage_loops(F: dict[str, ca.Function]) -> list[str]:
+    """For RK4 stage j >= 1: ``k_rate{j}``, the rate at the stage state (the stage
+    combination and ``rhs`` in one loop: no stage state is stored, so a stage is one pass
+    over the followers' memory, not two; at N = 10,000 the work buffer is 10x the L2
+    cache), and ``k_proj{j}``, the stage state's rows the edge term reads (for the
+    neighbour sums); the tables ``AUVSWARM_RATE`` / ``AUVSWARM_PROJ`` (stage 0: ``k_rhs``
+    on the state itself, no projection)."""
     stages = sorted(k for k in F if k.startswith("stage"))
-    return ("static const auvswarm_loop AUVSWARM_STAGES[] = {0, "
-            + ", ".join(f"k_{s}" for s in stages) + "};\n")
+    rows = _edge_rows(F["edge"])
+    loops = [soa.vector_loop(F["rhs"], "k_rhs", kernels.SHARED_INPUTS)]
+    for k in stages:
+        j = k[len("stage"):]
+        loops.append(soa.fused_loop(F[k], F["rhs"], f"k_rate{j}", ("dt", *kernels.SHARED_INPUTS)))
+        loops.append(soa.vector_loop(F[k], f"k_proj{j}", ("dt",), rows=rows))
+    loops.append("static const auvswarm_loop AUVSWARM_RATE[] = {k_rhs, "
+                 + ", ".join(f"k_rate{k[len('stage'):]}" for k in stages) + "};\n"
+                 "static const auvswarm_loop AUVSWARM_PROJ[] = {0, "
+                 + ", ".join(f"k_proj{k[len('stage'):]}" for k in stages) + "};\n")
+    return loops
 
 
 def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
             ) -> dict[str, bytes]:
     """``{name}.c`` and ``{name}.h`` of the swarm kernel of ``method`` on ``veh``."""
-    loops = [soa.vector_loop(F["rhs"], "k_rhs", kernels.SHARED_INPUTS),
-             soa.vector_loop(F["outputs"], "k_outputs", kernels.SHARED_INPUTS),
+    loops = [soa.vector_loop(F["outputs"], "k_outputs", kernels.SHARED_INPUTS),
              soa.scalar_function(F["leader"], "k_leader"),
              soa.scalar_function(F["times"], "k_times"),
              soa.edge_sum(F["edge"], "k_edge"),
-             *(soa.vector_loop(F[k], f"k_{k}", ("dt",)) for k in sorted(F)
-               if k.startswith("stage")),
              soa.vector_loop(F["rk4"], "k_rk4", ("dt",))]
     driver = resources.files(__package__).joinpath("swarm_driver.c").read_text()
     if "sample" in F:
@@ -96,8 +118,8 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
     typedef = ("typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, "
                "double* const*);\n")
     body = driver.replace(typedef, "")
-    text = (soa.PREAMBLE + typedef + _macros(F, method, veh) + "\n" + "\n".join(loops) + "\n"
-            + _stage_table(F) + "\n" + body)
+    text = (soa.PREAMBLE + typedef + _macros(F, method, veh) + "\n"
+            + "\n".join(_stage_loops(F) + loops) + "\n" + body)
     header = (f"/* {name}: see {name}.c and codegen/swarm_driver.c */\n"
               "#ifndef casadi_int\n#define casadi_int long long int\n#endif\n"
               + driver[driver.index("typedef struct"):driver.index("} auvswarm_swarm;") + 17]

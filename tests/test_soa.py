@@ -73,3 +73,47 @@ def test_columns_only():
     x = ca.SX.sym("x", 2, 2)
     with pytest.raises(ValueError, match="input i0 must be a dense column"):
         soa.vector_loop(ca.Function("g", [x], [x[0]]), "k")
+
+
+def _compile(tmp_path, body: str, name: str) -> ctypes.CDLL:
+    src = soa.PREAMBLE + body + (
+        f"void {name}(casadi_int n, const double* const* a, double* const* r) "
+        f"{{ k(n, n, a, r); }}\n")
+    return ctypes.CDLL(str(build.build_sources(
+        name, {f"{name}.c": src.encode()}, tmp_path, build.find_compiler(),
+        build.CFLAGS + ("-O2", "-ffp-contract=off"), ("-lm",)).library))
+
+
+def test_fused_loop_is_the_two_functions_bit_for_bit(tmp_path):
+    """then(first(x, k, dt), y, p) in one loop: first's output never stored, the
+    values those of the two functions evaluated one after the other."""
+    x, k, dt = ca.SX.sym("x", 3), ca.SX.sym("k", 3), ca.SX.sym("dt")
+    first = ca.Function("first", [x, k, dt], [x + dt / 2 * k], ["x", "k", "dt"], ["xs"])
+    xs, y, p = ca.SX.sym("xs", 3), ca.SX.sym("y"), ca.SX.sym("p", 2)
+    then = ca.Function("then", [xs, y, p], [ca.vertcat(ca.sin(xs[0]) * y + p[0],
+                                                      xs[2] / (p[1] + xs[0]))],
+                       ["xs", "y", "p"], ["o"])   # xs[1] is never read
+    text = soa.fused_loop(first, then, "k", shared=("dt", "p"))
+    assert "s1 " not in text and "o0[" in text and "dt" not in text.split("omp simd")[1]
+    lib = _compile(tmp_path, text, "fused")
+    n, rng = 11, np.random.default_rng(2)
+    X, K, Y = rng.uniform(0.1, 0.9, (3, n)), rng.uniform(-1, 1, (3, n)), rng.uniform(size=(1, n))
+    DT, P, O = np.array([0.05]), np.array([0.3, 1.7]), np.zeros((2, n))
+    arg = (ctypes.c_void_p * 5)(*(a.ctypes.data for a in (X, K, DT, Y, P)))
+    res = (ctypes.c_void_p * 1)(O.ctypes.data)
+    lib.fused.argtypes = [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p]
+    lib.fused(n, arg, res)
+    ref = np.hstack([np.array(then(first(X[:, v], K[:, v], DT), Y[0, v], P)) for v in range(n)])
+    np.testing.assert_array_equal(O, ref)
+
+
+def test_vector_loop_rows_writes_and_computes_only_those(tmp_path):
+    x = ca.SX.sym("x", 2)
+    f = ca.Function("g", [x], [ca.vertcat(ca.sin(x[0]), ca.cos(x[1]), x[0] * x[1])])
+    text = soa.vector_loop(f, "k", rows=[0, 2])
+    assert "cos(" not in text and "o0[1*s+v]" not in text
+    lib = _compile(tmp_path, text, "rows")
+    X, O = np.array([[0.3, 0.5], [0.7, 1.1]]), np.full((3, 2), -7.0)
+    lib.rows.argtypes = [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p]
+    lib.rows(2, (ctypes.c_void_p * 1)(X.ctypes.data), (ctypes.c_void_p * 1)(O.ctypes.data))
+    np.testing.assert_array_equal(O, [np.sin(X[0]), [-7.0, -7.0], X[0] * X[1]])

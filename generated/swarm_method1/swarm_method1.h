@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:032578dbe2747fb357773952a0a9625287ea9005a99de2bcefa266ba735db986
+ * model content hash: sha256:02f17f03c0e79cd441364682fce6ee9633e5383bda62c4b7ac2168892632d0b8
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
