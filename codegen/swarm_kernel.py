@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 import json
+import platform
 from importlib import resources
 
 import casadi as ca
@@ -27,8 +28,13 @@ from .generate import Kernel
 
 #: Flags of the swarm kernel, chosen on measurement (sim/bench.py, README): -O3 and the
 #: CPU's instruction set vectorize the loops; no reassociation and no contraction, so a
-#: vehicle's arithmetic is the interpreter's (the SIMD libm differs by a few ulp).
-CFLAGS = ("-O3", "-march=native", "-ffp-contract=off", *soa.SIMD_FLAGS)
+#: vehicle's arithmetic is the interpreter's (the SIMD libm differs by a few ulp). On
+#: x86-64 the vectors are as wide as the CPU has (AVX-512: 8 doubles, where gcc stops at
+#: 256 bits by default): 1.2-1.4x on this machine's Xeon (README); a CPU without AVX-512
+#: keeps its widest, and the cache key holds the CPU's instruction set.
+CFLAGS = ("-O3", "-march=native", "-ffp-contract=off", *soa.SIMD_FLAGS,
+          *(("-mprefer-vector-width=512",) if platform.machine() in ("x86_64", "AMD64")
+            else ()))
 LIBS = ("-lmvec", "-lm")
 #: Version of the driver's interface (in the metadata; the binding checks it).
 ABI = 1
@@ -36,8 +42,9 @@ ABI = 1
 #: rows are contiguous, so a loop streams a few blocks whatever N; 64 keeps a tile of
 #: the state and of a rate (2 × 43 × 64 doubles) within the L1 and L2 caches.
 TILE = 64
-#: A tile's loops run a whole number of LANES followers (AVX2: 4 doubles a vector).
-LANES = 4
+#: A tile's loops run a whole number of LANES followers (AVX-512: 8 doubles a vector;
+#: on a narrower CPU two or four vectors).
+LANES = 8
 
 
 def _edge_rows(edge: ca.Function) -> list[int]:

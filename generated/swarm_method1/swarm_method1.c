@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:02f17f03c0e79cd441364682fce6ee9633e5383bda62c4b7ac2168892632d0b8
+ * model content hash: sha256:d57081e6d25328dd03026004acb065a11bff179fbbf291a1b3c31d8cad12eeaf
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -59,7 +59,7 @@ static const casadi_int AUVSWARM_SUMROWS[] = {1, 6, 3};
 static const casadi_int AUVSWARM_OUTROWS[] = {3, 3, 3, 5, 3, 6};
 static const casadi_int AUVSWARM_LEADROWS[] = {3, 3};
 #define AUVSWARM_TILE 64
-#define AUVSWARM_LANES 4
+#define AUVSWARM_LANES 8
 #define AUVSWARM_AT(rows, r, v) (((v) / AUVSWARM_TILE) * (rows) * AUVSWARM_TILE + (r) * AUVSWARM_TILE + (v) % AUVSWARM_TILE)
 
 /* rhs: x, deg, nbr_eta, nbr_rel, b, t, lp, D_off, dist, prm -> x_dot; shared: t, lp, prm */

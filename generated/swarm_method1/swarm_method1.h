@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:02f17f03c0e79cd441364682fce6ee9633e5383bda62c4b7ac2168892632d0b8
+ * model content hash: sha256:d57081e6d25328dd03026004acb065a11bff179fbbf291a1b3c31d8cad12eeaf
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
