@@ -1,16 +1,24 @@
-"""Measured cost of each class of SX operation in emitted loops, for the roofline.
+"""Measured cost of each class of operation in emitted loops, for the roofline.
 
-``op_counts(f)`` counts the operations of a per-vehicle function by class (arithmetic,
-division, square root, each transcendental function, memory: inputs and outputs).
-``costs(work)`` emits, with codegen/soa.py, one loop per class holding ``WIDTH``
-independent operations of that class per vehicle, compiles it twice (``BUILDS``: scalar
-code with the scalar libm, and the swarm kernel's flags with libmvec) and times it over
-``N`` vehicles: seconds per operation and element, the memory class (a copy) subtracted
-from the others.
+``loop_operations(c_text)`` counts the operations one vehicle executes in an emitted loop
+(codegen/soa.py): the statements inside the loop only (what depends on shared inputs
+alone is hoisted out and done once a call), after merging the statements that compute
+the same expression (as gcc's common-subexpression elimination at best would, operands
+of + and * in either order), by class: arithmetic, division, square root, each
+transcendental function; loads, stores and copies are not counted. ``costs(work)`` emits
+one loop per class holding ``WIDTH`` independent operations of that class per vehicle
+(arithmetic: ``DEPTH`` multiplications each, so that it is bound by the arithmetic units,
+not by loads and stores), compiles it twice (``BUILDS``: scalar code with the scalar
+libm, and the swarm kernel's flags with libmvec) and times it over ``N`` vehicles,
+the best of several: seconds per operation and element, the memory class (a copy)
+subtracted from the others. Counts priced at those costs are a lower bound on a loop's
+time (each counted operation is at least one instruction, at its best throughput; no
+memory traffic): the roofline of sim/bench.py.
 """
 from __future__ import annotations
 
 import ctypes
+import re
 import time
 from collections import Counter
 from pathlib import Path
@@ -25,8 +33,11 @@ _CLASSES = {"OP_DIV": "div", "OP_INV": "div", "OP_SQRT": "sqrt", "OP_INPUT": "me
             "OP_OUTPUT": "memory", "OP_CONST": None, "OP_CONSTPOW": "pow",
             **{f"OP_{fn.upper()}": fn for fn in _TRANSCENDENTAL}}
 _OPS = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
-#: Independent operations per vehicle in a calibration loop, vehicles per call.
-WIDTH, N = 16, 4096
+#: Independent operations per vehicle in a calibration loop, vehicles per call, and the
+#: multiplications in a row of the arithmetic probe.
+WIDTH, N, DEPTH = 16, 4096, 64
+_CALLS = {"sin", "cos", "tan", "asin", "acos", "atan", "tanh", "sinh", "cosh", "exp", "log",
+          "sqrt", "atan2", "pow"}
 #: The two builds: (flags, libraries).
 BUILDS = {"scalar": (("-O2", "-fno-tree-vectorize", "-ffp-contract=off"), ("-lm",)),
           "simd": (swarm_kernel.CFLAGS, swarm_kernel.LIBS)}
@@ -47,9 +58,43 @@ def op_counts(f: ca.Function) -> Counter:
     return c
 
 
+def _chains(x: ca.SX, y: ca.SX) -> ca.SX:
+    """WIDTH chains of DEPTH multiplications, interleaved (step d of every chain, then step
+    d + 1): independent operations follow one another, so throughput, not latency, bounds."""
+    for _ in range(DEPTH):
+        x = x * y
+    return x
+
+
+def loop_operations(c_text: str) -> Counter:
+    """Operations by class that one vehicle runs in the emitted loop ``c_text`` (one C
+    function of codegen/soa.py: its loop body, or all of it without a loop), equal
+    expressions counted once (see the module)."""
+    body = c_text.split("#pragma omp simd", 1)[-1]
+    alias: dict[str, str] = {}
+    seen: dict[str, str] = {}
+    c: Counter = Counter()
+    for name, expr in re.findall(r"const double (\w+) = (.*);", body):
+        expr = re.sub(r"\b[a-z]+\d+\b", lambda m: alias.get(m.group(0), m.group(0)), expr)
+        key = re.sub(r"^\((\w+)([+*])(\w+)\)$",
+                     lambda m: "(" + m.group(2).join(sorted((m.group(1), m.group(3)))) + ")", expr)
+        if key in seen:
+            alias[name] = seen[key]
+            continue
+        seen[key] = name
+        call = re.match(r"(\w+)\(", expr)
+        if re.fullmatch(r"[a-z]+\d+(\[.*\])?", expr) or re.fullmatch(r"[-+.\deE()]+", expr):
+            continue                        # a load or a copy: memory, not counted
+        c["div" if "/" in expr else call.group(1) if call and call.group(1) in _CALLS
+          else "arith"] += 1
+    return c
+
+
 def _probe(cls: str) -> ca.Function:
     x, y = ca.SX.sym("x", WIDTH), ca.SX.sym("y", WIDTH)
-    ops = {"memory": lambda a, b: a, "arith": lambda a, b: a * b, "div": lambda a, b: a / b,
+    if cls == "arith":
+        return ca.Function("probe_arith", [x, y], [_chains(x, y)])
+    ops = {"memory": lambda a, b: a, "div": lambda a, b: a / b,
            "sqrt": lambda a, b: ca.sqrt(a), "atan2": ca.atan2, "pow": lambda a, b: a ** b}
     op = ops.get(cls, lambda a, b: getattr(ca, cls)(a))
     return ca.Function(f"probe_{cls}", [x, y], [ca.vertcat(*(op(x[i], y[i]) for i in range(WIDTH)))])
@@ -65,14 +110,15 @@ def _library(work: Path, name: str, classes: list[str]) -> ctypes.CDLL:
     return ctypes.CDLL(str(built.library))
 
 
-def _seconds(fn, arg, res, repeats: int = 5) -> float:
+def _seconds(fn, arg, res, repeats: int = 30) -> float:
+    """The best of ``repeats`` short timings (a shared machine's other work only adds)."""
     fn.argtypes = [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p]
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()
-        for _ in range(20):
+        for _ in range(4):
             fn(N, arg, res)
-        best = min(best, (time.perf_counter() - t0) / 20)
+        best = min(best, (time.perf_counter() - t0) / 4)
     return best
 
 
@@ -88,6 +134,7 @@ def costs(work: Path) -> dict[str, dict[str, float]]:
         lib = _library(work, name, classes)
         per = {c: _seconds(getattr(lib, f"probe_{c}"), arg, res) / (N * WIDTH) for c in classes}
         move = per["memory"]   # one input and one output an element, as every probe
-        out[name] = {c: move / 2 if c == "memory" else max(v - move, 0.0)
+        out[name] = {c: move / 2 if c == "memory" else
+                     max(v - move, 0.0) / (DEPTH if c == "arith" else 1)
                      for c, v in per.items()}
     return out

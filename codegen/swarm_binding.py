@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +22,8 @@ from . import build
 from .swarm_kernel import ABI
 
 _INT = ctypes.c_longlong
+#: Doubles of the driver's adaptive-threads state (``AUVSWARM_NTUNE``, swarm_driver.c).
+TUNE_SIZE = 6
 _P = ctypes.c_void_p
 
 
@@ -29,7 +32,8 @@ class _Swarm(ctypes.Structure):
 
     _fields_ = [("n", _INT), *((k, _P) for k in (
         "lp", "D_off", "prm", "b", "a_ptr", "a_col", "a_val", "l_ptr", "l_col", "l_val",
-        "u_ptr", "u_col", "u_val", "u_diag", "perm_r", "perm_c", "work")), ("threads", _INT)]
+        "u_ptr", "u_col", "u_val", "u_diag", "perm_r", "perm_c", "work")), ("threads", _INT),
+        ("tune", _P), ("pool", _P)]
 
 
 @dataclass(frozen=True)
@@ -74,10 +78,17 @@ class SwarmKernel:
     threads : int
         Threads for the loops over the tiles of followers (1: serial, the default; the
         results are the same bit for bit: every follower's arithmetic is its own).
+    adaptive : bool
+        With ``threads`` > 1: the driver times its steps and runs each serial or on the
+        threads, whichever was faster lately, probing the other now and then
+        (swarm_driver.c, ``auvswarm_choose``); ``thread_steps`` says how it chose.
+
+    With ``threads`` > 1 the kernel holds ``threads`` − 1 helper threads
+    (codegen/swarm_pool.c), ended when the kernel is collected.
     """
 
     def __init__(self, library: Path, n: int, lp: np.ndarray, D_off: np.ndarray,
-                 prm: np.ndarray, threads: int = 1) -> None:
+                 prm: np.ndarray, threads: int = 1, adaptive: bool = False) -> None:
         problem = build.check_library(Path(library))
         if problem is not None:
             raise build.DamagedLibrary(f"{library}: {problem}; not loaded (rebuild it)")
@@ -97,10 +108,26 @@ class SwarmKernel:
         self._keep = {"lp": np.ascontiguousarray(lp, dtype=float),
                       "D_off": np.ascontiguousarray(D_off, dtype=float).reshape(3, n),
                       "prm": np.ascontiguousarray(prm, dtype=float),
-                      "work": np.zeros(lib.auvswarm_work(n))}
+                      "work": np.zeros(lib.auvswarm_work(n)),
+                      "tune": np.zeros(TUNE_SIZE)}
         self._s = _Swarm(n=n, threads=threads,
                          **{k: v.ctypes.data for k, v in self._keep.items()})
+        if not (adaptive and threads > 1):
+            self._s.tune = None
+        if threads > 1:
+            lib.auvswarm_pool_new.restype = _P
+            lib.auvswarm_pool_new.argtypes = [_INT]
+            lib.auvswarm_pool_free.argtypes = [_P]
+            self._s.pool = lib.auvswarm_pool_new(threads - 1)
+            if not self._s.pool:
+                raise ValueError(f"threads: 1..9 (helper threads could not start), got {threads}")
+            weakref.finalize(self, lib.auvswarm_pool_free, self._s.pool)
         self._graph: Graph | None = None
+
+    def thread_steps(self) -> tuple[int, int]:
+        """(steps run serial, steps run threaded) so far by the adaptive choice."""
+        tune = self._keep["tune"]
+        return int(tune[4]), int(tune[5])
 
     def use(self, graph: Graph) -> None:
         """Make ``graph`` the active topology (held until the next ``use``)."""

@@ -13,6 +13,8 @@
  * plain structure of arrays, element r of follower v at [r * n + v].
  */
 
+#include <time.h>
+
 typedef struct {
   casadi_int n;                                    /* followers */
   const double *lp, *D_off, *prm, *b;              /* leader, offsets (3 x n SoA), b (n) */
@@ -22,7 +24,10 @@ typedef struct {
   const casadi_int *u_ptr, *u_col; const double *u_val, *u_diag;
   const casadi_int *perm_r, *perm_c;
   double *work;                                    /* auvswarm_work(n) doubles */
-  casadi_int threads;                              /* > 1: the loops over tiles in threads */
+  casadi_int threads;          /* > 1: the loops over tiles shared with the pool's threads */
+  double *tune;   /* NULL: always `threads`; else AUVSWARM_NTUNE doubles (zeros at first)
+                     in which the driver chooses, step by step, serial or `threads` */
+  void *pool;                  /* auvswarm_pool_new(threads - 1) (codegen/swarm_pool.c) */
 } auvswarm_swarm;
 
 typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, double* const*);
@@ -67,33 +72,57 @@ static void auvswarm_unpack(const double* src, casadi_int rows, casadi_int n, do
     for (v = 0; v < n; ++v) dst[r * n + v] = src[AUVSWARM_AT(rows, r, v)];
 }
 
+static casadi_int auvswarm_ntiles(const auvswarm_swarm* s) {
+  return (s->n + AUVSWARM_TILE - 1) / AUVSWARM_TILE;
+}
+
+/* the pool of a step's loops: none when the step runs serial */
+static void* auvswarm_pool_of(const auvswarm_swarm* s) {
+  return s->threads > 1 ? s->pool : NULL;
+}
+
+typedef struct {
+  const auvswarm_swarm* s; auvswarm_loop f; int nin, nout;
+  const double* const* arg; const casadi_int* in_rows;
+  double* const* res; const casadi_int* out_rows;
+} auvswarm_tiles_job;
+
+static void auvswarm_tile(const void* ctx, casadi_int tile) {
+  const auvswarm_tiles_job* j = (const auvswarm_tiles_job*)ctx;
+  const double* a[AUVSWARM_MAXIN];
+  double* r[AUVSWARM_MAXOUT];
+  casadi_int k, t0 = tile * AUVSWARM_TILE;
+  for (k = 0; k < j->nin; ++k) a[k] = j->in_rows[k] ? j->arg[k] + t0 * j->in_rows[k] : j->arg[k];
+  for (k = 0; k < j->nout; ++k) r[k] = j->res[k] + t0 * j->out_rows[k];
+  j->f(AUVSWARM_TILE, auvswarm_count(j->s->n, t0), a, r);
+}
+
 /* f over every tile: arg[k] / res[k] point into tiled arrays of rows[k] rows (0: shared) */
 static void auvswarm_tiles(const auvswarm_swarm* s, auvswarm_loop f, int nin,
                            const double* const* arg, const casadi_int* in_rows, int nout,
                            double* const* res, const casadi_int* out_rows) {
-  casadi_int n = s->n, tile;
-  #pragma omp parallel for schedule(static) num_threads(s->threads) if (s->threads > 1)
-  for (tile = 0; tile < (n + AUVSWARM_TILE - 1) / AUVSWARM_TILE; ++tile) {
-    const double* a[AUVSWARM_MAXIN];
-    double* r[AUVSWARM_MAXOUT];
-    casadi_int k, t0 = tile * AUVSWARM_TILE;
-    for (k = 0; k < nin; ++k) a[k] = in_rows[k] ? arg[k] + t0 * in_rows[k] : arg[k];
-    for (k = 0; k < nout; ++k) r[k] = res[k] + t0 * out_rows[k];
-    f(AUVSWARM_TILE, auvswarm_count(n, t0), a, r);
+  auvswarm_tiles_job j = {s, f, nin, nout, arg, in_rows, res, out_rows};
+  auvswarm_parallel(auvswarm_pool_of(s), auvswarm_ntiles(s), auvswarm_tile, &j);
+}
+
+typedef struct { const auvswarm_swarm* s; const double* x; double* Y; } auvswarm_sums_job;
+
+static void auvswarm_sum_tile(const void* ctx, casadi_int tile) {
+  const auvswarm_sums_job* j = (const auvswarm_sums_job*)ctx;
+  const auvswarm_swarm* s = j->s;
+  casadi_int i, e, r, end = (tile + 1) * AUVSWARM_TILE < s->n ? (tile + 1) * AUVSWARM_TILE : s->n;
+  for (i = tile * AUVSWARM_TILE; i < end; ++i) {
+    double acc[AUVSWARM_NSUM] = {0};
+    for (e = s->a_ptr[i]; e < s->a_ptr[i + 1]; ++e) k_edge(i, s->a_col[e], j->x, s->a_val[e], acc);
+    for (r = 0; r < AUVSWARM_NSUM; ++r) j->Y[AUVSWARM_AT(AUVSWARM_NSUM, r, i)] = acc[r];
   }
 }
 
 /* the neighbour sums of every follower into the tiled Y (NSUM rows), from the tiled x
  * (NX rows, of which the edge term reads a few) */
 static void auvswarm_sums(const auvswarm_swarm* s, const double* x, double* Y) {
-  casadi_int n = s->n, i;
-  #pragma omp parallel for schedule(static) num_threads(s->threads) if (s->threads > 1)
-  for (i = 0; i < n; ++i) {
-    casadi_int e, r;
-    double acc[AUVSWARM_NSUM] = {0};
-    for (e = s->a_ptr[i]; e < s->a_ptr[i + 1]; ++e) k_edge(i, s->a_col[e], x, s->a_val[e], acc);
-    for (r = 0; r < AUVSWARM_NSUM; ++r) Y[AUVSWARM_AT(AUVSWARM_NSUM, r, i)] = acc[r];
-  }
+  auvswarm_sums_job j = {s, x, Y};
+  auvswarm_parallel(auvswarm_pool_of(s), auvswarm_ntiles(s), auvswarm_sum_tile, &j);
 }
 
 /* the eta rows of the tiled k (NX rows) <- H^-1 (those rows): the NETA right-hand sides
@@ -240,6 +269,50 @@ int auvswarm_outputs(const auvswarm_swarm* s, const double* X, double t, const d
   return 0;
 }
 
+/* The adaptive choice of threads (s->tune; the results are the same bit for bit either
+ * way: every follower's arithmetic is its own and the solve is serial). tune[0], tune[1]:
+ * the last wall ns of a step serial and threaded (halved into the one before: a running
+ * average), tune[2]: steps to the next probe of the mode not in use, tune[3]: the probe
+ * period (doubled, to AUVSWARM_PROBE_MAX, each time the probe loses; back to
+ * AUVSWARM_PROBE_MIN when it wins), tune[4], tune[5]: steps run serial and threaded. */
+enum { AUVSWARM_NTUNE = 6, AUVSWARM_PROBE_MIN = 8, AUVSWARM_PROBE_MAX = 512 };
+
+static double auvswarm_clock(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return 1e9 * (double)ts.tv_sec + (double)ts.tv_nsec;
+}
+
+/* the threads of the next step: 1 or s->threads (1 below two tiles a thread) */
+static casadi_int auvswarm_choose(const auvswarm_swarm* s, int* probe) {
+  double* e = s->tune;
+  int best;
+  *probe = 0;
+  if (!e || s->threads <= 1) return s->threads;
+  if (auvswarm_padded(s->n) < 2 * AUVSWARM_TILE * s->threads) return 1;
+  if (e[0] == 0.0 || e[1] == 0.0) return e[0] == 0.0 ? 1 : s->threads;   /* not yet timed */
+  best = e[1] < e[0];
+  if (--e[2] <= 0.0) { *probe = 1; return best ? 1 : s->threads; }
+  return best ? s->threads : 1;
+}
+
+/* a step of `threads` took ns: the running averages and the next probe */
+static void auvswarm_timed(const auvswarm_swarm* s, casadi_int threads, int probe, double ns) {
+  double *e = s->tune, period;
+  int k, before;
+  if (!e || s->threads <= 1) return;
+  k = threads > 1;
+  before = e[1] < e[0];
+  e[k] = e[k] == 0.0 ? ns : 0.5 * (e[k] + ns);
+  e[4 + k] += 1.0;
+  if (probe) {   /* a probe that changed the choice: probe often again, else less often */
+    period = e[3] < AUVSWARM_PROBE_MIN ? AUVSWARM_PROBE_MIN : e[3];
+    e[3] = (e[1] < e[0]) != before ? AUVSWARM_PROBE_MIN
+           : fmin(2.0 * period, AUVSWARM_PROBE_MAX);
+    e[2] = e[3];
+  }
+}
+
 /* L logged intervals of m steps from X (in place): at the start of interval l the state
  * goes to X_log + l NX n (unless X_log is NULL: no log), the outputs to out + l NOUT n
  * and lead + l NLEAD; step q of the block is at t[q] with dist + q NDIST n. */
@@ -247,18 +320,23 @@ int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const doub
                  casadi_int L, casadi_int m, double dt, double* X_log, double* out,
                  double* lead) {
   casadi_int n = s->n, l, q, nd = AUVSWARM_NDIST * s->n;
-  double *Xt = auvswarm_w(s, W_XT), *Xn = auvswarm_w(s, W_XS), *next;
+  double *Xt = auvswarm_w(s, W_XT), *Xn = auvswarm_w(s, W_XS), *next, t0;
+  auvswarm_swarm now = *s;   /* s with the threads of this step */
+  int probe;
   auvswarm_begin(s, X);
   for (l = 0; l < L; ++l) {
     if (X_log) {
       auvswarm_unpack(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
       auvswarm_pack(dist + l * m * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
-      auvswarm_log(s, Xt, t[l * m], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
+      auvswarm_log(&now, Xt, t[l * m], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
     }
     for (q = l * m; q < (l + 1) * m; ++q) {
+      now.threads = auvswarm_choose(s, &probe);
+      t0 = s->tune ? auvswarm_clock() : 0.0;
       auvswarm_pack(dist + q * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
-      next = auvswarm_step(s, Xt, Xn, t[q], dt);
+      next = auvswarm_step(&now, Xt, Xn, t[q], dt);
       if (next != Xt) { Xn = Xt; Xt = next; }
+      if (s->tune) auvswarm_timed(s, now.threads, probe, auvswarm_clock() - t0);
     }
   }
   auvswarm_unpack(Xt, AUVSWARM_NX, n, X);

@@ -35,9 +35,9 @@ from .generate import Kernel
 CFLAGS = ("-O3", "-march=native", "-ffp-contract=off", *soa.SIMD_FLAGS,
           *(("-mprefer-vector-width=512",) if platform.machine() in ("x86_64", "AMD64")
             else ()))
-LIBS = ("-lmvec", "-lm")
+LIBS = ("-lmvec", "-lm", "-pthread")
 #: Version of the driver's interface (in the metadata; the binding checks it).
-ABI = 1
+ABI = 2
 #: Followers per tile of the driver's internal layout (codegen/swarm_driver.c): a tile's
 #: rows are contiguous, so a loop streams a few blocks whatever N; 64 keeps a tile of
 #: the state and of a rate (2 × 43 × 64 doubles) within the L1 and L2 caches.
@@ -119,7 +119,8 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
              soa.scalar_function(F["times"], "k_times"),
              soa.edge_sum(F["edge"], "k_edge"),
              soa.vector_loop(F["rk4"], "k_rk4", ("dt",))]
-    driver = resources.files(__package__).joinpath("swarm_driver.c").read_text()
+    driver = "".join(resources.files(__package__).joinpath(f).read_text()
+                     for f in ("swarm_pool.c", "swarm_driver.c"))
     if "sample" in F:
         loops.append(soa.vector_loop(F["sample"], "k_sample", ("t", "dt", "lp", "prm")))
     typedef = ("typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, "
@@ -129,8 +130,10 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
             + "\n".join(_stage_loops(F) + loops) + "\n" + body)
     header = (f"/* {name}: see {name}.c and codegen/swarm_driver.c */\n"
               "#ifndef casadi_int\n#define casadi_int long long int\n#endif\n"
-              + driver[driver.index("typedef struct"):driver.index("} auvswarm_swarm;") + 17]
+              + driver[driver.rindex("typedef struct", 0, driver.index("} auvswarm_swarm;")):
+                       driver.index("} auvswarm_swarm;") + 17]
               + "\ncasadi_int auvswarm_work(casadi_int n);\nconst char* auvswarm_meta(void);\n"
+              "void* auvswarm_pool_new(casadi_int helpers);\nvoid auvswarm_pool_free(void* pool);\n"
               "int auvswarm_outputs(const auvswarm_swarm* s, const double* X, double t, "
               "const double* dist, double* out, double* lead);\n"
               "int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, "
@@ -139,20 +142,15 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
     return {f"{name}.c": text.encode(), f"{name}.h": header.encode()}
 
 
-def swarm_kernel(method: Method, veh: Vehicle = swarm.PLANT, threaded: bool = False) -> Kernel:
+def swarm_kernel(method: Method, veh: Vehicle = swarm.PLANT) -> Kernel:
     """The swarm kernel of ``method`` on ``veh`` (folder ``swarm_<law>``, or
     ``swarm_<law>_<vehicle>`` for a plant other than the paper's), for every N and graph.
     A vehicle with sensors (``Vehicle.sample``) gets the sample-and-hold after each step
-    (``AUVSWARM_SAMPLED`` in swarm_driver.c).
-
-    ``threaded``: compiled with OpenMP (``-fopenmp``, suffix ``_omp``), so that the
-    binding's ``threads`` > 1 runs the loops over tiles in threads. Not the default: on
-    this 2-core machine it loses to serial whenever the other core is busy (README).
+    (``AUVSWARM_SAMPLED`` in swarm_driver.c). The same library runs serial or shares its
+    loops with helper threads (codegen/swarm_pool.c; the binding's ``threads``).
     """
     law = method.law.__name__
     F = kernels.vehicle_functions(method, veh)
-    name = (f"swarm_{law}" + ("" if veh is swarm.PLANT else f"_{veh.name}")
-            + ("_omp" if threaded else ""))
-    return Kernel(name, tuple(F.values()), {"law": law, "layout": "soa"},
-                  CFLAGS + (("-fopenmp",) if threaded else ()), LIBS,
+    name = f"swarm_{law}" + ("" if veh is swarm.PLANT else f"_{veh.name}")
+    return Kernel(name, tuple(F.values()), {"law": law, "layout": "soa"}, CFLAGS, LIBS,
                   functools.partial(sources, F=F, method=method, veh=veh))

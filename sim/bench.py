@@ -11,11 +11,16 @@ Two kinds of point:
   swarm (the paper itself at N = 6); loop time without the set-up; C / NumPy and
   C / CasADi ratios per N.
 
-The roofline: the SX operations of one vehicle-step (4 rates, the stage combinations,
-the log's share, the edge terms) counted by class, each class's cost per element
-measured on the machine with loops emitted by codegen/soa.py (``calibrate``), compiled
-scalar (no vectorization) and with the kernel's flags; the fraction is that estimate
-over the measured time (a scalar fraction above 1 is what SIMD wins over scalar code).
+The roofline, a lower bound on the time of a vehicle-step: the operations one vehicle
+runs inside the kernel's emitted loops (``calibrate.loop_operations``: the loop bodies
+only, hoisted shared work left out, equal expressions merged as gcc's CSE would at best;
+4 rates with their stage combinations, 3 projections, rk4, the edge terms of 4 sums at
+the bench graph's degree, the log's share), by class, each priced at its best
+throughput on this machine (``calibrate.costs``: loops of independent operations emitted
+by codegen/soa.py; memory traffic not counted). Priced with the kernel's flags and
+libmvec it is the SIMD roofline (fraction reached <= 1 but for timing noise); priced
+scalar (no vectorization, the scalar libm), the time the best scalar code would need
+(a fraction above 1 is what the vectors win).
 """
 from __future__ import annotations
 
@@ -23,6 +28,7 @@ import argparse
 import json
 import os
 import platform
+import re
 import statistics
 import subprocess
 import sys
@@ -98,13 +104,15 @@ def swarm_scenario(n: int, workdir: Path) -> Scenario:
     return load_scenario(str(path))
 
 
-def kernel_point(n: int, library: Path, sim_s: float, repeats: int, threads: int = 1) -> dict:
-    """Vehicle-steps per second of the kernel at N = n (median of ``repeats`` blocks)."""
+def kernel_point(n: int, library: Path, sim_s: float, repeats: int, threads: int = 1,
+                 adaptive: bool = False) -> dict:
+    """Vehicle-steps per second of the kernel at N = n (median of ``repeats`` blocks);
+    ``threads``, ``adaptive``: as ``swarm_binding.SwarmKernel``'s."""
     paper = load_scenario("paper-dy2")
     pose, d = lattice(n)
     m = max(1, int(round(BENCH_LOG_DT / paper.dt)))
     k = swarm_binding.SwarmKernel(library, n, leader_parameters(paper), d,
-                                  model_parameters(paper), threads)
+                                  model_parameters(paper), threads, adaptive)
     t0 = time.perf_counter()
     k.use(swarm_binding.Graph.of(*chain(n)))
     graph_s = time.perf_counter() - t0
@@ -124,24 +132,39 @@ def kernel_point(n: int, library: Path, sim_s: float, repeats: int, threads: int
             "ns_per_vehicle_step": 1e9 * loop_s / (L * m * n),
             # the process's CPU time: what a loaded machine's time slicing does not add
             "cpu_ns_per_vehicle_step": 1e9 * statistics.median(cpu) / (L * m * n),
-            "real_time_factor": L * m * paper.dt / loop_s}
+            "real_time_factor": L * m * paper.dt / loop_s,
+            "steps_serial_threaded": k.thread_steps()}
+
+
+#: The thread modes of ``thread_points``: (threads, adaptive).
+THREAD_MODES = {"serial": (1, False), "threads2": (2, False), "adaptive2": (2, True)}
 
 
 def thread_points(sizes: list[int], sim_s: float | None, repeats: int) -> list[dict]:
-    """Two threads against serial at each N, idle and with a busy loop on another core
-    (the same OpenMP build both ways; speed-up = serial time / threaded time)."""
-    library = build.build(swarm_kernel.swarm_kernel(METHODS["M1"], threaded=True)).library
+    """Serial, two threads and the adaptive choice of two (swarm_binding.SwarmKernel) at
+    each N, idle and with a busy loop on another core: side by side, ``repeats`` rounds
+    of one block each mode, medians (speed-up = serial time / the mode's time)."""
+    library = build.build(swarm_kernel.swarm_kernel(METHODS["M1"])).library
     rows = []
     for busy in (False, True):
         hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
         try:
             for n in (n for n in sizes if n >= THREADS_MIN):
-                T = sim_s or 0.2
-                serial, two = (kernel_point(n, library, T, repeats, th) for th in (1, 2))
+                T = sim_s or KERNEL_SIM_S.get(n, 0.2)
+                got: dict[str, list[dict]] = {k: [] for k in THREAD_MODES}
+                for _ in range(repeats):
+                    for mode, (th, adaptive) in THREAD_MODES.items():
+                        got[mode].append(kernel_point(n, library, T, 1, th, adaptive))
+                ns = {k: statistics.median(r["ns_per_vehicle_step"] for r in v)
+                      for k, v in got.items()}
                 rows.append({"n_followers": n, "busy_core": busy,
-                             "serial_ns": serial["ns_per_vehicle_step"],
-                             "threads2_ns": two["ns_per_vehicle_step"],
-                             "speedup": serial["loop_s"] / two["loop_s"]})
+                             **{f"{k}_ns": v for k, v in ns.items()},
+                             "speedup": ns["serial"] / ns["threads2"],
+                             "adaptive_speedup": ns["serial"] / ns["adaptive2"],
+                             "adaptive_steps_serial_threaded":
+                                 got["adaptive2"][-1]["steps_serial_threaded"],
+                             "adaptive_real_time_factor": statistics.median(
+                                 r["real_time_factor"] for r in got["adaptive2"])})
         finally:
             if hog is not None:
                 hog.kill()
@@ -162,14 +185,20 @@ def run_point(sc: Scenario, backend: str) -> dict:
 
 
 def operations_per_vehicle_step(m: int, degree: float = 2.0) -> Counter:
-    """The SX operations of one vehicle-step by class (``calibrate.op_class``)."""
-    F = kernels.vehicle_functions(METHODS["M1"])
-    weights = {"rhs": 4, "outputs": 1 / m, "edge": 4 * degree, "stage1": 1, "stage2": 1,
-               "stage3": 1, "rk4": 1, "leader": 0, "times": 0}
+    """The operations one vehicle runs in a step, by class: the kernel's emitted loops
+    (``calibrate.loop_operations``), each as often as a step runs it."""
+    src = swarm_kernel.swarm_kernel(METHODS["M1"]).sources()["swarm_method1.c"].decode()
+    loops = {m_.group(1): part.split("\n}\n", 1)[0]
+             for part in re.split(r"\n(?=static (?:inline )?void k_)", src)
+             if (m_ := re.match(r"static (?:inline )?void k_(\w+)", part))}
+    stages = 1 + sum(k.startswith("rate") for k in loops)   # k_rhs, then k_rate1..
+    weights = {"rhs": 1.0, "rk4": 1.0, "sample": 1.0, "outputs": 1.0 / m,
+               "edge": stages * degree}
     counts: Counter = Counter()
-    for name, f in F.items():
-        for cls, c in calibrate.op_counts(f).items():
-            counts[cls] += weights[name] * c
+    for key, text in loops.items():   # k_leader, k_times: once a step for all, not counted
+        w = weights.get(key, 1.0 if key.startswith(("rate", "proj")) else 0.0)
+        for cls, c in calibrate.loop_operations(text).items():
+            counts[cls] += w * c
     return counts
 
 
@@ -265,14 +294,21 @@ def _print(result: dict) -> None:
     print(_table(result["kernel"], result["runs"]))
     roof = result.get("roofline")
     if roof:
+        sec = roof["seconds_per_vehicle_step"]
+        print(f"\nroofline (a lower bound: the loop bodies' operations at their best measured "
+              f"throughput, memory not counted): SIMD {1e9 * sec['simd']:.0f} ns/veh-step, "
+              f"scalar {1e9 * sec['scalar']:.0f} ns/veh-step")
         for r in result["kernel"]:
             fr = r["roofline_fraction"]
-            print(f"N = {r['n_followers']}: {100 * fr['scalar']:.0f} % of the scalar roofline, "
-                  f"{100 * fr['simd']:.0f} % of the SIMD one")
+            print(f"N = {r['n_followers']}: {100 * fr['simd']:.0f} % of the SIMD roofline "
+                  f"reached, {100 * fr['scalar']:.0f} % of the scalar one")
     for r in result.get("threads", []):
-        print(f"N = {r['n_followers']}{', other core busy' if r['busy_core'] else ''}: "
-              f"2 threads {r['speedup']:.2f}x serial ({r['threads2_ns']:.0f} vs "
-              f"{r['serial_ns']:.0f} ns/veh-step)")
+        print(f"N = {r['n_followers']}{', other core busy' if r['busy_core'] else ', idle'}: "
+              f"2 threads {r['speedup']:.2f}x serial, adaptive {r['adaptive_speedup']:.2f}x "
+              f"({r['adaptive2_ns']:.0f} / {r['threads2_ns']:.0f} / {r['serial_ns']:.0f} "
+              f"ns/veh-step adaptive / 2 threads / serial; adaptive steps serial, threaded "
+              f"{tuple(r['adaptive_steps_serial_threaded'])}; real time x"
+              f"{r['adaptive_real_time_factor']:.2f} adaptive)")
     print(f"load average during the bench: {result['load_average'][0]:.2f}")
 
 

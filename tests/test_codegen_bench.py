@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from auvswarm.codegen import build, calibrate, swarm_kernel
+from auvswarm.codegen import build, calibrate, soa, swarm_kernel
 from auvswarm.model.registry import METHODS
 from auvswarm.sim import bench, cli
 from auvswarm.sim.cliargs import UsageError
@@ -62,3 +62,14 @@ def test_lattice_and_chain_shapes():
 def test_bench_refuses_bad_sizes(sizes, sim_s, message):
     with pytest.raises(UsageError, match=re.escape(message)):
         bench.check_sizes(sizes, sim_s)
+
+
+def test_loop_operations_count_the_loop_body_once_per_expression():
+    """Hoisted (shared-only) work, loads and stores are not counted; an expression that
+    occurs twice (sin(x0); x1*y and y*x1) counts once, as gcc would compute it once."""
+    x, y, p = ca.SX.sym("x", 2), ca.SX.sym("y"), ca.SX.sym("p")
+    outs = [ca.sin(x[0]) * y, ca.sin(x[0]) + x[1] * y, y * x[1] / ca.cos(p), ca.atan2(x[0], y)]
+    text = soa.vector_loop(ca.Function("f", [x, y, p], [ca.vertcat(*outs)], ["x", "y", "p"], ["o"]),
+                           "k", ("p",))
+    c = calibrate.loop_operations(text)
+    assert c == {"sin": 1, "arith": 3, "div": 1, "atan2": 1}   # cos(p) hoisted

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:d57081e6d25328dd03026004acb065a11bff179fbbf291a1b3c31d8cad12eeaf
+ * model content hash: sha256:457d88862f2b940a7df451c5b5b56ee80dabbcfb65902e2635780cc9d368d7fc
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -52,7 +52,7 @@ typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, doub
 #define AUVSWARM_NOUTIN 6
 #define AUVSWARM_NLEAD 6
 #define AUVSWARM_NLEADIN 2
-#define AUVSWARM_META "{\"abi\": 1, \"law\": \"method1\", \"leader\": [[\"p0\", 3], [\"s0\", 3]], \"ndist\": 5, \"nx\": 43, \"outputs\": [[\"tau_cmd\", 3], [\"tau\", 3], [\"ref\", 3], [\"D\", 5], [\"e_p\", 3], [\"eta\", 6]], \"states\": [\"x\", \"y\", \"z\", \"theta\", \"psi\", \"u\", \"v\", \"w\", \"q\", \"r\", \"eta_hat[0]\", \"eta_hat[1]\", \"eta_hat[2]\", \"eta_hat[3]\", \"eta_hat[4]\", \"eta_hat[5]\", \"eso_q[0]\", \"eso_q[1]\", \"eso_q[2]\", \"eso_r[0]\", \"eso_r[1]\", \"eso_r[2]\", \"eso_p[0]\", \"eso_p[1]\", \"eso_p[2]\", \"eso_p[3]\", \"eso_p[4]\", \"eso_p[5]\", \"eso_p[6]\", \"eso_p[7]\", \"eso_p[8]\", \"cf_u[0]\", \"cf_u[1]\", \"cf_theta[0]\", \"cf_theta[1]\", \"cf_psi[0]\", \"cf_psi[1]\", \"phi[0]\", \"phi[1]\", \"phi[2]\", \"phi_tau[0]\", \"phi_tau[1]\", \"phi_tau[2]\"]}"
+#define AUVSWARM_META "{\"abi\": 2, \"law\": \"method1\", \"leader\": [[\"p0\", 3], [\"s0\", 3]], \"ndist\": 5, \"nx\": 43, \"outputs\": [[\"tau_cmd\", 3], [\"tau\", 3], [\"ref\", 3], [\"D\", 5], [\"e_p\", 3], [\"eta\", 6]], \"states\": [\"x\", \"y\", \"z\", \"theta\", \"psi\", \"u\", \"v\", \"w\", \"q\", \"r\", \"eta_hat[0]\", \"eta_hat[1]\", \"eta_hat[2]\", \"eta_hat[3]\", \"eta_hat[4]\", \"eta_hat[5]\", \"eso_q[0]\", \"eso_q[1]\", \"eso_q[2]\", \"eso_r[0]\", \"eso_r[1]\", \"eso_r[2]\", \"eso_p[0]\", \"eso_p[1]\", \"eso_p[2]\", \"eso_p[3]\", \"eso_p[4]\", \"eso_p[5]\", \"eso_p[6]\", \"eso_p[7]\", \"eso_p[8]\", \"cf_u[0]\", \"cf_u[1]\", \"cf_theta[0]\", \"cf_theta[1]\", \"cf_psi[0]\", \"cf_psi[1]\", \"phi[0]\", \"phi[1]\", \"phi[2]\", \"phi_tau[0]\", \"phi_tau[1]\", \"phi_tau[2]\"]}"
 #define AUVSWARM_MAXIN 14
 #define AUVSWARM_MAXOUT 6
 static const casadi_int AUVSWARM_SUMROWS[] = {1, 6, 3};
@@ -6198,6 +6198,112 @@ static void k_rk4(casadi_int s, casadi_int count, const double* const* arg, doub
   }
 }
 
+/* ---- the driver's helper threads (hand-written; codegen/swarm_pool.c) ---------------
+ * A loop over tiles shared with helper threads such that the caller never waits for a
+ * helper that has not started: the caller posts the loop, takes tiles itself from one
+ * atomic counter, and at the end waits only for the tiles a helper has already taken
+ * (one at most each). A helper the OS holds back (the other core busy) takes none, and
+ * the loop runs at the caller's own speed; OpenMP's barrier instead waits for every
+ * thread to arrive. The counter holds the loop's number in its high 32 bits, so a late
+ * helper can never take a tile of a later loop with an earlier loop's function. Which
+ * thread ran a tile changes no result: a tile's arithmetic is its own. No equation here.
+ */
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+
+typedef void (*auvswarm_job)(const void* ctx, casadi_int tile);
+
+typedef struct {
+  pthread_mutex_t mu;
+  pthread_cond_t cv;
+  atomic_llong epoch;       /* loops posted so far */
+  atomic_llong next;        /* (epoch << 32) | the next tile to take */
+  atomic_llong done;        /* tiles of the current loop finished */
+  auvswarm_job job;
+  const void* ctx;
+  casadi_int ntiles;
+  int quit, nhelp;
+  pthread_t help[8];
+} auvswarm_pool;
+
+/* take tiles of loop `epoch` until none is left; returns how many this thread ran */
+static void auvswarm_take(auvswarm_pool* p, long long epoch, auvswarm_job job,
+                          const void* ctx, casadi_int ntiles) {
+  long long v = atomic_load(&p->next);
+  while ((v >> 32) == epoch && (v & 0xffffffffLL) < ntiles) {
+    if (atomic_compare_exchange_weak(&p->next, &v, v + 1)) {
+      job(ctx, (casadi_int)(v & 0xffffffffLL));
+      atomic_fetch_add(&p->done, 1);
+      v = atomic_load(&p->next);
+    }
+  }
+}
+
+static void* auvswarm_helper(void* arg) {
+  auvswarm_pool* p = (auvswarm_pool*)arg;
+  long long seen = 0, spin;
+  for (;;) {
+    /* a short spin first: the next loop of a step usually follows within microseconds */
+    for (spin = 0; spin < 4000 && atomic_load(&p->epoch) == seen; ++spin) {}
+    pthread_mutex_lock(&p->mu);
+    while (!p->quit && atomic_load(&p->epoch) == seen) pthread_cond_wait(&p->cv, &p->mu);
+    if (p->quit) { pthread_mutex_unlock(&p->mu); return NULL; }
+    seen = atomic_load(&p->epoch);
+    auvswarm_job job = p->job;
+    const void* ctx = p->ctx;
+    casadi_int ntiles = p->ntiles;
+    pthread_mutex_unlock(&p->mu);
+    auvswarm_take(p, seen, job, ctx, ntiles);
+  }
+}
+
+/* a pool of `helpers` threads (1..8) besides the caller's, or NULL */
+void* auvswarm_pool_new(casadi_int helpers) {
+  auvswarm_pool* p = (auvswarm_pool*)calloc(1, sizeof(auvswarm_pool));
+  if (!p || helpers < 1 || helpers > 8) { free(p); return NULL; }
+  pthread_mutex_init(&p->mu, NULL);
+  pthread_cond_init(&p->cv, NULL);
+  for (p->nhelp = 0; p->nhelp < helpers; ++p->nhelp)
+    if (pthread_create(&p->help[p->nhelp], NULL, auvswarm_helper, p) != 0) break;
+  return p;
+}
+
+void auvswarm_pool_free(void* pool) {
+  auvswarm_pool* p = (auvswarm_pool*)pool;
+  int k;
+  if (!p) return;
+  pthread_mutex_lock(&p->mu);
+  p->quit = 1;
+  pthread_cond_broadcast(&p->cv);
+  pthread_mutex_unlock(&p->mu);
+  for (k = 0; k < p->nhelp; ++k) pthread_join(p->help[k], NULL);
+  pthread_cond_destroy(&p->cv);
+  pthread_mutex_destroy(&p->mu);
+  free(p);
+}
+
+/* job(ctx, t) for t = 0..ntiles-1, shared with the pool's helpers (pool NULL: alone) */
+static void auvswarm_parallel(void* pool, casadi_int ntiles, auvswarm_job job,
+                              const void* ctx) {
+  auvswarm_pool* p = (auvswarm_pool*)pool;
+  long long epoch;
+  casadi_int t;
+  if (!p || p->nhelp == 0 || ntiles < 2) {
+    for (t = 0; t < ntiles; ++t) job(ctx, t);
+    return;
+  }
+  pthread_mutex_lock(&p->mu);
+  epoch = atomic_load(&p->epoch) + 1;
+  p->job = job; p->ctx = ctx; p->ntiles = ntiles;
+  atomic_store(&p->done, 0);
+  atomic_store(&p->next, epoch << 32);
+  atomic_store(&p->epoch, epoch);
+  pthread_cond_broadcast(&p->cv);
+  pthread_mutex_unlock(&p->mu);
+  auvswarm_take(p, epoch, job, ctx, ntiles);
+  while (atomic_load(&p->done) < ntiles) {}   /* the helpers' last tiles: one each */
+}
 /* ---- the generic driver (hand-written; codegen/swarm_driver.c) --------------------
  * Orders the generated per-vehicle loops into the swarm's RK4 step and the log: no
  * equation is written here. Per RK4 stage j: the stage state's rows the edge term reads
@@ -6213,6 +6319,8 @@ static void k_rk4(casadi_int s, casadi_int count, const double* const* arg, doub
  * plain structure of arrays, element r of follower v at [r * n + v].
  */
 
+#include <time.h>
+
 typedef struct {
   casadi_int n;                                    /* followers */
   const double *lp, *D_off, *prm, *b;              /* leader, offsets (3 x n SoA), b (n) */
@@ -6222,7 +6330,10 @@ typedef struct {
   const casadi_int *u_ptr, *u_col; const double *u_val, *u_diag;
   const casadi_int *perm_r, *perm_c;
   double *work;                                    /* auvswarm_work(n) doubles */
-  casadi_int threads;                              /* > 1: the loops over tiles in threads */
+  casadi_int threads;          /* > 1: the loops over tiles shared with the pool's threads */
+  double *tune;   /* NULL: always `threads`; else AUVSWARM_NTUNE doubles (zeros at first)
+                     in which the driver chooses, step by step, serial or `threads` */
+  void *pool;                  /* auvswarm_pool_new(threads - 1) (codegen/swarm_pool.c) */
 } auvswarm_swarm;
 
 
@@ -6266,33 +6377,57 @@ static void auvswarm_unpack(const double* src, casadi_int rows, casadi_int n, do
     for (v = 0; v < n; ++v) dst[r * n + v] = src[AUVSWARM_AT(rows, r, v)];
 }
 
+static casadi_int auvswarm_ntiles(const auvswarm_swarm* s) {
+  return (s->n + AUVSWARM_TILE - 1) / AUVSWARM_TILE;
+}
+
+/* the pool of a step's loops: none when the step runs serial */
+static void* auvswarm_pool_of(const auvswarm_swarm* s) {
+  return s->threads > 1 ? s->pool : NULL;
+}
+
+typedef struct {
+  const auvswarm_swarm* s; auvswarm_loop f; int nin, nout;
+  const double* const* arg; const casadi_int* in_rows;
+  double* const* res; const casadi_int* out_rows;
+} auvswarm_tiles_job;
+
+static void auvswarm_tile(const void* ctx, casadi_int tile) {
+  const auvswarm_tiles_job* j = (const auvswarm_tiles_job*)ctx;
+  const double* a[AUVSWARM_MAXIN];
+  double* r[AUVSWARM_MAXOUT];
+  casadi_int k, t0 = tile * AUVSWARM_TILE;
+  for (k = 0; k < j->nin; ++k) a[k] = j->in_rows[k] ? j->arg[k] + t0 * j->in_rows[k] : j->arg[k];
+  for (k = 0; k < j->nout; ++k) r[k] = j->res[k] + t0 * j->out_rows[k];
+  j->f(AUVSWARM_TILE, auvswarm_count(j->s->n, t0), a, r);
+}
+
 /* f over every tile: arg[k] / res[k] point into tiled arrays of rows[k] rows (0: shared) */
 static void auvswarm_tiles(const auvswarm_swarm* s, auvswarm_loop f, int nin,
                            const double* const* arg, const casadi_int* in_rows, int nout,
                            double* const* res, const casadi_int* out_rows) {
-  casadi_int n = s->n, tile;
-  #pragma omp parallel for schedule(static) num_threads(s->threads) if (s->threads > 1)
-  for (tile = 0; tile < (n + AUVSWARM_TILE - 1) / AUVSWARM_TILE; ++tile) {
-    const double* a[AUVSWARM_MAXIN];
-    double* r[AUVSWARM_MAXOUT];
-    casadi_int k, t0 = tile * AUVSWARM_TILE;
-    for (k = 0; k < nin; ++k) a[k] = in_rows[k] ? arg[k] + t0 * in_rows[k] : arg[k];
-    for (k = 0; k < nout; ++k) r[k] = res[k] + t0 * out_rows[k];
-    f(AUVSWARM_TILE, auvswarm_count(n, t0), a, r);
+  auvswarm_tiles_job j = {s, f, nin, nout, arg, in_rows, res, out_rows};
+  auvswarm_parallel(auvswarm_pool_of(s), auvswarm_ntiles(s), auvswarm_tile, &j);
+}
+
+typedef struct { const auvswarm_swarm* s; const double* x; double* Y; } auvswarm_sums_job;
+
+static void auvswarm_sum_tile(const void* ctx, casadi_int tile) {
+  const auvswarm_sums_job* j = (const auvswarm_sums_job*)ctx;
+  const auvswarm_swarm* s = j->s;
+  casadi_int i, e, r, end = (tile + 1) * AUVSWARM_TILE < s->n ? (tile + 1) * AUVSWARM_TILE : s->n;
+  for (i = tile * AUVSWARM_TILE; i < end; ++i) {
+    double acc[AUVSWARM_NSUM] = {0};
+    for (e = s->a_ptr[i]; e < s->a_ptr[i + 1]; ++e) k_edge(i, s->a_col[e], j->x, s->a_val[e], acc);
+    for (r = 0; r < AUVSWARM_NSUM; ++r) j->Y[AUVSWARM_AT(AUVSWARM_NSUM, r, i)] = acc[r];
   }
 }
 
 /* the neighbour sums of every follower into the tiled Y (NSUM rows), from the tiled x
  * (NX rows, of which the edge term reads a few) */
 static void auvswarm_sums(const auvswarm_swarm* s, const double* x, double* Y) {
-  casadi_int n = s->n, i;
-  #pragma omp parallel for schedule(static) num_threads(s->threads) if (s->threads > 1)
-  for (i = 0; i < n; ++i) {
-    casadi_int e, r;
-    double acc[AUVSWARM_NSUM] = {0};
-    for (e = s->a_ptr[i]; e < s->a_ptr[i + 1]; ++e) k_edge(i, s->a_col[e], x, s->a_val[e], acc);
-    for (r = 0; r < AUVSWARM_NSUM; ++r) Y[AUVSWARM_AT(AUVSWARM_NSUM, r, i)] = acc[r];
-  }
+  auvswarm_sums_job j = {s, x, Y};
+  auvswarm_parallel(auvswarm_pool_of(s), auvswarm_ntiles(s), auvswarm_sum_tile, &j);
 }
 
 /* the eta rows of the tiled k (NX rows) <- H^-1 (those rows): the NETA right-hand sides
@@ -6439,6 +6574,50 @@ int auvswarm_outputs(const auvswarm_swarm* s, const double* X, double t, const d
   return 0;
 }
 
+/* The adaptive choice of threads (s->tune; the results are the same bit for bit either
+ * way: every follower's arithmetic is its own and the solve is serial). tune[0], tune[1]:
+ * the last wall ns of a step serial and threaded (halved into the one before: a running
+ * average), tune[2]: steps to the next probe of the mode not in use, tune[3]: the probe
+ * period (doubled, to AUVSWARM_PROBE_MAX, each time the probe loses; back to
+ * AUVSWARM_PROBE_MIN when it wins), tune[4], tune[5]: steps run serial and threaded. */
+enum { AUVSWARM_NTUNE = 6, AUVSWARM_PROBE_MIN = 8, AUVSWARM_PROBE_MAX = 512 };
+
+static double auvswarm_clock(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return 1e9 * (double)ts.tv_sec + (double)ts.tv_nsec;
+}
+
+/* the threads of the next step: 1 or s->threads (1 below two tiles a thread) */
+static casadi_int auvswarm_choose(const auvswarm_swarm* s, int* probe) {
+  double* e = s->tune;
+  int best;
+  *probe = 0;
+  if (!e || s->threads <= 1) return s->threads;
+  if (auvswarm_padded(s->n) < 2 * AUVSWARM_TILE * s->threads) return 1;
+  if (e[0] == 0.0 || e[1] == 0.0) return e[0] == 0.0 ? 1 : s->threads;   /* not yet timed */
+  best = e[1] < e[0];
+  if (--e[2] <= 0.0) { *probe = 1; return best ? 1 : s->threads; }
+  return best ? s->threads : 1;
+}
+
+/* a step of `threads` took ns: the running averages and the next probe */
+static void auvswarm_timed(const auvswarm_swarm* s, casadi_int threads, int probe, double ns) {
+  double *e = s->tune, period;
+  int k, before;
+  if (!e || s->threads <= 1) return;
+  k = threads > 1;
+  before = e[1] < e[0];
+  e[k] = e[k] == 0.0 ? ns : 0.5 * (e[k] + ns);
+  e[4 + k] += 1.0;
+  if (probe) {   /* a probe that changed the choice: probe often again, else less often */
+    period = e[3] < AUVSWARM_PROBE_MIN ? AUVSWARM_PROBE_MIN : e[3];
+    e[3] = (e[1] < e[0]) != before ? AUVSWARM_PROBE_MIN
+           : fmin(2.0 * period, AUVSWARM_PROBE_MAX);
+    e[2] = e[3];
+  }
+}
+
 /* L logged intervals of m steps from X (in place): at the start of interval l the state
  * goes to X_log + l NX n (unless X_log is NULL: no log), the outputs to out + l NOUT n
  * and lead + l NLEAD; step q of the block is at t[q] with dist + q NDIST n. */
@@ -6446,18 +6625,23 @@ int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const doub
                  casadi_int L, casadi_int m, double dt, double* X_log, double* out,
                  double* lead) {
   casadi_int n = s->n, l, q, nd = AUVSWARM_NDIST * s->n;
-  double *Xt = auvswarm_w(s, W_XT), *Xn = auvswarm_w(s, W_XS), *next;
+  double *Xt = auvswarm_w(s, W_XT), *Xn = auvswarm_w(s, W_XS), *next, t0;
+  auvswarm_swarm now = *s;   /* s with the threads of this step */
+  int probe;
   auvswarm_begin(s, X);
   for (l = 0; l < L; ++l) {
     if (X_log) {
       auvswarm_unpack(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
       auvswarm_pack(dist + l * m * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
-      auvswarm_log(s, Xt, t[l * m], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
+      auvswarm_log(&now, Xt, t[l * m], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
     }
     for (q = l * m; q < (l + 1) * m; ++q) {
+      now.threads = auvswarm_choose(s, &probe);
+      t0 = s->tune ? auvswarm_clock() : 0.0;
       auvswarm_pack(dist + q * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
-      next = auvswarm_step(s, Xt, Xn, t[q], dt);
+      next = auvswarm_step(&now, Xt, Xn, t[q], dt);
       if (next != Xt) { Xn = Xt; Xt = next; }
+      if (s->tune) auvswarm_timed(s, now.threads, probe, auvswarm_clock() - t0);
     }
   }
   auvswarm_unpack(Xt, AUVSWARM_NX, n, X);

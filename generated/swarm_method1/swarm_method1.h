@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:d57081e6d25328dd03026004acb065a11bff179fbbf291a1b3c31d8cad12eeaf
+ * model content hash: sha256:457d88862f2b940a7df451c5b5b56ee80dabbcfb65902e2635780cc9d368d7fc
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -17,9 +17,14 @@ typedef struct {
   const casadi_int *u_ptr, *u_col; const double *u_val, *u_diag;
   const casadi_int *perm_r, *perm_c;
   double *work;                                    /* auvswarm_work(n) doubles */
-  casadi_int threads;                              /* > 1: the loops over tiles in threads */
+  casadi_int threads;          /* > 1: the loops over tiles shared with the pool's threads */
+  double *tune;   /* NULL: always `threads`; else AUVSWARM_NTUNE doubles (zeros at first)
+                     in which the driver chooses, step by step, serial or `threads` */
+  void *pool;                  /* auvswarm_pool_new(threads - 1) (codegen/swarm_pool.c) */
 } auvswarm_swarm;
 casadi_int auvswarm_work(casadi_int n);
 const char* auvswarm_meta(void);
+void* auvswarm_pool_new(casadi_int helpers);
+void auvswarm_pool_free(void* pool);
 int auvswarm_outputs(const auvswarm_swarm* s, const double* X, double t, const double* dist, double* out, double* lead);
 int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const double* dist, casadi_int L, casadi_int m, double dt, double* X_log, double* out, double* lead);
