@@ -2,15 +2,17 @@
 
 One C file for a method, for any N and any graphs: the per-vehicle functions of
 ``model.kernels.vehicle_functions`` emitted as vectorizable loops over the followers
-(structure of arrays, run-time N), the edge term of the neighbour sums, the RK4 stage
-combinations, and ``swarm_driver.c`` (hand-written, generic: it orders the loops, sums
-over A in CSR form and solves the coupling H_σ dη̂/dt = g with H_σ's sparse LU
-factors). The graphs and N are run-time data, so one compiled library serves every
-scenario of the method and nothing is generated per N (set-up is O(N)).
+(structure of arrays, run-time N), the edge term of the neighbour sums, each RK4 stage's
+combination fused with the rate at the stage state (``_stage_loops``), and
+``swarm_driver.c`` with ``swarm_pool.c`` (hand-written, generic: it orders the loops,
+sums over A in CSR form, solves the coupling H_σ dη̂/dt = g with H_σ's sparse LU factors
+and shares the loops over tiles with helper threads). The graphs and N are run-time
+data, so one compiled library serves every scenario of the method and nothing is
+generated per N (set-up is O(N)).
 
-The library exports ``auvswarm_run``, ``auvswarm_outputs``, ``auvswarm_work`` and
+The library exports ``auvswarm_run``, ``auvswarm_outputs``, ``auvswarm_work``,
 ``auvswarm_meta`` (a JSON description of the rows, read by codegen/swarm_binding.py:
-the binding needs no CasADi function).
+the binding needs no CasADi function), ``auvswarm_pool_new`` and ``auvswarm_pool_free``.
 """
 from __future__ import annotations
 
@@ -38,6 +40,11 @@ CFLAGS = ("-O3", "-march=native", "-ffp-contract=off", *soa.SIMD_FLAGS,
 LIBS = ("-lmvec", "-lm", "-pthread")
 #: Version of the driver's interface (in the metadata; the binding checks it).
 ABI = 2
+#: Threads a run's kernel may use (sim/backends.py; the driver chooses, step by step,
+#: serial or these, codegen/swarm_pool.c): 1, serial, until `bench --threads` shows on
+#: an idle machine that the adaptive choice wins idle and never loses with the other
+#: core busy (README); the results are the same bit for bit either way.
+THREADS = 1
 #: Followers per tile of the driver's internal layout (codegen/swarm_driver.c): a tile's
 #: rows are contiguous, so a loop streams a few blocks whatever N; 64 keeps a tile of
 #: the state and of a rate (2 × 43 × 64 doubles) within the L1 and L2 caches.

@@ -204,7 +204,8 @@ def c_backend(n: int, m: int, const: Constants, method: Method) -> Backend:
         return CasadiBackend(n, m, const, method)
     built = build.build(swarm_kernel.swarm_kernel(method, const.vehicle), cc=cc)
     return CBackend(n, m, const, method, swarm_binding.SwarmKernel(
-        built.library, n, const.lp, const.D_off, const.prm))
+        built.library, n, const.lp, const.D_off, const.prm, swarm_kernel.THREADS,
+        adaptive=True))
 
 
 FACTORIES: dict[str, Callable[..., Backend]] = {

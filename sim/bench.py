@@ -263,6 +263,9 @@ def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 
             for r in out["kernel"]:
                 t = 1e-9 * r["ns_per_vehicle_step"]
                 r["roofline_fraction"] = {k: v / t for k, v in roof.items()}
+                # of the process's CPU time: what a shared machine's time slicing leaves
+                r["roofline_fraction_cpu"] = {
+                    k: v / (1e-9 * r["cpu_ns_per_vehicle_step"]) for k, v in roof.items()}
             if threads:
                 out["threads"] = thread_points(sizes, sim_s, repeats)
         out["runs"] = _run_points(sizes, names, sim_s, work)
@@ -299,9 +302,10 @@ def _print(result: dict) -> None:
               f"throughput, memory not counted): SIMD {1e9 * sec['simd']:.0f} ns/veh-step, "
               f"scalar {1e9 * sec['scalar']:.0f} ns/veh-step")
         for r in result["kernel"]:
-            fr = r["roofline_fraction"]
+            fr, fc = r["roofline_fraction"], r["roofline_fraction_cpu"]
             print(f"N = {r['n_followers']}: {100 * fr['simd']:.0f} % of the SIMD roofline "
-                  f"reached, {100 * fr['scalar']:.0f} % of the scalar one")
+                  f"reached, {100 * fr['scalar']:.0f} % of the scalar one (of the CPU time: "
+                  f"{100 * fc['simd']:.0f} %, {100 * fc['scalar']:.0f} %)")
     for r in result.get("threads", []):
         print(f"N = {r['n_followers']}{', other core busy' if r['busy_core'] else ', idle'}: "
               f"2 threads {r['speedup']:.2f}x serial, adaptive {r['adaptive_speedup']:.2f}x "

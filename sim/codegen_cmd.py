@@ -56,8 +56,8 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--repeats", type=int, default=5,
                    help="the median of this many timed kernel blocks (default: 5)")
     p.add_argument("--threads", action="store_true",
-                   help="also time the kernel on two threads against serial, idle and "
-                        "with a busy loop on another core")
+                   help="also time the kernel on two threads and the adaptive choice of "
+                        "two against serial, idle and with a busy loop on another core")
     p.add_argument("--backends", nargs="+", default=["c", "casadi", "numpy"],
                    choices=("c", "casadi", "numpy"), help="backends to time")
     p.set_defaults(func=_cmd_bench)
