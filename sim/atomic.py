@@ -69,8 +69,8 @@ def _atomic(path: str | os.PathLike) -> Iterator[IO[bytes]]:
         raise renamed from exc
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write bytes to ``path`` atomically."""
+def atomic_write_bytes(path: str | os.PathLike, data: bytes | memoryview) -> None:
+    """Write bytes (or a view of them) to ``path`` atomically."""
     with _atomic(path) as f:
         f.write(data)
 
@@ -80,8 +80,10 @@ def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:
     atomic_write_bytes(path, (json.dumps(obj, indent=2, allow_nan=False) + "\n").encode())
 
 
-def atomic_savefig(fig: Figure, path: str | os.PathLike, dpi: int = 120) -> None:
-    """Save a matplotlib figure atomically, in the format named by the suffix."""
+def atomic_savefig(fig: Figure, path: str | os.PathLike, dpi: int = 120,
+                   **savefig: Any) -> None:
+    """Save a matplotlib figure atomically, in the format named by the suffix;
+    ``savefig``: more options of ``Figure.savefig``."""
     fmt = Path(path).suffix.lstrip(".") or "png"
     with _atomic(path) as f:
-        fig.savefig(f, format=fmt, dpi=dpi)
+        fig.savefig(f, format=fmt, dpi=dpi, **savefig)

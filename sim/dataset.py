@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -275,15 +275,30 @@ def to_dataset(lay: Layout) -> xr.Dataset:
 
 
 def netcdf_bytes(lay: Layout) -> bytes:
+    """The layout as a netCDF-4 file (``netcdf_buffer``), as bytes."""
+    return netcdf_buffer(lay).tobytes()
+
+
+def netcdf_buffer(lay: Layout) -> memoryview:
     """The layout as a netCDF-4 file (h5netcdf, uncompressed), built in memory: what
-    ``xarray.open_dataset`` reads back as ``to_dataset(lay)``."""
+    ``xarray.open_dataset`` reads back as ``to_dataset(lay)``. The view of the buffer
+    it was built in, not a copy (``getvalue``'s), so that writing a run holds the file
+    once (93 MB at N = 10,000). In memory, not straight into the file: HDF5 writing
+    into a file whose disk fills up crashes the interpreter (a segmentation fault
+    where an error is due)."""
     import io
 
+    buf = io.BytesIO()
+    _write_netcdf(lay, buf)
+    return buf.getbuffer()
+
+
+def _write_netcdf(lay: Layout, target: IO[bytes]) -> None:
+    """Write the layout with h5netcdf into a binary buffer."""
     import h5netcdf
     import h5py
 
-    buf = io.BytesIO()
-    with h5netcdf.File(buf, "w") as f:
+    with h5netcdf.File(target, "w") as f:
         variables = {**lay.coords, **lay.data}
         # every dimension, also those without a coordinate (the edge lists')
         f.dimensions = {d: n for dims, values, _ in variables.values()
@@ -291,12 +306,13 @@ def netcdf_bytes(lay: Layout) -> bytes:
         for name, (dims, values, attrs) in variables.items():
             values = np.asarray(values)
             text = values.dtype.kind == "U"
+            # the data given at creation: a later var[...] = values checked the
+            # dimensions again, a fifth of the paper run's write
             var = f.create_variable(name, dims,
-                                    dtype=h5py.string_dtype() if text else values.dtype)
-            var[...] = values.astype(object) if text else values
+                                    dtype=h5py.string_dtype() if text else values.dtype,
+                                    data=values.astype(object) if text else values)
             var.attrs.update(attrs)
         f.attrs.update(lay.attrs)
-    return buf.getvalue()
 
 
 def to_log(ds: xr.Dataset) -> dict[str, np.ndarray]:

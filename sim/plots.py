@@ -17,9 +17,9 @@ from matplotlib.figure import Figure
 
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
-from auvswarm.sim.drawing import (TIME_LABEL, draw_limits, follower_colors, follower_legend,
-                                  legend_below, limit_handles, many, new_figure,
-                                  outline_order, plot_followers, zoom_inset)
+from auvswarm.sim.drawing import (TIME_LABEL, draw_limits, fixed_margins, follower_colors,
+                                  follower_legend, legend_below, legend_height, limit_handles,
+                                  many, new_figure, outline_order, plot_followers, zoom_inset)
 from auvswarm.sim.metrics import errors_of, tracking_errors
 from auvswarm.sim.atomic import atomic_savefig
 
@@ -29,6 +29,9 @@ if TYPE_CHECKING:
     from auvswarm.sim.scenario.schema import Limits
 
 DPI = 120
+#: zlib's fastest level: the PNGs are 15 % larger and encoded in 0.7 of the time
+#: (encoding was a tenth of writing the paper run's figures).
+PNG_COMPRESS_LEVEL = 1
 #: Most points of each follower's path in a swarm's trajectory figure.
 MAX_PATH_POINTS = 200
 # Fig. 6's insets start at 40 s of the paper's 100 s run.
@@ -52,14 +55,14 @@ def draw_trajectories(
     else:
         for i, c in enumerate(follower_colors(p.shape[1])):
             ax.plot(*p[:, i].T, color=c, lw=1.0, label=f"F{i + 1}")
-    order = outline_order(offsets)
-    closed = np.append(order, order[0])
+    # the polygon's order only where there is a polygon
+    order = None if many(p.shape[1]) else outline_order(offsets)
     for n, k in enumerate(sorted({int(np.argmin(np.abs(t - s))) for s in instants})):
         label = "Formation" if n == 0 else None
-        if many(p.shape[1]):
+        if order is None:
             ax.plot(*p[k].T, color="0.2", ls="none", marker=".", ms=1.5, label=label)
             continue
-        pts = np.vstack([p0[k], p[k]])[closed]
+        pts = np.vstack([p0[k], p[k]])[np.append(order, order[0])]
         ax.plot(*pts.T, color="0.35", lw=0.8, ls="--", marker=".", label=label)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -102,10 +105,12 @@ def trajectories_figure(
     -------
     Figure
     """
-    fig = new_figure(7.0, 6.0)
+    fig = new_figure(7.0, 6.0, layout=None)
     ax = fig.add_subplot(projection="3d")
     draw_trajectories(ax, log, offsets, instants)
-    legend_below(fig, ax.get_legend_handles_labels()[0])
+    rows = legend_below(fig, ax.get_legend_handles_labels()[0])
+    # the 3D axes keep their own room for the tick labels inside their box
+    fig.subplots_adjust(left=0.0, right=1.0, top=1.0, bottom=legend_height(rows) / 6.0)
     return fig
 
 
@@ -121,10 +126,10 @@ def draw_tracking_error(ax: Axes, t: np.ndarray, E_P: np.ndarray,
 
 def tracking_error_figure(t: np.ndarray, E_P: np.ndarray, window: Sequence[float]) -> Figure:
     """Fig. 4d: E_Pi over time with an inset on the steady window."""
-    fig = new_figure(7.0, 4.5)
+    fig = new_figure(7.0, 4.5, layout=None)
     ax = fig.add_subplot()
     draw_tracking_error(ax, t, E_P, window)
-    follower_legend(fig, E_P.shape[1])
+    fixed_margins(fig, follower_legend(fig, E_P.shape[1]))
     return fig
 
 
@@ -143,7 +148,7 @@ def pitch_figure(log: dict[str, np.ndarray], limits: Limits) -> Figure:
     Figure
     """
     t = log["t"]
-    fig = new_figure(7.0, 6.5)
+    fig = new_figure(7.0, 6.5, layout=None)
     ax_q, ax_tau = fig.subplots(2, 1, sharex=True)
     for ax, (Y, key, label) in zip((ax_q, ax_tau), pitch_signals(log)):
         plot_followers(ax, t, Y)
@@ -152,7 +157,7 @@ def pitch_figure(log: dict[str, np.ndarray], limits: Limits) -> Figure:
     ax_q.set_title("(a)", loc="left")
     ax_tau.set_title("(d)", loc="left")
     ax_tau.set_xlabel(TIME_LABEL)
-    follower_legend(fig, log["nu"].shape[1], limit_handles())
+    fixed_margins(fig, follower_legend(fig, log["nu"].shape[1], limit_handles()), titles=True)
     return fig
 
 
@@ -179,7 +184,7 @@ def estimation_figure(
         )
         if E is not None
     ]
-    fig = new_figure(7.0, 2.6 * len(panels) + 0.6)
+    fig = new_figure(7.0, 2.6 * len(panels) + 0.6, layout=None)
     axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True))
     for ax, (E, label) in zip(axes, panels):
         plot_followers(ax, t, E)
@@ -187,7 +192,7 @@ def estimation_figure(
         ax.set_ylim(bottom=0.0)
         zoom_inset(ax, t, E, window)
     axes[-1].set_xlabel(TIME_LABEL)
-    follower_legend(fig, panels[0][0].shape[1])
+    fixed_margins(fig, follower_legend(fig, panels[0][0].shape[1]))
     return fig
 
 
@@ -253,7 +258,7 @@ def make_figures(result: SimResult, scenario: Scenario, out_dir: str | os.PathLi
     out = Path(out_dir)
     paths = []
     for name, fig in run_figures(result, scenario).items():
-        atomic_savefig(fig, out / name, dpi=DPI)
+        atomic_savefig(fig, out / name, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
         paths.append(out / name)
     return paths
 

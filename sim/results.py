@@ -122,7 +122,7 @@ def timeseries(result: SimResult, scenario: Scenario | None) -> xr.Dataset:
 def write_timeseries(path: str | os.PathLike, result: SimResult,
                      scenario: Scenario | None) -> None:
     """Write ``timeseries.nc`` of a run to ``path`` atomically."""
-    atomic_write_bytes(path, dataset.netcdf_bytes(_layout(result, scenario)))
+    atomic_write_bytes(path, dataset.netcdf_buffer(_layout(result, scenario)))
 
 
 def _write_files(result: SimResult, scenario: Scenario, folder: Path, figures: bool,
