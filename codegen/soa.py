@@ -196,13 +196,18 @@ def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
     return _loop(head, name, _pointers(f.n_in(), f.n_out(), hoisted + body), hoisted, body)
 
 
-def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterable[str] = ()
-               ) -> str:
+def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterable[str] = (),
+               after: tuple[ca.Function, str, list[int], list[int]] | None = None) -> str:
     """C of ``name(s, count, arg, res)``: ``then(first(a)[0], b)`` in one loop over the
     vehicles, ``first``'s output held in locals (never stored): each statement is one of
     ``vector_loop(first)`` or ``vector_loop(then)``, so the values are theirs bit for bit.
     The arguments are ``first``'s inputs, then ``then``'s after its first; the results
     ``then``'s (SoA with row stride s; ``shared`` inputs, by name, read at ``[r]``).
+
+    ``after = (g, feed, rows, g_rows)``: also ``g`` in the same loop, its input named
+    ``feed`` being ``then``'s first output (held in locals), its other inputs the loop's
+    inputs of the same names; then only ``rows`` of ``then``'s first output are stored
+    (result 0) and ``g_rows`` of ``g``'s first output (result 1).
     """
     _check_columns(first)
     _check_columns(then)
@@ -212,12 +217,26 @@ def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterabl
     names = [*first.name_in(), *then.name_in()[1:]]
     access = ["{r}" if k in shared else "{r}*s+v" for k in names]
     h1, b1 = _statements(first, access[:nf], "const double s{r} = {w};", prefix="a")
-    h2, b2 = _statements(then, ["=s{r}", *access[nf:]], "o{o}[{r}*s+v] = {w};",
+    h2, b2 = _statements(then, ["=s{r}", *access[nf:]],
+                         "o{o}[{r}*s+v] = {w};" if after is None else "const double t{r} = {w};",
                          arrays=[""] + [f"i{nf + i}" for i in range(then.n_in() - 1)])
-    hoisted, body = _pruned(h1 + h2, b1 + b2)
+    h3: list[str] = []
+    b3: list[str] = []
+    n_out = then.n_out()
+    if after is not None:
+        g, feed, rows, g_rows = after
+        idx = {k: i for i, k in enumerate(names)}
+        h3, b3 = _statements(g, ["=t{r}" if k == feed else access[idx[k]] for k in g.name_in()],
+                             "o1[{r}*s+v] = {w};", prefix="g",
+                             arrays=["" if k == feed else f"i{idx[k]}" for k in g.name_in()])
+        keep = {f"o1[{r}*s+v]" for r in g_rows}
+        b3 = [st for st in b3 if not st.startswith("o1[") or st.split(" = ")[0] in keep]
+        b3 += [f"o0[{r}*s+v] = t{r};" for r in rows]
+        n_out = 2
+    hoisted, body = _pruned(h1 + h2 + h3, b1 + b2 + b3)
     head = (f"/* {then.name()}({first.name()}(...)): {', '.join(names)} -> "
             f"{', '.join(then.name_out())}; shared: {', '.join(shared) or 'none'} */")
-    return _loop(head, name, _pointers(len(names), then.n_out(), hoisted + body), hoisted, body)
+    return _loop(head, name, _pointers(len(names), n_out, hoisted + body), hoisted, body)
 
 
 def _loop(head: str, name: str, pointers: list[str], hoisted: list[str], body: list[str]

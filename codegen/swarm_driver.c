@@ -4,8 +4,9 @@
  * (proj_j, into Z), the neighbour sums (the edge term summed over A in CSR), the
  * per-vehicle rate at the stage state (rate_j: the stage combination and the rate in one
  * loop, g_i in the eta rows, so no stage state is stored), then the coupling
- * H dEta/dt = g solved row by row with the sparse LU factors of H; then rk4 into the
- * other state buffer (the two swap: no copy).
+ * H dEta/dt = g solved row by row with the sparse LU factors of H. The last stage's
+ * loop also writes rk4's rows that need no solved rate into the other state buffer and
+ * k_rk4_eta the eta rows after the solve (the two buffers swap: no copy).
  * Inside, every per-vehicle array is tiled (structure of arrays per tile of
  * AUVSWARM_TILE followers: element r of follower v at AUVSWARM_AT(rows, r, v)), so a
  * loop streams a few contiguous blocks whatever N (both macros come from
@@ -173,13 +174,15 @@ static void auvswarm_inputs(const auvswarm_swarm* s, const double* x, const doub
 /* K_j <- dX/dt at RK4 stage j's state and time t: the neighbour sums (for j > 0 from
  * the rows of the stage state the edge term reads, k_proj_j into Z), the per-vehicle rate
  * (k_rate_j: the stage combination and the rate in one loop, from X and K_0..K_(j-1)),
- * then the coupling solve; K holds the NSTAGE rates, rows of NX * padded(n) each */
+ * then the coupling solve; K holds the NSTAGE rates, rows of NX * padded(n) each. The
+ * last stage's loop also writes into Xs the rows of rk4 that need no solved rate (and of
+ * its rate only the eta rows, all the solve and k_rk4_eta read). */
 static void auvswarm_rate(const auvswarm_swarm* s, int j, const double* X, double* K,
-                          double dt, double t) {
+                          double dt, double t, double* Xs) {
   casadi_int rows[AUVSWARM_MAXIN], vrows[AUVSWARM_NSUMIN + 7], zrows[1] = {AUVSWARM_NX};
-  casadi_int krows[1] = {AUVSWARM_NX}, na = 0, i, np = auvswarm_padded(s->n);
+  casadi_int krows[2] = {AUVSWARM_NX, AUVSWARM_NX}, na = 0, i, np = auvswarm_padded(s->n);
   const double *arg[AUVSWARM_MAXIN], *varg[AUVSWARM_NSUMIN + 7];
-  double *Z = auvswarm_w(s, W_Z), *res[1] = {K + j * AUVSWARM_NX * np};
+  double *Z = auvswarm_w(s, W_Z), *res[2] = {K + j * AUVSWARM_NX * np, Xs};
   arg[na] = X; rows[na++] = AUVSWARM_NX;          /* stage j's inputs: x, k1..kj, dt */
   for (i = 0; i < j; ++i) { arg[na] = K + i * AUVSWARM_NX * np; rows[na++] = AUVSWARM_NX; }
   if (j > 0) {
@@ -189,7 +192,8 @@ static void auvswarm_rate(const auvswarm_swarm* s, int j, const double* X, doubl
   auvswarm_sums(s, j > 0 ? Z : X, auvswarm_w(s, W_Y));
   auvswarm_inputs(s, X, &t, varg, vrows);
   for (i = 1; i < AUVSWARM_NSUMIN + 7; ++i) { arg[na] = varg[i]; rows[na++] = vrows[i]; }
-  auvswarm_tiles(s, AUVSWARM_RATE[j], (int)na, arg, rows, 1, res, krows);
+  auvswarm_tiles(s, AUVSWARM_RATE[j], (int)na, arg, rows, j + 1 < AUVSWARM_NSTAGE ? 1 : 2, res,
+                 krows);
   auvswarm_solve(s, res[0]);
 }
 
@@ -220,13 +224,13 @@ static double* auvswarm_step(const auvswarm_swarm* s, double* X, double* Xs, dou
   const double* arg[AUVSWARM_NSTAGE + 2];   /* rk4's: x, k1..kNSTAGE, dt */
   double* res[1] = {Xs};
   k_times(targ, tres);
-  for (j = 0; j < AUVSWARM_NSTAGE; ++j) auvswarm_rate(s, (int)j, X, K, dt, ts[j]);
+  for (j = 0; j < AUVSWARM_NSTAGE; ++j) auvswarm_rate(s, (int)j, X, K, dt, ts[j], Xs);
   arg[0] = X; rows[0] = AUVSWARM_NX;
   for (j = 0; j < AUVSWARM_NSTAGE; ++j) {
     arg[1 + j] = K + j * AUVSWARM_NX * np; rows[1 + j] = AUVSWARM_NX;
   }
   arg[AUVSWARM_NSTAGE + 1] = &dt; rows[AUVSWARM_NSTAGE + 1] = 0;
-  auvswarm_tiles(s, k_rk4, AUVSWARM_NSTAGE + 2, arg, rows, 1, res, xrows);
+  auvswarm_tiles(s, k_rk4_eta, AUVSWARM_NSTAGE + 2, arg, rows, 1, res, xrows);
 #ifdef AUVSWARM_SAMPLED
   auvswarm_sample(s, Xs, t, dt, X);
   return X;

@@ -62,6 +62,19 @@ def _edge_rows(edge: ca.Function) -> list[int]:
             if ca.depends_on(term, xi[r]) or ca.depends_on(term, xj[r])]
 
 
+def _rk4_rows(F: dict[str, ca.Function], e0: int, e1: int) -> tuple[list[int], list[int]]:
+    """(the rows rk4 finishes after the last rate's coupling solve, the others): the rows
+    of the new state that depend on the last rate's η̂ rows e0..e1 (which the driver's
+    solve overwrites), and the rest, which the last rate's loop computes at once."""
+    rk4 = F["rk4"]
+    nx = rk4.size1_in(0)
+    ins = [ca.SX.sym(rk4.name_in(i), rk4.size1_in(i)) for i in range(rk4.n_in())]
+    k4 = ins[rk4.n_in() - 2]
+    out = rk4(*ins)
+    eta = [r for r in range(nx) if any(ca.depends_on(out[r], k4[c]) for c in range(e0, e1))]
+    return eta, [r for r in range(nx) if r not in eta]
+
+
 def _macros(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> str:
     e0, e1 = swarm.eta_rows(method, veh)
     stages = sorted(k for k in F if k.startswith("stage"))
@@ -97,20 +110,27 @@ def _macros(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _stage_loops(F: dict[str, ca.Function]) -> list[str]:
+def _stage_loops(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> list[str]:
     """For RK4 stage j >= 1: ``k_rate{j}``, the rate at the stage state (the stage
     combination and ``rhs`` in one loop: no stage state is stored, so a stage is one pass
     over the followers' memory, not two; at N = 10,000 the work buffer is 10x the L2
     cache), and ``k_proj{j}``, the stage state's rows the edge term reads (for the
     neighbour sums); the tables ``AUVSWARM_RATE`` / ``AUVSWARM_PROJ`` (stage 0: ``k_rhs``
-    on the state itself, no projection)."""
+    on the state itself, no projection). The last stage's loop also runs ``rk4`` for the
+    rows of the new state that need no solved rate (``_rk4_rows``), so the new state costs
+    no pass of its own; ``k_rk4_eta`` finishes the η̂ rows after the coupling solve."""
     stages = sorted(k for k in F if k.startswith("stage"))
     rows = _edge_rows(F["edge"])
+    eta, other = _rk4_rows(F, *swarm.eta_rows(method, veh))
     loops = [soa.vector_loop(F["rhs"], "k_rhs", kernels.SHARED_INPUTS)]
     for k in stages:
         j = k[len("stage"):]
-        loops.append(soa.fused_loop(F[k], F["rhs"], f"k_rate{j}", ("dt", *kernels.SHARED_INPUTS)))
+        # the last stage also runs rk4's rows that need no solved rate (other)
+        after = (F["rk4"], f"k{len(stages) + 1}", eta, other) if k == stages[-1] else None
+        loops.append(soa.fused_loop(F[k], F["rhs"], f"k_rate{j}",
+                                    ("dt", *kernels.SHARED_INPUTS), after=after))
         loops.append(soa.vector_loop(F[k], f"k_proj{j}", ("dt",), rows=rows))
+    loops.append(soa.vector_loop(F["rk4"], "k_rk4_eta", ("dt",), rows=eta))
     loops.append("static const auvswarm_loop AUVSWARM_RATE[] = {k_rhs, "
                  + ", ".join(f"k_rate{k[len('stage'):]}" for k in stages) + "};\n"
                  "static const auvswarm_loop AUVSWARM_PROJ[] = {0, "
@@ -124,8 +144,7 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
     loops = [soa.vector_loop(F["outputs"], "k_outputs", kernels.SHARED_INPUTS),
              soa.scalar_function(F["leader"], "k_leader"),
              soa.scalar_function(F["times"], "k_times"),
-             soa.edge_sum(F["edge"], "k_edge"),
-             soa.vector_loop(F["rk4"], "k_rk4", ("dt",))]
+             soa.edge_sum(F["edge"], "k_edge")]
     driver = "".join(resources.files(__package__).joinpath(f).read_text()
                      for f in ("swarm_pool.c", "swarm_driver.c"))
     if "sample" in F:
@@ -134,7 +153,7 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
                "double* const*);\n")
     body = driver.replace(typedef, "")
     text = (soa.PREAMBLE + typedef + _macros(F, method, veh) + "\n"
-            + "\n".join(_stage_loops(F) + loops) + "\n" + body)
+            + "\n".join(_stage_loops(F, method, veh) + loops) + "\n" + body)
     header = (f"/* {name}: see {name}.c and codegen/swarm_driver.c */\n"
               "#ifndef casadi_int\n#define casadi_int long long int\n#endif\n"
               + driver[driver.rindex("typedef struct", 0, driver.index("} auvswarm_swarm;")):

@@ -117,3 +117,28 @@ def test_vector_loop_rows_writes_and_computes_only_those(tmp_path):
     lib.rows.argtypes = [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p]
     lib.rows(2, (ctypes.c_void_p * 1)(X.ctypes.data), (ctypes.c_void_p * 1)(O.ctypes.data))
     np.testing.assert_array_equal(O, [np.sin(X[0]), [-7.0, -7.0], X[0] * X[1]])
+
+
+def test_fused_loop_after_runs_a_third_function_on_the_rate(tmp_path):
+    """after=(g, feed, rows, g_rows): g's input `feed` is then's output (never stored but
+    its `rows`), its other inputs the loop's of the same name; bit for bit the three."""
+    x, k, dt = ca.SX.sym("x", 2), ca.SX.sym("k", 2), ca.SX.sym("dt")
+    first = ca.Function("first", [x, k, dt], [x + dt * k], ["x", "k", "dt"], ["xs"])
+    xs, y = ca.SX.sym("xs", 2), ca.SX.sym("y")
+    then = ca.Function("then", [xs, y], [ca.vertcat(ca.sin(xs[0]) * y, xs[1] / y)],
+                       ["xs", "y"], ["o"])
+    kk = ca.SX.sym("kk", 2)
+    g = ca.Function("g", [x, k, kk, dt], [x + dt / 6 * (k + kk)], ["x", "k", "kk", "dt"], ["xn"])
+    text = soa.fused_loop(first, then, "k", ("dt",), after=(g, "kk", [1], [0]))
+    lib = _compile(tmp_path, text, "after")
+    n, rng = 9, np.random.default_rng(3)
+    X, K, Y = rng.uniform(0.1, 0.9, (2, n)), rng.uniform(-1, 1, (2, n)), rng.uniform(1, 2, (1, n))
+    DT, O, XN = np.array([0.05]), np.full((2, n), -7.0), np.full((2, n), -7.0)
+    arg = (ctypes.c_void_p * 4)(*(a.ctypes.data for a in (X, K, DT, Y)))
+    res = (ctypes.c_void_p * 2)(O.ctypes.data, XN.ctypes.data)
+    lib.after.argtypes = [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p]
+    lib.after(n, arg, res)
+    rate = np.hstack([np.array(then(first(X[:, v], K[:, v], DT), Y[0, v])) for v in range(n)])
+    xn = np.hstack([np.array(g(X[:, v], K[:, v], rate[:, v], DT)) for v in range(n)])
+    np.testing.assert_array_equal(O, [np.full(n, -7.0), rate[1]])
+    np.testing.assert_array_equal(XN, [xn[0], np.full(n, -7.0)])

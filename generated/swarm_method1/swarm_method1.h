@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:457d88862f2b940a7df451c5b5b56ee80dabbcfb65902e2635780cc9d368d7fc
+ * model content hash: sha256:dc4328ee45919b9c1b9c7c2106d56b1c2688f50e1b5eba290866f2d67143bb14
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
