@@ -1,14 +1,20 @@
 /* ---- the generic driver (hand-written; codegen/swarm_driver.c) --------------------
  * Orders the generated per-vehicle loops into the swarm's RK4 step and the log: no
- * equation is written here. Per rate evaluation: the neighbour sums (the edge term
- * summed over A in CSR), the per-vehicle rate (g_i in the eta rows), then the coupling
- * H dEta/dt = g solved row by row with the sparse LU factors of H.
+ * equation is written here. Per RK4 stage j: the stage state's rows the edge term reads
+ * (proj_j, into Z), the neighbour sums (the edge term summed over A in CSR), the
+ * per-vehicle rate at the stage state (rate_j: the stage combination and the rate in one
+ * loop, g_i in the eta rows, so no stage state is stored), then the coupling
+ * H dEta/dt = g solved row by row with the sparse LU factors of H. The last stage's
+ * loop also writes rk4's rows that need no solved rate into the other state buffer and
+ * k_rk4_eta the eta rows after the solve (the two buffers swap: no copy).
  * Inside, every per-vehicle array is tiled (structure of arrays per tile of
  * AUVSWARM_TILE followers: element r of follower v at AUVSWARM_AT(rows, r, v)), so a
  * loop streams a few contiguous blocks whatever N (both macros come from
  * codegen/swarm_kernel.py, before the loops that use them); the caller's arrays are
  * plain structure of arrays, element r of follower v at [r * n + v].
  */
+
+#include <time.h>
 
 typedef struct {
   casadi_int n;                                    /* followers */
@@ -19,14 +25,17 @@ typedef struct {
   const casadi_int *u_ptr, *u_col; const double *u_val, *u_diag;
   const casadi_int *perm_r, *perm_c;
   double *work;                                    /* auvswarm_work(n) doubles */
-  casadi_int threads;                              /* > 1: the loops over tiles in threads */
+  casadi_int threads;          /* > 1: the loops over tiles shared with the pool's threads */
+  double *tune;   /* NULL: always `threads`; else AUVSWARM_NTUNE doubles (zeros at first)
+                     in which the driver chooses, step by step, serial or `threads` */
+  void *pool;                  /* auvswarm_pool_new(threads - 1) (codegen/swarm_pool.c) */
 } auvswarm_swarm;
 
 typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, double* const*);
 
 /* the work buffer, in rows of padded(n) doubles */
 enum { W_K = 0, W_XS = AUVSWARM_NSTAGE * AUVSWARM_NX, W_XT = W_XS + AUVSWARM_NX,
-       W_Y = W_XT + AUVSWARM_NX, W_OUT = W_Y + AUVSWARM_NSUM, W_DIST = W_OUT + AUVSWARM_NOUT,
+       W_Z = W_XT + AUVSWARM_NX, W_Y = W_Z + AUVSWARM_NX, W_OUT = W_Y + AUVSWARM_NSUM, W_DIST = W_OUT + AUVSWARM_NOUT,
        W_DOFF = W_DIST + AUVSWARM_NDIST, W_B = W_DOFF + 3, W_SCRATCH = W_B + 1,
        W_ROWS = W_SCRATCH + AUVSWARM_ETA1 - AUVSWARM_ETA0 };
 
@@ -64,32 +73,57 @@ static void auvswarm_unpack(const double* src, casadi_int rows, casadi_int n, do
     for (v = 0; v < n; ++v) dst[r * n + v] = src[AUVSWARM_AT(rows, r, v)];
 }
 
+static casadi_int auvswarm_ntiles(const auvswarm_swarm* s) {
+  return (s->n + AUVSWARM_TILE - 1) / AUVSWARM_TILE;
+}
+
+/* the pool of a step's loops: none when the step runs serial */
+static void* auvswarm_pool_of(const auvswarm_swarm* s) {
+  return s->threads > 1 ? s->pool : NULL;
+}
+
+typedef struct {
+  const auvswarm_swarm* s; auvswarm_loop f; int nin, nout;
+  const double* const* arg; const casadi_int* in_rows;
+  double* const* res; const casadi_int* out_rows;
+} auvswarm_tiles_job;
+
+static void auvswarm_tile(const void* ctx, casadi_int tile) {
+  const auvswarm_tiles_job* j = (const auvswarm_tiles_job*)ctx;
+  const double* a[AUVSWARM_MAXIN];
+  double* r[AUVSWARM_MAXOUT];
+  casadi_int k, t0 = tile * AUVSWARM_TILE;
+  for (k = 0; k < j->nin; ++k) a[k] = j->in_rows[k] ? j->arg[k] + t0 * j->in_rows[k] : j->arg[k];
+  for (k = 0; k < j->nout; ++k) r[k] = j->res[k] + t0 * j->out_rows[k];
+  j->f(AUVSWARM_TILE, auvswarm_count(j->s->n, t0), a, r);
+}
+
 /* f over every tile: arg[k] / res[k] point into tiled arrays of rows[k] rows (0: shared) */
 static void auvswarm_tiles(const auvswarm_swarm* s, auvswarm_loop f, int nin,
                            const double* const* arg, const casadi_int* in_rows, int nout,
                            double* const* res, const casadi_int* out_rows) {
-  casadi_int n = s->n, tile;
-  #pragma omp parallel for schedule(static) num_threads(s->threads) if (s->threads > 1)
-  for (tile = 0; tile < (n + AUVSWARM_TILE - 1) / AUVSWARM_TILE; ++tile) {
-    const double* a[AUVSWARM_MAXIN];
-    double* r[AUVSWARM_MAXOUT];
-    casadi_int k, t0 = tile * AUVSWARM_TILE;
-    for (k = 0; k < nin; ++k) a[k] = in_rows[k] ? arg[k] + t0 * in_rows[k] : arg[k];
-    for (k = 0; k < nout; ++k) r[k] = res[k] + t0 * out_rows[k];
-    f(AUVSWARM_TILE, auvswarm_count(n, t0), a, r);
+  auvswarm_tiles_job j = {s, f, nin, nout, arg, in_rows, res, out_rows};
+  auvswarm_parallel(auvswarm_pool_of(s), auvswarm_ntiles(s), auvswarm_tile, &j);
+}
+
+typedef struct { const auvswarm_swarm* s; const double* x; double* Y; } auvswarm_sums_job;
+
+static void auvswarm_sum_tile(const void* ctx, casadi_int tile) {
+  const auvswarm_sums_job* j = (const auvswarm_sums_job*)ctx;
+  const auvswarm_swarm* s = j->s;
+  casadi_int i, e, r, end = (tile + 1) * AUVSWARM_TILE < s->n ? (tile + 1) * AUVSWARM_TILE : s->n;
+  for (i = tile * AUVSWARM_TILE; i < end; ++i) {
+    double acc[AUVSWARM_NSUM] = {0};
+    for (e = s->a_ptr[i]; e < s->a_ptr[i + 1]; ++e) k_edge(i, s->a_col[e], j->x, s->a_val[e], acc);
+    for (r = 0; r < AUVSWARM_NSUM; ++r) j->Y[AUVSWARM_AT(AUVSWARM_NSUM, r, i)] = acc[r];
   }
 }
 
-/* the neighbour sums of every follower into the tiled Y (NSUM rows) */
+/* the neighbour sums of every follower into the tiled Y (NSUM rows), from the tiled x
+ * (NX rows, of which the edge term reads a few) */
 static void auvswarm_sums(const auvswarm_swarm* s, const double* x, double* Y) {
-  casadi_int n = s->n, i;
-  #pragma omp parallel for schedule(static) num_threads(s->threads) if (s->threads > 1)
-  for (i = 0; i < n; ++i) {
-    casadi_int e, r;
-    double acc[AUVSWARM_NSUM] = {0};
-    for (e = s->a_ptr[i]; e < s->a_ptr[i + 1]; ++e) k_edge(i, s->a_col[e], x, s->a_val[e], acc);
-    for (r = 0; r < AUVSWARM_NSUM; ++r) Y[AUVSWARM_AT(AUVSWARM_NSUM, r, i)] = acc[r];
-  }
+  auvswarm_sums_job j = {s, x, Y};
+  auvswarm_parallel(auvswarm_pool_of(s), auvswarm_ntiles(s), auvswarm_sum_tile, &j);
 }
 
 /* the eta rows of the tiled k (NX rows) <- H^-1 (those rows): the NETA right-hand sides
@@ -137,15 +171,30 @@ static void auvswarm_inputs(const auvswarm_swarm* s, const double* x, const doub
   arg[AUVSWARM_NSUMIN + 6] = s->prm; rows[AUVSWARM_NSUMIN + 6] = 0;
 }
 
-/* k <- dX/dt at the tiled x and t: the per-vehicle rate, then the coupling solve */
-static void auvswarm_rate(const auvswarm_swarm* s, const double* x, double t, double* k) {
-  casadi_int rows[AUVSWARM_NSUMIN + 7], krows[1] = {AUVSWARM_NX};
-  const double* arg[AUVSWARM_NSUMIN + 7];
-  double* res[1] = {k};
-  auvswarm_sums(s, x, auvswarm_w(s, W_Y));
-  auvswarm_inputs(s, x, &t, arg, rows);
-  auvswarm_tiles(s, k_rhs, AUVSWARM_NSUMIN + 7, arg, rows, 1, res, krows);
-  auvswarm_solve(s, k);
+/* K_j <- dX/dt at RK4 stage j's state and time t: the neighbour sums (for j > 0 from
+ * the rows of the stage state the edge term reads, k_proj_j into Z), the per-vehicle rate
+ * (k_rate_j: the stage combination and the rate in one loop, from X and K_0..K_(j-1)),
+ * then the coupling solve; K holds the NSTAGE rates, rows of NX * padded(n) each. The
+ * last stage's loop also writes into Xs the rows of rk4 that need no solved rate (and of
+ * its rate only the eta rows, all the solve and k_rk4_eta read). */
+static void auvswarm_rate(const auvswarm_swarm* s, int j, const double* X, double* K,
+                          double dt, double t, double* Xs) {
+  casadi_int rows[AUVSWARM_MAXIN], vrows[AUVSWARM_NSUMIN + 7], zrows[1] = {AUVSWARM_NX};
+  casadi_int krows[2] = {AUVSWARM_NX, AUVSWARM_NX}, na = 0, i, np = auvswarm_padded(s->n);
+  const double *arg[AUVSWARM_MAXIN], *varg[AUVSWARM_NSUMIN + 7];
+  double *Z = auvswarm_w(s, W_Z), *res[2] = {K + j * AUVSWARM_NX * np, Xs};
+  arg[na] = X; rows[na++] = AUVSWARM_NX;          /* stage j's inputs: x, k1..kj, dt */
+  for (i = 0; i < j; ++i) { arg[na] = K + i * AUVSWARM_NX * np; rows[na++] = AUVSWARM_NX; }
+  if (j > 0) {
+    arg[na] = &dt; rows[na++] = 0;
+    auvswarm_tiles(s, AUVSWARM_PROJ[j], (int)na, arg, rows, 1, &Z, zrows);
+  }
+  auvswarm_sums(s, j > 0 ? Z : X, auvswarm_w(s, W_Y));
+  auvswarm_inputs(s, X, &t, varg, vrows);
+  for (i = 1; i < AUVSWARM_NSUMIN + 7; ++i) { arg[na] = varg[i]; rows[na++] = vrows[i]; }
+  auvswarm_tiles(s, AUVSWARM_RATE[j], (int)na, arg, rows, j + 1 < AUVSWARM_NSTAGE ? 1 : 2, res,
+                 krows);
+  auvswarm_solve(s, res[0]);
 }
 
 #ifdef AUVSWARM_SAMPLED
@@ -163,42 +212,39 @@ static void auvswarm_sample(const auvswarm_swarm* s, const double* Xs, double t,
 }
 #endif
 
-/* the tiled state after one RK4 step of dt from t */
-static void auvswarm_step(const auvswarm_swarm* s, double t, double dt) {
-  casadi_int n = s->n, j, i, np = auvswarm_padded(n);
-  double *K = auvswarm_w(s, W_K), *Xs = auvswarm_w(s, W_XS), *X = auvswarm_w(s, W_XT);
+/* one RK4 step of dt from t of the tiled state X: the buffer that holds the new state
+ * (Xs, the other buffer; X itself for a vehicle with sensors) */
+static double* auvswarm_step(const auvswarm_swarm* s, double* X, double* Xs, double t,
+                             double dt) {
+  casadi_int j, np = auvswarm_padded(s->n), rows[AUVSWARM_NSTAGE + 2], xrows[1] = {AUVSWARM_NX};
+  double* K = auvswarm_w(s, W_K);
   double ts[AUVSWARM_NSTAGE];
   const double* targ[2] = {&t, &dt};
   double* tres[1] = {ts};
-  const double* arg[AUVSWARM_NSTAGE + 2];
-  casadi_int rows[AUVSWARM_NSTAGE + 2], xrows[1] = {AUVSWARM_NX};
+  const double* arg[AUVSWARM_NSTAGE + 2];   /* rk4's: x, k1..kNSTAGE, dt */
   double* res[1] = {Xs};
   k_times(targ, tres);
-  arg[0] = X;
-  for (i = 0; i <= AUVSWARM_NSTAGE; ++i) rows[i] = AUVSWARM_NX;
-  for (i = 0; i < AUVSWARM_NSTAGE; ++i) arg[1 + i] = K + i * AUVSWARM_NX * np;
+  for (j = 0; j < AUVSWARM_NSTAGE; ++j) auvswarm_rate(s, (int)j, X, K, dt, ts[j], Xs);
+  arg[0] = X; rows[0] = AUVSWARM_NX;
   for (j = 0; j < AUVSWARM_NSTAGE; ++j) {
-    if (j > 0) {
-      arg[1 + j] = &dt; rows[1 + j] = 0;
-      auvswarm_tiles(s, AUVSWARM_STAGES[j], j + 2, arg, rows, 1, res, xrows);
-      arg[1 + j] = K + j * AUVSWARM_NX * np; rows[1 + j] = AUVSWARM_NX;
-    }
-    auvswarm_rate(s, j > 0 ? Xs : X, ts[j], K + j * AUVSWARM_NX * np);
+    arg[1 + j] = K + j * AUVSWARM_NX * np; rows[1 + j] = AUVSWARM_NX;
   }
-  arg[1 + AUVSWARM_NSTAGE] = &dt; rows[1 + AUVSWARM_NSTAGE] = 0;
-  auvswarm_tiles(s, k_rk4, AUVSWARM_NSTAGE + 2, arg, rows, 1, res, xrows);
+  arg[AUVSWARM_NSTAGE + 1] = &dt; rows[AUVSWARM_NSTAGE + 1] = 0;
+  auvswarm_tiles(s, k_rk4_eta, AUVSWARM_NSTAGE + 2, arg, rows, 1, res, xrows);
 #ifdef AUVSWARM_SAMPLED
   auvswarm_sample(s, Xs, t, dt, X);
+  return X;
 #else
-  memcpy(X, Xs, sizeof(double) * AUVSWARM_NX * np);
+  return Xs;
 #endif
 }
 
-/* the logged outputs at the tiled state and t into the caller's out (NOUT x n), lead */
-static void auvswarm_log(const auvswarm_swarm* s, double t, double* out, double* lead) {
+/* the logged outputs at the tiled state X and t into the caller's out (NOUT x n), lead */
+static void auvswarm_log(const auvswarm_swarm* s, const double* X, double t, double* out,
+                         double* lead) {
   casadi_int r, at = 0, rows[AUVSWARM_NSUMIN + 7], orows[AUVSWARM_NOUTIN];
   const double* arg[AUVSWARM_NSUMIN + 7];
-  double *res[AUVSWARM_NOUTIN], *O = auvswarm_w(s, W_OUT), *X = auvswarm_w(s, W_XT);
+  double *res[AUVSWARM_NOUTIN], *O = auvswarm_w(s, W_OUT);
   const double* larg[2] = {&t, s->lp};
   double* lres[AUVSWARM_NLEADIN];
   auvswarm_sums(s, X, auvswarm_w(s, W_Y));
@@ -223,8 +269,52 @@ int auvswarm_outputs(const auvswarm_swarm* s, const double* X, double t, const d
                      double* out, double* lead) {
   auvswarm_begin(s, X);
   auvswarm_pack(dist, AUVSWARM_NDIST, s->n, auvswarm_w(s, W_DIST));
-  auvswarm_log(s, t, out, lead);
+  auvswarm_log(s, auvswarm_w(s, W_XT), t, out, lead);
   return 0;
+}
+
+/* The adaptive choice of threads (s->tune; the results are the same bit for bit either
+ * way: every follower's arithmetic is its own and the solve is serial). tune[0], tune[1]:
+ * the last wall ns of a step serial and threaded (halved into the one before: a running
+ * average), tune[2]: steps to the next probe of the mode not in use, tune[3]: the probe
+ * period (doubled, to AUVSWARM_PROBE_MAX, each time the probe loses; back to
+ * AUVSWARM_PROBE_MIN when it wins), tune[4], tune[5]: steps run serial and threaded. */
+enum { AUVSWARM_NTUNE = 6, AUVSWARM_PROBE_MIN = 8, AUVSWARM_PROBE_MAX = 512 };
+
+static double auvswarm_clock(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return 1e9 * (double)ts.tv_sec + (double)ts.tv_nsec;
+}
+
+/* the threads of the next step: 1 or s->threads (1 below two tiles a thread) */
+static casadi_int auvswarm_choose(const auvswarm_swarm* s, int* probe) {
+  double* e = s->tune;
+  int best;
+  *probe = 0;
+  if (!e || s->threads <= 1) return s->threads;
+  if (auvswarm_padded(s->n) < 2 * AUVSWARM_TILE * s->threads) return 1;
+  if (e[0] == 0.0 || e[1] == 0.0) return e[0] == 0.0 ? 1 : s->threads;   /* not yet timed */
+  best = e[1] < e[0];
+  if (--e[2] <= 0.0) { *probe = 1; return best ? 1 : s->threads; }
+  return best ? s->threads : 1;
+}
+
+/* a step of `threads` took ns: the running averages and the next probe */
+static void auvswarm_timed(const auvswarm_swarm* s, casadi_int threads, int probe, double ns) {
+  double *e = s->tune, period;
+  int k, before;
+  if (!e || s->threads <= 1) return;
+  k = threads > 1;
+  before = e[1] < e[0];
+  e[k] = e[k] == 0.0 ? ns : 0.5 * (e[k] + ns);
+  e[4 + k] += 1.0;
+  if (probe) {   /* a probe that changed the choice: probe often again, else less often */
+    period = e[3] < AUVSWARM_PROBE_MIN ? AUVSWARM_PROBE_MIN : e[3];
+    e[3] = (e[1] < e[0]) != before ? AUVSWARM_PROBE_MIN
+           : fmin(2.0 * period, AUVSWARM_PROBE_MAX);
+    e[2] = e[3];
+  }
 }
 
 /* L logged intervals of m steps from X (in place): at the start of interval l the state
@@ -234,18 +324,25 @@ int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const doub
                  casadi_int L, casadi_int m, double dt, double* X_log, double* out,
                  double* lead) {
   casadi_int n = s->n, l, q, nd = AUVSWARM_NDIST * s->n;
+  double *Xt = auvswarm_w(s, W_XT), *Xn = auvswarm_w(s, W_XS), *next, t0;
+  auvswarm_swarm now = *s;   /* s with the threads of this step */
+  int probe;
   auvswarm_begin(s, X);
   for (l = 0; l < L; ++l) {
     if (X_log) {
-      auvswarm_unpack(auvswarm_w(s, W_XT), AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
+      auvswarm_unpack(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
       auvswarm_pack(dist + l * m * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
-      auvswarm_log(s, t[l * m], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
+      auvswarm_log(&now, Xt, t[l * m], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
     }
     for (q = l * m; q < (l + 1) * m; ++q) {
+      now.threads = auvswarm_choose(s, &probe);
+      t0 = s->tune ? auvswarm_clock() : 0.0;
       auvswarm_pack(dist + q * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
-      auvswarm_step(s, t[q], dt);
+      next = auvswarm_step(&now, Xt, Xn, t[q], dt);
+      if (next != Xt) { Xn = Xt; Xt = next; }
+      if (s->tune) auvswarm_timed(s, now.threads, probe, auvswarm_clock() - t0);
     }
   }
-  auvswarm_unpack(auvswarm_w(s, W_XT), AUVSWARM_NX, n, X);
+  auvswarm_unpack(Xt, AUVSWARM_NX, n, X);
   return 0;
 }

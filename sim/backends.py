@@ -205,7 +205,8 @@ def c_backend(n: int, m: int, const: Constants, method: Method) -> Backend:
                       "the CasADi interpreter instead", BackendUnavailable, stacklevel=3)
         return CasadiBackend(n, m, const, method)
     return CBackend(n, m, const, method, swarm_binding.SwarmKernel(
-        kernel_library(method, const.vehicle, cc), n, const.lp, const.D_off, const.prm))
+        kernel_library(method, const.vehicle, cc), n, const.lp, const.D_off, const.prm,
+        swarm_kernel.THREADS, adaptive=True))
 
 
 def kernel_library(method: Method, veh: Vehicle, cc: str) -> Path:

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:032578dbe2747fb357773952a0a9625287ea9005a99de2bcefa266ba735db986
+ * model content hash: sha256:dc4328ee45919b9c1b9c7c2106d56b1c2688f50e1b5eba290866f2d67143bb14
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -17,9 +17,14 @@ typedef struct {
   const casadi_int *u_ptr, *u_col; const double *u_val, *u_diag;
   const casadi_int *perm_r, *perm_c;
   double *work;                                    /* auvswarm_work(n) doubles */
-  casadi_int threads;                              /* > 1: the loops over tiles in threads */
+  casadi_int threads;          /* > 1: the loops over tiles shared with the pool's threads */
+  double *tune;   /* NULL: always `threads`; else AUVSWARM_NTUNE doubles (zeros at first)
+                     in which the driver chooses, step by step, serial or `threads` */
+  void *pool;                  /* auvswarm_pool_new(threads - 1) (codegen/swarm_pool.c) */
 } auvswarm_swarm;
 casadi_int auvswarm_work(casadi_int n);
 const char* auvswarm_meta(void);
+void* auvswarm_pool_new(casadi_int helpers);
+void auvswarm_pool_free(void* pool);
 int auvswarm_outputs(const auvswarm_swarm* s, const double* X, double t, const double* dist, double* out, double* lead);
 int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const double* dist, casadi_int L, casadi_int m, double dt, double* X_log, double* out, double* lead);
