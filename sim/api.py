@@ -264,7 +264,7 @@ def sweep(scenario: str | os.PathLike | Mapping[str, Any] | Scenario, runs: int,
           vary: Iterable[str] = (), *, out: str | os.PathLike | None = None,
           method: str = "M1", backend: str = "c", workers: int = 2,
           t_final: float | None = None, seed: int | None = None,
-          progress: bool = False) -> Sweep:
+          progress: bool = False, grid: bool = False) -> Sweep:
     """A Monte Carlo campaign (``auvswarm sweep``): ``runs`` seeded variations.
 
     Parameters
@@ -272,9 +272,12 @@ def sweep(scenario: str | os.PathLike | Mapping[str, Any] | Scenario, runs: int,
     scenario : str, path, mapping or Scenario
         As ``load`` takes it.
     runs : int
-        Number of runs; run r has the disturbance seed ``scenario.seed + r``.
+        Number of runs; run r has the disturbance seed ``scenario.seed + r`` (with
+        ``grid``: runs per cell, on the seeds ``scenario.seed + 0 .. runs - 1``).
     vary : iterable of str
         ``"KEY=lo:hi"`` (uniform) or ``"KEY=a,b,c"`` (choice), KEY a dotted setting.
+    grid : bool
+        Every combination of the listed values instead of draws (``sweep --grid``).
     out : str or path, optional
         Campaign directory (resumable); default ``runs/sweep-<scenario>-<method>``.
     method, backend, workers, t_final, seed, progress
@@ -288,7 +291,7 @@ def sweep(scenario: str | os.PathLike | Mapping[str, Any] | Scenario, runs: int,
     from auvswarm.sim import sweep as campaigns
 
     sc = load(scenario)
-    campaign = campaigns.make_campaign(sc, runs, vary, method, backend, t_final, seed)
+    campaign = campaigns.make_campaign(sc, runs, vary, method, backend, t_final, seed, grid=grid)
     where = Path(out) if out is not None else Path(f"runs/sweep-{sc.name}-{method}")
     return Sweep(campaigns.run_campaign(campaign, where, workers=workers, progress=progress))
 

@@ -3,7 +3,10 @@
 A campaign runs R seeded variations of one scenario. Run r uses the disturbance seed
 ``base + r`` (the scenario's seed plus the run index) and draws each ``--vary`` setting
 from its own generator seeded by (campaign seed, r, the key), so a run's settings do not
-depend on R, on the order of the ``--vary`` options or on which worker runs it.
+depend on R, on the order of the ``--vary`` options or on which worker runs it. With
+``--grid`` every combination of the listed values is a cell and ``--runs R`` is the
+runs per cell: run r is repetition r % R of cell r // R, seed ``base + r % R`` (the same
+R seeds in every cell).
 
 Layout of the campaign directory::
 
@@ -44,7 +47,8 @@ from auvswarm.sim.scenario import Scenario, ScenarioError, load_scenario
 from auvswarm.sim.sweep_campaign import Campaign, pending_runs, write_row
 from auvswarm.sim.sweep_pool import check_scheduler, run_dask, run_local
 from auvswarm.sim.sweep_report import summarize_campaign, table_rows, write_figures, write_table
-from auvswarm.sim.sweep_vary import SweepError, Vary, check_draws, parse_vary, read_varies
+from auvswarm.sim.sweep_vary import (SweepError, Vary, check_cells, check_draws, grid_cells,
+                                     parse_vary, read_varies)
 
 __all__ = ["Campaign", "CampaignResult", "SweepError", "Vary", "add_sweep", "make_campaign",
            "parse_vary", "run_campaign"]
@@ -117,14 +121,16 @@ def run_campaign(campaign: Campaign, out: str | Path, workers: int = 2, schedule
 
 def make_campaign(scenario: str | Scenario, runs: int, vary: Iterable[str] = (), method: str = "M1",
                   backend: str = "c", t_final: float | None = None,
-                  seed: int | None = None, max_memory: float | None = None) -> Campaign:
-    """A validated campaign from command-line values.
+                  seed: int | None = None, max_memory: float | None = None,
+                  grid: bool = False) -> Campaign:
+    """A validated campaign from command-line values (with ``grid``, ``runs`` per cell).
 
     Raises
     ------
     SweepError, ScenarioError
-        On a bad ``--vary`` (any value a run would draw), a negative seed, an unknown
-        method or backend, a bad scenario or a run needing more than ``max_memory`` GiB.
+        On a bad ``--vary`` (any value a run would draw, any cell of a grid), a negative
+        seed, an unknown method or backend, a bad scenario or a run needing more than
+        ``max_memory`` GiB.
     """
     if method not in METHODS:
         raise SweepError(f"--method: unknown {method!r}, allowed: {', '.join(METHODS)}")
@@ -138,16 +144,24 @@ def make_campaign(scenario: str | Scenario, runs: int, vary: Iterable[str] = (),
         check_memory(horizon, max_memory=max_memory)
     except RunError as err:
         raise SweepError(str(err)) from None
-    campaign = Campaign(sc, runs, read_varies(sc, vary), method, backend, t_final, seed, max_memory)
-    check_draws(sc, campaign.varies, campaign.seed, runs)
-    return campaign
+    varies = read_varies(sc, vary)
+    if not grid:
+        campaign = Campaign(sc, runs, varies, method, backend, t_final, seed, max_memory)
+        check_draws(sc, campaign.varies, campaign.seed, runs)
+        return campaign
+    if not varies:
+        raise SweepError("--grid: needs at least one --vary KEY=a,b,c")
+    cells = grid_cells(varies)
+    check_cells(sc, cells)
+    return Campaign(sc, runs * len(cells), varies, method, backend, t_final, seed, max_memory,
+                    grid=True, per_cell=runs)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     """Run ``auvswarm sweep``: 0 if every run is ok, 1 if some failed, 2 on bad arguments."""
     try:
         campaign = make_campaign(args.scenario, args.runs, args.vary, args.method, args.backend,
-                                 args.t_final, args.seed, args.max_memory)
+                                 args.t_final, args.seed, args.max_memory, args.grid)
         if args.scheduler is not None:
             check_scheduler(args.scheduler)
         out = Path(args.out or f"runs/sweep-{campaign.scenario.name}-{campaign.method}")
@@ -174,10 +188,14 @@ def add_sweep(sub: argparse._SubParsersAction) -> None:
     """The ``sweep`` subcommand (listed in ``auvswarm.sim.cli.COMMANDS``)."""
     p = sub.add_parser("sweep", help="Monte Carlo campaign: R seeded variations of a scenario")
     p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
-    p.add_argument("--runs", type=positive_int, required=True, metavar="R", help="number of runs")
+    p.add_argument("--runs", type=positive_int, required=True, metavar="R",
+                   help="number of runs (with --grid: runs per cell)")
     p.add_argument("--vary", action="append", default=[], metavar="KEY=RANGE",
                    help="vary a setting per run: KEY=lo:hi (uniform) or KEY=a,b,c (choice); "
                         "KEY is a dotted scenario path, e.g. gains.kinematic.b_x (repeatable)")
+    p.add_argument("--grid", action="store_true",
+                   help="run every combination of the --vary values (lists a,b,c or integer "
+                        "ranges), R runs per cell on the same R seeds")
     p.add_argument("--out", metavar="DIR", help="campaign directory (default: runs/sweep-<scenario>-<method>)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask distributed scheduler address")
     p.add_argument("--workers", type=positive_int, default=2, metavar="W",

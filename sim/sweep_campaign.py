@@ -15,7 +15,7 @@ from typing import Any
 
 from auvswarm.sim.atomic import atomic_write_bytes
 from auvswarm.sim.scenario import Scenario
-from auvswarm.sim.sweep_vary import Vary
+from auvswarm.sim.sweep_vary import Vary, grid_cell
 
 
 def _digest(raw: dict) -> str:
@@ -25,7 +25,13 @@ def _digest(raw: dict) -> str:
 
 @dataclass(frozen=True)
 class Campaign:
-    """What a campaign runs; ``task(r)`` is the self-contained work of run r."""
+    """What a campaign runs; ``task(r)`` is the self-contained work of run r.
+
+    With ``grid`` the varied settings are not drawn: run r is repetition ``r % per_cell``
+    of cell ``r // per_cell`` (sim/sweep_vary.py ``grid_cells``), with the seed base + ``r % per_cell``, so
+    every cell sees the same ``per_cell`` seeds (common random numbers: a difference
+    between cells is the settings', not the draws') and ``runs`` is cells x per_cell.
+    """
 
     scenario: Scenario
     runs: int
@@ -36,6 +42,9 @@ class Campaign:
     campaign_seed: int | None = None
     #: The GiB one run may take (None: what the worker's machine has available).
     max_memory: float | None = None
+    grid: bool = False
+    #: Runs per cell of a grid (``runs`` is then a multiple of it).
+    per_cell: int = 1
 
     @property
     def seed(self) -> int:
@@ -44,12 +53,19 @@ class Campaign:
 
     def settings(self, run: int) -> dict:
         """Everything that determines run ``run``'s result (compared on resume)."""
+        if self.grid:
+            seed, vary = self.scenario.seed + run % self.per_cell, self.cell(run)
+        else:
+            seed, vary = self.scenario.seed + run, {v.key: v.sample(self.seed, run) for v in self.varies}
         return {
             "scenario": self.scenario.name, "scenario_digest": _digest(self.scenario.raw),
             "method": self.method, "backend": self.backend, "t_final": self.t_final,
-            "seed": self.scenario.seed + run,
-            "vary": {v.key: v.sample(self.seed, run) for v in self.varies},
+            "seed": seed, "vary": vary,
         }
+
+    def cell(self, run: int) -> dict:
+        """The grid cell of run ``run`` (its settings by key)."""
+        return grid_cell(self.varies, run // self.per_cell)
 
     def task(self, run: int) -> dict:
         """The work of run ``run`` for a worker: ``run``, ``raw``, ``source``, ``settings``."""
@@ -63,7 +79,8 @@ class Campaign:
                 "scenario_digest": _digest(self.scenario.raw), "runs": self.runs,
                 "method": self.method, "backend": self.backend, "t_final": self.t_final,
                 "base_seed": self.scenario.seed, "campaign_seed": self.seed,
-                "vary": {v.key: {"kind": v.kind, "values": list(v.values)} for v in self.varies}}
+                "vary": {v.key: {"kind": v.kind, "values": list(v.values)} for v in self.varies},
+                **({"grid": True, "per_cell": self.per_cell} if self.grid else {})}
 
 
 def row_path(out: Path, run: int) -> Path:

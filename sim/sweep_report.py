@@ -98,6 +98,7 @@ def summarize_campaign(campaign: Campaign, rows: list[dict]) -> dict:
         worst = "min" if col.startswith("min_distance") else "max"
         dist[col] = {**distribution(vals, worst), "missing": sum(v is None for v in vals)}
     key = {col: dist[col] for col in dist if _is_key(col)}
+    cells = {"cells": cell_table(campaign, rows)} if campaign.grid else {}
     return {
         "campaign": campaign.describe(),
         "runs": campaign.runs, "finished": len(rows), "ok": len(ok),
@@ -105,7 +106,25 @@ def summarize_campaign(campaign: Campaign, rows: list[dict]) -> dict:
         "diverged": [row["run"] for row in ok if row.get("diverged")],
         "key_metrics": key,
         "metrics": dist,
+        **cells,
     }
+
+
+def cell_table(campaign: Campaign, rows: list[dict]) -> list[dict]:
+    """Per grid cell: its settings, runs finished, runs that succeeded (``succeeded``),
+    and the distributions of the key metrics over its ok runs."""
+    frame = table_frame(rows)
+    win = succeeded(frame) if len(frame) else frame.get("run")
+    out = []
+    for c in range(campaign.runs // campaign.per_cell):
+        cell = campaign.cell(c * campaign.per_cell)
+        mine = [k for k, row in enumerate(rows) if row["run"] // campaign.per_cell == c]
+        ok = [rows[k] for k in mine if rows[k]["status"] == "ok"]
+        out.append({"settings": cell, "runs": len(mine),
+                    "succeeded": int(sum(bool(win.iloc[k]) for k in mine)),
+                    **{col: distribution([r.get(col) for r in ok], "min" if col.startswith(
+                        "min_distance") else "max") for col in KEY_METRICS}})
+    return out
 
 
 def histogram_figure(column: str, values: Sequence[float], stats: dict, title: str) -> Figure:
@@ -174,9 +193,10 @@ def _bins(values: pd.Series, bins: int) -> tuple[np.ndarray, list[str]]:
     return k, [f"{lo:.3g}-{hi:.3g}" for lo, hi in zip(edges[:-1], edges[1:])]
 
 
-def success_heatmap(frame: pd.DataFrame, x: str, y: str, bins: int = 6) -> Figure:
+def success_heatmap(frame: pd.DataFrame, x: str, y: str, bins: int = 6,
+                    title: str | None = None) -> Figure:
     """Success rate (``succeeded``) over two varied settings, each cell labelled with its
-    rate and number of runs.
+    rate, its number of runs and the median steady E_P max of its runs.
 
     Parameters
     ----------
@@ -185,7 +205,10 @@ def success_heatmap(frame: pd.DataFrame, x: str, y: str, bins: int = 6) -> Figur
     x, y : str
         Two of its columns: varied settings.
     bins : int
-        Most cells along a numeric setting.
+        Most cells along a numeric setting (a grid passes its number of values, so that
+        each value is a cell).
+    title : str, optional
+        Axes title (default: what success means and the number of runs).
 
     Returns
     -------
@@ -199,19 +222,60 @@ def success_heatmap(frame: pd.DataFrame, x: str, y: str, bins: int = 6) -> Figur
     np.add.at(runs, (ky, kx), 1)
     np.add.at(wins, (ky, kx), ok)
     rate = np.divide(wins, runs, out=np.full_like(runs, np.nan), where=runs > 0)
+    ep = frame.get("EP_steady_max.max")
     fig = new_figure(6.0, 4.5)
     ax = fig.add_subplot()
     image = ax.imshow(rate, origin="lower", cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto")
     for (i, j), n in np.ndenumerate(runs):
         if n:
-            ax.text(j, i, f"{rate[i, j]:.0%}\n({n:.0f})", ha="center", va="center", fontsize=7)
+            text = f"{rate[i, j]:.0%}\n({n:.0f})"
+            if ep is not None:
+                cell = ep[(ky == i) & (kx == j)].dropna()
+                text += f"\n{cell.median():.2g} m" if len(cell) else ""
+            ax.text(j, i, text, ha="center", va="center", fontsize=7)
     ax.set_xticks(range(len(lx)), lx, rotation=30, fontsize=7)
     ax.set_yticks(range(len(ly)), ly, fontsize=7)
     ax.set_xlabel(x)
     ax.set_ylabel(y)
-    ax.set_title(f"success rate: ok, converged, not diverged ({len(frame)} runs)", fontsize=9)
-    fig.colorbar(image, ax=ax, label="success rate")
+    ax.set_title(title or f"success rate: ok, converged, not diverged ({len(frame)} runs)",
+                 fontsize=9)
+    fig.colorbar(image, ax=ax, label="success rate (cell: rate, (runs), median E_P max)")
     return fig
+
+
+def grid_heatmaps(frame: pd.DataFrame, vary: dict, per_cell: int, scenario: str) -> dict[str, Figure]:
+    """A grid's heat-maps over its first two settings by file name: one, or one per
+    combination of the other settings' values (``-<key>=<value>`` in the name).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The campaign's table.
+    vary : dict
+        ``summary["campaign"]["vary"]``: the settings in ``--vary`` order.
+    per_cell : int
+        Runs per cell, stated in the title.
+    scenario : str
+        The scenario's name, in the title.
+
+    Returns
+    -------
+    dict of str to Figure
+    """
+    x, y, *rest = list(vary)
+    axes = {k: len(vary[k]["values"]) if vary[k]["kind"] == "choice"
+            else vary[k]["values"][1] - vary[k]["values"][0] + 1 for k in (x, y)}
+    groups = frame.groupby(rest, sort=True, dropna=False) if rest else [((), frame)]
+    figures = {}
+    for key, part in groups:
+        key = key if isinstance(key, tuple) else (key,)
+        fixed = "".join(f"-{_file_name(k)}={_file_name(str(v))}" for k, v in zip(rest, key))
+        shown = ", ".join(f"{k} = {v}" for k, v in zip(rest, key))
+        title = (f"{scenario}: success (converged, not diverged), {per_cell} runs per cell, "
+                 f"{len(part)} in all" + (f"\n{shown}" if shown else ""))
+        figures[f"success-{_file_name(x)}-{_file_name(y)}{fixed}.png"] = success_heatmap(
+            part, x, y, bins=max(axes.values()), title=title)
+    return figures
 
 
 def _file_name(text: str) -> str:
@@ -220,7 +284,8 @@ def _file_name(text: str) -> str:
 
 def campaign_figures(rows: list[dict], summary: dict) -> dict[str, Figure]:
     """The campaign's figures by file name: a histogram per key metric present, and the
-    success heat-map over the first two varied settings (``summary["campaign"]["vary"]``)."""
+    success heat-map over the first two varied settings (``summary["campaign"]["vary"]``;
+    for a grid, one per combination of the others' values, ``grid_heatmaps``)."""
     figures = {}
     ok = [row for row in rows if row["status"] == "ok"]
     for col, stats in summary["key_metrics"].items():
@@ -228,8 +293,12 @@ def campaign_figures(rows: list[dict], summary: dict) -> dict[str, Figure]:
         if vals:
             figures[f"hist-{_file_name(col)}.png"] = histogram_figure(
                 col, vals, stats, f"{summary['campaign']['scenario']}: {len(vals)} runs")
-    varied = list(summary["campaign"].get("vary", {}))
-    if len(varied) >= 2 and rows:
+    asked = summary["campaign"]
+    varied = list(asked.get("vary", {}))
+    if asked.get("grid") and len(varied) >= 2 and rows:
+        figures.update(grid_heatmaps(table_frame(rows), asked["vary"], asked["per_cell"],
+                                     asked["scenario"]))
+    elif len(varied) >= 2 and rows:
         x, y = varied[:2]
         figures[f"success-{_file_name(x)}-{_file_name(y)}.png"] = success_heatmap(
             table_frame(rows), x, y)

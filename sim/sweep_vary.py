@@ -3,9 +3,15 @@
 Run r draws each setting from its own generator seeded by (campaign seed, r, the key),
 so a run's settings do not depend on the number of runs, on the order of the ``--vary``
 options or on which worker runs it.
+
+With ``--grid`` nothing is drawn: every combination of the listed values is a cell
+(``grid_cells``, the first ``--vary`` varying slowest) and each cell gets the same R
+runs, so a map over two settings has equal, stated runs per cell.
 """
 from __future__ import annotations
 
+import itertools
+import math
 import re
 import zlib
 from collections.abc import Iterable, Sequence
@@ -20,6 +26,12 @@ from auvswarm.sim.scenario import Scenario, ScenarioError, check_setting_path
 
 class SweepError(ValueError):
     """A bad sweep argument (exit status 2)."""
+
+
+#: Most cells of a ``--grid`` (each is validated before any run).
+MAX_GRID_CELLS = 10_000
+#: Most values of an integer range spelled out in a ``--grid``.
+MAX_GRID_VALUES = 1_000
 
 
 @dataclass(frozen=True)
@@ -164,3 +176,72 @@ def read_varies(scenario: Scenario, texts: Iterable[str]) -> tuple[Vary, ...]:
     varies = _typed(scenario, [parse_vary(v) for v in texts])
     check_varies(scenario, varies)
     return varies
+
+
+def grid_values(vary: Vary) -> tuple:
+    """The values a ``--grid`` takes along ``vary``: its list, or every integer of lo:hi.
+
+    Raises
+    ------
+    SweepError
+        For a continuous range, a repeated value or an integer range of more than
+        ``MAX_GRID_VALUES`` values.
+    """
+    if vary.kind == "uniform":
+        raise SweepError(f"--vary {vary.key}: --grid takes listed values a,b,c (or an integer "
+                         f"range lo:hi), got the continuous range {vary.values[0]}:{vary.values[1]}")
+    if vary.kind == "integers":
+        lo, hi = vary.values
+        if hi - lo + 1 > MAX_GRID_VALUES:
+            raise SweepError(f"--vary {vary.key}: --grid takes at most {MAX_GRID_VALUES} values, "
+                             f"got the range {lo}:{hi}")
+        return tuple(range(lo, hi + 1))
+    seen = []
+    for v in vary.values:
+        # == and not repr: 1 and 1.0 are one value to a float setting.
+        if any(v == w for w in seen):
+            raise SweepError(f"--vary {vary.key}: value {v!r} listed twice in a --grid")
+        seen.append(v)
+    return tuple(vary.values)
+
+
+def grid_cells(varies: Sequence[Vary]) -> list[dict]:
+    """Every combination of the ``grid_values`` of ``varies``, the first varying slowest.
+
+    Raises
+    ------
+    SweepError
+        On a bad axis (``grid_values``) or more than ``MAX_GRID_CELLS`` cells.
+    """
+    axes = [grid_values(v) for v in varies]
+    count = math.prod(len(a) for a in axes)
+    if count > MAX_GRID_CELLS:
+        raise SweepError(f"--grid: at most {MAX_GRID_CELLS} cells, got {count} "
+                         f"({' x '.join(str(len(a)) for a in axes)})")
+    return [dict(zip((v.key for v in varies), combo)) for combo in itertools.product(*axes)]
+
+
+def grid_cell(varies: Sequence[Vary], index: int) -> dict:
+    """Cell ``index`` of ``grid_cells(varies)``, without listing the others."""
+    cell = {}
+    for vary in reversed(varies):          # the last setting varies fastest
+        values = grid_values(vary)
+        index, k = divmod(index, len(values))
+        cell[vary.key] = values[k]
+    return {v.key: cell[v.key] for v in varies}
+
+
+def check_cells(scenario: Scenario, cells: Sequence[dict]) -> None:
+    """Check every cell of a grid gives a valid scenario, before any run.
+
+    Raises
+    ------
+    SweepError
+        Naming the cell's values and the scenario's error.
+    """
+    for cell in cells:
+        try:
+            scenario.with_settings(cell)
+        except ScenarioError as err:
+            shown = ", ".join(f"{k}={v!r}" for k, v in cell.items())
+            raise SweepError(f"--grid: the cell {shown} is an invalid scenario: {err}") from None
