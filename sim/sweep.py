@@ -144,7 +144,7 @@ def make_campaign(scenario: str | Scenario, runs: int, vary: Iterable[str] = (),
         check_memory(horizon, max_memory=max_memory)
     except RunError as err:
         raise SweepError(str(err)) from None
-    varies = read_varies(sc, vary)
+    varies = read_varies(sc, vary, grid)
     if not grid:
         campaign = Campaign(sc, runs, varies, method, backend, t_final, seed, max_memory)
         check_draws(sc, campaign.varies, campaign.seed, runs)

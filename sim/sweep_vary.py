@@ -95,8 +95,10 @@ def parse_vary(text: str) -> Vary:
     return Vary(key, "choice", values)
 
 
-def check_varies(scenario: Scenario, varies: Sequence[Vary]) -> None:
-    """Check each key names a setting of ``scenario`` and its values give valid scenarios.
+def check_varies(scenario: Scenario, varies: Sequence[Vary], values: bool = True) -> None:
+    """Check each key names a setting of ``scenario`` and (``values``) that each of its
+    values alone gives a valid scenario (a grid's values may be valid only together:
+    ``check_cells``).
 
     Raises
     ------
@@ -119,7 +121,7 @@ def check_varies(scenario: Scenario, varies: Sequence[Vary]) -> None:
         if isinstance(current, list) and vary.kind != "choice":
             raise SweepError(f"--vary {vary.key}: the setting is a list; vary one item, "
                              f"e.g. {vary.key}[0]")
-        for value in vary.candidates():
+        for value in vary.candidates() if values else ():
             try:
                 scenario.with_settings({vary.key: value})
             except ScenarioError as err:
@@ -165,8 +167,9 @@ def check_draws(scenario: Scenario, varies: Sequence[Vary], campaign_seed: int, 
             raise SweepError(f"--vary: run {run} draws {shown}, an invalid scenario: {err}") from None
 
 
-def read_varies(scenario: Scenario, texts: Iterable[str]) -> tuple[Vary, ...]:
-    """The ``--vary`` options ``texts`` parsed, typed by their settings and checked.
+def read_varies(scenario: Scenario, texts: Iterable[str], grid: bool = False) -> tuple[Vary, ...]:
+    """The ``--vary`` options ``texts`` parsed, typed by their settings and checked (for
+    a ``grid``, the keys only: its cells are checked whole).
 
     Raises
     ------
@@ -174,7 +177,7 @@ def read_varies(scenario: Scenario, texts: Iterable[str]) -> tuple[Vary, ...]:
         On bad syntax, an unknown or repeated key, or a value the scenario refuses.
     """
     varies = _typed(scenario, [parse_vary(v) for v in texts])
-    check_varies(scenario, varies)
+    check_varies(scenario, varies, values=not grid)
     return varies
 
 

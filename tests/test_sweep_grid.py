@@ -52,12 +52,20 @@ def test_grid_cell_is_the_listed_cell_and_integer_ranges_expand():
     (["gains.kinematic.b_x=0.2,0.2"], "listed twice"),
     ([], "needs at least one --vary"),
     (["followers.initial.seed=0:2000"], "at most 1000 values"),
-    (["gains.kinematic.b_x=0.1,-0.2"], "value -0.2 gives an invalid scenario"),
+    (["gains.kinematic.b_x=0.1,-0.2"], "the cell gains.kinematic.b_x=-0.2 is an invalid scenario"),
 ])
 def test_bad_grids_are_refused(vary, match):
     with pytest.raises(SweepError, match=match):
         make_campaign("swarm-100" if "seed" in "".join(vary) else "paper-dy2", 2, vary,
                       t_final=4.0, grid=True)
+
+
+def test_grid_values_valid_only_together_pass_and_each_cell_is_checked():
+    slow = ["comms.period=12.0,57.0", "comms.acoustic.preamble=0.0"]
+    c = make_campaign("acoustic-100", 1, slow + ["comms.acoustic.bit_rate=100000.0"], grid=True)
+    assert [c.settings(r)["vary"]["comms.period"] for r in range(c.runs)] == [12.0, 57.0]
+    with pytest.raises(SweepError, match=r"the cell comms.period=12.0, .*comms.period: must be >= "):
+        make_campaign("acoustic-100", 1, slow, grid=True)     # 5,000 bit/s: 12 s is too short
 
 
 def test_too_many_cells_are_refused_before_any_is_checked():
@@ -163,3 +171,45 @@ def test_a_third_grid_setting_gives_one_heatmap_per_value():
     names = sorted(rep.campaign_figures(rows, {"campaign": c.describe(), "key_metrics": {}}))
     assert names == ["success-comms.period-comms.drop-comms.range=12.0.png",
                      "success-comms.period-comms.drop-comms.range=8.0.png"]
+
+
+# --- One table of several campaigns (sim/sweep_table.py). ---
+
+def _write_campaign(out, campaign, rows) -> None:
+    from auvswarm.sim.atomic import atomic_write_json
+    from auvswarm.sim.sweep_campaign import write_row
+
+    (out / "rows").mkdir(parents=True)
+    atomic_write_json(out / "campaign.json", campaign.describe())
+    for row in rows:
+        metrics = {k: v for k, v in row.items() if k not in ("run", "status", "seed", "error")
+                   and k not in campaign.settings(row["run"])["vary"]}
+        write_row(out, {"run": row["run"], "status": row["status"], "error": row["error"],
+                        "settings": campaign.settings(row["run"]), "metrics": metrics})
+
+
+def test_table_lines_per_campaign_and_per_cell(tmp_path, capsys):
+    from auvswarm.sim import sweep_table
+
+    c, rows = _grid_rows()
+    _write_campaign(tmp_path / "map", c, rows)
+    plain = make_campaign("range-comms", 4)
+    flat = [{"run": r, "status": "ok", "seed": r + 1, "error": None, "diverged": False,
+             "convergence_time.max": 20.0 + r, "EP_steady_max.max": [0.1, 0.2, 0.25, 0.4][r],
+             "min_distance.min": [1.5, 0.9, 1.2, 1.1][r]} for r in range(4)]
+    _write_campaign(tmp_path / "plain", plain, flat)
+    assert sweep_table.main([str(tmp_path / "plain"), str(tmp_path / "map"),
+                             "--out", str(tmp_path / "t")]) == 0
+    lines = sweep_table.campaign_lines(tmp_path / "plain")
+    assert lines == [{"campaign": "range-comms (plain)", "cell": "all", "runs": 4,
+                      "converged": "4/4", "EP median": "0.225", "EP p95": "0.377",
+                      "EP worst": "0.4", "t_conv p95": "22.9", "min dist median": "1.15",
+                      "min dist worst": "0.9", "worst run": "1", "meets bar": "no"}]
+    cells = sweep_table.campaign_lines(tmp_path / "map")
+    assert [(x["cell"], x["converged"]) for x in cells[:3]] == [
+        ("period=1.0, drop=0.1", "3/3"), ("period=1.0, drop=0.5", "0/3"),
+        ("period=1.0, drop=0.9", "0/3")]
+    text = (tmp_path / "t" / "campaigns.md").read_text()
+    assert text.count("\n") == 2 + 1 + 6 and "| range-comms (plain) | all | 4 | 4/4 |" in text
+    assert sweep_table.main([str(tmp_path), "--out", str(tmp_path / "t")]) == 2
+    assert capsys.readouterr().err.startswith("auvswarm: error: dirs: not a campaign directory")
