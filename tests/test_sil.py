@@ -12,7 +12,9 @@ STEADY = ("EP_steady_max", "EP_steady_rms", "EV_steady_max", "EV_steady_rms",
 
 @pytest.fixture(scope="module")
 def range_comms_20s():
-    sc = load_scenario("range-comms").with_overrides(t_final=20.0)
+    # eta_hat(0) = 0 (range-comms starts from the plan): the observer has something to close
+    sc = load_scenario("range-comms").with_overrides(t_final=20.0).with_settings(
+        {"startup.estimates": "zero"})
     return sc, {be: simulate(sc, backend=be, progress=False) for be in ("c", "casadi")}
 
 
