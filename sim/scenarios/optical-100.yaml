@@ -30,3 +30,11 @@ comms:
 # messages corrects only in ~50 s (issue 13; model/startup.py).
 startup:
   estimates: plan
+
+# The launch places each vehicle within +-0.5 m (per axis) of its formation point, not
+# swarm-100's +-1 m: the wedge's points are 2.0 m apart at the closest, and with +-1 m
+# the fixed start draw (followers.initial.seed 7, the same in every run) put F8 and F10
+# 0.23 m apart at t = 0, a collision before anything runs; with +-0.5 m the closest two
+# start 1.11 m apart.
+followers:
+  initial: {spread: 0.5, seed: 7, theta: [-0.2, 0.2], psi: [-0.3, 0.3]}
