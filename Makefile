@@ -85,3 +85,25 @@ sixdof-report: setup
 .PHONY: channel-sweeps
 channel-sweeps: setup
 	for s in acoustic-6 range-comms optical-100; do .venv/bin/auvswarm sweep $$s --runs $(RUNS) $(SWEEP_ARGS) || exit $$?; done
+
+# Issue 13's campaigns and where-it-breaks maps, then one table of their distributions
+# (sim/sweep_table.py): runs/campaigns/table/campaigns.md. SEEDS seeds per campaign,
+# CELL runs per map cell (--grid, the same CELL seeds in every cell). Resumable: a rerun
+# skips the runs already there. Wall time on the shared 2-core machine: README "Campaigns".
+.PHONY: campaigns
+SEEDS ?= 100
+CELL ?= 10
+CAMPAIGNS ?= runs/campaigns
+CAMPAIGN_SWEEP = nice -n 10 .venv/bin/auvswarm sweep --workers 2 --no-progress
+campaigns: setup
+	for s in range-comms acoustic-6 optical-100 acoustic-100; do \
+	  $(CAMPAIGN_SWEEP) $$s --runs $(SEEDS) --out $(CAMPAIGNS)/$$s; done
+	$(CAMPAIGN_SWEEP) range-comms --grid --runs $(CELL) --out $(CAMPAIGNS)/map-range-comms \
+	  --vary comms.period=0.5,1.0,2.0,4.0,8.0 --vary comms.drop=0.0,0.2,0.4,0.6,0.8
+	$(CAMPAIGN_SWEEP) acoustic-6 --grid --runs $(CELL) --out $(CAMPAIGNS)/map-acoustic-6 \
+	  --vary comms.period=4.0,6.0,8.0,12.0,16.0 --vary comms.drop=0.0,0.2,0.4,0.6,0.8
+	$(CAMPAIGN_SWEEP) optical-100 --grid --runs $(CELL) --out $(CAMPAIGNS)/map-optical-100 \
+	  --vary comms.optical.attenuation=0.1,0.15,0.2,0.3,0.4 --vary comms.drop=0.05,0.2,0.4,0.6
+	$(PY) -m auvswarm.sim.sweep_table $(CAMPAIGNS)/range-comms $(CAMPAIGNS)/acoustic-6 \
+	  $(CAMPAIGNS)/optical-100 $(CAMPAIGNS)/acoustic-100 $(CAMPAIGNS)/map-range-comms \
+	  $(CAMPAIGNS)/map-acoustic-6 $(CAMPAIGNS)/map-optical-100 --out $(CAMPAIGNS)/table
