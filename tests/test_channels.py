@@ -230,6 +230,17 @@ def test_builtin_channel_scenarios_load():
         [], [0], [1], [2], [3], [4], [5]]
 
 
+def test_channel_scenarios_start_apart_and_from_the_plan():
+    from scipy.spatial.distance import pdist
+
+    for name in ("acoustic-100", "optical-100"):
+        sc = load_scenario(name)
+        # +-0.5 m around formation points 2.0 m apart: the closest two start 1.11 m apart
+        assert pdist(np.asarray(sc.initial)[:, :3]).min() == pytest.approx(1.10987, abs=1e-4)
+    for name in ("range-comms", "acoustic-6", "acoustic-100", "optical-100"):
+        assert load_scenario(name).settings()["startup.estimates"] == "plan"
+
+
 def _acoustic6(tmp_path, comms):
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump({"base": "acoustic-6", "name": "t", "comms": comms}))
