@@ -1,0 +1,31 @@
+"""The channel diagnosis (sim/channel_diagnosis.py) on a short range-comms run."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from auvswarm.sim import channel_diagnosis as cd
+from auvswarm.sim.metrics import summarize
+from auvswarm.sim.runner import simulate
+from auvswarm.sim.scenario import load_scenario
+
+
+def test_closest_pair_by_hand():
+    p = np.zeros((3, 3, 3))
+    p[:, 1, 0], p[:, 2, 0] = 5.0, [9.0, 5.5, 7.0]          # F2-F3 0.5 m apart at t = 1
+    assert cd.closest_pair(p, np.array([0.0, 1.0, 2.0])) == {"distance": 0.5, "i": 2, "j": 3, "t": 1.0}
+
+
+def test_diagnosis_of_a_short_range_comms_run(capsys):
+    sc = load_scenario("range-comms").with_overrides(t_final=6.0)
+    res = simulate(sc, progress=False)
+    summary = summarize(res, sc)
+    summary["comms"] = res.meta["comms"]
+    d = cd.diagnose(res.log, summary, 1.0)
+    assert d["closest"]["distance"] == pytest.approx(min(summary["min_distance"]), rel=1e-9)
+    assert d["hearing"]["followers"] + d["others"]["followers"] == 6
+    assert len(d["round"]) == 11 and d["round"][-1][0] == pytest.approx(6.0)
+    assert all(0.0 <= e < 1.0 for _, e in d["round"])      # started from the plan
+    assert d["degree"] == summary["comms"]["mean_degree"]
+    assert cd.main(["range-comms", "--set", "comms.bogus=1"]) == 2
+    assert capsys.readouterr().err.startswith("auvswarm: error: comms.bogus")
