@@ -102,10 +102,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"closest pair F{c['i']}-F{c['j']}: {c['distance']:.3f} m at t = {c['t']:.2f} s")
     for name in ("hearing", "others"):
         g = d[name]
-        print(f"{name:8} the leader: {g['followers']} followers, median steady E_eta {g['E_eta']} m, "
-              f"E_P max {g['E_P']} m")
-    print(f"mean degree {d['degree']}, leader links a round {d['leader_links']}")
-    print("last round, median E_eta: " + ", ".join(f"{tk:.0f} s {e:.3f}" for tk, e in d["round"]))
+        e_eta, e_p = (f"{x:.3f}" if x is not None else "-" for x in (g["E_eta"], g["E_P"]))
+        print(f"{name:8} the leader: {g['followers']} followers, median steady E_eta {e_eta} m, "
+              f"E_P max {e_p} m")
+    print(f"mean degree {d['degree'] or float('nan'):.1f}, leader links a round {d['leader_links'] or float('nan'):.1f}")
+    print("last round, median E_eta: " + ", ".join(f"{tk:.2f} s {e:.3f}" for tk, e in d["round"]))
     return 0
 
 
