@@ -28,8 +28,9 @@ def test_links_are_edge_lists(comms_run):
     with xr.open_dataset(out / "timeseries.nc") as ds:
         assert ds["comms_src"].dims == ds["comms_round"].dims == ("link",)
         assert ds["comms_leader"].dims == ("leader_link",)
-        assert ds.sizes["link"] == len(log["comms_src"]) == 170
-        assert ds.sizes["leader_link"] == 26 and ds.sizes["round"] == 7
+        # range-comms from the plan (from eta_hat(0) = 0 the first 6 s gave 170 and 26)
+        assert ds.sizes["link"] == len(log["comms_src"]) == 182
+        assert ds.sizes["leader_link"] == 35 and ds.sizes["round"] == 7
         np.testing.assert_array_equal(ds["round"].values, np.arange(7.0))
         # followers numbered as the follower coordinate (1..N); the log's are 0-based
         np.testing.assert_array_equal(ds["comms_dst"].values, log["comms_dst"] + 1)
@@ -62,7 +63,7 @@ def test_dense_rounds_of_an_older_directory_open(comms_run, tmp_path):
     (tmp_path / "old" / "summary.json").write_bytes((out / "summary.json").read_bytes())
     back = aw.open_run(tmp_path / "old")
     assert "comms_A" not in back.result.log
-    assert len(back.result.log["comms_src"]) == 170
+    assert len(back.result.log["comms_src"]) == 182
     for r in range(R):
         assert _round_sets(back.result.log, r) == _round_sets(log, r)
     assert "neighbour" not in back.data.dims
