@@ -271,7 +271,8 @@ def grid_heatmaps(frame: pd.DataFrame, vary: dict, per_cell: int, scenario: str)
         key = key if isinstance(key, tuple) else (key,)
         fixed = "".join(f"-{_file_name(k)}={_file_name(str(v))}" for k, v in zip(rest, key))
         shown = ", ".join(f"{k} = {v}" for k, v in zip(rest, key))
-        title = (f"{scenario}: success (converged, not diverged), {per_cell} runs per cell, "
+        runs = f"{per_cell} run{'s' * (per_cell != 1)}"
+        title = (f"{scenario}: success (converged, not diverged), {runs} per cell, "
                  f"{len(part)} in all" + (f"\n{shown}" if shown else ""))
         figures[f"success-{_file_name(x)}-{_file_name(y)}{fixed}.png"] = success_heatmap(
             part, x, y, bins=max(axes.values()), title=title)
