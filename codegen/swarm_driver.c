@@ -279,7 +279,8 @@ int auvswarm_outputs(const auvswarm_swarm* s, const double* X, double t, const d
  * average), tune[2]: steps to the next probe of the mode not in use, tune[3]: the probe
  * period (doubled, to AUVSWARM_PROBE_MAX, each time the probe loses; back to
  * AUVSWARM_PROBE_MIN when it wins), tune[4], tune[5]: steps run serial and threaded. */
-enum { AUVSWARM_NTUNE = 6, AUVSWARM_PROBE_MIN = 8, AUVSWARM_PROBE_MAX = 512 };
+enum { AUVSWARM_NTUNE = 6, AUVSWARM_PROBE_MIN = 8, AUVSWARM_PROBE_MAX = 512,
+       AUVSWARM_MIN_TILES = 16 };
 
 static double auvswarm_clock(void) {
   struct timespec ts;
@@ -287,13 +288,14 @@ static double auvswarm_clock(void) {
   return 1e9 * (double)ts.tv_sec + (double)ts.tv_nsec;
 }
 
-/* the threads of the next step: 1 or s->threads (1 below two tiles a thread) */
+/* the threads of the next step: 1 or s->threads (1 below AUVSWARM_MIN_TILES tiles a
+ * thread: measured, two threads lose at N = 600, 9 tiles, and win from N = 6,000) */
 static casadi_int auvswarm_choose(const auvswarm_swarm* s, int* probe) {
   double* e = s->tune;
   int best;
   *probe = 0;
   if (!e || s->threads <= 1) return s->threads;
-  if (auvswarm_padded(s->n) < 2 * AUVSWARM_TILE * s->threads) return 1;
+  if (auvswarm_padded(s->n) < AUVSWARM_MIN_TILES * AUVSWARM_TILE * s->threads) return 1;
   if (e[0] == 0.0 || e[1] == 0.0) return e[0] == 0.0 ? 1 : s->threads;   /* not yet timed */
   best = e[1] < e[0];
   if (--e[2] <= 0.0) { *probe = 1; return best ? 1 : s->threads; }

@@ -41,10 +41,11 @@ LIBS = ("-lmvec", "-lm", "-pthread")
 #: Version of the driver's interface (in the metadata; the binding checks it).
 ABI = 2
 #: Threads a run's kernel may use (sim/backends.py; the driver chooses, step by step,
-#: serial or these, codegen/swarm_pool.c): 1, serial, until `bench --threads` shows on
-#: an idle machine that the adaptive choice wins idle and never loses with the other
-#: core busy (README); the results are the same bit for bit either way.
-THREADS = 1
+#: serial or these, codegen/swarm_pool.c, and runs serial below 16 tiles a thread):
+#: `bench --threads` on the idle 2-core machine, adaptive / serial: 1.01 (N = 600),
+#: 1.15 (2,000), 1.24 (6,000), 1.29 (10,000) idle and 1.00, 0.98, 1.16, 1.31 with a busy
+#: loop on the other core (README); the results are the same bit for bit either way.
+THREADS = 2
 #: Followers per tile of the driver's internal layout (codegen/swarm_driver.c): a tile's
 #: rows are contiguous, so a loop streams a few blocks whatever N; 64 keeps a tile of
 #: the state and of a rate (2 × 43 × 64 doubles) within the L1 and L2 caches.

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:dc4328ee45919b9c1b9c7c2106d56b1c2688f50e1b5eba290866f2d67143bb14
+ * model content hash: sha256:b2e4f466078e494609f29663e9938c0655b62f4e847d93ab63172abdfd5c3714
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -6596,7 +6596,8 @@ int auvswarm_outputs(const auvswarm_swarm* s, const double* X, double t, const d
  * average), tune[2]: steps to the next probe of the mode not in use, tune[3]: the probe
  * period (doubled, to AUVSWARM_PROBE_MAX, each time the probe loses; back to
  * AUVSWARM_PROBE_MIN when it wins), tune[4], tune[5]: steps run serial and threaded. */
-enum { AUVSWARM_NTUNE = 6, AUVSWARM_PROBE_MIN = 8, AUVSWARM_PROBE_MAX = 512 };
+enum { AUVSWARM_NTUNE = 6, AUVSWARM_PROBE_MIN = 8, AUVSWARM_PROBE_MAX = 512,
+       AUVSWARM_MIN_TILES = 16 };
 
 static double auvswarm_clock(void) {
   struct timespec ts;
@@ -6604,13 +6605,14 @@ static double auvswarm_clock(void) {
   return 1e9 * (double)ts.tv_sec + (double)ts.tv_nsec;
 }
 
-/* the threads of the next step: 1 or s->threads (1 below two tiles a thread) */
+/* the threads of the next step: 1 or s->threads (1 below AUVSWARM_MIN_TILES tiles a
+ * thread: measured, two threads lose at N = 600, 9 tiles, and win from N = 6,000) */
 static casadi_int auvswarm_choose(const auvswarm_swarm* s, int* probe) {
   double* e = s->tune;
   int best;
   *probe = 0;
   if (!e || s->threads <= 1) return s->threads;
-  if (auvswarm_padded(s->n) < 2 * AUVSWARM_TILE * s->threads) return 1;
+  if (auvswarm_padded(s->n) < AUVSWARM_MIN_TILES * AUVSWARM_TILE * s->threads) return 1;
   if (e[0] == 0.0 || e[1] == 0.0) return e[0] == 0.0 ? 1 : s->threads;   /* not yet timed */
   best = e[1] < e[0];
   if (--e[2] <= 0.0) { *probe = 1; return best ? 1 : s->threads; }
