@@ -4,7 +4,8 @@ The library describes itself (``auvswarm_meta``: rows of the state, the disturba
 the outputs), so loading it needs no CasADi function. A ``Graph`` is one topology in
 the driver's form: A in CSR and the sparse LU factors of H_σ = L_σ + B_σ
 (P_r H P_c = L U, scipy's SuperLU with a fill-reducing ordering), made once per graph
-in O(nnz) for the graphs of the formations; no N × N array is formed.
+in O(nnz) for the graphs of the formations and cached by the graph's content
+(codegen/lu_cache.py: a run that finds them imports no scipy); no N × N array is formed.
 """
 from __future__ import annotations
 
@@ -15,10 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.linalg import splu
 
-from . import build
+from . import build, lu_cache
 from .swarm_kernel import ABI
 
 _INT = ctypes.c_longlong
@@ -46,19 +45,23 @@ class Graph:
     @classmethod
     def of(cls, A, b: np.ndarray) -> Graph:
         """From the adjacency A (dense or scipy sparse, symmetric) and the links b."""
+        import scipy.sparse as sp
         A = sp.csr_matrix(A, dtype=float)
         A.sort_indices()
+        return cls.csr(A.indptr, A.indices, A.data, b)
+
+    @classmethod
+    def csr(cls, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray | None,
+            b: np.ndarray, cache: Path | None = None) -> Graph:
+        """From the adjacency's CSR arrays (column indices sorted in each row; ``data``
+        None: every edge of weight 1) and the links b; the LU factors from the cache
+        ``cache`` (``lu_cache.factors``)."""
+        ptr = np.ascontiguousarray(indptr, dtype=np.int64)
+        col = np.ascontiguousarray(indices, dtype=np.int64)
+        val = np.ones(len(col)) if data is None else np.ascontiguousarray(data, dtype=float)
         b = np.ascontiguousarray(np.ravel(b), dtype=float)
-        H = (sp.diags(np.asarray(A.sum(axis=0)).ravel() + b) - A).tocsc()
-        lu = splu(H, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                  options={"SymmetricMode": True})
-        L = sp.tril(lu.L, -1, format="csr")
-        U = lu.U.tocsr()
-        Us = sp.triu(U, 1, format="csr")
-        arrays = {"a_ptr": A.indptr, "a_col": A.indices, "a_val": A.data,
-                  "l_ptr": L.indptr, "l_col": L.indices, "l_val": L.data,
-                  "u_ptr": Us.indptr, "u_col": Us.indices, "u_val": Us.data,
-                  "u_diag": U.diagonal(), "perm_r": lu.perm_r, "perm_c": lu.perm_c}
+        arrays = {"a_ptr": ptr, "a_col": col, "a_val": val,
+                  **lu_cache.factors(ptr, col, val, b, cache)}
         ints = {k for k in arrays if not k.endswith(("_val", "_diag"))}
         return cls(b, {k: np.ascontiguousarray(v, dtype=np.int64 if k in ints else float)
                        for k, v in arrays.items()})

@@ -174,7 +174,7 @@ class CBackend(Backend):
                                     MAX_LOG_VALUES // per_interval))
 
     def topology(self, top) -> swarm_binding.Graph:
-        return swarm_binding.Graph.of(top.adjacency, top.b)
+        return swarm_binding.Graph.csr(top.indptr, top.indices, None, top.b)
 
     def step(self, X, t, d, topo, dt):
         self._k.use(topo)

@@ -216,19 +216,20 @@ def test_threads_give_the_serial_result_bit_for_bit(cache):
     lib = build.build(swarm_kernel.swarm_kernel(METHODS["M1"])).library
     sc = load_scenario("paper")
     from auvswarm.sim.runner import leader_parameters, model_parameters
-    A, b = _chain(300, 7)
+    n = 2100     # 33 tiles: threaded with 2 (16 tiles a thread), serial with 3
+    A, b = _chain(n, 7)
     rng = np.random.default_rng(8)
-    X = rng.standard_normal((swarm.NXF, 300))
+    X = rng.standard_normal((swarm.NXF, n))
     X[3] *= 0.4
-    D_off = rng.standard_normal((3, 300))
-    ds = 0.2 * rng.standard_normal((4, 5, 300))
+    D_off = rng.standard_normal((3, n))
+    ds = 0.2 * rng.standard_normal((4, 5, n))
     res = []
     for threads, adaptive in ((1, False), (2, False), (2, True), (3, True)):
-        k = swarm_binding.SwarmKernel(lib, 300, leader_parameters(sc), D_off,
+        k = swarm_binding.SwarmKernel(lib, n, leader_parameters(sc), D_off,
                                       model_parameters(sc), threads, adaptive)
         k.use(swarm_binding.Graph.of(A, b))
         res.append(k.run(X, 0.005 * np.arange(4), ds, 2, 2, 0.005))
-        if adaptive:   # 300 followers, 5 tiles: serial below two tiles a thread (3 threads)
+        if adaptive:   # serial below AUVSWARM_MIN_TILES = 16 tiles a thread (3 threads)
             assert sum(k.thread_steps()) == 4 and (k.thread_steps()[1] == 0) == (threads == 3)
     for other in res[1:]:
         for a, c in zip(res[0], other):
