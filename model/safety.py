@@ -71,9 +71,10 @@ K: int = 4
 #: valid (1) or empty (0), its send time t_j, its share s_j of the responsibility.
 SLOT_LAYOUT: Layout = (("p", 3), ("v", 3), ("valid", 1), ("t", 1), ("share", 1))
 NSLOT: int = sum(k for _, k in SLOT_LAYOUT)
-#: The filter's settings (scenario section ``safety``): on (1) / off (0), D, γ, margin, ε.
+#: The filter's settings (scenario section ``safety``): on (1) / off (0), D, γ, margin, ε,
+#: the oldest message age τ_max (s) the filter uses.
 CONFIG_LAYOUT: Layout = (("on", 1), ("distance", 1), ("gamma", 1), ("margin", 1),
-                         ("speed_error", 1))
+                         ("speed_error", 1), ("max_age", 1))
 NCONFIG: int = sum(k for _, k in CONFIG_LAYOUT)
 #: Hildreth sweeps over the K constraints where the QP is infeasible (``solve``).
 ITERATIONS: int = 30
@@ -92,13 +93,16 @@ def heading_velocity(u: ca.SX, theta: ca.SX, psi: ca.SX) -> ca.SX:
 
 def barrier_rows(p: ca.SX, v_ref: ca.SX, t: ca.SX, cfg: ca.SX, slots: ca.SX
                  ) -> tuple[list[ca.SX], list[ca.SX]]:
-    """The K constraints a_jᵀ v ≥ b_j (module docstring); an empty slot gives a = 0,
-    b = −1 (always met, λ_j stays 0)."""
+    """The K constraints a_jᵀ v ≥ b_j (module docstring); an empty slot, or one older than
+    τ_max, gives a = 0, b = −1 (always met, λ_j stays 0)."""
     C = split_blocks(CONFIG_LAYOUT, cfg)
     A, b = [], []
     for j in range(K):
         S = split_blocks(SLOT_LAYOUT, slots[j * NSLOT:(j + 1) * NSLOT])
         age = ca.fmax(t - S["t"], 0)
+        # a stale entry's radius D + margin + ε τ grows into the formation's own spacing
+        # (module docstring, well-posedness): past τ_max it is dropped, not inflated
+        valid = S["valid"] * (age <= C["max_age"])
         rel = p - (S["p"] + t * S["v"])
         dist = ca.norm_2(rel)
         radius = C["distance"] + C["margin"] + C["speed_error"] * age
@@ -106,8 +110,8 @@ def barrier_rows(p: ca.SX, v_ref: ca.SX, t: ca.SX, cfg: ca.SX, slots: ca.SX
         s = S["share"]
         m = (2 * s - 1) * S["v"] + 2 * (1 - s) * v_ref   # s = 1: v_j; s = 1/2: v_ref
         bj = 2 * ca.dot(rel, m) - s * C["gamma"] * h + 2 * dist * C["speed_error"]
-        A.append(S["valid"] * 2 * rel)
-        b.append(S["valid"] * bj - (1 - S["valid"]))
+        A.append(valid * 2 * rel)
+        b.append(valid * bj - (1 - valid))
     return A, b
 
 
@@ -180,23 +184,28 @@ def qp_function(n: int = K, iterations: int = ITERATIONS, exact: bool = True
     return ca.Function("qp", [A, b, v_d], [v], ["A", "b", "v_d"], ["v"])
 
 
-def command(v: ca.SX, u_max: ca.SX, theta_max: ca.SX, theta_d: ca.SX, psi_d: ca.SX
+def forward_row(psi_d: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """The forward half-space d(ψ_d)ᵀ v ≥ 0, d = [cos ψ_d, sin ψ_d, 0]: the velocities a
+    torpedo under LOS guidance can be asked for (``filter_function``)."""
+    return ca.vertcat(ca.cos(psi_d), ca.sin(psi_d), 0), ca.SX(0)
+
+
+def command(v: ca.SX, u_max: ca.SX, theta_max: ca.SX, psi_d: ca.SX
             ) -> tuple[ca.SX, ca.SX, ca.SX]:
     """(u, θ, ψ) for velocity v within the vehicle's bounds.
 
-    The axis is ±v, the sign that keeps the heading within 90° of ψ_d (a torpedo turns
-    slowly: a neighbour ahead makes it back off, u < 0, not turn about; the horizontal
-    part decides, since a steep v_d's horizontal part may reverse while v_d does not),
-    its pitch within ±θ_max (``mag_theta``) and u the component of v along that axis
-    within ±ū. Below ``MIN_SPEED`` of horizontal speed ψ_d is kept.
+    The axis is v's own direction, its pitch within ±θ_max (``mag_theta``), u the
+    component of v along it within [0, ū]: never backwards (the QP keeps v in the
+    forward half-space of ψ_d, ``forward_row``, so the heading is within 90° of ψ_d;
+    where Hildreth's sweeps stand in for an infeasible QP and v points back, u = 0).
+    Below ``MIN_SPEED`` of horizontal speed ψ_d is kept.
     """
     horizontal = ca.norm_2(v[0:2])
-    forward = ca.if_else(ca.cos(psi_d) * v[0] + ca.sin(psi_d) * v[1] >= 0, 1, -1)
-    x = forward * v / ca.fmax(ca.norm_2(v), MIN_SPEED)
+    x = v / ca.fmax(ca.norm_2(v), MIN_SPEED)
     theta = sat(ca.asin(sat(-x[2], -1, 1)), -theta_max, theta_max)
     psi = ca.if_else(horizontal > MIN_SPEED, ca.atan2(x[1], x[0]), psi_d)
     u = ca.dot(v, heading_velocity(1, theta, psi))
-    return sat(u, -u_max, u_max), theta, psi
+    return sat(u, 0, u_max), theta, psi
 
 
 def filter_function(iterations: int = ITERATIONS) -> ca.Function:
@@ -212,13 +221,18 @@ def filter_function(iterations: int = ITERATIONS) -> ca.Function:
     t, u_max, theta_max = ca.SX.sym("t"), ca.SX.sym("u_max"), ca.SX.sym("theta_max")
     cfg, slots = ca.SX.sym("cfg", NCONFIG), ca.SX.sym("slots", K * NSLOT)
     A, b = barrier_rows(p, v_ref, t, cfg, slots)
-    # the guidance's u_d is a gain times an error, tens of m/s far from the target: the
-    # velocity the vehicle can be asked for is within its surge bound
-    v_d = heading_velocity(sat(cmd[0], -u_max, u_max), cmd[1], cmd[2])
-    v_star, active = solve(A, b, v_d, iterations)
-    safe = ca.vertcat(*command(v_star, u_max, theta_max, cmd[1], cmd[2]))
-    # no constraint active: the guidance's command itself, not its round trip
-    out = ca.if_else(ca.logic_and(cfg[0] > 0.5, active), safe, cmd)
+    a_f, b_f = forward_row(cmd[2])
+    # the guidance's u_d is a gain times an error, tens of m/s far from the target, and
+    # negative ahead of it: the velocity the vehicle can be asked for is forward, within
+    # its surge bound (backwards, the LOS heading and depth loops are unstable)
+    forward = ca.fmax(cmd[0], 0)
+    v_d = heading_velocity(ca.fmin(forward, u_max), cmd[1], cmd[2])
+    v_star, active = solve(A + [a_f], b + [b_f], v_d, iterations)
+    safe = ca.vertcat(*command(v_star, u_max, theta_max, cmd[2]))
+    # no constraint active: the guidance's command itself (its surge floored at 0), not
+    # its round trip
+    own = ca.vertcat(forward, cmd[1], cmd[2])
+    out = ca.if_else(cfg[0] > 0.5, ca.if_else(active, safe, own), cmd)
     return ca.Function("safety_filter", [cmd, p, v_ref, t, cfg, slots, u_max, theta_max],
                        [out], ["cmd", "p", "v_ref", "t", "cfg", "slots", "u_max",
                                "theta_max"], ["cmd_safe"])

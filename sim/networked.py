@@ -19,7 +19,7 @@ import scipy.sparse as sps
 from tqdm import tqdm
 
 from ..codegen.sil import MAX_BLOCK_TICKS, block_lengths
-from ..model import leader, onboard, recovery, swarm
+from ..model import leader, onboard, recovery, safety, swarm
 from ..model.spec import Method, Vehicle
 from . import sil
 from .disturbance import Disturbance
@@ -53,8 +53,8 @@ def network_of(sc: Scenario, lp: np.ndarray | None = None) -> Network:
     if not modes or modes[0].t > 0:
         modes = (Mode(0.0, sc.positioning, "distributed"),) + modes
     s = sc.document.safety
-    safe = (np.array([1.0, s.distance, s.gamma, s.margin, s.speed_error]) if s.enabled
-            else None)     # model/safety.py CONFIG_LAYOUT
+    safe = (np.array([1.0] + [getattr(s, name) for name, _ in safety.CONFIG_LAYOUT[1:]])
+            if s.enabled else None)     # model/safety.py CONFIG_LAYOUT
 
     def graph(t: float) -> tuple[sps.csr_matrix, np.ndarray]:
         # the sparse adjacency: the dense A is for the interpreters, O(N^2) at swarm sizes

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:cafa214d42189f85208822f353a7ad319034a5d6c615281e3c005dbc4ed4f746
+ * model content hash: sha256:c81acc9e96674cb544b03a62d90f4bcc9f84e5559c16244f5e072b5161486144
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:b40e327e52d0671d065296ef7a2e42be6817d3b488a1649f1d4e04ed1695262d
+ * model content hash: sha256:fdddc4570124981cb962edfa59680912c847a8d087a1d27b550173afc8ffdba1
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2

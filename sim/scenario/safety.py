@@ -17,9 +17,13 @@ class Safety(Section):
     gain ``gamma`` (1/s), a ``margin`` (m) on the distance and ``speed_error`` (m/s), the
     bound on how far a vehicle's velocity is from its command and from its broadcast one
     (the barrier's radius grows with it times a message's age). The number of neighbour
-    slots is the onboard program's compile-time ``model.safety.K``."""
+    slots is the onboard program's compile-time ``model.safety.K``. ``max_age`` (s): the
+    oldest message the filter uses (older ones are dropped, not inflated, so that the
+    radius D + margin + speed_error · age stays inside the formation's spacing; 6 s: one
+    lost acoustic-6 round, model/safety.py)."""
     distance: POSITIVE = 0.5
     enabled: FLAG = False
     gamma: POSITIVE = 1.0
     margin: NONNEGATIVE = 0.2
     speed_error: NONNEGATIVE = 0.1
+    max_age: POSITIVE = 6.0
