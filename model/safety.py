@@ -1,9 +1,10 @@
 """Collision avoidance: a control barrier function (CBF) filter on the guidance's commands.
 
 The guidance (Eqs. (20)-(26)) gives a surge, pitch and yaw command (u_d, θ_d, ψ_d). Read
-as a desired velocity over ground, v_d = sat(u_d, ±ū) [cos θ_d cos ψ_d, cos θ_d sin ψ_d,
-−sin θ_d] (ū the designed surge bound), the filter returns the velocity closest to it
-that keeps every neighbour it knows of outside a sphere (Ames et al., *Control barrier
+as a desired velocity over ground, v_d = sat(u_d, 0, ū) [cos θ_d cos ψ_d, cos θ_d sin ψ_d,
+−sin θ_d] (ū the designed surge bound; the guidance's surge floored at 0, below), the
+filter returns the velocity closest to it that keeps every neighbour it knows of outside
+a sphere (Ames et al., *Control barrier
 function based quadratic programs for safety critical systems*, IEEE TAC 2017; Ames et
 al., *Control barrier functions: theory and applications*, ECC 2019):
 
@@ -14,7 +15,7 @@ with h_j = ||p_i − p_j||² − D_j², a_j = 2 (p_i − p_j) and
     b_j = 2 (p_i − p_j)ᵀ m_j − s_j γ h_j + 2 ||p_i − p_j|| ε,     D_j = D + margin + ε τ_j.
 
 p_j = (p_j − t_j v_j) + t v_j is the neighbour's message extrapolated to now with its
-own velocity, τ_j = t − t_j the message's age. The share s_j is the neighbour's part of
+own velocity, τ_j = t − t_j ≤ τ_max the message's age (an older one is dropped). The share s_j is the neighbour's part of
 the responsibility (Wang, Ames & Egerstedt, *Safety barrier certificates for
 collisions-free multirobot systems*, IEEE T-RO 2017): for a follower s_j = 1/2 and m_j =
 v_ref, the follower's estimate of the leader's velocity ṗ^e_0(ŝ_i) (Eq. (19)), which
@@ -33,26 +34,46 @@ nearly dependent (30 sweeps: p95 error 0.19 m/s on random 4-constraint problems;
 sweeps still 1.4 m/s off in 16 of 2,000), so its ``ITERATIONS`` sweeps serve only where
 no velocity meets every barrier (an infeasible QP). v* goes back to (u, θ, ψ) within
 the surge and pitch bounds (``command``); with no constraint active the command passes
-unchanged.
+unchanged, its surge floored at 0.
+
+The guidance's surge floored at 0 (issue 13). The LOS guidance steers only a vehicle
+that moves forward: backwards its heading and depth loops have the wrong sign. A
+follower ahead of its target gets u_d = −b_x ê_x + ... < 0 from Eq. (26) itself; in
+acoustic-6 seed 26 the filter's start-up activity (slot entries 3-10 s old,
+extrapolated 2-10 m off the turning senders) left F3 10.5 m ahead at t ≈ 17 s, the
+guidance (no barrier near) reversed it to u = −ū, nose-up at the pitch bound, and it
+ran away in depth and sideways (215 m). With the filter on, v_d and the passed command
+take max(u_d, 0): a follower ahead of its target stops and lets it catch up. The
+filter's own back-off (u < 0 while a barrier is active, ``command``) stays: a torpedo
+reverses its thrust faster than it turns, and a back-off ends with the encounter.
+
+Well-posedness (issue 13). A formation at spacing d_f moving at v_ref must meet every
+barrier with v = v_ref, i.e. s γ h ≥ 2 d_f ε: d_f² − (D + margin + ε τ)² ≥ 4 d_f ε / γ.
+Messages 12 s old (acoustic-6: a 4 s round, lost ones) grow the radius to 1.95 m,
+which with the 2 m spacing of the paper's wedge fails it: the filter pushed a follower
+0.3-0.5 m off in steady state. ``max_age`` τ_max (6 s by default) bounds the age the
+filter uses (1.3 m: met from d_f ≥ 1.52 m at the defaults).
 
 Guarantee. Assume (A1) kinematic tracking: every follower's velocity over ground is the
 filter's v* (and the leader's its broadcast velocity); (A2) every pair is in each other's
 slots with their present positions and velocities (messages of age 0, or neighbours
-moving at their broadcast velocity since) and the same v_ref; (A3) the QP is feasible
-and v* within the surge and pitch bounds and within 90° of ψ_d (``command`` then gives
-it back exactly). Then every pair has ḣ ≥ −γ h (the shared constraints add up; the
-leader's is whole), so h(t) ≥ h(0) e^{−γ t}: a pair that starts at least D + margin
+moving at their broadcast velocity since, ages ≤ τ_max) and the same v_ref; (A3) the QP
+is feasible and v* within the surge and pitch bounds and within 90° of ψ_d (``command``
+then gives it back exactly). Then every pair has ḣ ≥ −γ h (the shared constraints add
+up; the leader's is whole), so h(t) ≥ h(0) e^{−γ t}: a pair that starts at least D + margin
 apart stays at least D + margin ≥ D = ``safety.distance`` apart. Robustness terms
 (Input-to-state safety, Kolathaya & Ames 2019): with the follower's velocity within ε of
 v* and its neighbours' within ε of their broadcast one, the extrapolated position is
 off by at most ε τ_j, which the radius D + margin + ε τ_j covers by the triangle
 inequality, and the term 2 ||p_i − p_j|| ε covers ε of velocity error in ḣ (and the
 radius's growth with the age). What it does not cover: a pair that starts closer than
-D; a neighbour not among the K nearest heard (or not heard: an asymmetric pair gets one
-half of the constraint); an AUV cannot turn at once (its commands pass the command
-filter and the turn-rate dynamics, so v* is reached only within some ε that the
-scenario's ``speed_error`` must bound); an infeasible QP (neighbours on every side, or a
-formation whose own spacing is inside the barriers) or a v* that ``command`` clips.
+D; a neighbour not among the K nearest heard (or not heard, or heard longer than τ_max
+ago: an asymmetric pair gets one half of the constraint); an AUV cannot turn at once
+(its commands pass the command filter and the turn-rate dynamics, so v* is reached only
+within some ε that the scenario's ``speed_error`` must bound; in a start-up turn the broadcast velocity is
+metres off within seconds); an infeasible QP (neighbours on every side, a neighbour
+closing faster than the surge bound allows, or a formation whose own spacing is
+inside the barriers) or a v* that ``command`` clips.
 Not in the paper (README, departures).
 """
 from __future__ import annotations
@@ -184,28 +205,23 @@ def qp_function(n: int = K, iterations: int = ITERATIONS, exact: bool = True
     return ca.Function("qp", [A, b, v_d], [v], ["A", "b", "v_d"], ["v"])
 
 
-def forward_row(psi_d: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """The forward half-space d(ψ_d)ᵀ v ≥ 0, d = [cos ψ_d, sin ψ_d, 0]: the velocities a
-    torpedo under LOS guidance can be asked for (``filter_function``)."""
-    return ca.vertcat(ca.cos(psi_d), ca.sin(psi_d), 0), ca.SX(0)
-
-
 def command(v: ca.SX, u_max: ca.SX, theta_max: ca.SX, psi_d: ca.SX
             ) -> tuple[ca.SX, ca.SX, ca.SX]:
     """(u, θ, ψ) for velocity v within the vehicle's bounds.
 
-    The axis is v's own direction, its pitch within ±θ_max (``mag_theta``), u the
-    component of v along it within [0, ū]: never backwards (the QP keeps v in the
-    forward half-space of ψ_d, ``forward_row``, so the heading is within 90° of ψ_d;
-    where Hildreth's sweeps stand in for an infeasible QP and v points back, u = 0).
-    Below ``MIN_SPEED`` of horizontal speed ψ_d is kept.
+    The axis is ±v, the sign that keeps the heading within 90° of ψ_d (a torpedo turns
+    slowly: a neighbour ahead makes it back off, u < 0, not turn about; the horizontal
+    part decides, since a steep v_d's horizontal part may reverse while v_d does not),
+    its pitch within ±θ_max (``mag_theta``) and u the component of v along that axis
+    within ±ū. Below ``MIN_SPEED`` of horizontal speed ψ_d is kept.
     """
     horizontal = ca.norm_2(v[0:2])
-    x = v / ca.fmax(ca.norm_2(v), MIN_SPEED)
+    forward = ca.if_else(ca.cos(psi_d) * v[0] + ca.sin(psi_d) * v[1] >= 0, 1, -1)
+    x = forward * v / ca.fmax(ca.norm_2(v), MIN_SPEED)
     theta = sat(ca.asin(sat(-x[2], -1, 1)), -theta_max, theta_max)
     psi = ca.if_else(horizontal > MIN_SPEED, ca.atan2(x[1], x[0]), psi_d)
     u = ca.dot(v, heading_velocity(1, theta, psi))
-    return sat(u, 0, u_max), theta, psi
+    return sat(u, -u_max, u_max), theta, psi
 
 
 def filter_function(iterations: int = ITERATIONS) -> ca.Function:
@@ -214,20 +230,20 @@ def filter_function(iterations: int = ITERATIONS) -> ca.Function:
     ``cmd`` [u_d, θ_d, ψ_d] from the guidance, ``p`` the follower's position, ``v_ref``
     its estimate of the leader's velocity (the followers' common reference), ``t`` now,
     ``cfg`` (``CONFIG_LAYOUT``), ``slots`` (K × ``SLOT_LAYOUT``), ``u_max`` the surge
-    bound ū, ``theta_max`` the pitch bound. With ``on`` = 0, or no constraint active,
-    ``cmd_safe`` is ``cmd`` itself (the same value, not a recomputation).
+    bound ū, ``theta_max`` the pitch bound. With ``on`` = 0 ``cmd_safe`` is ``cmd``
+    itself (the same value, not a recomputation); on, with no constraint active, ``cmd``
+    with its surge floored at 0 (module docstring).
     """
     cmd, p, v_ref = ca.SX.sym("cmd", 3), ca.SX.sym("p", 3), ca.SX.sym("v_ref", 3)
     t, u_max, theta_max = ca.SX.sym("t"), ca.SX.sym("u_max"), ca.SX.sym("theta_max")
     cfg, slots = ca.SX.sym("cfg", NCONFIG), ca.SX.sym("slots", K * NSLOT)
     A, b = barrier_rows(p, v_ref, t, cfg, slots)
-    a_f, b_f = forward_row(cmd[2])
     # the guidance's u_d is a gain times an error, tens of m/s far from the target, and
     # negative ahead of it: the velocity the vehicle can be asked for is forward, within
     # its surge bound (backwards, the LOS heading and depth loops are unstable)
     forward = ca.fmax(cmd[0], 0)
     v_d = heading_velocity(ca.fmin(forward, u_max), cmd[1], cmd[2])
-    v_star, active = solve(A + [a_f], b + [b_f], v_d, iterations)
+    v_star, active = solve(A, b, v_d, iterations)
     safe = ca.vertcat(*command(v_star, u_max, theta_max, cmd[2]))
     # no constraint active: the guidance's command itself (its surge floored at 0), not
     # its round trip

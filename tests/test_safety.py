@@ -11,7 +11,7 @@ from auvswarm.sim.nearest import Nearest
 from auvswarm.sim.runner import simulate
 from auvswarm.sim.scenario import ScenarioError, build_scenario, load_scenario
 
-ON = np.array([1.0, 0.5, 1.0, 0.0, 0.0])     # on, D, γ, margin, ε
+ON = np.array([1.0, 0.5, 1.0, 0.0, 0.0, 100.0])     # on, D, γ, margin, ε, τ_max
 
 
 def _slots(entries):
@@ -71,12 +71,14 @@ _FINITE = st.floats(-1e3, 1e3, allow_nan=False)
        st.tuples(_FINITE, _FINITE, _FINITE), st.floats(-50, 50), st.floats(-np.pi, np.pi))
 def test_any_buffer_gives_a_finite_command_within_the_bounds(entries, p, u_d, psi_d):
     """Neighbours anywhere (on top of the vehicle, behind its send time, racing): the
-    command is finite, its surge within ±ū (or the guidance's own), its pitch within
+    command is finite, its surge within ±ū (or the guidance's own, floored at 0), its
+    heading within 90° of ψ_d (backing off, never turned about), its pitch within
     ±θ_max (or the guidance's own)."""
     slots = _slots([(np.add(p, d), v, t, s) for d, v, t, s in entries])
     u, theta, psi = _filter([u_d, 0.3, psi_d], np.array(p), [0.5, 0, 0], 1.0, ON, slots)
     assert np.all(np.isfinite([u, theta, psi]))
-    assert abs(u) <= max(3.5, abs(u_d)) and abs(theta) <= 1.0 + 1e-12 and abs(psi) <= np.pi
+    assert abs(u) <= max(3.5, u_d) and abs(theta) <= 1.0 + 1e-12 and abs(psi) <= np.pi
+    assert np.cos(psi - psi_d) >= -1e-9
 
 
 def test_one_constraint_is_the_projection():
@@ -88,12 +90,22 @@ def test_one_constraint_is_the_projection():
 
 
 def test_head_on_with_the_leader_slows_to_the_barrier():
-    # the leader 2 m ahead coming at 1 m/s (share 1), the follower asking for 1 m/s:
-    # 2 Δᵀ v ≥ 2 Δᵀ v0 − γ h, Δ = [−2, 0, 0], h = 4 − 0.25: −4 u ≥ 4 − 3.75, u = −1/16
+    # the leader 2 m ahead at rest (share 1), the follower asking for 1 m/s:
+    # 2 Δᵀ v ≥ −γ h, Δ = [−2, 0, 0], h = 4 − 0.25: −4 u ≥ −3.75, u = 15/16
+    slots = _slots([([2.0, 0, 0], [0.0, 0, 0], 0.0, 1.0)])
+    u, theta, psi = _filter([1.0, 0.0, 0.0], np.zeros(3), [1.0, 0, 0], 0.0, ON, slots)
+    assert u == pytest.approx(15 / 16)
+    assert theta == pytest.approx(0.0) and psi == pytest.approx(0.0)
+    # coming at 1 m/s: −4 u ≥ 4 − 3.75, u = −1/16, the filter's own back-off (a torpedo
+    # reverses its thrust faster than it turns), heading kept
     slots = _slots([([2.0, 0, 0], [-1.0, 0, 0], 0.0, 1.0)])
     u, theta, psi = _filter([1.0, 0.0, 0.0], np.zeros(3), [1.0, 0, 0], 0.0, ON, slots)
-    assert u == pytest.approx(-1 / 16)             # backing off, not turning about
-    assert theta == pytest.approx(0.0) and psi == pytest.approx(0.0)
+    assert u == pytest.approx(-1 / 16) and psi == pytest.approx(0.0, abs=1e-12)
+    # the guidance's own negative surge (ahead of its target) is floored at 0 first: the
+    # same leader asks u ≤ −1/16 still, but one at rest 2 m ahead none (−4 u ≥ −3.75)
+    slots = _slots([([2.0, 0, 0], [0.0, 0, 0], 0.0, 1.0)])
+    assert _filter([-2.0, 0.0, 0.0], np.zeros(3), [1.0, 0, 0], 0.0, ON, slots).tolist() == [
+        0.0, 0.0, 0.0]
     # the leader at rest 2 m ahead, 0.5 m aside: a = [−4, −1, 0], b = −γ h = −4; u_d = 5
     # asks for v_d = [3.5, 0, 0] (ū = 3.5), so v* = v_d + (10/17) a = [39, −20, 0]/34,
     # turned away from it; then within ū
@@ -125,10 +137,29 @@ def test_off_passes_the_command_itself():
     off = ON.copy()
     off[0] = 0.0
     assert _filter(cmd, np.zeros(3), [1.0, 0, 0], 0.0, off, slots).tolist() == cmd
-    for u in (1.234, -0.7, 9.0):                   # no neighbour: the command itself
+    for u in (1.234, 9.0):                         # no neighbour: the command itself
         cmd = [u, 0.1, -2.9]
         assert _filter(cmd, np.zeros(3), [1.0, 0, 0], 0.0, ON, np.zeros_like(slots),
                        u_max=3.5).tolist() == cmd
+    # on, a negative surge (the guidance ahead of its target) is floored at 0; off, kept
+    assert _filter([-0.7, 0.1, -2.9], np.zeros(3), [1.0, 0, 0], 0.0, ON,
+                   np.zeros_like(slots)).tolist() == [0.0, 0.1, -2.9]
+    assert _filter([-0.7, 0.1, -2.9], np.zeros(3), [1.0, 0, 0], 0.0, off,
+                   slots).tolist() == [-0.7, 0.1, -2.9]
+
+
+def test_entries_older_than_max_age_are_dropped_not_inflated():
+    # a formation pair 2 m abreast moving at v_ref, the neighbour's message 12 s old:
+    # with ε = 0.1 its radius 0.7 + 1.2 = 1.9 m leaves h = 0.39 < 4 d ε / γ = 0.8, so the
+    # formation itself breaks the barrier; τ_max = 6 s drops the entry (at 6 s, r = 1.3 m,
+    # h = 2.31: met, the command passes)
+    cfg, v_ref, t = np.array([1.0, 0.5, 1.0, 0.2, 0.1, 100.0]), np.array([1.0, 0, 0]), 20.0
+    for age, max_age, passes in ((12.0, 100.0, False), (12.0, 6.0, True), (6.0, 6.0, True)):
+        cfg[5] = max_age
+        slots = _slots([([-age, 2.0, 0.0], v_ref, t - age, 0.5)])   # now at [0, 2, 0]
+        out = _filter([1.0, 0.0, 0.0], np.zeros(3), v_ref, t, cfg, slots)
+        assert (out.tolist() == [1.0, 0.0, 0.0]) == passes
+    assert out.tolist() == [1.0, 0.0, 0.0]
 
 
 def test_nearest_keeps_the_k_nearest_latest_messages():
@@ -194,10 +225,24 @@ def test_the_filter_keeps_a_head_on_encounter_apart():
     assert off.divergence is None and on.divergence is None
 
 
+def test_acoustic6_seed26_keeps_its_formation_with_the_filter_on():
+    """Issue 13: with the filter on, F3 of acoustic-6 seed 26 reversed after its start-up
+    (u_d < 0 ahead of its target) and ran away (steady E_P max 215 m); forward only and
+    τ_max, every follower stays in formation and every pair 0.5 m apart."""
+    sc = load_scenario("acoustic-6").replace({"safety.enabled": True}, seed=26)
+    run = simulate(sc, "M1", progress=False)
+    ep = np.array(run.log["e_p"])
+    steady = run.log["t"] >= sc.steady_window[0]
+    assert np.linalg.norm(ep[steady], axis=-1).max() < 0.5
+    assert _min_pair(run.log) >= 0.5
+    assert run.log["nu"][:, 2, 0].min() > -0.5        # F3 never reverses (start-up sway only)
+
+
 @pytest.mark.parametrize("change, field", [
     ({"gamma": 0.0}, "safety.gamma"), ({"margin": -0.1}, "safety.margin"),
     ({"speed_error": "fast"}, "safety.speed_error"), ({"enabled": "yes"}, "safety.enabled"),
-    ({"distance": -1.0}, "safety.distance"), ({"k": 4}, "safety.k")])
+    ({"distance": -1.0}, "safety.distance"), ({"k": 4}, "safety.k"),
+    ({"max_age": 0.0}, "safety.max_age")])
 def test_bad_settings_are_one_line_errors(change, field):
     raw = _head_on(True)
     raw["safety"].update(change)

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:fdddc4570124981cb962edfa59680912c847a8d087a1d27b550173afc8ffdba1
+ * model content hash: sha256:867ca1baaef22f56a8db76d227d652b2a62a019e0d10f38272bdac1388d30dca
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2
