@@ -39,9 +39,9 @@ unchanged, its surge floored at 0.
 The guidance's surge floored at 0 (issue 13). The LOS guidance steers only a vehicle
 that moves forward: backwards its heading and depth loops have the wrong sign. A
 follower ahead of its target gets u_d = −b_x ê_x + ... < 0 from Eq. (26) itself; in
-acoustic-6 seed 26 the filter's start-up activity (slot entries 3-10 s old,
-extrapolated 2-10 m off the turning senders) left F3 10.5 m ahead at t ≈ 17 s, the
-guidance (no barrier near) reversed it to u = −ū, nose-up at the pitch bound, and it
+acoustic-6 seed 26 the filter's start-up activity (slot entries 2-4 s old,
+extrapolated 1-3 m off the turning senders) left F3 10.5 m ahead at t ≈ 17 s, the
+guidance (every slot ≥ 9.6 m away) reversed it to u = −ū, nose-up at the pitch bound, and it
 ran away in depth and sideways (215 m). With the filter on, v_d and the passed command
 take max(u_d, 0): a follower ahead of its target stops and lets it catch up. The
 filter's own back-off (u < 0 while a barrier is active, ``command``) stays: a torpedo
