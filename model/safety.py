@@ -1,9 +1,10 @@
 """Collision avoidance: a control barrier function (CBF) filter on the guidance's commands.
 
 The guidance (Eqs. (20)-(26)) gives a surge, pitch and yaw command (u_d, θ_d, ψ_d). Read
-as a desired velocity over ground, v_d = sat(u_d, ±ū) [cos θ_d cos ψ_d, cos θ_d sin ψ_d,
-−sin θ_d] (ū the designed surge bound), the filter returns the velocity closest to it
-that keeps every neighbour it knows of outside a sphere (Ames et al., *Control barrier
+as a desired velocity over ground, v_d = sat(u_d, 0, ū) [cos θ_d cos ψ_d, cos θ_d sin ψ_d,
+−sin θ_d] (ū the designed surge bound; the guidance's surge floored at 0, below), the
+filter returns the velocity closest to it that keeps every neighbour it knows of outside
+a sphere (Ames et al., *Control barrier
 function based quadratic programs for safety critical systems*, IEEE TAC 2017; Ames et
 al., *Control barrier functions: theory and applications*, ECC 2019):
 
@@ -14,7 +15,7 @@ with h_j = ||p_i − p_j||² − D_j², a_j = 2 (p_i − p_j) and
     b_j = 2 (p_i − p_j)ᵀ m_j − s_j γ h_j + 2 ||p_i − p_j|| ε,     D_j = D + margin + ε τ_j.
 
 p_j = (p_j − t_j v_j) + t v_j is the neighbour's message extrapolated to now with its
-own velocity, τ_j = t − t_j the message's age. The share s_j is the neighbour's part of
+own velocity, τ_j = t − t_j ≤ τ_max the message's age (an older one is dropped). The share s_j is the neighbour's part of
 the responsibility (Wang, Ames & Egerstedt, *Safety barrier certificates for
 collisions-free multirobot systems*, IEEE T-RO 2017): for a follower s_j = 1/2 and m_j =
 v_ref, the follower's estimate of the leader's velocity ṗ^e_0(ŝ_i) (Eq. (19)), which
@@ -33,26 +34,46 @@ nearly dependent (30 sweeps: p95 error 0.19 m/s on random 4-constraint problems;
 sweeps still 1.4 m/s off in 16 of 2,000), so its ``ITERATIONS`` sweeps serve only where
 no velocity meets every barrier (an infeasible QP). v* goes back to (u, θ, ψ) within
 the surge and pitch bounds (``command``); with no constraint active the command passes
-unchanged.
+unchanged, its surge floored at 0.
+
+The guidance's surge floored at 0 (issue 13). The LOS guidance steers only a vehicle
+that moves forward: backwards its heading and depth loops have the wrong sign. A
+follower ahead of its target gets u_d = −b_x ê_x + ... < 0 from Eq. (26) itself; in
+acoustic-6 seed 26 the filter's start-up activity (slot entries 2-4 s old,
+extrapolated 1-3 m off the turning senders) left F3 10.5 m ahead at t ≈ 17 s, the
+guidance (every slot ≥ 9.6 m away) reversed it to u = −ū, nose-up at the pitch bound, and it
+ran away in depth and sideways (215 m). With the filter on, v_d and the passed command
+take max(u_d, 0): a follower ahead of its target stops and lets it catch up. The
+filter's own back-off (u < 0 while a barrier is active, ``command``) stays: a torpedo
+reverses its thrust faster than it turns, and a back-off ends with the encounter.
+
+Well-posedness (issue 13). A formation at spacing d_f moving at v_ref must meet every
+barrier with v = v_ref, i.e. s γ h ≥ 2 d_f ε: d_f² − (D + margin + ε τ)² ≥ 4 d_f ε / γ.
+Messages 12 s old (acoustic-6: a 4 s round, lost ones) grow the radius to 1.95 m,
+which with the 2 m spacing of the paper's wedge fails it: the filter pushed a follower
+0.3-0.5 m off in steady state. ``max_age`` τ_max (6 s by default) bounds the age the
+filter uses (1.3 m: met from d_f ≥ 1.52 m at the defaults).
 
 Guarantee. Assume (A1) kinematic tracking: every follower's velocity over ground is the
 filter's v* (and the leader's its broadcast velocity); (A2) every pair is in each other's
 slots with their present positions and velocities (messages of age 0, or neighbours
-moving at their broadcast velocity since) and the same v_ref; (A3) the QP is feasible
-and v* within the surge and pitch bounds and within 90° of ψ_d (``command`` then gives
-it back exactly). Then every pair has ḣ ≥ −γ h (the shared constraints add up; the
-leader's is whole), so h(t) ≥ h(0) e^{−γ t}: a pair that starts at least D + margin
+moving at their broadcast velocity since, ages ≤ τ_max) and the same v_ref; (A3) the QP
+is feasible and v* within the surge and pitch bounds and within 90° of ψ_d (``command``
+then gives it back exactly). Then every pair has ḣ ≥ −γ h (the shared constraints add
+up; the leader's is whole), so h(t) ≥ h(0) e^{−γ t}: a pair that starts at least D + margin
 apart stays at least D + margin ≥ D = ``safety.distance`` apart. Robustness terms
 (Input-to-state safety, Kolathaya & Ames 2019): with the follower's velocity within ε of
 v* and its neighbours' within ε of their broadcast one, the extrapolated position is
 off by at most ε τ_j, which the radius D + margin + ε τ_j covers by the triangle
 inequality, and the term 2 ||p_i − p_j|| ε covers ε of velocity error in ḣ (and the
 radius's growth with the age). What it does not cover: a pair that starts closer than
-D; a neighbour not among the K nearest heard (or not heard: an asymmetric pair gets one
-half of the constraint); an AUV cannot turn at once (its commands pass the command
-filter and the turn-rate dynamics, so v* is reached only within some ε that the
-scenario's ``speed_error`` must bound); an infeasible QP (neighbours on every side, or a
-formation whose own spacing is inside the barriers) or a v* that ``command`` clips.
+D; a neighbour not among the K nearest heard (or not heard, or heard longer than τ_max
+ago: an asymmetric pair gets one half of the constraint); an AUV cannot turn at once
+(its commands pass the command filter and the turn-rate dynamics, so v* is reached only
+within some ε that the scenario's ``speed_error`` must bound; in a start-up turn the broadcast velocity is
+metres off within seconds); an infeasible QP (neighbours on every side, a neighbour
+closing faster than the surge bound allows, or a formation whose own spacing is
+inside the barriers) or a v* that ``command`` clips.
 Not in the paper (README, departures).
 """
 from __future__ import annotations
@@ -71,9 +92,10 @@ K: int = 4
 #: valid (1) or empty (0), its send time t_j, its share s_j of the responsibility.
 SLOT_LAYOUT: Layout = (("p", 3), ("v", 3), ("valid", 1), ("t", 1), ("share", 1))
 NSLOT: int = sum(k for _, k in SLOT_LAYOUT)
-#: The filter's settings (scenario section ``safety``): on (1) / off (0), D, γ, margin, ε.
+#: The filter's settings (scenario section ``safety``): on (1) / off (0), D, γ, margin, ε,
+#: the oldest message age τ_max (s) the filter uses.
 CONFIG_LAYOUT: Layout = (("on", 1), ("distance", 1), ("gamma", 1), ("margin", 1),
-                         ("speed_error", 1))
+                         ("speed_error", 1), ("max_age", 1))
 NCONFIG: int = sum(k for _, k in CONFIG_LAYOUT)
 #: Hildreth sweeps over the K constraints where the QP is infeasible (``solve``).
 ITERATIONS: int = 30
@@ -92,13 +114,16 @@ def heading_velocity(u: ca.SX, theta: ca.SX, psi: ca.SX) -> ca.SX:
 
 def barrier_rows(p: ca.SX, v_ref: ca.SX, t: ca.SX, cfg: ca.SX, slots: ca.SX
                  ) -> tuple[list[ca.SX], list[ca.SX]]:
-    """The K constraints a_jᵀ v ≥ b_j (module docstring); an empty slot gives a = 0,
-    b = −1 (always met, λ_j stays 0)."""
+    """The K constraints a_jᵀ v ≥ b_j (module docstring); an empty slot, or one older than
+    τ_max, gives a = 0, b = −1 (always met, λ_j stays 0)."""
     C = split_blocks(CONFIG_LAYOUT, cfg)
     A, b = [], []
     for j in range(K):
         S = split_blocks(SLOT_LAYOUT, slots[j * NSLOT:(j + 1) * NSLOT])
         age = ca.fmax(t - S["t"], 0)
+        # a stale entry's radius D + margin + ε τ grows into the formation's own spacing
+        # (module docstring, well-posedness): past τ_max it is dropped, not inflated
+        valid = S["valid"] * (age <= C["max_age"])
         rel = p - (S["p"] + t * S["v"])
         dist = ca.norm_2(rel)
         radius = C["distance"] + C["margin"] + C["speed_error"] * age
@@ -106,8 +131,8 @@ def barrier_rows(p: ca.SX, v_ref: ca.SX, t: ca.SX, cfg: ca.SX, slots: ca.SX
         s = S["share"]
         m = (2 * s - 1) * S["v"] + 2 * (1 - s) * v_ref   # s = 1: v_j; s = 1/2: v_ref
         bj = 2 * ca.dot(rel, m) - s * C["gamma"] * h + 2 * dist * C["speed_error"]
-        A.append(S["valid"] * 2 * rel)
-        b.append(S["valid"] * bj - (1 - S["valid"]))
+        A.append(valid * 2 * rel)
+        b.append(valid * bj - (1 - valid))
     return A, b
 
 
@@ -180,7 +205,7 @@ def qp_function(n: int = K, iterations: int = ITERATIONS, exact: bool = True
     return ca.Function("qp", [A, b, v_d], [v], ["A", "b", "v_d"], ["v"])
 
 
-def command(v: ca.SX, u_max: ca.SX, theta_max: ca.SX, theta_d: ca.SX, psi_d: ca.SX
+def command(v: ca.SX, u_max: ca.SX, theta_max: ca.SX, psi_d: ca.SX
             ) -> tuple[ca.SX, ca.SX, ca.SX]:
     """(u, θ, ψ) for velocity v within the vehicle's bounds.
 
@@ -205,20 +230,25 @@ def filter_function(iterations: int = ITERATIONS) -> ca.Function:
     ``cmd`` [u_d, θ_d, ψ_d] from the guidance, ``p`` the follower's position, ``v_ref``
     its estimate of the leader's velocity (the followers' common reference), ``t`` now,
     ``cfg`` (``CONFIG_LAYOUT``), ``slots`` (K × ``SLOT_LAYOUT``), ``u_max`` the surge
-    bound ū, ``theta_max`` the pitch bound. With ``on`` = 0, or no constraint active,
-    ``cmd_safe`` is ``cmd`` itself (the same value, not a recomputation).
+    bound ū, ``theta_max`` the pitch bound. With ``on`` = 0 ``cmd_safe`` is ``cmd``
+    itself (the same value, not a recomputation); on, with no constraint active, ``cmd``
+    with its surge floored at 0 (module docstring).
     """
     cmd, p, v_ref = ca.SX.sym("cmd", 3), ca.SX.sym("p", 3), ca.SX.sym("v_ref", 3)
     t, u_max, theta_max = ca.SX.sym("t"), ca.SX.sym("u_max"), ca.SX.sym("theta_max")
     cfg, slots = ca.SX.sym("cfg", NCONFIG), ca.SX.sym("slots", K * NSLOT)
     A, b = barrier_rows(p, v_ref, t, cfg, slots)
-    # the guidance's u_d is a gain times an error, tens of m/s far from the target: the
-    # velocity the vehicle can be asked for is within its surge bound
-    v_d = heading_velocity(sat(cmd[0], -u_max, u_max), cmd[1], cmd[2])
+    # the guidance's u_d is a gain times an error, tens of m/s far from the target, and
+    # negative ahead of it: the velocity the vehicle can be asked for is forward, within
+    # its surge bound (backwards, the LOS heading and depth loops are unstable)
+    forward = ca.fmax(cmd[0], 0)
+    v_d = heading_velocity(ca.fmin(forward, u_max), cmd[1], cmd[2])
     v_star, active = solve(A, b, v_d, iterations)
-    safe = ca.vertcat(*command(v_star, u_max, theta_max, cmd[1], cmd[2]))
-    # no constraint active: the guidance's command itself, not its round trip
-    out = ca.if_else(ca.logic_and(cfg[0] > 0.5, active), safe, cmd)
+    safe = ca.vertcat(*command(v_star, u_max, theta_max, cmd[2]))
+    # no constraint active: the guidance's command itself (its surge floored at 0), not
+    # its round trip
+    own = ca.vertcat(forward, cmd[1], cmd[2])
+    out = ca.if_else(cfg[0] > 0.5, ca.if_else(active, safe, own), cmd)
     return ca.Function("safety_filter", [cmd, p, v_ref, t, cfg, slots, u_max, theta_max],
                        [out], ["cmd", "p", "v_ref", "t", "cfg", "slots", "u_max",
                                "theta_max"], ["cmd_safe"])

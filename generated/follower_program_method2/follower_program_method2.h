@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:b40e327e52d0671d065296ef7a2e42be6817d3b488a1649f1d4e04ed1695262d
+ * model content hash: sha256:867ca1baaef22f56a8db76d227d652b2a62a019e0d10f38272bdac1388d30dca
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2
