@@ -17,6 +17,19 @@ The channel, as this model states it:
   neighbouring slots by up to T). sim/scenario/channel_rules.py refuses a shorter slot,
   so that no two transmissions overlap at any receiver in range: no collisions, by
   construction;
+* **a super-frame** (``leader_every: k``; an extension): the leader's message is the
+  one every follower needs (Eqs. (12)-(13) run on p0, s0), so it gets a slot before every
+  k follower slots: a round of N + ceil(N / k) equal slots, the leader in slots
+  0, k + 1, 2 (k + 1), ..., follower i (0-based) in slot i + 1 + floor(i / k). The
+  period stays ``comms.period`` (the user's number) and the slot rule above is checked
+  on its N + ceil(N / k) slots, so the round grows by ceil(N / k) − 1 slots and each
+  follower still sends once a round. TDMA practice gives the node most listened to
+  more slots of the cycle: the Micro-Modem's networking is a cycle of slots the
+  master schedules (Freitag et al. 2005), and Stojanovic & Preisig ("Underwater
+  acoustic communication channels: propagation models and statistical
+  characterization", IEEE Commun. Mag. 2009) on why a shared acoustic channel is
+  scheduled, not contended, at these delays. None (the default), or any k >= N: one
+  leader slot, the N + 1 slots above;
 * **or random access** (``access: aloha``, unslotted ALOHA within the round; the WHOI
   Micro-Modem's networking offers random access beside polling): each vehicle transmits
   once a round at a uniform random instant in [0, period − min_slot); two receptions
@@ -83,18 +96,41 @@ def loss_probability(d: np.ndarray | float, reach: float, drop: float, ch: Any) 
     return drop + (1.0 - drop) * expit(x)
 
 
+def _frame(ch: Any, n: int) -> int:
+    """Follower slots between two leader slots: ``leader_every``, or n (one leader slot)."""
+    return max(1, n) if ch.leader_every is None else ch.leader_every
+
+
+def slot_count(ch: Any, n: int) -> int:
+    """Slots in a TDMA round: n + ceil(n / k), k = ``leader_every`` (n + 1 without)."""
+    return n + -(-n // _frame(ch, n))
+
+
 def tdma_slots(params: Any, n: int) -> np.ndarray:
-    """Follower i (0-based) sends at (i + 1) · period / (n + 1): slot 0 is the leader's.
-    Under random access every message is handed over at the round's start (zeros)."""
-    if params.channel.access == "aloha":
+    """Follower i (0-based) sends in slot i + 1 + floor(i / k) of ``slot_count`` equal
+    slots (k = ``leader_every``; without it slot i + 1 of n + 1). Under random access
+    every message is handed over at the round's start (zeros)."""
+    ch = params.channel
+    if ch.access == "aloha":
         return np.zeros(n)
-    return (np.arange(n) + 1.0) * params.period / (n + 1)
+    i = np.arange(n)
+    return (i + 1.0 + i // _frame(ch, n)) * params.period / slot_count(ch, n)
+
+
+def leader_slots(params: Any, n: int) -> np.ndarray:
+    """The leader's send offsets in a round: slots 0, k + 1, 2 (k + 1), ... (ceil(n / k)
+    of them, k = ``leader_every``); only the round's start without it or under ALOHA."""
+    ch = params.channel
+    if ch.access == "aloha":
+        return np.zeros(1)
+    k, m = _frame(ch, n), slot_count(ch, n)
+    return np.arange(m - n) * (k + 1.0) * params.period / m
 
 
 def min_period(ch: Any, reach: float, n: int, T: float) -> float:
-    """The shortest message period: N + 1 slots of ``min_slot`` + T (TDMA), or one
-    ``min_slot`` + T, the least window for the random instants (ALOHA)."""
-    return (1 if ch.access == "aloha" else n + 1) * (min_slot(ch, reach) + T)
+    """The shortest message period: ``slot_count`` slots of ``min_slot`` + T (TDMA), or
+    one ``min_slot`` + T, the least window for the random instants (ALOHA)."""
+    return (1 if ch.access == "aloha" else slot_count(ch, n)) * (min_slot(ch, reach) + T)
 
 
 def longest_delay(period: float, ch: Any, reach: float) -> float:
@@ -126,7 +162,7 @@ def heard(P: np.ndarray, senders: np.ndarray, reach: float
 
 def acoustic_links(params: Any, rnd: Any) -> tuple[np.ndarray, ...]:
     """The links that carry one slot's transmissions: the senders' messages to every
-    follower in ``range``, the leader's (slot 0) to every follower in ``leader_range``,
+    follower in ``range``, the leader's (its slots) to every follower in ``leader_range``,
     each kept with probability 1 − p(d), delayed by ``link_delay``. Draws: the follower
     links in (src, dst) order, then (when the leader sends) one per follower.
 

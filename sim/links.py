@@ -4,7 +4,8 @@ A link model is a small description (``LinkModel``) registered in ``LINK_MODELS`
 scenario's ``comms.model`` names one. A new one is one file (its draw, optionally its
 send slots) and one entry here. Every ``comms.period`` seconds a *round* begins; each
 follower sends its message at its slot in the round (``slots``; default: all at the
-round's start) and the leader at the start. At each send instant the network
+round's start) and the leader at the start and at any further slots of its own
+(``leader_slots``; the acoustic super-frame, sim/acoustic.py). At each send instant the network
 (sim/network.py) asks the model which links carry the messages just sent:
 ``links(params, rnd) -> Links``, from the true positions, the comms parameters and the
 run's seeded generator (drawn in a fixed order, so runs are reproducible). Each link
@@ -26,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from .acoustic import acoustic_links, tdma_slots
+from .acoustic import acoustic_links, leader_slots, tdma_slots
 from .optical import optical_links
 
 
@@ -71,12 +72,14 @@ class LinkModel:
     ``links(params, rnd) -> Links``: ``params`` the comms parameters (range,
     leader_range, drop, period, delay, ...), ``rnd`` the ``Round``. ``slots(params, n)
     -> (N,)``: each follower's send offset in [0, period) (None: all at the start).
+    ``leader_slots(params, n) -> (L,)``: the leader's offsets, 0 first (None: [0]).
     """
 
     name: str
     description: str
     links: Callable[[Any, Round], Links]
     slots: Callable[[Any, int], np.ndarray] | None = None
+    leader_slots: Callable[[Any, int], np.ndarray] | None = None
 
 
 def undirected(pairs: np.ndarray, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -130,7 +133,7 @@ def _drawn(draw: Callable[[Any, Round], tuple[np.ndarray, ...]], params: Any,
 
 ACOUSTIC = LinkModel("acoustic", "a shared acoustic channel: TDMA slots, sound-speed "
                      "delays, loss rising with distance", partial(_drawn, acoustic_links),
-                     tdma_slots)
+                     tdma_slots, leader_slots)
 OPTICAL = LinkModel("optical", "short-range optical links: Mbit/s, loss rising with "
                     "distance and turbidity", partial(_drawn, optical_links))
 

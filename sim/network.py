@@ -7,7 +7,8 @@ limited range and lose messages, so here, on the followers' control ticks
 * every ``period`` s a round begins; each follower j sends its onboard program's
   message (model/onboard.py: η̂_j and its drift, its transmitted rate, p_j and its
   velocity over ground R_j ν̂_j) at its slot, and the leader (p0, the velocity s0
-  implies, s0, ṡ0) at the round's start;
+  implies, s0, ṡ0) at the round's start and its further slots, if any (the acoustic
+  super-frame: a later leader message of the round replaces the one held);
 * the link model (sim/links.py; ``comms.model``) draws which links carry each message
   and with what delay; every link is delivered at the first control tick at or after
   its send time plus its delay;
@@ -213,8 +214,12 @@ class Network:
         self.per_round = max(1, int(round(model.period / T)))
         slots = self._links.slots(model, n) if self._links.slots else np.zeros(n)
         self._slot = np.round(np.asarray(slots) / T).astype(int) % self.per_round
-        self._offsets = np.unique(np.append(self._slot, 0))
-        self._close_after = int(self._slot.max()) + ticks(model.delay, T)
+        lead = self._links.leader_slots(model, n) if self._links.leader_slots else [0.0]
+        # the leader's ticks in a round, the round's start (0) always among them
+        self._lead_slot = np.unique(np.append(np.round(np.asarray(lead) / T).astype(int)
+                                              % self.per_round, 0))
+        self._offsets = np.unique(np.append(self._slot, self._lead_slot))
+        self._close_after = int(self._offsets.max()) + ticks(model.delay, T)
         self._mode_ticks = sorted({ticks(m.t, T) for m in schedule})
         self._pending: dict[int, list[_Batch]] = {}
         self._close: dict[int, int] = {}
@@ -225,9 +230,10 @@ class Network:
         """(senders, leader sends?) at tick k, or None when nobody sends."""
         off = k % self.per_round
         senders = np.flatnonzero(self._slot == off)
-        if off and not senders.size:
+        leader = bool(np.isin(off, self._lead_slot))
+        if not (senders.size or leader):
             return None
-        return senders, off == 0
+        return senders, leader
 
     def nominal_spans(self) -> list[int]:
         """Ticks between the events of a round (sends, deliveries after ``delay``, the
@@ -260,7 +266,7 @@ class Network:
         links = self._with_star(links, t, leader)
         if self.model.outage is not None:
             links = self.model.outage.cut(links, t, self.n)
-        if leader:
+        if k % self.per_round == 0:   # the round's start (the leader speaks first)
             self.log.t.append(t)
             self._close[r * self.per_round + self._close_after] = r
         self.log.rounds.append(np.full(len(links.src), r))

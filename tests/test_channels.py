@@ -89,16 +89,77 @@ def test_a_round_on_the_network_delivers_each_link_at_its_tick():
     assert deg[192] == [2, 1, 2] and deg[198] == [2, 1, 2] and deg[199] == [2, 2, 2]
 
 
+def _frame(k):
+    return CH.model_copy(update={"leader_every": k})
+
+
+def test_super_frame_slots_give_the_leader_one_before_every_k_followers():
+    # N = 4, k = 2: 4 + 2 = 6 slots of 0.5 s: L F1 F2 L F3 F4
+    assert acoustic.slot_count(_frame(2), 4) == 6
+    assert acoustic.tdma_slots(_model(_frame(2), 3.0), 4).tolist() == [0.5, 1.0, 2.0, 2.5]
+    assert acoustic.leader_slots(_model(_frame(2), 3.0), 4).tolist() == [0.0, 1.5]
+    # N = 4, k = 3: 4 + 2 slots: L F1 F2 F3 L F4 (the last frame short)
+    assert acoustic.tdma_slots(_model(_frame(3), 3.0), 4).tolist() == [0.5, 1.0, 1.5, 2.5]
+    assert acoustic.leader_slots(_model(_frame(3), 3.0), 4).tolist() == [0.0, 2.0]
+    # k = 1, N = 2: L F1 L F2, 4 slots of 0.75 s; k >= N and none: today's N + 1 slots
+    assert acoustic.tdma_slots(_model(_frame(1), 3.0), 2).tolist() == [0.75, 2.25]
+    assert acoustic.leader_slots(_model(_frame(1), 3.0), 2).tolist() == [0.0, 1.5]
+    for k in (None, 4, 9):
+        assert acoustic.slot_count(_frame(k), 4) == 5
+        assert acoustic.tdma_slots(_model(_frame(k), 2.5), 4).tolist() == [0.5, 1.0, 1.5, 2.0]
+        assert acoustic.leader_slots(_model(_frame(k), 2.5), 4).tolist() == [0.0]
+    # the slot rule on N + ceil(N / k) slots of packet + guard + tick
+    assert acoustic.min_period(_frame(2), 600.0, 4, T) == pytest.approx(6 * 0.56, abs=1e-12)
+
+
+def test_super_frame_on_the_network_refreshes_what_followers_hold():
+    """N = 3, k = 2 over 3 s: 5 slots of 0.6 s, L F1 F2 L F3 (ticks 0, 60, 120, 180,
+    240). The leader's second message (its p0 row = the send time) replaces the first at
+    each receiver when it arrives (F1 after 0.35 s, F2 0.4328 s, F3 0.4833 s); the
+    followers' links of the round stay; the round closes once, after F3's slot."""
+    net = Network(_model(_frame(2), 3.0), (Mode(0.0, "global", "distributed"),), 3, T,
+                  links=LINK_MODELS["acoustic"])
+    rx = np.zeros((onboard.NRX, 3))
+    msg = np.zeros((onboard.NMSG, 3))
+    P0ROW, AGE = onboard.rx_offset("p0"), onboard.rx_offset("age")
+    sends, p0, deg = [], [], []
+    for k in range(300):
+        if net.sends_at(k) is not None:
+            senders, leader = net.sends_at(k)
+            sends.append((k, senders.tolist(), leader))
+            lead = np.full(onboard.rx_offset("relative") - P0ROW, k * T)
+            net.send(k, msg, P3, lead, P0)
+        net.deliver(k, rx, P3, P0)
+        p0.append(rx[P0ROW].tolist())
+        deg.append(rx[DEG].tolist())
+    assert sends == [(0, [], True), (60, [0], False), (120, [1], False), (180, [], True),
+                     (240, [2], False)]
+    assert p0[34] == [0, 0, 0] and p0[35] == [0, 0, 0]       # the first message holds 0
+    assert p0[214] == [0, 0, 0] and p0[215] == [1.8, 0, 0]   # F1: the second at 215
+    assert p0[223] == [1.8, 0, 0] and p0[224] == [1.8, 1.8, 0]
+    assert p0[228] == [1.8, 1.8, 0] and p0[229] == [1.8, 1.8, 1.8]
+    assert rx[B].tolist() == [1, 1, 1] and rx[AGE].tolist() == [-1.8, -1.8, -1.8]
+    # F1 (60) -> F2 at 95, F3 at 102; F2 (120) -> F1 at 155, F3 at 169; F3 (240) ->
+    # F1 at 282, F2 at 289: kept through the leader's second message
+    assert deg[229] == [1, 1, 2] and deg[281] == [1, 1, 2] and deg[289] == [2, 2, 2]
+    assert net.log.arrays()["comms_t"].tolist() == [0.0]
+    assert net.log.arrays()["comms_leader_round"].tolist() == [0] * 6
+
+
 @settings(max_examples=40, deadline=None, derandomize=True, database=None)
 @given(n=st.integers(2, 30), seed=st.integers(0, 2**31), reach=st.floats(10.0, 3000.0),
-       spare=st.floats(0.0, 1.0))
-def test_tdma_receptions_never_overlap_at_any_receiver(n, seed, reach, spare):
-    """Slots as long as the rule asks (plus ``spare``), sends on ticks: at every receiver
-    the reception intervals [send + d/c, send + packet + d/c] of a round are disjoint."""
-    ch = Acoustic()
-    period = (n + 1) * (acoustic.min_slot(ch, reach) + T + spare)
-    P = np.random.default_rng(seed).uniform(-1.0, 1.0, size=(3, n)) * reach / (2 * math.sqrt(3))
-    send = np.round(acoustic.tdma_slots(_model(ch, period, rng=reach), n) / T) * T
+       spare=st.floats(0.0, 1.0), k=st.one_of(st.none(), st.integers(1, 30)))
+def test_tdma_receptions_never_overlap_at_any_receiver(n, seed, reach, spare, k):
+    """Slots as long as the rule asks (plus ``spare``), sends on ticks, the leader's
+    slots (every k followers, or once) included: at every receiver the reception
+    intervals [send + d/c, send + packet + d/c] of a round are disjoint."""
+    ch = Acoustic(leader_every=k)
+    period = acoustic.slot_count(ch, n) * (acoustic.min_slot(ch, reach) + T + spare)
+    P = np.random.default_rng(seed).uniform(-1.0, 1.0, size=(3, n + 1)) * reach / (2 * math.sqrt(3))
+    params = _model(ch, period, rng=reach)
+    lead = acoustic.leader_slots(params, n)
+    send = np.round(np.r_[acoustic.tdma_slots(params, n), lead] / T) * T
+    P = np.hstack([P[:, :n], np.repeat(P[:, n:], len(lead), axis=1)])  # the leader's sends
     flight = np.linalg.norm(P[:, :, None] - P[:, None, :], axis=0) / ch.sound_speed
     start = send[:, None] + flight                  # [sender, receiver]
     for r in range(n):                              # n receivers, a sort each
@@ -252,6 +313,12 @@ def _acoustic6(tmp_path, comms):
     ({"delay": 0.5}, "comms.delay", ">= 0.520267 s"),
     ({"acoustic": {"bit_rate": -1}}, "comms.acoustic.bit_rate", "positive"),
     ({"optical": {}}, "comms.optical", "for comms.model optical only"),
+    ({"acoustic": {"leader_every": 2}}, "comms.period",
+     ">= 4.7724 s: N + ceil(N / leader_every) = 9 TDMA slots"),
+    ({"acoustic": {"leader_every": 0}}, "comms.acoustic.leader_every", "integer >= 1"),
+    ({"acoustic": {"leader_every": 2.5}}, "comms.acoustic.leader_every", "integer >= 1"),
+    ({"acoustic": {"leader_every": 2, "access": "aloha"}, "delay": 4.0},
+     "comms.acoustic.leader_every", "is for access tdma only"),
     ({"model": "sonar"}, "comms.model", "acoustic"),
 ])
 def test_bad_channel_fields_are_one_line_errors_and_exit_2(tmp_path, capsys, comms, field, text):

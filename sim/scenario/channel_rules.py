@@ -3,7 +3,8 @@
 The parameter sections ``comms.acoustic`` and ``comms.optical`` (schema.py) belong to
 their model: one given for another model is refused (it would be silently unused), and
 a missing one takes its defaults. The acoustic TDMA round must hold N + 1 slots of a
-packet and its guard (sim/acoustic.py), and ``comms.delay``, after which a round closes
+packet and its guard (sim/acoustic.py), N + ceil(N / k) with a super-frame
+(``leader_every: k``, TDMA only), and ``comms.delay``, after which a round closes
 behind its last slot (sim/network.py), must cover the longest link's delay. Each
 raises ScenarioError naming the field, what is allowed and the value got.
 """
@@ -44,16 +45,30 @@ def check_channel(c: Comms, n: int, T: float) -> Comms:
     ch = channel_of(c) or SECTIONS[c.model]()
     c = c.model_copy(update={c.model: ch})
     if c.model == "acoustic":
-        need = acoustic.min_period(ch, max(c.range, c.leader_range), n, T)
-        slots = "1 random-access window" if ch.access == "aloha" else f"N + 1 = {n + 1} TDMA slots"
-        if not c.period >= need:
-            raise ScenarioError(
-                "comms.period", f"must be >= {need:.6g} s: {slots} of preamble + "
-                f"bits/bit_rate + max(range, leader_range)/sound_speed + one control tick, "
-                f"got {c.period:g}")
+        _check_acoustic(c, ch, n, T)
     longest = _longest_delay(c, ch)
     if not c.delay >= longest - 1e-9:
         raise ScenarioError("comms.delay", f"must be >= {longest:.6g} s, the longest "
                             f"{c.model} link's delay (a round closes comms.delay after its "
                             f"last slot), got {c.delay:g}")
     return c
+
+
+def _check_acoustic(c: Comms, ch: Any, n: int, T: float) -> None:
+    """The super-frame is TDMA's; the period must hold the round's slots (sim/acoustic.py)."""
+    if ch.access == "aloha" and ch.leader_every is not None:
+        raise ScenarioError("comms.acoustic.leader_every", "is for access tdma only "
+                            f"(remove it), got access aloha and {ch.leader_every}")
+    need = acoustic.min_period(ch, max(c.range, c.leader_range), n, T)
+    m = acoustic.slot_count(ch, n)
+    if ch.access == "aloha":
+        slots = "1 random-access window"
+    elif ch.leader_every is None:
+        slots = f"N + 1 = {m} TDMA slots"
+    else:
+        slots = f"N + ceil(N / leader_every) = {m} TDMA slots"
+    if not c.period >= need:
+        raise ScenarioError(
+            "comms.period", f"must be >= {need:.6g} s: {slots} of preamble + "
+            f"bits/bit_rate + max(range, leader_range)/sound_speed + one control tick, "
+            f"got {c.period:g}")

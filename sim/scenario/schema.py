@@ -245,6 +245,7 @@ class Acoustic(Modem):
     loss_half: POSITIVE = 0.8
     loss_width: POSITIVE = 0.05
     access: choice("tdma", "aloha") = "tdma"
+    leader_every: optional(integer(1)) = None   # TDMA super-frame (sim/acoustic.py)
 
 
 class Optical(Modem):
