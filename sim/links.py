@@ -5,8 +5,8 @@ scenario's ``comms.model`` names one. A new one is one file (its draw, optionall
 send slots) and one entry here. Every ``comms.period`` seconds a *round* begins; each
 follower sends its message at its slot in the round (``slots``; default: all at the
 round's start) and the leader at the start and at any further slots of its own
-(``leader_slots``; the acoustic super-frame, sim/acoustic.py). At each send instant the network
-(sim/network.py) asks the model which links carry the messages just sent:
+(``leader_slots``; the acoustic super-frame, sim/acoustic.py). At each send instant
+the network (sim/network.py) asks the model which links carry the messages just sent:
 ``links(params, rnd) -> Links``, from the true positions, the comms parameters and the
 run's seeded generator (drawn in a fixed order, so runs are reproducible). Each link
 says its own delay, so a model with propagation delays (distance / sound speed), slot
