@@ -104,10 +104,10 @@ campaigns: setup
 	  --vary comms.period=4.0,6.0,8.0,12.0,16.0 --vary comms.drop=0.0,0.2,0.4,0.6,0.8
 	$(CAMPAIGN_SWEEP) optical-100 --grid --runs $(CELL) --out $(CAMPAIGNS)/map-optical-100 \
 	  --vary comms.optical.attenuation=0.1,0.15,0.2,0.3,0.4 --vary comms.drop=0.05,0.2,0.4,0.6
-	# acoustic-100 over the TDMA round: the Micro-Modem's 57 s, and shorter rounds of a
+	# acoustic-100 over the TDMA round: the Micro-Modem's 61 s, and shorter rounds of a
 	# hypothetical modem (no probe, 100 kbit/s) that isolate the round's length
 	$(CAMPAIGN_SWEEP) acoustic-100 --grid --runs $(CELL) --out $(CAMPAIGNS)/map-acoustic-100-round \
-	  --vary comms.period=12.0,20.0,30.0,45.0,57.0 --vary comms.drop=0.05,0.3 \
+	  --vary comms.period=13.0,20.0,30.0,45.0,61.0 --vary comms.drop=0.05,0.3 \
 	  --vary comms.acoustic.preamble=0.0 --vary comms.acoustic.bit_rate=100000.0
 	$(PY) -m auvswarm.sim.sweep_table $(CAMPAIGNS)/range-comms $(CAMPAIGNS)/acoustic-6 \
 	  $(CAMPAIGNS)/optical-100 $(CAMPAIGNS)/acoustic-100 $(CAMPAIGNS)/map-range-comms \

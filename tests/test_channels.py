@@ -309,12 +309,12 @@ def _acoustic6(tmp_path, comms):
 
 
 @pytest.mark.parametrize("comms, field, text", [
-    ({"period": 3.0}, "comms.period", ">= 3.71187 s: N + 1 = 7 TDMA slots"),
-    ({"delay": 0.5}, "comms.delay", ">= 0.520267 s"),
+    ({"period": 3.0}, "comms.period", ">= 3.93587 s: N + 1 = 7 TDMA slots"),
+    ({"delay": 0.5}, "comms.delay", ">= 0.552267 s"),
     ({"acoustic": {"bit_rate": -1}}, "comms.acoustic.bit_rate", "positive"),
     ({"optical": {}}, "comms.optical", "for comms.model optical only"),
     ({"acoustic": {"leader_every": 2}}, "comms.period",
-     ">= 4.7724 s: N + ceil(N / leader_every) = 9 TDMA slots"),
+     ">= 5.0604 s: N + ceil(N / leader_every) = 9 TDMA slots"),
     ({"acoustic": {"leader_every": 0}}, "comms.acoustic.leader_every", "integer >= 1"),
     ({"acoustic": {"leader_every": 2.5}}, "comms.acoustic.leader_every", "integer >= 1"),
     ({"acoustic": {"leader_every": 2, "access": "aloha"}, "delay": 4.0},
@@ -360,5 +360,5 @@ def test_any_channel_number_loads_or_is_a_one_line_error(tmp_path, base, data):
 def test_optical_delay_must_cover_its_longest_link(tmp_path):
     path = tmp_path / "o.yaml"
     path.write_text(yaml.safe_dump({"base": "optical-100", "name": "o", "comms": {"delay": 0.0}}))
-    with pytest.raises(ScenarioError, match=r"^comms.delay: must be >= 0.000768133 s"):
+    with pytest.raises(ScenarioError, match=r"^comms.delay: must be >= 0.000928133 s"):
         load_scenario(path)

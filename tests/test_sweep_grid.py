@@ -61,11 +61,11 @@ def test_bad_grids_are_refused(vary, match):
 
 
 def test_grid_values_valid_only_together_pass_and_each_cell_is_checked():
-    slow = ["comms.period=12.0,57.0", "comms.acoustic.preamble=0.0"]
+    slow = ["comms.period=13.0,61.0", "comms.acoustic.preamble=0.0"]
     c = make_campaign("acoustic-100", 1, slow + ["comms.acoustic.bit_rate=100000.0"], grid=True)
-    assert [c.settings(r)["vary"]["comms.period"] for r in range(c.runs)] == [12.0, 57.0]
-    with pytest.raises(SweepError, match=r"the cell comms.period=12.0, .*comms.period: must be >= "):
-        make_campaign("acoustic-100", 1, slow, grid=True)     # 5,000 bit/s: 12 s is too short
+    assert [c.settings(r)["vary"]["comms.period"] for r in range(c.runs)] == [13.0, 61.0]
+    with pytest.raises(SweepError, match=r"the cell comms.period=13.0, .*comms.period: must be >= "):
+        make_campaign("acoustic-100", 1, slow, grid=True)     # 5,000 bit/s: 13 s is too short
 
 
 def test_too_many_cells_are_refused_before_any_is_checked():

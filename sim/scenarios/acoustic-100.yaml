@@ -6,7 +6,7 @@ base: swarm-100
 name: acoustic-100
 description: >-
   swarm-100 on a shared acoustic channel: Micro-Modem rate-5 PSK, 768-bit messages,
-  TDMA over 101 slots in 57 s, 150 m hearing range; 600 s.
+  TDMA over 101 slots in 61 s, 150 m hearing range; 600 s.
 time:
   t_final: 600.0
   steady_window: [500.0, 600.0]
@@ -16,12 +16,12 @@ comms:
   range: 150.0          # m: hearing range, covering the wedge (guard 0.1 s)
   leader_range: 150.0
   drop: 0.05
-  # A slot: 0.3 s + 768 / 5000 = 0.154 s + 0.1 s guard + one 0.01 s tick = 0.564 s;
-  # 101 slots = 56.9 s.
-  period: 57.0          # s
-  delay: 0.56           # s: the longest link (0.554 s), on the 0.01 s tick grid
+  # A slot: 0.3 s + 928 / 5000 = 0.186 s + 0.1 s guard + one 0.01 s tick = 0.596 s;
+  # 101 slots = 60.2 s.
+  period: 61.0          # s
+  delay: 0.59           # s: the longest link (0.586 s), on the 0.01 s tick grid
   acoustic:
-    bits: 768           # 21 float32 + a 12-byte header
+    bits: 928           # 26 float32 (onboard.NMSG) + a 12-byte header
     bit_rate: 5000.0    # bit/s (Micro-Modem rate-5 PSK)
     preamble: 0.3       # s (Micro-Modem probe + null)
     sound_speed: 1500.0 # m/s

@@ -15,12 +15,12 @@ comms:
   range: 100.0          # m: hearing range (the guard: 100 / 1500 = 0.067 s); the six
   leader_range: 100.0   # followers lie within 20 m of each other and the leader
   drop: 0.1             # loss at short range (multipath, own noise), as range-comms
-  # A slot: 0.3 s probe + 768 / 5000 = 0.154 s + 0.067 s guard + one 0.01 s tick =
-  # 0.530 s; 7 slots (leader + 6) = 3.71 s, so a 4 s round (slots of 0.571 s).
+  # A slot: 0.3 s probe + 928 / 5000 = 0.186 s + 0.067 s guard + one 0.01 s tick =
+  # 0.563 s; 7 slots (leader + 6) = 3.94 s, so a 4 s round (slots of 0.571 s).
   period: 4.0           # s
-  delay: 0.53           # s: a round closes 0.53 s after its last slot (the longest link)
+  delay: 0.56           # s: a round closes 0.56 s after its last slot (the longest link, 0.552 s)
   acoustic:
-    bits: 768           # 21 float32 (onboard.NMSG) + a 12-byte header
+    bits: 928           # 26 float32 (onboard.NMSG) + a 12-byte header
     bit_rate: 5000.0    # bit/s: Micro-Modem rate-5 PSK burst rate
     preamble: 0.3       # s: its probe + null
     sound_speed: 1500.0 # m/s

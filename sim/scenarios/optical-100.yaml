@@ -18,7 +18,7 @@ comms:
   period: 0.2           # s
   delay: 0.01           # s: one control tick (the longest link takes 0.77 ms)
   optical:
-    bits: 768           # 21 float32 + a 12-byte header
+    bits: 928           # 26 float32 (onboard.NMSG) + a 12-byte header
     bit_rate: 1.0e+6    # bit/s (AquaOptical 1.2 Mbit/s at 30 m; BlueComm 1-12.5)
     attenuation: 0.15   # 1/m: clear ocean (coastal 0.40, turbid harbour 2.17)
     budget_db: 46.0     # dB of margin at 1 m: the margin is 0 at 27 m in clear ocean
