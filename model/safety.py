@@ -83,7 +83,7 @@ import itertools
 import casadi as ca
 
 from . import eso
-from .frames import sat
+from .frames import R_IB, sat
 from .spec import Layout, split_blocks
 
 #: Neighbour slots in the receive buffer (a compile-time constant of the program).
@@ -108,8 +108,7 @@ MIN_SPEED = 1e-3
 def heading_velocity(u: ca.SX, theta: ca.SX, psi: ca.SX) -> ca.SX:
     """u times the body x axis of attitude (θ, ψ) in the inertial frame (the first
     column of R^I_B(ψ, θ), Eq. (6) with v = w = 0): the velocity the command asks for."""
-    return u * ca.vertcat(ca.cos(theta) * ca.cos(psi), ca.cos(theta) * ca.sin(psi),
-                          -ca.sin(theta))
+    return u * R_IB(psi, theta)[:, 0]
 
 
 def barrier_rows(p: ca.SX, v_ref: ca.SX, t: ca.SX, cfg: ca.SX, slots: ca.SX

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:19c47a5a6c83e6a3ef1f781b6223ae71a8f364725765e057e861ca2394fb56d0
+ * model content hash: sha256:25ca588abbc49727ca80590e174fd344c285f41cd5cc127ebd2777e07bf4f4a8
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2

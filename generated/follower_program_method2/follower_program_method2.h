@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:867ca1baaef22f56a8db76d227d652b2a62a019e0d10f38272bdac1388d30dca
+ * model content hash: sha256:45c8dbf0d195b0337a5b94ca339afe3cdb75fe634c147de2fc2c90f029694c45
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2
