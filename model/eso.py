@@ -12,6 +12,9 @@ import casadi as ca
 
 from .frames import R_IB, S_BI
 
+#: The values of ``gains.eso.origin``, in the order of the parameter ``eso_origin``.
+ESO_ORIGINS = ("leader", "formation")
+
 
 def eso_pitch(z: ca.SX, theta: ca.SX, tau_q: ca.SX, k: ca.SX, m55: ca.SX) -> ca.SX:
     """Eq. (13): pitch ESO, z = [θ̂, q̂, D̂q]; θ̇ = q, q̇ = τq/m55 + Dq. As printed."""
@@ -41,6 +44,22 @@ def eso_yaw(z: ca.SX, theta: ca.SX, psi: ca.SX, q_hat: ca.SX, tau_r: ca.SX, k: c
 def xi_p(psi: ca.SX, theta: ca.SX, p_e: ca.SX) -> ca.SX:
     """Eqs. (15), (19): ξ_p = R^B_I(ψ, θ) p_e (with p̂_e it is ξ^e_p)."""
     return ca.mtimes(R_IB(psi, theta).T, p_e)
+
+
+def observed_position(p_e_hat: ca.SX, d: ca.SX, origin: ca.SX) -> ca.SX:
+    """The position the translational ESO observes: p̂_e − o d_i, o = ``eso_origin``.
+
+    o = 0 is Eq. (15) as printed, ξp = R^B_I (p_i − p0). Departure (o = 1, the setting
+    ``gains.eso.origin: formation``): ξp = R^B_I (p_i − p0 − d_i), the formation error in
+    {B}. d_i is constant, so Eq. (16) holds unchanged for it: ξ̇p = S^B_I ξp + ν_B − R^B_I ṗ0
+    (the derivation ``auvswarm verify`` checks, with p0 + d_i for p0). Its model term
+    S^B_I(r̂, q̂, θ) ξ^e_p is evaluated with the ESO's own rate estimates, so a rate error
+    enters the ESO as the lumped disturbance (r̃, q̃) × ξp: with o = 0 that lever arm is
+    |d_i|, up to 100 m in a 100-vehicle wedge, and the back rows' ν̂ errs by 0.8-1 m/s
+    (swarm-100: steady EV max 0.07 m/s in F1-F10, 0.96 in F91-F100); with o = 1 it is the
+    tracking error, centimetres (EV 0.01 m/s in every row).
+    """
+    return p_e_hat - origin * d
 
 
 def p0_dot_hat(s_hat: ca.SX) -> ca.SX:

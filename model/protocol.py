@@ -124,7 +124,8 @@ def layers(att: ca.SX, c: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: 
     tau_a = sat(Dy["tau"], -P["tau_max"], P["tau_max"])
     eso_q_dot = eso.eso_pitch(C["eso_q"], theta, tau_a[1], P["kq"], P["m55"])
     eso_r_dot = eso.eso_yaw(C["eso_r"], theta, psi, nu_eso[3], tau_a[2], P["kr"], P["m66"])
-    eso_p_dot = eso.eso_translational(C["eso_p"], psi, theta, p_e_hat, s0_hat, nu_eso[3],
+    p_obs = eso.observed_position(p_e_hat, d, P["eso_origin"])
+    eso_p_dot = eso.eso_translational(C["eso_p"], psi, theta, p_obs, s0_hat, nu_eso[3],
                                       nu_eso[4], tau_a[0], P["Kp1"], P["Kp2"], P["Kp3"],
                                       P["m11"])
     rest = ca.vertcat(eso_q_dot, eso_r_dot, eso_p_dot, *K["cf_dot"], Dy["phi_dot"],
@@ -246,7 +247,8 @@ def follower_function(law=method1, reads_velocity: bool = False,
 
 def initial_state(att: ca.SX) -> ca.SX:
     """Initial controller state (setup.md): each ESO's output state equal to its first
-    measurement (θ̂ = θ, ξ̂r = ψ cos θ, ξ̂p = R^B_I p̂_e = 0 since η̂(0) = 0), filters at
+    measurement (θ̂ = θ, ξ̂r = ψ cos θ, ξ̂p = R^B_I p̂_e = 0 since η̂(0) = 0; the formation
+    origin's −R^B_I d_i is set by model/startup.py, which knows d_i), filters at
     the current attitude and surge estimate with zero rate (no spurious derivative),
     every other estimate and compensator 0."""
     theta, psi = att[0], att[1]

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import eso, leader, swarm
+from . import eso, leader, params, swarm
 from .spec import Method, Vehicle
 from .swarm import M1, PLANT, eta_rows
 
@@ -30,7 +30,8 @@ from .swarm import M1, PLANT, eta_rows
 ESTIMATES = ("zero", "plan")
 
 
-def planned_estimates(pose: ca.SX, lp: ca.SX) -> tuple[ca.SX, ca.SX]:
+def planned_estimates(pose: ca.SX, lp: ca.SX, d: ca.SX | None = None,
+                      origin: ca.SX | float = 0.0) -> tuple[ca.SX, ca.SX]:
     """(η̂_i(0), ξ̂p,i(0)) of one follower from its fix and the leader's plan.
 
     Parameters
@@ -39,17 +40,22 @@ def planned_estimates(pose: ca.SX, lp: ca.SX) -> tuple[ca.SX, ca.SX]:
         The follower's initial pose [x, y, z, θ, ψ] (its surface fix and attitude).
     lp : SX (leader.NLP)
         The leader's path parameters (model/leader.py), its plan.
+    d, origin : SX (3), SX or float
+        The follower's offset and the ESO's origin (``eso.observed_position``); 0 (the
+        default) observes p̂_e as Eq. (15) prints it.
 
     Returns
     -------
     eta_hat0 : SX (6)
         [p_i(0) − p0(0); s0(0)]: the true η_i(0) of Eq. (11).
     xi_p0 : SX (3)
-        R^B_I(ψ, θ) p̂_e(0) (Eq. (15)): the translational ESO's first measurement.
+        R^B_I(ψ, θ) (p̂_e(0) − origin d) (Eq. (15)): the translational ESO's first
+        measurement.
     """
     p0, _, s0, _ = leader.leader_function()(0.0, lp)
     p_e = pose[0:3] - p0
-    return ca.vertcat(p_e, s0), eso.xi_p(pose[4], pose[3], p_e)
+    d = ca.SX.zeros(3) if d is None else d
+    return ca.vertcat(p_e, s0), eso.xi_p(pose[4], pose[3], eso.observed_position(p_e, d, origin))
 
 
 def startup_function(n: int, method: Method = M1, veh: Vehicle = PLANT,
@@ -69,21 +75,33 @@ def startup_function(n: int, method: Method = M1, veh: Vehicle = PLANT,
     Returns
     -------
     casadi.Function
-        ``(pose 5 × N, lp) -> X0 (rows of X × N)``.
+        ``(pose 5 × N, lp, D 3 × N, prm) -> X0 (rows of X × N)``: D the offsets d_i and
+        prm the first ``params.SIZE`` rows of the parameters. Whatever the start, ξ̂p(0)
+        is the ESO's first measurement R^B_I (p̂_e(0) − o d_i), o = ``eso_origin``: 0 with
+        the paper's η̂(0) = 0 and o = 0, as ``swarm.initial_function`` has it.
     """
     if estimates not in ESTIMATES:
         raise ValueError(f"startup.estimates: one of {', '.join(ESTIMATES)}, got {estimates!r}")
     pose, lp = ca.MX.sym("pose", 5, n), ca.MX.sym("lp", leader.NLP)
+    D, prm = ca.MX.sym("D", 3, n), ca.MX.sym("prm", params.SIZE)
     # through the module: tests that poison the start patch swarm.initial_function
     X0 = swarm.initial_function(n, method, veh)(pose)
-    if estimates == "plan" and not method.centralized:
-        p1, l1 = ca.SX.sym("pose", 5), ca.SX.sym("lp", leader.NLP)
-        one = ca.Function("planned", [p1, l1], list(planned_estimates(p1, l1)))
-        eta0, xi0 = one.map(n)(pose, ca.repmat(lp, 1, n))
+    if not method.centralized:
+        p1, l1, d1 = ca.SX.sym("pose", 5), ca.SX.sym("lp", leader.NLP), ca.SX.sym("d", 3)
+        o = ca.SX.sym("origin")
+        if estimates == "plan":
+            eta1, xi1 = planned_estimates(p1, l1, d1, o)
+        else:
+            eta1 = ca.SX.zeros(6)
+            xi1 = eso.xi_p(p1[4], p1[3], eso.observed_position(eta1[0:3], d1, o))
+        one = ca.Function("start1", [p1, l1, d1, o], [eta1, xi1])
+        origin = params.unpack(prm)["eso_origin"]
+        eta0, xi0 = one.map(n)(pose, ca.repmat(lp, 1, n), D, ca.repmat(origin, 1, n))
         e0, e1 = eta_rows(method, veh)
         x0, x1 = eso_output_rows(method, veh)
         X0 = ca.vertcat(X0[0:e0, :], eta0, X0[e1:x0, :], xi0, X0[x1:, :])
-    return ca.Function("swarm_startup", [pose, lp], [X0], ["pose", "lp"], ["X0"])
+    return ca.Function("swarm_startup", [pose, lp, D, prm], [X0],
+                       ["pose", "lp", "D", "prm"], ["X0"])
 
 
 def eso_output_rows(method: Method = M1, veh: Vehicle = PLANT) -> tuple[int, int]:

@@ -267,7 +267,8 @@ def follower(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, P, layers=LAYERS_M1)
     phi_dot, phi_tau_dot, tau_cmd, tau = _dynamic(
         B, np.array([nu_g[0], q_hat, r_hat]), np.array([D_c[0], D_c[3], D_c[4]]), ref,
         ref_dot, P, layers.compensators)
-    esos = _esos(B, theta, psi, q_hat, r_hat, p_e, s_hat, tau, P)
+    # eso.observed_position: the ESO's ξp origin, the leader or the formation point
+    esos = _esos(B, theta, psi, q_hat, r_hat, p_e - P["eso_origin"] * d, s_hat, tau, P)
     rest = np.vstack([*esos, *cf_dots, phi_dot, phi_tau_dot])
     return g, rest, tau_cmd, tau, ref
 

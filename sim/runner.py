@@ -14,6 +14,7 @@ import warnings
 import numpy as np
 
 from ..model import params, registry, startup, swarm
+from ..model.eso import ESO_ORIGINS
 from ..model.spec import Method, Vehicle
 from . import backends, limits, metrics, prescribed
 from .recorder import Recorder, SimResult, log_rows, step_counts
@@ -41,6 +42,7 @@ def model_parameters(sc: Scenario, veh: str | Vehicle | None = None) -> np.ndarr
         tau_bar=des.tau, nu_max=[phys.u, phys.v, phys.w],
         K_eta=g.observer.K_eta, beta_eta=g.observer.beta_eta, sign_eps=g.observer.sign_eps,
         kq=g.eso.kq, kr=g.eso.kr, Kp1=g.eso.Kp1, Kp2=g.eso.Kp2, Kp3=g.eso.Kp3, D_max=g.eso.D_max,
+        eso_origin=ESO_ORIGINS.index(g.eso.origin),
         Delta_y=g.guidance.Delta_y, U_eps=g.guidance.U_eps, gamma_max=g.guidance.gamma_max,
         b_x=g.kinematic.b_x, b_theta=g.kinematic.b_theta, b_psi=g.kinematic.b_psi,
         omega_n=cf.omega_n, zeta=cf.zeta, rate_u=cf.rate.u, rate_theta=cf.rate.theta,
@@ -186,7 +188,8 @@ def simulate(sc: Scenario, method: str | Method = "M1", backend: str = backends.
     prm, lp = model_parameters(sc, veh), leader_parameters(sc)
     # the launch (model/startup.py): η̂(0) = 0, or the leader's plan and each fix
     init = startup.startup_function(n, m, veh, sc.document.startup.estimates)
-    X = np.array(init(np.asarray(sc.initial, dtype=float).T, lp))
+    X = np.array(init(np.asarray(sc.initial, dtype=float).T, lp,
+                      np.asarray(sc.offsets, dtype=float).T, prm[:params.SIZE]))
     rows = log_rows(m, veh, keep_state)
     meta = {"scenario": sc.name, "method": m.name, "backend": backend, "seed": sc.seed,
             "dt": sc.dt, "t_final": sc.t_final, "n_followers": n}

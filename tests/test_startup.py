@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 import auvswarm as aw
-from auvswarm.model import eso, leader, registry, startup, swarm
-from auvswarm.sim.runner import leader_parameters
+from auvswarm.model import eso, leader, params, registry, startup, swarm
+from auvswarm.sim.runner import leader_parameters, model_parameters
 from auvswarm.sim.scenario import ScenarioError
 
 CLI = "import sys; from auvswarm.sim.cli import main; sys.exit(main())"
@@ -23,7 +23,9 @@ CLI = "import sys; from auvswarm.sim.cli import main; sys.exit(main())"
 def _start(sc, estimates: str, method: str = "M1") -> np.ndarray:
     m = registry.resolve_method(method)
     f = startup.startup_function(sc.n_followers, m, swarm.PLANT, estimates)
-    return np.array(f(np.asarray(sc.initial, dtype=float).T, leader_parameters(sc)))
+    return np.array(f(np.asarray(sc.initial, dtype=float).T, leader_parameters(sc),
+                      np.asarray(sc.offsets, dtype=float).T,
+                      model_parameters(sc)[:params.SIZE]))
 
 
 def test_plan_starts_every_estimate_at_the_truth():

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_onboard_method1: generated, do not edit.
- * model content hash: sha256:946cb98a8b8962c2afb6e87d636808a67bb6c60889528adc73d081c0fdc43949
+ * model content hash: sha256:38a36aecdd4f20e2e31f37b2341a577d49c1f21bf1b8627e466142c858418d3c
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1; functions: follower_onboard_method1
  * CasADi 3.8.2

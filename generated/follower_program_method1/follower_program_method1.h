@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:25ca588abbc49727ca80590e174fd344c285f41cd5cc127ebd2777e07bf4f4a8
+ * model content hash: sha256:6c3614ed02e9138d54c32180d745947a360b1c4191a415e6004af1f4fef87688
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2

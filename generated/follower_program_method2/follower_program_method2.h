@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:45c8dbf0d195b0337a5b94ca339afe3cdb75fe634c147de2fc2c90f029694c45
+ * model content hash: sha256:96ce61a161ffeb514b9ed9124cefb296caf56a49f6938021fcfc3cb663b87b81
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method3: generated, do not edit.
- * model content hash: sha256:c08d2882909d70741a04a7e29b516359be782c20b6c7b6d3737df7acfc57e323
+ * model content hash: sha256:c155eb841005dc34741186d26c4508ba1664f0d0a422336b4357c2308d238d05
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method3; functions: follower_program_method3
  * CasADi 3.8.2

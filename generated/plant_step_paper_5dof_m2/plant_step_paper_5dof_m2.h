@@ -1,5 +1,5 @@
 /* auvswarm kernel plant_step_paper_5dof_m2: generated, do not edit.
- * model content hash: sha256:26cf3b955f69e53807cfccabdafa83dc58ee7a3217e2f336f2abe16cdaa01df5
+ * model content hash: sha256:1ac575cd01943b6f6d79f844c9a9346fb35f7565b9d7f9070fd8b723e7323e05
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: vehicle = paper-5dof, m = 2; functions: plant_step_paper_5dof_m2, leader_message
  * CasADi 3.8.2

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:b2e4f466078e494609f29663e9938c0655b62f4e847d93ab63172abdfd5c3714
+ * model content hash: sha256:c4db7be17832af0ae31fea0c17f89876760e88afc778a3edf3ca1404743cd716
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2

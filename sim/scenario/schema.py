@@ -15,6 +15,7 @@ from typing import Annotated, Any, Optional, Union
 import numpy as np
 from pydantic import BaseModel, BeforeValidator, Discriminator, Tag, create_model
 
+from ...model.eso import ESO_ORIGINS
 from ...model.registry import DEFAULT_VEHICLE, VEHICLES
 from ...model.startup import ESTIMATES
 from ...model.vehicle import PARAMETERS
@@ -302,12 +303,15 @@ class Observer(Section):
 
 
 class Eso(Section):
+    """Eqs. (13), (14), (18); ``origin`` of the translational ESO's ξp: ``leader`` as
+    printed, or ``formation`` (the formation point; model/eso.py ``observed_position``)."""
     kq: vector(3, POSITIVE)
     kr: vector(3, POSITIVE)
     Kp1: vector(3, POSITIVE)
     Kp2: vector(3, POSITIVE)
     Kp3: vector(3, POSITIVE)
     D_max: POSITIVE
+    origin: choice(*ESO_ORIGINS) = "leader"
 
 
 class Guidance(Section):

@@ -27,3 +27,11 @@ comms:
   drop: 0.05
   period: 0.2           # s
   delay: 0.1            # s
+
+gains:
+  eso:
+    # The translational ESO observes the formation error R^B_I (p_i - p0 - d_i), not the
+    # printed R^B_I (p_i - p0) (model/eso.py observed_position): with the printed origin
+    # the ESO's rate errors act through a lever arm of |d_i| (up to 100 m here) and the
+    # back rows' velocity estimates err by 0.8-1 m/s (steady E_P 0.6 m instead of 0.08).
+    origin: formation
