@@ -87,18 +87,19 @@ def startup_function(n: int, method: Method = M1, veh: Vehicle = PLANT,
     # through the module: tests that poison the start patch swarm.initial_function
     X0 = swarm.initial_function(n, method, veh)(pose)
     if not method.centralized:
+        e0, e1 = eta_rows(method, veh)
+        x0, x1 = eso_output_rows(method, veh)
         p1, l1, d1 = ca.SX.sym("pose", 5), ca.SX.sym("lp", leader.NLP), ca.SX.sym("d", 3)
-        o = ca.SX.sym("origin")
+        o, eta_in = ca.SX.sym("origin"), ca.SX.sym("eta", 6)   # η̂(0) of initial_function
         if estimates == "plan":
             eta1, xi1 = planned_estimates(p1, l1, d1, o)
         else:
-            eta1 = ca.SX.zeros(6)
+            eta1 = eta_in
             xi1 = eso.xi_p(p1[4], p1[3], eso.observed_position(eta1[0:3], d1, o))
-        one = ca.Function("start1", [p1, l1, d1, o], [eta1, xi1])
+        one = ca.Function("start1", [p1, l1, d1, o, eta_in], [eta1, xi1])
         origin = params.unpack(prm)["eso_origin"]
-        eta0, xi0 = one.map(n)(pose, ca.repmat(lp, 1, n), D, ca.repmat(origin, 1, n))
-        e0, e1 = eta_rows(method, veh)
-        x0, x1 = eso_output_rows(method, veh)
+        eta0, xi0 = one.map(n)(pose, ca.repmat(lp, 1, n), D, ca.repmat(origin, 1, n),
+                               X0[e0:e1, :])
         X0 = ca.vertcat(X0[0:e0, :], eta0, X0[e1:x0, :], xi0, X0[x1:, :])
     return ca.Function("swarm_startup", [pose, lp, D, prm], [X0],
                        ["pose", "lp", "D", "prm"], ["X0"])

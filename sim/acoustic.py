@@ -63,7 +63,7 @@ Published numbers behind the defaults (schema.py ``Acoustic``) and the scenarios
 * the sound speed in sea water, about 1,500 m/s (e.g. Teledyne Benthos ATM-900 series
   user's manual, "Sound speed in seawater").
 
-The message is ``onboard.NMSG`` = 21 numbers: as float32 with a 12-byte header, 768 bits.
+The message is ``onboard.NMSG`` = 26 numbers: as float32 with a 12-byte header, 928 bits.
 """
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ The link, as this model states it:
 * **who.** Every follower within ``comms.range`` of a sender (``comms.leader_range`` of
   the leader) may receive it; the modems are taken as omnidirectional (an assumption:
   real LED modems have cones of 60-180°; a swarm would carry several heads) and without
-  contention (at Mbit/s a round of 101 messages of 768 bits lasts 78 ms, and the beams
+  contention (at Mbit/s a round of 101 messages of 928 bits lasts 94 ms, and the beams
   are narrow), so every vehicle sends at the round's start;
 * **delay.** ``bits / bit_rate + d / c_w``, c_w = 2.25e8 m/s (light in sea water,
   refractive index 1.33): under a millisecond, delivered at the next control tick;

@@ -273,7 +273,7 @@ def test_optical_links_within_range_with_light_speed_delays():
     pairs = sorted(zip(L.src.tolist(), L.dst.tolist()))
     assert pairs == [(0, 1), (0, 2), (1, 0), (1, 2), (1, 3), (2, 0), (2, 1), (2, 3), (3, 1), (3, 2)]
     d = np.abs(P[0, L.src] - P[0, L.dst])
-    assert np.allclose(L.delay, 768 / 1e6 + d / 2.25e8, rtol=0, atol=1e-12)
+    assert np.allclose(L.delay, 928 / 1e6 + d / 2.25e8, rtol=0, atol=1e-12)
     assert L.leader.tolist() == [0, 1, 2]           # 31 m from the leader: out
 
 
@@ -362,3 +362,8 @@ def test_optical_delay_must_cover_its_longest_link(tmp_path):
     path.write_text(yaml.safe_dump({"base": "optical-100", "name": "o", "comms": {"delay": 0.0}}))
     with pytest.raises(ScenarioError, match=r"^comms.delay: must be >= 0.000928133 s"):
         load_scenario(path)
+
+
+def test_the_default_message_is_what_a_follower_sends():
+    """26 float32 (onboard.NMSG) and a 12-byte header."""
+    assert Optical().bits == Acoustic().bits == 32 * onboard.NMSG + 8 * 12 == 928

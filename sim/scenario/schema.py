@@ -232,8 +232,9 @@ class Current(Section):
 
 
 class Modem(Section):
-    """What every modem sends: a message of ``bits`` (21 float32 and a 12-byte header)."""
-    bits: POSITIVE = 768.0
+    """What every modem sends: a message of ``bits`` (``onboard.NMSG`` = 26 float32 and a
+    12-byte header)."""
+    bits: POSITIVE = 928.0
 
 
 class Acoustic(Modem):

@@ -5,7 +5,7 @@
 base: swarm-100
 name: acoustic-100
 description: >-
-  swarm-100 on a shared acoustic channel: Micro-Modem rate-5 PSK, 768-bit messages,
+  swarm-100 on a shared acoustic channel: Micro-Modem rate-5 PSK, 928-bit messages,
   TDMA over 101 slots in 61 s, 150 m hearing range; 600 s.
 time:
   t_final: 600.0

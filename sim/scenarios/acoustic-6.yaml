@@ -9,7 +9,7 @@ base: range-comms
 name: acoustic-6
 description: >-
   range-comms on a shared acoustic channel: WHOI Micro-Modem rate-5 PSK (5,000 bit/s,
-  0.3 s probe), 768-bit messages, TDMA over 7 slots in 4 s, 100 m hearing range.
+  0.3 s probe), 928-bit messages, TDMA over 7 slots in 4 s, 100 m hearing range.
 comms:
   model: acoustic
   range: 100.0          # m: hearing range (the guard: 100 / 1500 = 0.067 s); the six

@@ -9,7 +9,8 @@ base: swarm-100
 name: optical-100
 description: >-
   swarm-100 with optical links: 1 Mbit/s, clear ocean (0.15 /m), a 46 dB budget
-  (27 m nominal range), cut off at 30 m, the leader's too; 5 Hz.
+  (27 m nominal range), cut off at 30 m, the leader's too; 5 Hz; messages weighed by
+  the age of their leader information.
 comms:
   model: optical
   range: 30.0           # m: no link beyond (the margin there is -3.5 dB: 76 % lost)
@@ -38,3 +39,14 @@ startup:
 # start 1.11 m apart.
 followers:
   initial: {spread: 0.5, seed: 7, theta: [-0.2, 0.2], psi: [-0.3, 0.3]}
+
+# Each message carries the age of its information about the leader, and Eq. (12) runs
+# with a_ij w_j, w = 1 / (1 + age / age_scale) (model/recovery.py). A follower hears
+# 14-32 neighbours here and, within 30 m of the leader, the leader too: with equal
+# weights the leader is one input in about 28, Eq. (12) on held messages converges like a
+# Jacobi iteration of spectral radius near 1, and the estimate of s0 lags the leader's
+# turns by about 15 s (E_eta 0.45-0.58 m with the formation-origin ESO, seed 1). A scale
+# of a quarter of the 0.2 s message period weighs a message one period old at 1/5 of a
+# fresh one: E_eta 0.01-0.03 m, steady E_P max 0.09 m (0.1 s: 0.13 m; 0.3 s: 0.27 m).
+recovery:
+  age_scale: 0.05       # s
