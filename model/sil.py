@@ -19,14 +19,14 @@ import casadi as ca
 from . import leader, onboard, params, protocol, recovery, swarm, vehicle
 from .spec import Method, Vehicle
 
-TICK_INPUTS = ("X", "rx", "t", "lp", "dist", "D_off", "prm", "T", "rec")
+TICK_INPUTS = ("X", "rx", "t", "lp", "plan", "dist", "D_off", "prm", "T", "rec")
 TICK_OUTPUTS = ("X_next", *swarm.LOG_OUTPUTS)
-MESSAGE_INPUTS = ("X", "rx", "t", "D_off", "prm", "T", "lp", "rec")
+MESSAGE_INPUTS = ("X", "rx", "t", "D_off", "prm", "T", "plan", "rec")
 
 
 def _symbols(n: int, m: int, L: int, method: Method, veh: Vehicle) -> dict[str, ca.MX]:
     sizes = {"X": (swarm.nxf(method, veh), n), "rx": (onboard.NRX, n), "t": (1, L),
-             "lp": (leader.NLP, 1), "dist": (len(veh.disturbances), n * m * L),
+             "lp": (leader.NLP, 1), "plan": (leader.NLP, 1), "dist": (len(veh.disturbances), n * m * L),
              "D_off": (3, n), "prm": (params.SIZE, 1), "T": (1, 1),
              "rec": (recovery.NREC, 1)}
     return {k: ca.MX.sym(k, *sizes[k]) for k in TICK_INPUTS}
@@ -72,7 +72,9 @@ def tick_function(n: int, m: int, method: Method = protocol.M1, veh: Vehicle = s
     true p0, s0 (its centralized link) instead of a receive buffer; ``shield``: the
     programs with the safety filter (``onboard.program``). Inputs ``X``
     (NXF × N), ``rx`` (``onboard.NRX`` × N, held over the tick), ``t`` the tick's
-    time, ``lp`` (the leader's path, and its plan for the programs), ``dist`` (rows × N·m, column block i = follower i's m RK4 steps),
+    time, ``lp`` (the path the leader flies: the logged p0, s0, e_p and Method 3's
+    link), ``plan`` (the leader's plan the programs hold; the same as ``lp`` unless
+    ``leader.deviation``, issue 13), ``dist`` (rows × N·m, column block i = follower i's m RK4 steps),
     ``D_off``, ``prm``, ``T``, ``rec`` (model/recovery.py). Outputs ``X_next`` and the logged outputs at ``t``.
     """
     S = _symbols(n, m, 1, method, veh)
@@ -86,7 +88,7 @@ def tick_function(n: int, m: int, method: Method = protocol.M1, veh: Vehicle = s
             S["prm"], T)
     else:
         tau, c_next, _msg, tau_cmd, ref = onboard.program(method, predict, shield).map(n)(
-            att, P, C, S["rx"], t, S["D_off"], S["prm"], T, S["lp"], S["rec"])
+            att, P, C, S["rx"], t, S["D_off"], S["prm"], T, S["plan"], S["rec"])
     x_next, D, tau_applied = plant_step_function(veh, m).map(n)(x, tau, S["dist"], t,
                                                                 S["prm"], T)
     e_p = swarm.formation_error_function().map(n)(P, p0, S["D_off"], s0)
@@ -124,6 +126,6 @@ def message_function(n: int, method: Method = protocol.M1, veh: Vehicle = swarm.
     x, C = S["X"][0:veh.nx, :], S["X"][veh.nx:, :]
     prog = onboard.program(method, predict).map(n)
     out = prog(swarm.rows(x, veh.attitude), swarm.rows(x, veh.position), C, S["rx"], S["t"],
-               S["D_off"], S["prm"], S["T"], S["lp"], S["rec"])
+               S["D_off"], S["prm"], S["T"], S["plan"], S["rec"])
     return ca.Function(f"sil_message_{method.law.__name__}_n{n}",
                        [S[k] for k in MESSAGE_INPUTS], [out[2]], list(MESSAGE_INPUTS), ["msg"])

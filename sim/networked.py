@@ -88,7 +88,7 @@ class _Loop:
     log_every: int
     names: list[str]
     position: list[int]
-    lp: np.ndarray
+    lp: np.ndarray             # the flown path: the leader's messages and position
 
     def disturbances(self, k: int, L: int) -> np.ndarray:
         """Ticks k..k+L−1: (rows, L·N·m), column (j·N + i)·m + s = tick j, follower i,
@@ -100,7 +100,7 @@ class _Loop:
 
 
 def _setup(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.ndarray,
-           net: Network | None, T: float, m: int) -> sil.Setup:
+           net: Network | None, T: float, m: int, plan: np.ndarray) -> sil.Setup:
     # without a network (a centralized method) no event splits the run
     spans = net.nominal_spans() if net is not None else [MAX_BLOCK_TICKS]
     r = sc.document.recovery      # dead reckoning on the plan, age weighting
@@ -109,7 +109,7 @@ def _setup(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.n
                      lp, np.asarray(sc.offsets, dtype=float).T, prm, T, block_lengths(spans),
                      rec,
                      # the filter's code only where it is on: off, the programs as before
-                     shield=sc.document.safety.enabled)
+                     shield=sc.document.safety.enabled, plan=plan)
 
 
 @dataclass
@@ -121,16 +121,20 @@ class Prepared:
 
 
 def prepare(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.ndarray,
-            backend: str = "c") -> Prepared:
-    """Build the engine (sim/sil.py), the network and the disturbance of a run."""
+            backend: str = "c", plan: np.ndarray | None = None) -> Prepared:
+    """Build the engine (sim/sil.py), the network and the disturbance of a run.
+
+    ``lp`` the path the leader flies (the truth: its messages, the metrics), ``plan``
+    the one its followers hold (default ``lp``; runner.leader_parameters)."""
     if sc.document.safety.enabled and not onboard.shielded(method):
         raise ScenarioError("safety.enabled", f"method {method.name}'s onboard program has "
                             "no safety filter (a layered law of model/protocol.py that takes "
                             "a shield)")
     T = control_period(sc)
     m = max(1, int(round(T / sc.dt)))
-    net = network_of(sc, lp) if sc.comms is not None else None
-    eng = sil.make(backend, _setup(sc, method, veh, prm, lp, net, T, m))
+    plan = lp if plan is None else plan
+    net = network_of(sc, plan) if sc.comms is not None else None
+    eng = sil.make(backend, _setup(sc, method, veh, prm, lp, net, T, m, plan))
     dist = Disturbance.of(sc)
     table = dist.table(sc.t_final)
     n_ticks = int(round(sc.t_final / T))

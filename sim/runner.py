@@ -59,7 +59,25 @@ def model_parameters(sc: Scenario, veh: str | Vehicle | None = None) -> np.ndarr
 
 
 def leader_parameters(sc: Scenario) -> np.ndarray:
-    """The leader vector of model/leader.py: [ω, then offset, rate, cos, sin per axis]."""
+    """The leader vector of model/leader.py ([ω, then offset, rate, cos, sin per axis])
+    of the path the leader FLIES: its plan plus ``leader.deviation`` (issue 13; equal to
+    the plan by default).
+
+    Which of the two each use of ``lp`` is. The truth, this flown path: the leader's
+    motion, the message it transmits (``onboard.leader_message``), the positions the
+    network ranges and hears from, the metrics' p0, s0, e_p (the logged outputs), the
+    centralized link of Method 3 and the prescribed path's swarm (its b_i links are the
+    leader itself). What a follower holds, ``plan_parameters``: the start-up estimates
+    (model/startup.py), the onboard programs' ``lp`` (dead reckoning and extrapolation
+    along the plan, model/recovery.py), the network's plan line (``network_of``), and
+    the launch that places a generated formation at t = 0 (sim/scenario/rules.py).
+    """
+    return sc.leader.flown()
+
+
+def plan_parameters(sc: Scenario) -> np.ndarray:
+    """The leader vector of the leader's plan, the one the followers are given
+    (``leader_parameters`` says where each is used)."""
     return sc.leader.vector()
 
 
@@ -185,10 +203,10 @@ def simulate(sc: Scenario, method: str | Method = "M1", backend: str = backends.
         raise RunError(err.args[0]) from None
     deployed, backend = _path(sc, m, veh, backend, keep_state, max_memory)
     n = sc.n_followers
-    prm, lp = model_parameters(sc, veh), leader_parameters(sc)
+    prm, lp, plan = model_parameters(sc, veh), leader_parameters(sc), plan_parameters(sc)
     # the launch (model/startup.py): η̂(0) = 0, or the leader's plan and each fix
     init = startup.startup_function(n, m, veh, sc.document.startup.estimates)
-    X = np.array(init(np.asarray(sc.initial, dtype=float).T, lp,
+    X = np.array(init(np.asarray(sc.initial, dtype=float).T, plan,
                       np.asarray(sc.offsets, dtype=float).T, prm[:params.SIZE]))
     rows = log_rows(m, veh, keep_state)
     meta = {"scenario": sc.name, "method": m.name, "backend": backend, "seed": sc.seed,
@@ -199,7 +217,7 @@ def simulate(sc: Scenario, method: str | Method = "M1", backend: str = backends.
         from . import networked
         _check_control_rate(sc)
         rec = Recorder(rows, networked.EXTRA if sc.comms is not None else ())
-        prep = networked.prepare(sc, m, veh, prm, lp, _deployed_backend(backend))
+        prep = networked.prepare(sc, m, veh, prm, lp, _deployed_backend(backend), plan)
         setup_s = time.perf_counter() - t_wall
         comms, div = networked.run(prep, X, rec, progress)
         log = rec.log()

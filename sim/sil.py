@@ -44,6 +44,13 @@ class Setup:
     lengths: tuple[int, ...]    # ticks per block call, largest first
     rec: np.ndarray = field(default_factory=lambda: recovery.settings_vector())
     shield: bool = False        # the programs with the safety filter (model/safety.py)
+    #: the leader's plan the programs hold (None: ``lp``, the path the leader flies)
+    plan: np.ndarray | None = None
+
+    @property
+    def held(self) -> np.ndarray:
+        """The plan the onboard programs are given."""
+        return self.lp if self.plan is None else self.plan
 
 
 def _split(setup: Setup, outs: list, L: int) -> Block:
@@ -80,8 +87,8 @@ class CasadiEngine:
         s, w = self.setup, self.setup.n * self.setup.m
         parts: list[list] = []
         for j, t in enumerate(ts):
-            out = self._tick(X, rx, t, s.lp, ds[:, j * w:(j + 1) * w], s.D_off, s.prm, s.T,
-                             s.rec)
+            out = self._tick(X, rx, t, s.lp, s.held, ds[:, j * w:(j + 1) * w], s.D_off,
+                             s.prm, s.T, s.rec)
             X = np.array(out[0])
             parts.append([np.array(o) for o in out])
         return _split(s, [np.hstack(col) for col in zip(*parts)], len(ts))
@@ -89,7 +96,7 @@ class CasadiEngine:
     def message(self, X: np.ndarray, rx: np.ndarray, t: float) -> np.ndarray:
         """The followers' messages (NMSG, N) at (X, rx, t)."""
         s = self.setup
-        return np.array(self._msg(X, rx, t, s.D_off, s.prm, s.T, s.lp, s.rec))
+        return np.array(self._msg(X, rx, t, s.D_off, s.prm, s.T, s.held, s.rec))
 
 
 class CEngine:
@@ -112,6 +119,8 @@ class CEngine:
             f.inputs["T"][0, 0] = s.T
             if "lp" in f.inputs:
                 f.inputs["lp"][:, 0] = s.lp
+            if "plan" in f.inputs:
+                f.inputs["plan"][:, 0] = s.held
             if "rec" in f.inputs:
                 f.inputs["rec"][:, 0] = s.rec
 

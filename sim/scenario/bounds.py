@@ -14,6 +14,7 @@ import numpy as np
 from ..limits import (MAX_ANGLE, MAX_FOLLOWERS, MAX_LOG_SAMPLES, MAX_MESSAGE_PERIODS, MAX_POSITION,
                       MAX_STEPS)
 from .errors import ScenarioError
+from .leader import Axis
 from .schema import Document, GeneratedFollowers
 
 
@@ -50,14 +51,19 @@ def check_time_sizes(d: Document) -> None:
 
 
 def check_leader_path(d: Document) -> None:
-    """Each axis of the leader's path within +-MAX_POSITION over the run."""
-    for name in "xyz":
-        axis = getattr(d.leader, name)
-        reach = abs(axis.offset) + abs(axis.rate) * d.time.t_final + abs(axis.cos) + abs(axis.sin)
-        if not reach <= MAX_POSITION:
-            raise ScenarioError(f"leader.{name}", f"the path must stay within +-{MAX_POSITION:.0e} m "
-                                f"over the run (|offset| + |rate| t_final + |cos| + |sin|), got "
-                                f"{reach:.3g} m")
+    """Each axis of the leader's plan, and of its deviation from it, within
+    +-MAX_POSITION over the run."""
+    for where, part in (("leader", d.leader), ("leader.deviation", d.leader.deviation)):
+        for name in "xyz":
+            _check_axis(f"{where}.{name}", getattr(part, name), d.time.t_final)
+
+
+def _check_axis(field: str, axis: Axis, t_final: float) -> None:
+    reach = abs(axis.offset) + abs(axis.rate) * t_final + abs(axis.cos) + abs(axis.sin)
+    if not reach <= MAX_POSITION:
+        raise ScenarioError(field, f"the path must stay within +-{MAX_POSITION:.0e} m "
+                            f"over the run (|offset| + |rate| t_final + |cos| + |sin|), got "
+                            f"{reach:.3g} m")
 
 
 def check_followers_size(d: Document) -> None:

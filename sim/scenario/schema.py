@@ -12,7 +12,6 @@ from __future__ import annotations
 import inspect
 from typing import Annotated, Any, Optional, Union
 
-import numpy as np
 from pydantic import BaseModel, BeforeValidator, Discriminator, Tag, create_model
 
 from ...model.eso import ESO_ORIGINS
@@ -23,6 +22,7 @@ from .. import formations
 from ..limits import MAX_FOLLOWERS
 from ..links import DEFAULT_LINK_MODEL, LINK_MODELS
 from .errors import must_be, problem
+from .leader import Leader
 from .plant import Actuators, Sensors, SixDof
 from .recovery import Recovery
 from .safety import Safety
@@ -66,26 +66,6 @@ class Designed(Section):
 class Limits(Section):
     physical: Physical
     designed: Designed
-
-
-class Axis(Section):
-    """One axis of the leader's path c0 + c1 t + a cos(omega t) + b sin(omega t)."""
-    offset: REAL
-    rate: REAL
-    cos: REAL
-    sin: REAL
-
-
-class Leader(Section):
-    omega: NONNEGATIVE
-    x: Axis
-    y: Axis
-    z: Axis
-
-    def vector(self) -> np.ndarray:
-        """The leader vector of model/leader.py: [ω, then offset, rate, cos, sin per axis]."""
-        return np.array([self.omega] + [getattr(axis, k) for axis in (self.x, self.y, self.z)
-                                        for k in ("offset", "rate", "cos", "sin")], dtype=float)
 
 
 # --- Followers: Table II's list, or a generated formation. ---

@@ -1,0 +1,129 @@
+"""A leader that departs from its plan (issue 13; ``leader.deviation``).
+
+The leader flies plan + deviation; its followers hold the plan. Off (the default) the
+two are one vector and a run is unchanged; with a deviation the logged p0 is the flown
+path while the start-up estimates, the onboard programs and the network's plan line
+get the plan; bad values are one-line errors naming the field.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import auvswarm as aw
+from auvswarm.model import leader, method3, protocol, sil
+from auvswarm.sim import networked
+from auvswarm.sim.runner import leader_parameters, model_parameters, plan_parameters
+from auvswarm.sim.scenario import ScenarioError, list_scenarios
+
+CLI = "import sys; from auvswarm.sim.cli import main; sys.exit(main())"
+#: x: 2 m ahead and 0.05 m/s faster than planned; y: a 1 m larger cosine.
+DEVIATION = {"leader.deviation.x.offset": 2.0, "leader.deviation.x.rate": 0.05,
+             "leader.deviation.y.cos": 1.0}
+
+
+def _path(t: np.ndarray, lp: np.ndarray) -> np.ndarray:
+    """model/leader.py's p0(t) at each t, (len(t), 3)."""
+    f = leader.leader_function().map(len(t))
+    return np.array(f(t.reshape(1, -1), np.repeat(lp[:, None], len(t), axis=1))[0]).T
+
+
+def test_default_deviation_is_zero_in_every_builtin_scenario():
+    for name in list_scenarios():
+        sc = aw.load(name)
+        assert np.array_equal(leader_parameters(sc), plan_parameters(sc)), name
+
+
+def test_flown_vector_adds_the_terms_and_keeps_omega():
+    sc = aw.load("range-comms").replace(DEVIATION)
+    plan, flown = plan_parameters(sc), leader_parameters(sc)
+    diff = np.zeros(leader.NLP)
+    diff[[1, 2, 7]] = [2.0, 0.05, 1.0]          # x offset, x rate, y cos (model/leader.py)
+    assert np.array_equal(plan, aw.load("range-comms").leader.vector())
+    np.testing.assert_allclose(flown - plan, diff, rtol=0, atol=1e-15)
+
+
+def test_an_explicit_zero_deviation_changes_nothing():
+    base = aw.load("range-comms").replace(t_final=4.0)
+    zero = base.replace({"leader.deviation.x.rate": 0.0, "leader.deviation.z.sin": 0.0})
+    a, b = (aw.simulate(s, method="M1", progress=False).data for s in (base, zero))
+    for key in ("p", "p0", "eta_hat", "e_p", "tau"):
+        assert np.array_equal(a[key].values, b[key].values), key
+
+
+def test_the_truth_is_flown_and_the_followers_hold_the_plan():
+    sc = aw.load("range-comms").replace({**DEVIATION, "recovery.extrapolate": "plan",
+                                         "startup.estimates": "plan"}, t_final=4.0)
+    plan, flown = plan_parameters(sc), leader_parameters(sc)
+    d = aw.simulate(sc, method="M1", progress=False).data
+    t = d["time"].values
+    np.testing.assert_allclose(d["p0"].values, _path(t, flown), rtol=0, atol=1e-9)
+    assert np.abs(d["p0"].values - _path(t, plan)).max() > 1.9
+    # the launch: eta_hat(0) = p_i(0) - planned p0(0), the truth p_i(0) - flown p0(0)
+    gap = d["eta_hat"].values[0, :, 0:3] - d["eta"].values[0, :, 0:3]
+    np.testing.assert_allclose(gap, np.tile([2.0, 1.0, 0.0], (sc.n_followers, 1)), atol=1e-9)
+    prep = networked.prepare(sc, protocol.M1, aw.model.swarm.PLANT, model_parameters(sc),
+                             flown, "casadi", plan)
+    s = prep.loop.eng.setup
+    assert np.array_equal(s.lp, flown) and np.array_equal(s.held, plan)
+    assert np.array_equal(prep.loop.lp, flown)        # the leader's messages
+    line = prep.loop.net._plan(10.0)                  # the network's plan line at 10 s
+    p0, v0 = (np.asarray(v).ravel() for v in leader.leader_function()(10.0, plan)[:2])
+    np.testing.assert_allclose(line, np.concatenate([p0 - 10.0 * v0, v0]), atol=1e-12)
+
+
+@pytest.mark.parametrize("method", [protocol.M1, method3.M3])
+def test_tick_reads_the_flown_path_for_the_truth_and_the_plan_for_the_programs(method):
+    tick = sil.tick_function(2, 1, method)
+    fed = {out: [name for name in ("lp", "plan")
+                 if tick.sparsity_jac(name, out).nnz() > 0] for out in ("X_next", "p0", "e_p")}
+    assert fed["p0"] == ["lp"] and fed["e_p"] == ["lp"]
+    # the decentralized programs steer by the plan alone; Method 3's centralized link
+    # is the leader itself
+    assert fed["X_next"] == (["plan"] if not method.centralized else ["lp"])
+    if not method.centralized:
+        msg = sil.message_function(2, method)
+        assert "lp" not in msg.name_in() and msg.sparsity_jac("plan", "msg").nnz() > 0
+
+
+@pytest.mark.parametrize("key, value", [
+    ("leader.deviation.x.rate", "fast"), ("leader.deviation.y.sin", True),
+    ("leader.deviation.z.offset", float("nan")), ("leader.deviation.x.rate", 1e9),
+    ("leader.deviation.w", {"rate": 1.0}), ("leader.deviation.x.speed", 1.0),
+    ("leader.deviation", 3.0)])
+def test_bad_values_are_one_line_errors(key, value):
+    with pytest.raises(ScenarioError) as err:
+        aw.load("range-comms").replace({key: value})
+    text = str(err.value)
+    assert text.startswith("leader.deviation") and "\n" not in text
+
+
+@settings(max_examples=40, deadline=None)
+@given(axis=st.sampled_from("xyz"), term=st.sampled_from(["offset", "rate", "cos", "sin"]),
+       value=st.one_of(st.floats(allow_nan=True, allow_infinity=True).filter(
+           lambda v: not abs(v) <= 2e7), st.text(max_size=5), st.booleans(), st.none(),
+           st.lists(st.floats(-1, 1), max_size=2)))
+def test_hostile_deviations_name_their_axis(axis, term, value):
+    with pytest.raises(ScenarioError) as err:
+        aw.load("range-comms").replace({f"leader.deviation.{axis}.{term}": value})
+    assert str(err.value).startswith(f"leader.deviation.{axis}")
+    assert "\n" not in str(err.value)
+
+
+def test_the_cli_says_so_in_one_line(tmp_path):
+    f = tmp_path / "bad.yaml"
+    f.write_text("base: range-comms\nleader:\n  deviation:\n    x: {rate: fast}\n")
+    r = subprocess.run([sys.executable, "-c", CLI, "run", str(f), "--no-figures",
+                        "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.strip().count("\n") == 0
+    assert r.stderr.startswith("auvswarm: error: leader.deviation.x.rate:")
+
+
+def test_the_flown_path_is_checked_for_reach():
+    with pytest.raises(ScenarioError, match=r"^leader\.deviation\.y: the path must stay"):
+        aw.load("range-comms").replace({"leader.deviation.y.rate": 1e6})
