@@ -109,15 +109,20 @@ def _print_table(summary: dict) -> None:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     # imported here, not at the top: see commands()
-    from auvswarm.sim import api, scenario as scenarios
+    from auvswarm.sim import scenario as scenarios
+    from auvswarm.sim.figure_worker import worker_for
 
     scenario = scenarios.load_scenario(args.scenario).with_overrides(
         t_final=args.t_final, dt=args.dt, seed=args.seed)
-    run = api.simulate(scenario, method=args.method, backend=args.backend,
-                       progress=not args.no_progress, max_memory=args.max_memory)
-    check = getattr(args, "signals", Signals()).check
-    check()   # a signal the simulation swallowed: write nothing
-    out = run.save(args.out, figures=not args.no_figures, check=check)
+    # forked before the simulation: it imports matplotlib meanwhile (sim/figure_worker.py)
+    with worker_for(scenario, not args.no_figures) as worker:
+        from auvswarm.sim import api
+
+        run = api.simulate(scenario, method=args.method, backend=args.backend,
+                           progress=not args.no_progress, max_memory=args.max_memory)
+        check = getattr(args, "signals", Signals()).check
+        check()   # a signal the simulation swallowed: write nothing
+        out = run.save(args.out, figures=not args.no_figures, check=check, worker=worker)
     _print_table(run.summary)
     print(one_line(f"wrote {out}"))
     if run.result.divergence is not None:

@@ -17,7 +17,6 @@ from matplotlib.figure import Figure
 
 from auvswarm.sim.drawing import (TIME_LABEL, envelope, fixed_margins, follower_legend, new_figure,
                                   plot_followers)
-from auvswarm.sim.network import assumption2_rounds
 
 if TYPE_CHECKING:
     from auvswarm.sim.topology import SwitchingSchedule
@@ -50,6 +49,10 @@ def broken_rounds(log: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     without the comms model."""
     if "comms_round" not in log:
         return np.zeros(0), np.zeros(0, dtype=bool)
+    # imported here: sim/network.py imports scipy (0.2 s), which a prescribed run's
+    # figure never needs
+    from auvswarm.sim.network import assumption2_rounds
+
     ok = assumption2_rounds(log, np.shape(log["deg"])[1])
     return np.asarray(log["comms_t"], dtype=float), ~ok
 

@@ -36,6 +36,7 @@ if TYPE_CHECKING:
     import xarray as xr
     from matplotlib.figure import Figure
 
+    from auvswarm.sim.figure_worker import FigureWorker
     from auvswarm.sim.recorder import SimResult
     from auvswarm.sim.scenario import Scenario
 
@@ -126,13 +127,17 @@ def write_timeseries(path: str | os.PathLike, result: SimResult,
 
 
 def _write_files(result: SimResult, scenario: Scenario, folder: Path, figures: bool,
-                 summary: dict | None) -> dict:
+                 summary: dict | None, worker: FigureWorker | None = None) -> dict:
+    # the worker draws the figures meanwhile, when it takes them (sim/figure_worker.py)
+    drawn = figures and worker is not None and worker.start(result, scenario, folder)
     # uncompressed: gzip made swarm-1000's log 1.3x smaller for 14x the write time
     # (python -m auvswarm.sim.format_bench)
     write_timeseries(folder / TIMESERIES, result, scenario)
     summary = metrics.summarize(result, scenario) if summary is None else summary
     atomic_write_json(folder / "summary.json", summary)
-    if figures:
+    if drawn:
+        worker.finish()
+    elif figures:
         # imported here: matplotlib takes 0.35 s to import, wasted on a run without figures
         from auvswarm.sim import plots
 
@@ -142,11 +147,16 @@ def _write_files(result: SimResult, scenario: Scenario, folder: Path, figures: b
 
 def _staged(result: SimResult, scenario: Scenario, out: Path, created: bool,
             check: Callable[[], None] | None = None, figures: bool = True,
-            summary: dict | None = None) -> dict:
+            summary: dict | None = None, worker: FigureWorker | None = None) -> dict:
     """Write the run into a staging folder in ``out``, then publish it, ``summary.json``
-    last (sim/staged.py)."""
+    last (sim/staged.py); a ``worker`` that fails is ended before the folder is removed."""
     with staged(out, ("summary.json",), check, created) as stage:
-        return _write_files(result, scenario, stage, figures, summary)
+        try:
+            return _write_files(result, scenario, stage, figures, summary, worker)
+        except BaseException:
+            if worker is not None:   # nothing may write into a folder being removed
+                worker.close()
+            raise
 
 
 def write_run(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike,
@@ -178,18 +188,20 @@ def write_run(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike,
 
 def save_run(result: SimResult, scenario: Scenario, base: str | os.PathLike | None,
              method: str, check: Callable[[], None] | None = None,
-             figures: bool = True, summary: dict | None = None) -> tuple[Path, dict]:
+             figures: bool = True, summary: dict | None = None,
+             worker: FigureWorker | None = None) -> tuple[Path, dict]:
     """``run_dir`` then ``write_run``: the directory and the summary of one run.
 
     The directory is removed again if writing fails and this call created it (always
     the case for the default ``runs/...`` directory). ``check``, called just before the
     files are published, may raise to withdraw the run (the CLI's: a signal was
     received, and a library swallowed the exception its handler raised). ``figures``:
-    as in ``write_run``; ``summary``: the run's, if already computed.
+    as in ``write_run``; ``summary``: the run's, if already computed; ``worker``: a
+    ``FigureWorker`` of this scenario to draw the figures (sim/figure_worker.py).
     """
     created = base is None or not Path(base).exists()
     out = run_dir(base, scenario, method)
-    return out, _staged(result, scenario, out, created, check, figures, summary)
+    return out, _staged(result, scenario, out, created, check, figures, summary, worker)
 
 
 @dataclass(frozen=True)
@@ -245,7 +257,8 @@ class Run:
         return fig
 
     def save(self, out: str | os.PathLike | None = None, figures: bool = True,
-             check: Callable[[], None] | None = None) -> Path:
+             check: Callable[[], None] | None = None,
+             worker: FigureWorker | None = None) -> Path:
         """Write the run directory (``auvswarm run``'s), whole or not at all.
 
         Parameters
@@ -256,6 +269,8 @@ class Run:
             Also write the figures.
         check : callable, optional
             Called just before the files are published; may raise to withdraw them.
+        worker : FigureWorker, optional
+            Draws the figures in a second process meanwhile (sim/figure_worker.py).
 
         Returns
         -------
@@ -264,7 +279,7 @@ class Run:
         """
         sc = self._scenario("save")
         path, _ = save_run(self.result, sc, out, str(self.summary["method"]), check,
-                           figures, self.summary)
+                           figures, self.summary, worker)
         return path
 
     def view(self, path: str | os.PathLike) -> Path:

@@ -1,0 +1,182 @@
+"""A run's figures drawn in a second process while the first writes the rest of the run.
+
+``auvswarm run`` spends most of its time on matplotlib: importing it (0.3 s) and drawing
+the figures (0.8 s for the paper run), while simulating and writing ``timeseries.nc``
+and ``summary.json`` keep one core busy. ``FigureWorker`` forks a process as soon as the
+scenario is loaded; it imports matplotlib while the first process simulates, then draws
+the figures (``plots.make_figures``, the very code an in-process run uses, so the PNGs
+are the same bytes) into the run's staging folder while the first process writes the
+data. The run is published only once both are done (sim/results.py, sim/staged.py).
+
+The worker is single-use and owned by a ``with`` block: leaving it, for whatever reason
+(an error, a signal), ends the process before the staging folder is removed, so nothing
+writes into a run that is being withdrawn. The forked process inherits the loaded
+scenario (nothing is pickled but the log sent to it), and restores the default actions
+of SIGINT and SIGTERM: a Ctrl-C, which reaches the whole process group, or the first
+process's ``terminate`` ends it at once.
+"""
+from __future__ import annotations
+
+import os
+import signal
+from dataclasses import replace
+from pathlib import Path
+from types import TracebackType
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from multiprocessing.connection import Connection
+
+    from auvswarm.sim.recorder import SimResult
+    from auvswarm.sim.scenario import Scenario
+
+#: Largest log (bytes of its arrays) sent to the worker: a larger one is drawn in the
+#: first process, whose copy-on-write memory then holds the log once, not twice.
+MAX_LOG_BYTES = 256 * 2**20
+#: Seconds ``close`` waits for the worker to end after it was told to, before ending it.
+JOIN_TIMEOUT_S = 5.0
+#: The signals whose default action the worker restores.
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def cores() -> int:
+    """The CPUs this process may run on: a worker only pays off with two or more."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def log_bytes(result: SimResult) -> int:
+    """Bytes of the arrays of a run's log."""
+    return sum(int(getattr(v, "nbytes", 0)) for v in result.log.values())
+
+
+def _reply(conn: Connection, exc: BaseException | None) -> None:
+    """Send the outcome: None, the exception, or (unpicklable) its text."""
+    try:
+        conn.send(exc)
+    except Exception:  # noqa: BLE001 - an exception that does not pickle
+        conn.send(RuntimeError(f"figures: {type(exc).__name__}: {exc}"))
+
+
+def _serve(conn: Connection, scenario: Scenario) -> None:
+    """The worker: import matplotlib, wait for ``(result, folder)``, draw, reply."""
+    for s in SIGNALS:
+        signal.signal(s, signal.SIG_DFL)
+    # held back by FigureWorker until now: a signal in between would have run the first
+    # process's handler here
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+    from auvswarm.sim import plots   # matplotlib: the import this process exists to hide
+
+    try:
+        job = conn.recv()
+    except EOFError:   # the first process closed the pipe: no figures wanted
+        return
+    result, folder = job
+    try:
+        plots.make_figures(result, scenario, folder)
+    except Exception as exc:  # noqa: BLE001 - the first process reports it
+        _reply(conn, exc)
+    else:
+        _reply(conn, None)
+
+
+class FigureWorker:
+    """A forked process that draws one run's figures (``plots.make_figures``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario the run is made of; the worker draws for this one only.
+
+    Examples
+    --------
+    >>> with FigureWorker(scenario) as worker:          # doctest: +SKIP
+    ...     run = simulate(scenario)
+    ...     run.save(out, worker=worker)
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        import multiprocessing
+
+        # fork: the worker inherits the imported modules and the scenario as they are
+        ctx = multiprocessing.get_context("fork")
+        self.scenario = scenario
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_serve, args=(child, scenario), daemon=True,
+                                 name="auvswarm-figures")
+        # the worker starts with the signals blocked (the mask is inherited), until it
+        # has restored their default actions; here they are delivered right after
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+        try:
+            self._proc.start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        child.close()
+        self._sent = False
+
+    def start(self, result: SimResult, scenario: Scenario, folder: str | os.PathLike) -> bool:
+        """Send the run to the worker, to draw into ``folder``; False (nothing sent) if it
+        is not this worker's scenario, the log is over ``MAX_LOG_BYTES``, or a run was
+        sent already: the caller then draws the figures itself."""
+        if (self._sent or scenario is not self.scenario or not self._proc.is_alive()
+                or log_bytes(result) > MAX_LOG_BYTES):
+            return False
+        # the method (CasADi functions) does not pickle, and no figure uses it
+        sent = result if getattr(result, "method", None) is None else replace(result, method=None)
+        self._conn.send((sent, Path(folder)))
+        self._sent = True
+        return True
+
+    def finish(self) -> None:
+        """Wait until the figures sent by ``start`` are written; raise the worker's error.
+
+        Raises
+        ------
+        Exception
+            What ``plots.make_figures`` raised in the worker (an ``OSError`` of a full
+            disk, ...), or ``RuntimeError`` if the worker ended without replying; a
+            worker ended by SIGINT or SIGTERM sends that signal to this process first.
+        """
+        try:
+            exc = self._conn.recv()
+        except EOFError:
+            self._proc.join(JOIN_TIMEOUT_S)
+            code = self._proc.exitcode
+            if code is not None and -code in SIGNALS:
+                # a signal meant for the run (it ended the drawing): this process acts
+                # on it as it would have, drawing itself (the CLI's handler raises)
+                os.kill(os.getpid(), -code)
+            raise RuntimeError(f"figures: the drawing process ended (exit status {code})"
+                               ) from None
+        if exc is not None:
+            raise exc
+
+    def close(self) -> None:
+        """End the worker (SIGTERM) and wait for it: it may still be importing, or drawing
+        a run that is being withdrawn; after ``finish`` it has nothing left to do."""
+        self._conn.close()
+        self._proc.terminate()
+        self._proc.join(JOIN_TIMEOUT_S)
+        if self._proc.is_alive():
+            self._proc.kill()
+            self._proc.join()
+
+    def __enter__(self) -> FigureWorker:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+
+def worker_for(scenario: Scenario, figures: bool) -> Any:
+    """A ``FigureWorker`` for a run that writes its figures on a machine with two cores
+    or more; else a context that yields None (the figures are drawn in-process)."""
+    import contextlib
+    import multiprocessing
+
+    forks = "fork" in multiprocessing.get_all_start_methods() and hasattr(signal, "pthread_sigmask")
+    if figures and forks and cores() > 1:
+        return FigureWorker(scenario)
+    return contextlib.nullcontext(None)
