@@ -17,8 +17,10 @@ process's ``terminate`` ends it at once.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
+import threading
 from dataclasses import replace
 from pathlib import Path
 from types import TracebackType
@@ -51,6 +53,12 @@ def log_bytes(result: SimResult) -> int:
     return sum(int(getattr(v, "nbytes", 0)) for v in result.log.values())
 
 
+def _send(conn: Connection, job: Any) -> None:
+    """Send ``job`` to the worker; a worker that ended meanwhile is ``finish``'s to report."""
+    with contextlib.suppress(OSError):   # BrokenPipeError, ConnectionResetError
+        conn.send(job)
+
+
 def _reply(conn: Connection, exc: BaseException | None) -> None:
     """Send the outcome: None, the exception, or (unpicklable) its text."""
     try:
@@ -66,14 +74,18 @@ def _serve(conn: Connection, scenario: Scenario) -> None:
     # held back by FigureWorker until now: a signal in between would have run the first
     # process's handler here
     signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
-    from auvswarm.sim import plots   # matplotlib: the import this process exists to hide
-
+    # matplotlib: the import this process exists to hide; one that fails fails again
+    # below, where its error is sent back
+    with contextlib.suppress(Exception):
+        from auvswarm.sim import plots  # noqa: F401
     try:
         job = conn.recv()
     except EOFError:   # the first process closed the pipe: no figures wanted
         return
     result, folder = job
     try:
+        from auvswarm.sim import plots
+
         plots.make_figures(result, scenario, folder)
     except Exception as exc:  # noqa: BLE001 - the first process reports it
         _reply(conn, exc)
@@ -114,6 +126,7 @@ class FigureWorker:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
         child.close()
         self._sent = False
+        self._sender: threading.Thread | None = None
 
     def start(self, result: SimResult, scenario: Scenario, folder: str | os.PathLike) -> bool:
         """Send the run to the worker, to draw into ``folder``; False (nothing sent) if it
@@ -124,7 +137,11 @@ class FigureWorker:
             return False
         # the method (CasADi functions) does not pickle, and no figure uses it
         sent = result if getattr(result, "method", None) is None else replace(result, method=None)
-        self._conn.send((sent, Path(folder)))
+        # from a thread: the pipe takes 64 kB until the worker reads, and it reads only
+        # once its imports are done, while this process has the data to write meanwhile
+        self._sender = threading.Thread(target=_send, args=(self._conn, (sent, Path(folder))),
+                                        name="auvswarm-figures-send", daemon=True)
+        self._sender.start()
         self._sent = True
         return True
 
@@ -139,7 +156,7 @@ class FigureWorker:
             worker ended by SIGINT or SIGTERM sends that signal to this process first.
         """
         try:
-            exc = self._conn.recv()
+            exc = self._conn.recv()   # the worker replies once it has had all of the run
         except EOFError:
             self._proc.join(JOIN_TIMEOUT_S)
             code = self._proc.exitcode
@@ -155,12 +172,14 @@ class FigureWorker:
     def close(self) -> None:
         """End the worker (SIGTERM) and wait for it: it may still be importing, or drawing
         a run that is being withdrawn; after ``finish`` it has nothing left to do."""
-        self._conn.close()
         self._proc.terminate()
         self._proc.join(JOIN_TIMEOUT_S)
         if self._proc.is_alive():
             self._proc.kill()
             self._proc.join()
+        if self._sender is not None:   # the worker's end is closed: the send ends too
+            self._sender.join()
+        self._conn.close()
 
     def __enter__(self) -> FigureWorker:
         return self
@@ -173,7 +192,6 @@ class FigureWorker:
 def worker_for(scenario: Scenario, figures: bool) -> Any:
     """A ``FigureWorker`` for a run that writes its figures on a machine with two cores
     or more; else a context that yields None (the figures are drawn in-process)."""
-    import contextlib
     import multiprocessing
 
     forks = "fork" in multiprocessing.get_all_start_methods() and hasattr(signal, "pthread_sigmask")

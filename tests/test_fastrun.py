@@ -4,6 +4,8 @@ and drawing a prescribed run's figures imports no scipy."""
 from __future__ import annotations
 
 import multiprocessing
+import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -88,3 +90,28 @@ def test_prescribed_figures_import_no_scipy():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, timeout=120)
     assert out.stdout.strip() == "[]"
+
+
+class _Signalled(Exception):
+    pass
+
+
+def test_signal_that_ends_the_worker_reaches_the_caller(short_run, tmp_path, monkeypatch):
+    scenario, run = short_run
+
+    def killed(result, sc, out):   # the worker, drawing, gets the run's SIGTERM
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    def handler(signum, frame):
+        raise _Signalled(signal.Signals(signum).name)
+
+    monkeypatch.setattr(plots, "make_figures", killed)
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        with FigureWorker(scenario) as worker:
+            assert worker.start(run.result, scenario, tmp_path)
+            with pytest.raises(_Signalled, match="SIGTERM"):
+                worker.finish()
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    assert _workers() == [] and list(tmp_path.iterdir()) == []
