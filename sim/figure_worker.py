@@ -18,6 +18,7 @@ process's ``terminate`` ends it at once.
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import signal
 import threading
@@ -37,12 +38,16 @@ if TYPE_CHECKING:
 MAX_LOG_BYTES = 256 * 2**20
 #: Seconds ``close`` waits for the worker to end after it was told to, before ending it.
 JOIN_TIMEOUT_S = 5.0
+#: Idle CPUs (CPUs less the load average) a run needs to fork a worker: on a machine
+#: whose cores are busy the worker costs 0.2 s of CPU (its own heap, copied pages, the
+#: log sent) and gains no time (README, "The run path").
+MIN_IDLE = 1.5
 #: The signals whose default action the worker restores.
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def cores() -> int:
-    """The CPUs this process may run on: a worker only pays off with two or more."""
+    """The CPUs this process may run on."""
     if hasattr(os, "sched_getaffinity"):
         return len(os.sched_getaffinity(0))
     return os.cpu_count() or 1
@@ -69,6 +74,9 @@ def _reply(conn: Connection, exc: BaseException | None) -> None:
 
 def _serve(conn: Connection, scenario: Scenario) -> None:
     """The worker: import matplotlib, wait for ``(result, folder)``, draw, reply."""
+    # the inherited objects out of the collector's reach: its passes over them would
+    # write to (and so copy) every page the first process shares with this one
+    gc.freeze()
     for s in SIGNALS:
         signal.signal(s, signal.SIG_DFL)
     # held back by FigureWorker until now: a signal in between would have run the first
@@ -189,12 +197,29 @@ class FigureWorker:
         self.close()
 
 
+def wanted(figures: bool, cpus: int, load: float) -> bool:
+    """Whether a run forks a worker: it writes figures, and ``cpus`` less the ``load``
+    leave ``MIN_IDLE`` CPUs (one for the run, most of one more for the worker).
+
+    Parameters
+    ----------
+    figures : bool
+        The run writes its figures.
+    cpus : int
+        The CPUs the run may use (``cores``).
+    load : float
+        The 1-minute load average (``os.getloadavg``).
+    """
+    return figures and cpus - load >= MIN_IDLE
+
+
 def worker_for(scenario: Scenario, figures: bool) -> Any:
-    """A ``FigureWorker`` for a run that writes its figures on a machine with two cores
-    or more; else a context that yields None (the figures are drawn in-process)."""
+    """A ``FigureWorker`` where ``wanted`` (and the platform forks); else a context that
+    yields None: the figures are then drawn in-process."""
     import multiprocessing
 
     forks = "fork" in multiprocessing.get_all_start_methods() and hasattr(signal, "pthread_sigmask")
-    if figures and forks and cores() > 1:
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
+    if forks and wanted(figures, cores(), load):
         return FigureWorker(scenario)
     return contextlib.nullcontext(None)

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from auvswarm.sim import api, plots
-from auvswarm.sim.figure_worker import FigureWorker, worker_for
+from auvswarm.sim.figure_worker import FigureWorker, wanted, worker_for
 from auvswarm.sim.scenario import load_scenario
 
 
@@ -115,3 +115,11 @@ def test_signal_that_ends_the_worker_reaches_the_caller(short_run, tmp_path, mon
     finally:
         signal.signal(signal.SIGTERM, old)
     assert _workers() == [] and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("figures, cpus, load, forks", [
+    (True, 2, 0.3, True), (True, 2, 0.5, True), (True, 2, 0.9, False), (True, 2, 4.0, False),
+    (True, 1, 0.0, False), (True, 16, 14.5, True), (True, 16, 15.0, False),
+    (False, 16, 0.0, False)])
+def test_worker_only_with_an_idle_core(figures, cpus, load, forks):
+    assert wanted(figures, cpus, load) is forks
