@@ -18,7 +18,6 @@ process's ``terminate`` ends it at once.
 from __future__ import annotations
 
 import contextlib
-import gc
 import os
 import signal
 import threading
@@ -74,9 +73,6 @@ def _reply(conn: Connection, exc: BaseException | None) -> None:
 
 def _serve(conn: Connection, scenario: Scenario) -> None:
     """The worker: import matplotlib, wait for ``(result, folder)``, draw, reply."""
-    # the inherited objects out of the collector's reach: its passes over them would
-    # write to (and so copy) every page the first process shares with this one
-    gc.freeze()
     for s in SIGNALS:
         signal.signal(s, signal.SIG_DFL)
     # held back by FigureWorker until now: a signal in between would have run the first
