@@ -212,10 +212,10 @@ def wanted(figures: bool, cpus: int, load: float) -> bool:
 def worker_for(scenario: Scenario, figures: bool) -> Any:
     """A ``FigureWorker`` where ``wanted`` (and the platform forks); else a context that
     yields None: the figures are then drawn in-process."""
-    import multiprocessing
-
-    forks = "fork" in multiprocessing.get_all_start_methods() and hasattr(signal, "pthread_sigmask")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
-    if forks and wanted(figures, cores(), load):
-        return FigureWorker(scenario)
+    if wanted(figures, cores(), load) and hasattr(signal, "pthread_sigmask"):
+        import multiprocessing   # 10 ms: not for a run without a worker
+
+        if "fork" in multiprocessing.get_all_start_methods():
+            return FigureWorker(scenario)
     return contextlib.nullcontext(None)
