@@ -99,10 +99,12 @@ def received(rx: ca.SX, t: ca.SX, p: ca.SX,
     # along the plan: the senders' rows are relative to it; the leader's re-based at t0
     nbr_eta = R["eta"] + t * R["eta_rate"] + ca.if_else(on, ca.vertcat(zero3, deg * plan["s0"]), 0)
     rel_global = deg * p - (R["p"] + t * R["p_rate"] + ca.if_else(on, deg * plan["p0"], 0))
+    # the leader's held message: the plan plus its deviation from the plan at t0 moving
+    # on a line, p0(t0) + (t − t0) v0(t0) + [p0p(t) − p0p(t0) − (t − t0) ṗ0p(t0)]
     p0 = R["p0"] + t * R["p0_rate"] + ca.if_else(
-        on, plan["p0"] - plan["p0_t0"] - (t - t0) * R["p0_rate"], 0)
+        on, plan["p0"] - plan["p0_t0"] - (t - t0) * plan["v0_t0"], 0)
     s0 = R["s0"] + t * R["s0_rate"] + ca.if_else(
-        on, plan["s0"] - plan["s0_t0"] - (t - t0) * R["s0_rate"], 0)
+        on, plan["s0"] - plan["s0_t0"] - (t - t0) * plan["s0_dot_t0"], 0)
     s0_rate = R["s0_rate"] - ca.if_else(on, plan["s0_dot_t0"], 0)   # relative, on
     relative = R["relative"] > 0.5
     return {"nbr_eta": nbr_eta, "nbr_rate": R["rate"], "deg": deg, "b": b,

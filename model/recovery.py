@@ -115,15 +115,19 @@ def plan_frame(t: ca.SX, lp: ca.SX, age: ca.SX, on: ca.SX) -> dict[str, ca.SX]:
     ½ |p̈0| τ², ~8-10 m over acoustic-100's 57 s rounds; along the plan, only the
     vehicle's deviation from the planned motion's curvature). The leader's own held
     message (p0, s0 at t0) is re-based at t0 = −age: the age line of a follower that
-    heard the leader in its latest round is the leader's send time (model/onboard.py).
+    heard the leader in its latest round is the leader's send time (model/onboard.py);
+    its deviation from the plan moves on a line, at the transmitted rates less the plan's
+    at t0, so a leader off its plan at a constant rate (``leader.deviation``) is
+    extrapolated exactly, and on the plan this is the plan itself.
     ``on`` is returned as the flag the corrections are selected by (``ca.if_else``,
     which yields 0 off whatever the plan's values: the line extrapolation, unchanged).
     """
     f = leader.leader_function()
     p0, v0, s0, s0_dot = f(t, lp)
-    p0_t0, _, s0_t0, s0_dot_t0 = f(-age, lp)
+    p0_t0, v0_t0, s0_t0, s0_dot_t0 = f(-age, lp)
     return {"on": on > 0.5, "p0": p0, "v0": v0, "s0": s0, "s0_dot": s0_dot,
-            "p0_t0": p0_t0, "s0_t0": s0_t0, "s0_dot_t0": s0_dot_t0, "t0": -age}
+            "p0_t0": p0_t0, "v0_t0": v0_t0, "s0_t0": s0_t0, "s0_dot_t0": s0_dot_t0,
+            "t0": -age}
 
 
 def freshness(age: ca.SX, age_scale: ca.SX) -> ca.SX:

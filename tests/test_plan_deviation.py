@@ -10,12 +10,13 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import casadi as ca
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
 import auvswarm as aw
-from auvswarm.model import leader, method3, protocol, sil
+from auvswarm.model import leader, method3, onboard, protocol, recovery, sil
 from auvswarm.sim import networked
 from auvswarm.sim.runner import leader_parameters, model_parameters, plan_parameters
 from auvswarm.sim.scenario import ScenarioError, list_scenarios
@@ -127,3 +128,29 @@ def test_the_cli_says_so_in_one_line(tmp_path):
 def test_the_flown_path_is_checked_for_reach():
     with pytest.raises(ScenarioError, match=r"^leader\.deviation\.y: the path must stay"):
         aw.load("range-comms").replace({"leader.deviation.y.rate": 1e6})
+
+
+def test_the_leaders_held_message_follows_a_constant_rate_deviation():
+    """Along the plan, the leader's held message moves with the plan plus its deviation
+    on a line (model/recovery.py ``plan_frame``): a leader 2 m ahead of its plan and
+    0.05 m/s faster is extrapolated exactly over 50 s (held on the plan alone: 2.5 m)."""
+    sc = aw.load("acoustic-100").replace({"leader.deviation.x.offset": 2.0,
+                                          "leader.deviation.x.rate": 0.05})
+    plan, flown = plan_parameters(sc), leader_parameters(sc)
+    t0, t, o = 100.0, 150.0, onboard.rx_offset
+    msg = np.array(onboard.leader_message()(t0, flown)[0]).ravel()
+    rx = np.zeros(onboard.NRX)
+    rx[[o("b"), o("deg"), o("w"), o("age")]] = (1.0, 1.0, 1.0, -t0)   # heard at t0
+    rx[o("p0"):o("p0") + onboard.NLEADER_MSG] = msg
+    R, ts, p, lps = (ca.SX.sym(k, n) for k, n in (("rx", onboard.NRX), ("t", 1), ("p", 3),
+                                                    ("lp", leader.NLP)))
+    got = onboard.received(R, ts, p, recovery.plan_frame(ts, lps, R[o("age")], 1.0))
+    f = ca.Function("f", [R, ts, p, lps], [got["rel0"]])
+    P = np.array([1.0, 2.0, 3.0])
+    p0_flown = _path(np.array([t]), flown)[0]
+    rel0 = np.array(f(rx, t, P, plan)).ravel()
+    np.testing.assert_allclose(rel0, P - p0_flown, rtol=0, atol=1e-9)
+    # the plan alone would keep the deviation of t0: 0.05 m/s x 50 s behind
+    p0_plan_t0 = _path(np.array([t0]), plan)[0]
+    held = np.array(msg[0:3] + t0 * msg[3:6]) - p0_plan_t0 + _path(np.array([t]), plan)[0]
+    assert np.linalg.norm(held - p0_flown) == pytest.approx(2.5, abs=0.05)

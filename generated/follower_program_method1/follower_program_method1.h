@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:6c3614ed02e9138d54c32180d745947a360b1c4191a415e6004af1f4fef87688
+ * model content hash: sha256:f531fc10e3969cef3a359d331fbf36bc7c9b1508d0c42a1631794dfdf9459041
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:96ce61a161ffeb514b9ed9124cefb296caf56a49f6938021fcfc3cb663b87b81
+ * model content hash: sha256:9832c319f8de42f7ea4f46b48f0c0e60f0ba6719ab582cb64b014989fc4c7cd1
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2
