@@ -96,14 +96,21 @@ CELL ?= 10
 CAMPAIGNS ?= runs/campaigns
 CAMPAIGN_SWEEP = nice -n 10 .venv/bin/auvswarm sweep --workers 2 --no-progress
 campaigns: setup
+	# each with the safety filter off and on, on the same SEEDS seeds
 	for s in range-comms acoustic-6 optical-100 acoustic-100; do \
-	  $(CAMPAIGN_SWEEP) $$s --runs $(SEEDS) --out $(CAMPAIGNS)/$$s; done
+	  $(CAMPAIGN_SWEEP) $$s --grid --runs $(SEEDS) --vary safety.enabled=false,true \
+	  --out $(CAMPAIGNS)/$$s || exit $$?; done
 	$(CAMPAIGN_SWEEP) range-comms --grid --runs $(CELL) --out $(CAMPAIGNS)/map-range-comms \
 	  --vary comms.period=0.5,1.0,2.0,4.0,8.0 --vary comms.drop=0.0,0.2,0.4,0.6,0.8
 	$(CAMPAIGN_SWEEP) acoustic-6 --grid --runs $(CELL) --out $(CAMPAIGNS)/map-acoustic-6 \
 	  --vary comms.period=4.0,6.0,8.0,12.0,16.0 --vary comms.drop=0.0,0.2,0.4,0.6,0.8
 	$(CAMPAIGN_SWEEP) optical-100 --grid --runs $(CELL) --out $(CAMPAIGNS)/map-optical-100 \
 	  --vary comms.optical.attenuation=0.1,0.15,0.2,0.3,0.4 --vary comms.drop=0.05,0.2,0.4,0.6
+	$(CAMPAIGN_SWEEP) optical-100 --grid --runs $(CELL) --out $(CAMPAIGNS)/map-optical-100-period \
+	  --vary comms.period=0.2,0.5,1.0,2.0 --vary comms.drop=0.05,0.3,0.6
+	# acoustic-100 with a leader off its plan (leader.deviation): along-track speed error
+	$(CAMPAIGN_SWEEP) acoustic-100 --grid --runs $(CELL) --out $(CAMPAIGNS)/map-acoustic-100-deviation \
+	  --vary leader.deviation.x.rate=0.0,0.025,0.05,0.075,0.1
 	# acoustic-100 over the TDMA round: the Micro-Modem's 61 s, and shorter rounds of a
 	# hypothetical modem (no probe, 100 kbit/s) that isolate the round's length
 	$(CAMPAIGN_SWEEP) acoustic-100 --grid --runs $(CELL) --out $(CAMPAIGNS)/map-acoustic-100-round \
@@ -112,4 +119,5 @@ campaigns: setup
 	$(PY) -m auvswarm.sim.sweep_table $(CAMPAIGNS)/range-comms $(CAMPAIGNS)/acoustic-6 \
 	  $(CAMPAIGNS)/optical-100 $(CAMPAIGNS)/acoustic-100 $(CAMPAIGNS)/map-range-comms \
 	  $(CAMPAIGNS)/map-acoustic-6 $(CAMPAIGNS)/map-optical-100 \
-	  $(CAMPAIGNS)/map-acoustic-100-round --out $(CAMPAIGNS)/table
+	  $(CAMPAIGNS)/map-optical-100-period $(CAMPAIGNS)/map-acoustic-100-round \
+	  $(CAMPAIGNS)/map-acoustic-100-deviation --out $(CAMPAIGNS)/table

@@ -6,7 +6,8 @@ base: swarm-100
 name: acoustic-100
 description: >-
   swarm-100 on a shared acoustic channel: Micro-Modem rate-5 PSK, 928-bit messages,
-  TDMA over 101 slots in 61 s, 150 m hearing range; 600 s.
+  TDMA over 101 slots in 61 s, 150 m hearing range; held values moved along the
+  leader's plan; 600 s.
 time:
   t_final: 600.0
   steady_window: [500.0, 600.0]
@@ -42,3 +43,12 @@ startup:
 # start 1.11 m apart.
 followers:
   initial: {spread: 0.5, seed: 7, theta: [-0.2, 0.2], psi: [-0.3, 0.3]}
+
+# One leader message a minute: between messages the followers move held values along the
+# leader's plan (recovery.extrapolate: plan) and dead-reckon on it when they hear nothing
+# (model/recovery.py). With lines instead, the error of a held value grows with the
+# square of the round: steady E_P max 6.2 m, no run converges (seed 1). A leader off its
+# plan (leader.deviation) is followed to within 0.5 m up to about 0.05 m/s (README).
+recovery:
+  extrapolate: plan
+  dead_reckoning: plan
