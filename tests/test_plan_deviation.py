@@ -7,8 +7,6 @@ get the plan; bad values are one-line errors naming the field.
 """
 from __future__ import annotations
 
-import subprocess
-import sys
 
 import casadi as ca
 import numpy as np
@@ -21,7 +19,8 @@ from auvswarm.sim import networked
 from auvswarm.sim.runner import leader_parameters, model_parameters, plan_parameters
 from auvswarm.sim.scenario import ScenarioError, list_scenarios
 
-CLI = "import sys; from auvswarm.sim.cli import main; sys.exit(main())"
+from cli_run import run_error
+
 #: x: 2 m ahead and 0.05 m/s faster than planned; y: a 1 m larger cosine.
 DEVIATION = {"leader.deviation.x.offset": 2.0, "leader.deviation.x.rate": 0.05,
              "leader.deviation.y.cos": 1.0}
@@ -116,13 +115,8 @@ def test_hostile_deviations_name_their_axis(axis, term, value):
 
 
 def test_the_cli_says_so_in_one_line(tmp_path):
-    f = tmp_path / "bad.yaml"
-    f.write_text("base: range-comms\nleader:\n  deviation:\n    x: {rate: fast}\n")
-    r = subprocess.run([sys.executable, "-c", CLI, "run", str(f), "--no-figures",
-                        "--out", str(tmp_path / "o")], capture_output=True, text=True)
-    assert r.returncode == 2
-    assert r.stderr.strip().count("\n") == 0
-    assert r.stderr.startswith("auvswarm: error: leader.deviation.x.rate:")
+    line = run_error(tmp_path, "base: range-comms\nleader:\n  deviation:\n    x: {rate: fast}\n")
+    assert line.startswith("auvswarm: error: leader.deviation.x.rate:")
 
 
 def test_the_flown_path_is_checked_for_reach():

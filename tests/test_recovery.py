@@ -9,8 +9,6 @@ well-posed; the settings off change nothing; bad settings are one-line errors.
 """
 from __future__ import annotations
 
-import subprocess
-import sys
 
 import casadi as ca
 import numpy as np
@@ -25,7 +23,8 @@ from auvswarm.sim.network import CommsModel, Mode, Network, Outage
 from auvswarm.sim.runner import leader_parameters, model_parameters
 from auvswarm.sim.scenario import ScenarioError
 
-CLI = "import sys; from auvswarm.sim.cli import main; sys.exit(main())"
+from cli_run import run_error
+
 AGE, W = onboard.rx_offset("age"), onboard.rx_offset("w")
 T1, SILENCE = 60.0, 30.0
 
@@ -219,13 +218,8 @@ def test_bad_settings_are_one_line_errors(key, value, field):
 def test_recovery_needs_messages_and_the_cli_says_so(tmp_path):
     with pytest.raises(ScenarioError, match="^recovery: needs a comms section"):
         aw.load("paper-dy2").replace({"recovery.dead_reckoning": "plan"})
-    f = tmp_path / "bad.yaml"
-    f.write_text("base: range-comms\nrecovery:\n  relax: -3\n")
-    r = subprocess.run([sys.executable, "-c", CLI, "run", str(f), "--no-figures",
-                        "--out", str(tmp_path / "o")], capture_output=True, text=True)
-    assert r.returncode == 2
-    assert r.stderr.strip().count("\n") == 0
-    assert r.stderr.startswith("auvswarm: error: recovery.relax:")
+    line = run_error(tmp_path, "base: range-comms\nrecovery:\n  relax: -3\n")
+    assert line.startswith("auvswarm: error: recovery.relax:")
 
 
 def test_defaults_are_off():
