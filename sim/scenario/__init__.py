@@ -4,11 +4,15 @@ A scenario is a YAML mapping (built-in ones in the data folder ``sim/scenarios/`
 ``paper.yaml`` shows every section). Modules:
 
 - ``schema.py``: the typed schema, one frozen pydantic model per section, and every default;
+- ``leader.py``, ``comms.py``, ``plant.py``, ``recovery.py``, ``safety.py``: the
+  sections the schema imports (the leader's path and its deviation from the plan, the
+  links and channels, the truth plant, recovery, the safety filter);
 - ``types.py``: the checked field types the schema is written in;
 - ``errors.py``: ``ScenarioError`` (``<dotted field path>: <what is allowed>``) and the
   translation of the library's errors into it;
 - ``files.py``: finding and reading files, ``base:`` merging;
-- ``rules.py``: cross-field rules, generated followers, the switching schedule;
+- ``rules.py``: cross-field rules, generated followers, the switching schedule
+  (``channel_rules.py`` for the channels, ``bounds.py`` for the size of the work);
 - ``build.py``: the ``Scenario`` object, ``build_scenario`` and ``load_scenario``;
 - ``settings.py``: settings by dotted path (``auvswarm sweep --vary``).
 
