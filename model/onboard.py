@@ -173,7 +173,7 @@ def program(method: Method = protocol.M1, predict: bool = True, shield: bool = T
     eta_hat = c[e0:e0 + protocol.NETA]
     # silent (α_i = 0) with the plan: dead reckoning on it (model/recovery.py)
     silent = ca.logic_and(rec[0] > 0.5, rx["deg"] + rx["b"] <= 1e-9)
-    dr, s_rate = recovery.plan_rate(t, S["lp"], S["p"], eta_hat, rec[1], rx["relative"])
+    dr, s_rate = recovery.plan_rate(plan, S["p"], eta_hat, rec[1], rx["relative"])
     c_next = c + S["T"] * ca.vertcat(f + rate + ca.if_else(silent, dr, 0), c_rest)
     v = ground_velocity(method, att, c)
     v_e = v - eso.p0_dot_hat(eta_hat[3:6])

@@ -24,7 +24,7 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     # cascaded ESOs, Eqs. (13), (14), (18)
     ("kq", 3), ("kr", 3), ("Kp1", 3), ("Kp2", 3), ("Kp3", 3), ("D_max", 1),
     # the origin of the translational ESO's ξp: 0 the leader (Eq. (15)), 1 the formation
-    # point p0 + d_i (project; model/protocol.py ``eso_position``)
+    # point p0 + d_i (project; model/eso.py ``observed_position``)
     ("eso_origin", 1),
     # guidance, Eqs. (20)-(22)
     ("Delta_y", 1), ("U_eps", 1), ("gamma_max", 1),

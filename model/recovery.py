@@ -136,15 +136,16 @@ def freshness(age: ca.SX, age_scale: ca.SX) -> ca.SX:
                       1.0 / (1.0 + ca.fmax(age, 0.0) / ca.fmax(age_scale, 1e-300)), 1.0)
 
 
-def plan_rate(t: ca.SX, lp: ca.SX, p: ca.SX, eta_hat: ca.SX, relax: ca.SX,
+def plan_rate(plan: dict[str, ca.SX], p: ca.SX, eta_hat: ca.SX, relax: ca.SX,
               relative: ca.SX) -> tuple[ca.SX, ca.SX]:
     """(the added η̂ rate, ŝ') of a silent follower dead-reckoning on the plan.
 
-    Returns the 6 rows [λ (1 − relative)(p − p0p − p̂_e); ṡ0p + λ (s0p − ŝ)] that are
-    added to the prediction (``observer.prediction``: R ν̂ − ṗ^e_0(ŝ), 0) while α_i = 0,
-    and the course rate ṡ0p + λ (s0p − ŝ) its message carries.
+    ``plan`` the plan at the present (``plan_frame``: p0p, s0p, ṡ0p at t, whatever its
+    flag). Returns the 6 rows [λ (1 − relative)(p − p0p − p̂_e); ṡ0p + λ (s0p − ŝ)] that
+    are added to the prediction (``observer.prediction``: R ν̂ − ṗ^e_0(ŝ), 0) while
+    α_i = 0, and the course rate ṡ0p + λ (s0p − ŝ) its message carries.
     """
-    p0p, _, s0p, s0dp = leader.leader_function()(t, lp)
+    p0p, s0p, s0dp = plan["p0"], plan["s0"], plan["s0_dot"]
     s_rate = s0dp + relax * (s0p - eta_hat[3:6])
     p_rate = relax * (1 - relative) * (p - p0p - eta_hat[0:3])
     return ca.vertcat(p_rate, s_rate), s_rate

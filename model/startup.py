@@ -12,8 +12,10 @@ starts from them:
   (η = [p_i − p0; s0], model/observer.py);
 * ŝ_i(0) = s0(0), the leader's planned course, flight-path angle and speed (Eq. (3));
 * the translational ESO's output state at its first measurement,
-  ξ̂p(0) = R^B_I p̂_e,i(0) (Eqs. (15), (19)), the only other controller state that
-  ``protocol.initial_state`` derives from η̂(0).
+  ξ̂p(0) = R^B_I (p̂_e,i(0) − o d_i) (Eqs. (15), (19); o = ``eso_origin``,
+  ``eso.observed_position``), the only other controller state that
+  ``protocol.initial_state`` derives from η̂(0); ``startup_function`` sets it whatever
+  the start.
 
 ``zero`` (the default) is the paper's start, ``swarm.initial_function`` unchanged. A
 centralized method (Method 3) has no η̂ and starts as it always does.
@@ -30,9 +32,8 @@ from .swarm import M1, PLANT, eta_rows
 ESTIMATES = ("zero", "plan")
 
 
-def planned_estimates(pose: ca.SX, lp: ca.SX, d: ca.SX | None = None,
-                      origin: ca.SX | float = 0.0) -> tuple[ca.SX, ca.SX]:
-    """(η̂_i(0), ξ̂p,i(0)) of one follower from its fix and the leader's plan.
+def planned_estimates(pose: ca.SX, lp: ca.SX) -> ca.SX:
+    """η̂_i(0) of one follower from its fix and the leader's plan.
 
     Parameters
     ----------
@@ -40,22 +41,14 @@ def planned_estimates(pose: ca.SX, lp: ca.SX, d: ca.SX | None = None,
         The follower's initial pose [x, y, z, θ, ψ] (its surface fix and attitude).
     lp : SX (leader.NLP)
         The leader's path parameters (model/leader.py), its plan.
-    d, origin : SX (3), SX or float
-        The follower's offset and the ESO's origin (``eso.observed_position``); 0 (the
-        default) observes p̂_e as Eq. (15) prints it.
 
     Returns
     -------
-    eta_hat0 : SX (6)
+    SX (6)
         [p_i(0) − p0(0); s0(0)]: the true η_i(0) of Eq. (11).
-    xi_p0 : SX (3)
-        R^B_I(ψ, θ) (p̂_e(0) − origin d) (Eq. (15)): the translational ESO's first
-        measurement.
     """
     p0, _, s0, _ = leader.leader_function()(0.0, lp)
-    p_e = pose[0:3] - p0
-    d = ca.SX.zeros(3) if d is None else d
-    return ca.vertcat(p_e, s0), eso.xi_p(pose[4], pose[3], eso.observed_position(p_e, d, origin))
+    return ca.vertcat(pose[0:3] - p0, s0)
 
 
 def startup_function(n: int, method: Method = M1, veh: Vehicle = PLANT,
@@ -91,11 +84,9 @@ def startup_function(n: int, method: Method = M1, veh: Vehicle = PLANT,
         x0, x1 = eso_output_rows(method, veh)
         p1, l1, d1 = ca.SX.sym("pose", 5), ca.SX.sym("lp", leader.NLP), ca.SX.sym("d", 3)
         o, eta_in = ca.SX.sym("origin"), ca.SX.sym("eta", 6)   # η̂(0) of initial_function
-        if estimates == "plan":
-            eta1, xi1 = planned_estimates(p1, l1, d1, o)
-        else:
-            eta1 = eta_in
-            xi1 = eso.xi_p(p1[4], p1[3], eso.observed_position(eta1[0:3], d1, o))
+        eta1 = planned_estimates(p1, l1) if estimates == "plan" else eta_in
+        # the translational ESO's first measurement (Eqs. (15), (19)) from that η̂(0)
+        xi1 = eso.xi_p(p1[4], p1[3], eso.observed_position(eta1[0:3], d1, o))
         one = ca.Function("start1", [p1, l1, d1, o, eta_in], [eta1, xi1])
         origin = params.unpack(prm)["eso_origin"]
         eta0, xi0 = one.map(n)(pose, ca.repmat(lp, 1, n), D, ca.repmat(origin, 1, n),

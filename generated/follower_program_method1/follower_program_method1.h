@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:f531fc10e3969cef3a359d331fbf36bc7c9b1508d0c42a1631794dfdf9459041
+ * model content hash: sha256:bd4d16dc7a8bc0861db63fcd51328b6e7f30d47deb4ca9719b64ea1d83617f3e
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2

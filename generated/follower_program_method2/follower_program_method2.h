@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:9832c319f8de42f7ea4f46b48f0c0e60f0ba6719ab582cb64b014989fc4c7cd1
+ * model content hash: sha256:1fc0ae1a0e8ded0b0bdea9cc5422ab072e7aa91384628fb5b55810f039c8122f
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2
