@@ -103,7 +103,7 @@ class SwarmKernel:
         lib.auvswarm_work.restype = _INT
         lib.auvswarm_work.argtypes = [_INT]
         self._run, self._out = lib.auvswarm_run, lib.auvswarm_outputs
-        self._run.argtypes = [_P, _P, _P, _P, _INT, _INT, ctypes.c_double, _P, _P, _P]
+        self._run.argtypes = [_P, _P, _P, _P, _P, _INT, _INT, ctypes.c_double, _P, _P, _P]
         self._out.argtypes = [_P, _P, ctypes.c_double, _P, _P, _P]
         self._lib, self.n, self.nx = lib, n, self.meta["nx"]
         self.nout = sum(rows for _, rows in self.meta["outputs"])
@@ -143,9 +143,11 @@ class SwarmKernel:
         self._s.b = graph.b.ctypes.data
         self._graph = graph
 
-    def run(self, X: np.ndarray, t: np.ndarray, dist: np.ndarray, L: int, m: int,
-            dt: float, log: bool = True) -> tuple[np.ndarray, ...]:
-        """L intervals of m steps from X (NX × N); t (L·m,), dist (L·m, NDIST, N).
+    def run(self, X: np.ndarray, t: np.ndarray, dist: np.ndarray, row: np.ndarray, L: int,
+            m: int, dt: float, log: bool = True) -> tuple[np.ndarray, ...]:
+        """L intervals of m steps from X (NX × N); t (L·m,), the draws dist (D, NDIST, N)
+        and the draw of each step, row (L·m,) in 0..D − 1 (a draw held over several steps
+        is passed once: no block-sized copy of the disturbance).
 
         Returns X_next (NX, N) and, with ``log``, X_log (L, NX, N), out (L, NOUT, N)
         and lead (L, NLEAD): the state and outputs at the start of each interval.
@@ -153,13 +155,18 @@ class SwarmKernel:
         X = np.array(X, dtype=float, order="C")
         t = np.ascontiguousarray(t, dtype=float)
         dist = np.ascontiguousarray(dist, dtype=float)
-        if dist.shape != (L * m, self.meta["ndist"], self.n) or t.shape != (L * m,):
-            raise ValueError(f"t {t.shape} and dist {dist.shape} for L·m = {L * m} steps")
+        row = np.ascontiguousarray(row, dtype=np.int64)
+        if (dist.ndim != 3 or dist.shape[1:] != (self.meta["ndist"], self.n)
+                or t.shape != (L * m,) or row.shape != (L * m,)):
+            raise ValueError(f"t {t.shape}, dist {dist.shape} and row {row.shape} for "
+                             f"L·m = {L * m} steps of (D, {self.meta['ndist']}, {self.n}) draws")
+        if row.size and not 0 <= row.min() <= row.max() < dist.shape[0]:
+            raise ValueError(f"row: draws 0..{dist.shape[0] - 1}, got {row.min()}..{row.max()}")
         bufs = ((np.empty((L, self.nx, self.n)), np.empty((L, self.nout, self.n)),
                  np.empty((L, self.nlead))) if log else ())
         ptrs = [b.ctypes.data for b in bufs] or [None] * 3
         self._run(ctypes.byref(self._s), X.ctypes.data, t.ctypes.data, dist.ctypes.data,
-                  L, m, dt, *ptrs)
+                  row.ctypes.data, L, m, dt, *ptrs)
         return (X, *bufs)
 
     def outputs(self, X: np.ndarray, t: float, dist: np.ndarray

@@ -321,11 +321,13 @@ static void auvswarm_timed(const auvswarm_swarm* s, casadi_int threads, int prob
 
 /* L logged intervals of m steps from X (in place): at the start of interval l the state
  * goes to X_log + l NX n (unless X_log is NULL: no log), the outputs to out + l NOUT n
- * and lead + l NLEAD; step q of the block is at t[q] with dist + q NDIST n. */
+ * and lead + l NLEAD; step q of the block is at t[q] with the draw dist + row[q] NDIST n
+ * (dist: draws of NDIST x n each, held over several steps, so a block passes each
+ * once and a held draw is packed once, not once a step). */
 int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const double* dist,
-                 casadi_int L, casadi_int m, double dt, double* X_log, double* out,
-                 double* lead) {
-  casadi_int n = s->n, l, q, nd = AUVSWARM_NDIST * s->n;
+                 const casadi_int* row, casadi_int L, casadi_int m, double dt, double* X_log,
+                 double* out, double* lead) {
+  casadi_int n = s->n, l, q, nd = AUVSWARM_NDIST * s->n, packed = -1;
   double *Xt = auvswarm_w(s, W_XT), *Xn = auvswarm_w(s, W_XS), *next, t0;
   auvswarm_swarm now = *s;   /* s with the threads of this step */
   int probe;
@@ -333,13 +335,15 @@ int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const doub
   for (l = 0; l < L; ++l) {
     if (X_log) {
       auvswarm_unpack(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
-      auvswarm_pack(dist + l * m * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
+      if (row[l * m] != packed)
+        auvswarm_pack(dist + (packed = row[l * m]) * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
       auvswarm_log(&now, Xt, t[l * m], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
     }
     for (q = l * m; q < (l + 1) * m; ++q) {
       now.threads = auvswarm_choose(s, &probe);
       t0 = s->tune ? auvswarm_clock() : 0.0;
-      auvswarm_pack(dist + q * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
+      if (row[q] != packed)
+        auvswarm_pack(dist + (packed = row[q]) * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
       next = auvswarm_step(&now, Xt, Xn, t[q], dt);
       if (next != Xt) { Xn = Xt; Xt = next; }
       if (s->tune) auvswarm_timed(s, now.threads, probe, auvswarm_clock() - t0);

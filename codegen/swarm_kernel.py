@@ -38,8 +38,9 @@ CFLAGS = ("-O3", "-march=native", "-ffp-contract=off", *soa.SIMD_FLAGS,
           *(("-mprefer-vector-width=512",) if platform.machine() in ("x86_64", "AMD64")
             else ()))
 LIBS = ("-lmvec", "-lm", "-pthread")
-#: Version of the driver's interface (in the metadata; the binding checks it).
-ABI = 2
+#: Version of the driver's interface (in the metadata; the binding checks it); 3: a
+#: block's disturbance is its draws and each step's row of them.
+ABI = 3
 #: Threads a run's kernel may use (sim/backends.py; the driver chooses, step by step,
 #: serial or these, codegen/swarm_pool.c, and runs serial below 16 tiles a thread):
 #: `bench --threads` on the idle 2-core machine, adaptive / serial: 1.01 (N = 600),
@@ -164,8 +165,8 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
               "int auvswarm_outputs(const auvswarm_swarm* s, const double* X, double t, "
               "const double* dist, double* out, double* lead);\n"
               "int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, "
-              "const double* dist, casadi_int L, casadi_int m, double dt, double* X_log, "
-              "double* out, double* lead);\n")
+              "const double* dist, const casadi_int* row, casadi_int L, casadi_int m, double dt, "
+              "double* X_log, double* out, double* lead);\n")
     return {f"{name}.c": text.encode(), f"{name}.h": header.encode()}
 
 

@@ -91,9 +91,10 @@ class Backend:
         """The logged outputs at (X, t, d): names of ``swarm.LOG_OUTPUTS``."""
         raise NotImplementedError
 
-    def block(self, X: np.ndarray, ts: np.ndarray, ds: np.ndarray, topo: Topo,
-              dt: float) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """L·m steps (L ≤ ``max_block``) at times ``ts``, disturbances ``ds`` (L·m, 5, N).
+    def block(self, X: np.ndarray, ts: np.ndarray, ds: np.ndarray, row: np.ndarray,
+              topo: Topo, dt: float) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """L·m steps (L ≤ ``max_block``) at times ``ts``; step q's disturbance is the
+        draw ``ds[row[q]]`` (draws (D, rows, N), sim/draws.py).
 
         Returns
         -------
@@ -178,7 +179,8 @@ class CBackend(Backend):
 
     def step(self, X, t, d, topo, dt):
         self._k.use(topo)
-        return self._k.run(X, np.array([t]), d[None], 1, 1, dt, log=False)[0]
+        return self._k.run(X, np.array([t]), d[None], np.zeros(1, np.int64), 1, 1, dt,
+                           log=False)[0]
 
     def outputs(self, X, t, d, topo):
         self._k.use(topo)
@@ -187,10 +189,10 @@ class CBackend(Backend):
         return {k: (named[k].reshape(-1, 1) if k in swarm.LEADER_OUTPUTS else named[k])
                 for k in swarm.LOG_OUTPUTS}
 
-    def block(self, X, ts, ds, topo, dt):
+    def block(self, X, ts, ds, row, topo, dt):
         self._k.use(topo)
         L = len(ts) // self.m
-        X_next, X_log, out, lead = self._k.run(X, ts, ds, L, self.m, dt)
+        X_next, X_log, out, lead = self._k.run(X, ts, ds, row, L, self.m, dt)
         named = self._k.split(out, lead)
         outs = {k: (named[k].T if k in swarm.LEADER_OUTPUTS else named[k].transpose(1, 0, 2))
                 for k in swarm.LOG_OUTPUTS}

@@ -46,6 +46,7 @@ from ..model import kernels, swarm
 from ..model.registry import METHODS
 from . import limits
 from .cliargs import UsageError
+from .disturbance import Disturbance
 from .runner import leader_parameters, model_parameters, simulate
 from .scenario import Scenario, load_scenario
 
@@ -119,11 +120,12 @@ def kernel_point(n: int, library: Path, sim_s: float, repeats: int, threads: int
     X = np.array(swarm.initial_function(n)(pose))
     L = max(1, int(round(sim_s / paper.dt)) // m)
     ts = paper.dt * np.arange(L * m)
-    ds = np.zeros((L * m, k.meta["ndist"], n))
+    rows = Disturbance.of(paper).index(ts)     # the paper's draws, each held two steps
+    ds = np.zeros((rows[-1] + 1, k.meta["ndist"], n))
     wall, cpu = [], []
     for _ in range(repeats):
         t0, c0 = time.perf_counter(), time.process_time()
-        X = k.run(X, ts, ds, L, m, paper.dt)[0]
+        X = k.run(X, ts, ds, rows, L, m, paper.dt)[0]
         wall.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
     loop_s = statistics.median(wall)

@@ -85,16 +85,27 @@ class Disturbance:
         One generator draws one (N, 5) block per row, in time order, so the table for a
         longer horizon extends the one for a shorter horizon without changing it.
         """
-        rng = np.random.default_rng(self.seed)
+        rng = self.generator()
         out = np.empty((self.n_draws(t_final), self.n_followers, len(CHANNELS)))
         # filled chunk by chunk, in place: the same numbers as one (N, 5) draw per row
         # (the generator's stream does not depend on how it is cut), without the two
         # temporaries of the whole table that sigma * rows and clip made (2.4 GB peak at
         # N = 10,000 over 20 s)
-        step = max(1, CHUNK_VALUES // (self.n_followers * len(CHANNELS)))
+        step = self.chunk_rows()
         for k in range(0, len(out), step):
-            chunk = out[k:k + step]
-            rng.standard_normal(chunk.shape, out=chunk)
-            np.multiply(chunk, self.sigma, out=chunk)
-            np.clip(chunk, -self.bound, self.bound, out=chunk)
+            self.draw(rng, out[k:k + step])
         return out
+
+    def generator(self) -> np.random.Generator:
+        """A generator at the start of the draws (``draw`` takes the rows from it)."""
+        return np.random.default_rng(self.seed)
+
+    def chunk_rows(self) -> int:
+        """Rows of a chunk of ``CHUNK_VALUES`` values."""
+        return max(1, CHUNK_VALUES // (self.n_followers * len(CHANNELS)))
+
+    def draw(self, rng: np.random.Generator, out: np.ndarray) -> None:
+        """The next ``len(out)`` rows of the table from ``rng``, into ``out`` (k, N, 5)."""
+        rng.standard_normal(out.shape, out=out)
+        np.multiply(out, self.sigma, out=out)
+        np.clip(out, -self.bound, self.bound, out=out)

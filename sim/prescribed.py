@@ -16,8 +16,14 @@ from ..model.spec import Method, Vehicle
 from .backends import Backend, Topo
 from . import sensors
 from .disturbance import Disturbance
+from .draws import Draws
 from .recorder import Divergence, Recorder, first_divergence, step_counts
 from .scenario import Scenario
+
+
+#: Most values of the draws a block reads (sim/draws.py: 64 MB of doubles, 160 draws of
+#: 10,000 followers).
+MAX_DRAW_VALUES = 8_000_000
 
 
 @dataclass
@@ -27,7 +33,7 @@ class _Loop:
     sc: Scenario
     be: Backend
     dist: Disturbance
-    table: np.ndarray
+    draws: Draws
     topos: dict[int, Topo]
     n_steps: int
     log_every: int
@@ -36,7 +42,7 @@ class _Loop:
 
     def disturbance(self, t: float) -> np.ndarray:
         """The disturbance (and sensor noise) held at t, (rows, N)."""
-        return self.table[min(self.dist.index(t), len(self.table) - 1)].T
+        return self.draws.at(self.dist.index(t))
 
 
 class _NoBar:
@@ -102,12 +108,15 @@ def switch_steps(sc: Scenario, n_steps: int) -> np.ndarray:
 
 def _block_span(lp: _Loop, k: int) -> int:
     """Steps of the largest block that starts at k and ends before the next switch and
-    the end (0: none)."""
+    the end (0: none), of at most ``MAX_DRAW_VALUES`` drawn values but one interval."""
     if not lp.be.max_block or k % lp.log_every:
         return 0
     nxt = lp.switches[lp.switches > k]
     room = min(lp.n_steps, nxt[0] if nxt.size else lp.n_steps) - k
-    return min(lp.be.max_block, room // lp.log_every) * lp.log_every
+    per_draw = lp.dist.n_followers * lp.draws.rows_per_draw
+    per_interval = lp.dist.rate_hz * lp.sc.dt * lp.log_every      # draws an interval spans
+    draws = max(1, int((MAX_DRAW_VALUES / per_draw - 1) / per_interval))
+    return min(lp.be.max_block, draws, room // lp.log_every) * lp.log_every
 
 
 def _block(lp: _Loop, rec: Recorder, X: np.ndarray, k: int, span: int,
@@ -116,9 +125,9 @@ def _block(lp: _Loop, rec: Recorder, X: np.ndarray, k: int, span: int,
     finite (then nothing is recorded)."""
     sc = lp.sc
     ts = np.arange(k, k + span) * sc.dt     # the same floats as k * dt step by step
-    ds = lp.table[np.minimum(lp.dist.index(ts), len(lp.table) - 1)]
-    X_next, X_log, out = lp.be.block(X, ts, np.transpose(ds, (0, 2, 1)), lp.topos[idx],
-                                     sc.dt)
+    rows = np.minimum(lp.dist.index(ts), lp.draws.n_draws - 1)
+    ds = lp.draws.window(int(rows[0]), int(rows[-1]) + 1)
+    X_next, X_log, out = lp.be.block(X, ts, ds, rows - rows[0], lp.topos[idx], sc.dt)
     if not (np.isfinite(X_next).all() and np.isfinite(X_log).all()):
         return None
     L = span // lp.log_every
@@ -136,10 +145,10 @@ def run(sc: Scenario, be: Backend, X: np.ndarray, method: Method, veh: Vehicle,
     dist = Disturbance.of(sc)
     # each graph in the backend's form once, before the steps
     topos = {i: be.topology(top) for i, top in enumerate(sc.schedule.topologies)}
-    table = sensors.with_noise(dist.table(sc.t_final), sc.seed, veh)
-    lp = _Loop(sc, be, dist, table, topos, n_steps, log_every,
+    draws = Draws(dist, dist.n_draws(sc.t_final), len(veh.noise), sc.seed)
+    lp = _Loop(sc, be, dist, draws, topos, n_steps, log_every,
                switch_steps(sc, n_steps), swarm.state_names(method, veh))
-    X = sensors.first_sample(X, method, veh, be.const.lp, be.const.prm, table[0].T)
+    X = sensors.first_sample(X, method, veh, be.const.lp, be.const.prm, draws.at(0))
     bar = _bar(progress, n_steps, f"{sc.name} {method.name}")
     single_until, k = -1, 0        # step by step up to single_until (a non-finite block)
     divergence = None

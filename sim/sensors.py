@@ -18,11 +18,15 @@ from ..model.spec import Method, Vehicle
 STREAM = 14
 
 
+def noise_generator(seed: int) -> np.random.Generator:
+    """The sensors' generator of a scenario's seed, at the start of its draws."""
+    return np.random.default_rng([seed, STREAM])
+
+
 def noise_table(seed: int, n_draws: int, n_followers: int, rows: int) -> np.ndarray:
     """Unit normal draws, (n_draws, N, rows); a longer horizon extends a shorter one."""
-    rng = np.random.default_rng([seed, STREAM])
     # one call fills the rows in order: the same numbers as one (N, rows) draw per row
-    return rng.standard_normal((n_draws, n_followers, rows))
+    return noise_generator(seed).standard_normal((n_draws, n_followers, rows))
 
 
 def with_noise(table: np.ndarray, seed: int, veh: Vehicle) -> np.ndarray:

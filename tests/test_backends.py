@@ -67,7 +67,9 @@ def test_swarm_kernel_equals_the_interpreter_after_one_step(swarm_c, graph):
     H = np.diag(A.sum(axis=0) + b) - A
     args = (X, 3.7, lp, A, b.reshape(1, -1), np.linalg.inv(H), d, D_off, prm)
     ref = np.array(F["step"](*args, 0.005))
-    assert _rel_err(k.run(X, np.array([3.7]), d[None], 1, 1, 0.005, log=False)[0], ref) <= 1e-12
+    one = np.zeros(1, np.int64)
+    assert _rel_err(k.run(X, np.array([3.7]), d[None], one, 1, 1, 0.005, log=False)[0],
+                    ref) <= 1e-12
     named = k.split(*k.outputs(X, 3.7, d))
     for name, r in zip(F["outputs"].name_out(), F["outputs"](*args)):
         r = np.array(r)
@@ -76,7 +78,7 @@ def test_swarm_kernel_equals_the_interpreter_after_one_step(swarm_c, graph):
 
 def test_block_equals_its_steps(swarm_c):
     """L intervals of m steps in one call: the steps one by one and the outputs at each
-    interval's start."""
+    interval's start; a draw held over steps (row) is the one each step reads."""
     sc = load_scenario("paper")
     from auvswarm.sim.runner import leader_parameters, model_parameters
     n, L, m = 6, 3, 2
@@ -87,17 +89,21 @@ def test_block_equals_its_steps(swarm_c):
     rng = np.random.default_rng(3)
     X0 = np.array(swarm.initial_function(n)(np.asarray(sc.initial, dtype=float).T))
     ts = 0.005 * np.arange(L * m)
-    ds = 0.2 * rng.standard_normal((L * m, 5, n))
-    X_next, X_log, out, lead = k.run(X0, ts, ds, L, m, 0.005)
+    ds = 0.2 * rng.standard_normal((4, 5, n))
+    row = np.array([0, 0, 1, 3, 3, 2])      # held, changed between log instants and not
+    X_next, X_log, out, lead = k.run(X0, ts, ds, row, L, m, 0.005)
     X = X0
     for q in range(L * m):
         if q % m == 0:
             np.testing.assert_array_equal(X_log[q // m], X)
-            o, ld = k.outputs(X, ts[q], ds[q])
+            o, ld = k.outputs(X, ts[q], ds[row[q]])
             np.testing.assert_array_equal(out[q // m], o)
             np.testing.assert_array_equal(lead[q // m], ld)
-        X = k.run(X, ts[q:q + 1], ds[q:q + 1], 1, 1, 0.005, log=False)[0]
+        X = k.run(X, ts[q:q + 1], ds[row[q]][None], np.zeros(1, np.int64), 1, 1, 0.005,
+                  log=False)[0]
     np.testing.assert_array_equal(X_next, X)
+    with pytest.raises(ValueError, match="row: draws 0..3, got 0..4"):
+        k.run(X0, ts, ds, np.minimum(np.arange(6), 4), L, m, 0.005)
 
 
 def test_graph_factors_solve_the_coupling():
@@ -228,7 +234,7 @@ def test_threads_give_the_serial_result_bit_for_bit(cache):
         k = swarm_binding.SwarmKernel(lib, n, leader_parameters(sc), D_off,
                                       model_parameters(sc), threads, adaptive)
         k.use(swarm_binding.Graph.of(A, b))
-        res.append(k.run(X, 0.005 * np.arange(4), ds, 2, 2, 0.005))
+        res.append(k.run(X, 0.005 * np.arange(4), ds, np.arange(4), 2, 2, 0.005))
         if adaptive:   # serial below AUVSWARM_MIN_TILES = 16 tiles a thread (3 threads)
             assert sum(k.thread_steps()) == 4 and (k.thread_steps()[1] == 0) == (threads == 3)
     for other in res[1:]:

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:c4db7be17832af0ae31fea0c17f89876760e88afc778a3edf3ca1404743cd716
+ * model content hash: sha256:64ae1aa5c26c4c6566862fe8f84707a2b24b0da082fb0c5f898489b9796b7347
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -52,7 +52,7 @@ typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, doub
 #define AUVSWARM_NOUTIN 6
 #define AUVSWARM_NLEAD 6
 #define AUVSWARM_NLEADIN 2
-#define AUVSWARM_META "{\"abi\": 2, \"law\": \"method1\", \"leader\": [[\"p0\", 3], [\"s0\", 3]], \"ndist\": 5, \"nx\": 43, \"outputs\": [[\"tau_cmd\", 3], [\"tau\", 3], [\"ref\", 3], [\"D\", 5], [\"e_p\", 3], [\"eta\", 6]], \"states\": [\"x\", \"y\", \"z\", \"theta\", \"psi\", \"u\", \"v\", \"w\", \"q\", \"r\", \"eta_hat[0]\", \"eta_hat[1]\", \"eta_hat[2]\", \"eta_hat[3]\", \"eta_hat[4]\", \"eta_hat[5]\", \"eso_q[0]\", \"eso_q[1]\", \"eso_q[2]\", \"eso_r[0]\", \"eso_r[1]\", \"eso_r[2]\", \"eso_p[0]\", \"eso_p[1]\", \"eso_p[2]\", \"eso_p[3]\", \"eso_p[4]\", \"eso_p[5]\", \"eso_p[6]\", \"eso_p[7]\", \"eso_p[8]\", \"cf_u[0]\", \"cf_u[1]\", \"cf_theta[0]\", \"cf_theta[1]\", \"cf_psi[0]\", \"cf_psi[1]\", \"phi[0]\", \"phi[1]\", \"phi[2]\", \"phi_tau[0]\", \"phi_tau[1]\", \"phi_tau[2]\"]}"
+#define AUVSWARM_META "{\"abi\": 3, \"law\": \"method1\", \"leader\": [[\"p0\", 3], [\"s0\", 3]], \"ndist\": 5, \"nx\": 43, \"outputs\": [[\"tau_cmd\", 3], [\"tau\", 3], [\"ref\", 3], [\"D\", 5], [\"e_p\", 3], [\"eta\", 6]], \"states\": [\"x\", \"y\", \"z\", \"theta\", \"psi\", \"u\", \"v\", \"w\", \"q\", \"r\", \"eta_hat[0]\", \"eta_hat[1]\", \"eta_hat[2]\", \"eta_hat[3]\", \"eta_hat[4]\", \"eta_hat[5]\", \"eso_q[0]\", \"eso_q[1]\", \"eso_q[2]\", \"eso_r[0]\", \"eso_r[1]\", \"eso_r[2]\", \"eso_p[0]\", \"eso_p[1]\", \"eso_p[2]\", \"eso_p[3]\", \"eso_p[4]\", \"eso_p[5]\", \"eso_p[6]\", \"eso_p[7]\", \"eso_p[8]\", \"cf_u[0]\", \"cf_u[1]\", \"cf_theta[0]\", \"cf_theta[1]\", \"cf_psi[0]\", \"cf_psi[1]\", \"phi[0]\", \"phi[1]\", \"phi[2]\", \"phi_tau[0]\", \"phi_tau[1]\", \"phi_tau[2]\"]}"
 #define AUVSWARM_MAXIN 14
 #define AUVSWARM_MAXOUT 6
 static const casadi_int AUVSWARM_SUMROWS[] = {1, 6, 3};
@@ -6666,11 +6666,13 @@ static void auvswarm_timed(const auvswarm_swarm* s, casadi_int threads, int prob
 
 /* L logged intervals of m steps from X (in place): at the start of interval l the state
  * goes to X_log + l NX n (unless X_log is NULL: no log), the outputs to out + l NOUT n
- * and lead + l NLEAD; step q of the block is at t[q] with dist + q NDIST n. */
+ * and lead + l NLEAD; step q of the block is at t[q] with the draw dist + row[q] NDIST n
+ * (dist: draws of NDIST x n each, held over several steps, so a block passes each
+ * once and a held draw is packed once, not once a step). */
 int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const double* dist,
-                 casadi_int L, casadi_int m, double dt, double* X_log, double* out,
-                 double* lead) {
-  casadi_int n = s->n, l, q, nd = AUVSWARM_NDIST * s->n;
+                 const casadi_int* row, casadi_int L, casadi_int m, double dt, double* X_log,
+                 double* out, double* lead) {
+  casadi_int n = s->n, l, q, nd = AUVSWARM_NDIST * s->n, packed = -1;
   double *Xt = auvswarm_w(s, W_XT), *Xn = auvswarm_w(s, W_XS), *next, t0;
   auvswarm_swarm now = *s;   /* s with the threads of this step */
   int probe;
@@ -6678,13 +6680,15 @@ int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const doub
   for (l = 0; l < L; ++l) {
     if (X_log) {
       auvswarm_unpack(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
-      auvswarm_pack(dist + l * m * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
+      if (row[l * m] != packed)
+        auvswarm_pack(dist + (packed = row[l * m]) * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
       auvswarm_log(&now, Xt, t[l * m], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
     }
     for (q = l * m; q < (l + 1) * m; ++q) {
       now.threads = auvswarm_choose(s, &probe);
       t0 = s->tune ? auvswarm_clock() : 0.0;
-      auvswarm_pack(dist + q * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
+      if (row[q] != packed)
+        auvswarm_pack(dist + (packed = row[q]) * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
       next = auvswarm_step(&now, Xt, Xn, t[q], dt);
       if (next != Xt) { Xn = Xt; Xt = next; }
       if (s->tune) auvswarm_timed(s, now.threads, probe, auvswarm_clock() - t0);

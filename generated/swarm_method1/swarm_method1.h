@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:c4db7be17832af0ae31fea0c17f89876760e88afc778a3edf3ca1404743cd716
+ * model content hash: sha256:64ae1aa5c26c4c6566862fe8f84707a2b24b0da082fb0c5f898489b9796b7347
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -27,4 +27,4 @@ const char* auvswarm_meta(void);
 void* auvswarm_pool_new(casadi_int helpers);
 void auvswarm_pool_free(void* pool);
 int auvswarm_outputs(const auvswarm_swarm* s, const double* X, double t, const double* dist, double* out, double* lead);
-int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const double* dist, casadi_int L, casadi_int m, double dt, double* X_log, double* out, double* lead);
+int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const double* dist, const casadi_int* row, casadi_int L, casadi_int m, double dt, double* X_log, double* out, double* lead);
