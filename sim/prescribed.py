@@ -119,14 +119,23 @@ def _block_span(lp: _Loop, k: int) -> int:
     return min(lp.be.max_block, draws, room // lp.log_every) * lp.log_every
 
 
+def _times_rows(lp: _Loop, k: int, span: int) -> tuple[np.ndarray, np.ndarray]:
+    """The times of steps k..k + span − 1 and the draw each reads."""
+    ts = np.arange(k, k + span) * lp.sc.dt     # the same floats as k * dt step by step
+    return ts, np.minimum(lp.dist.index(ts), lp.draws.n_draws - 1)
+
+
 def _block(lp: _Loop, rec: Recorder, X: np.ndarray, k: int, span: int,
            idx: int) -> np.ndarray | None:
     """Advance ``span`` steps in one call and record them; None if the block is not
     finite (then nothing is recorded)."""
     sc = lp.sc
-    ts = np.arange(k, k + span) * sc.dt     # the same floats as k * dt step by step
-    rows = np.minimum(lp.dist.index(ts), lp.draws.n_draws - 1)
+    ts, rows = _times_rows(lp, k, span)
     ds = lp.draws.window(int(rows[0]), int(rows[-1]) + 1)
+    after = _block_span(lp, k + span)
+    if after:   # the next block's draws, made while this one steps
+        nxt = _times_rows(lp, k + span, after)[1]
+        lp.draws.ahead(int(nxt[0]), int(nxt[-1]) + 1)
     X_next, X_log, out = lp.be.block(X, ts, ds, rows - rows[0], lp.topos[idx], sc.dt)
     if not (np.isfinite(X_next).all() and np.isfinite(X_log).all()):
         return None

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:64ae1aa5c26c4c6566862fe8f84707a2b24b0da082fb0c5f898489b9796b7347
+ * model content hash: sha256:20329571a0736920ff90123c99292adb74a6cea77e976ce38ed46aaec9fe8c2b
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -6471,31 +6471,58 @@ static void auvswarm_sums(const auvswarm_swarm* s, const double* x, double* Y) {
   auvswarm_parallel(auvswarm_pool_of(s), auvswarm_ntiles(s), auvswarm_sum_tile, &j);
 }
 
-/* the eta rows of the tiled k (NX rows) <- H^-1 (those rows): the NETA right-hand sides
- * solved together, interleaved, so that the triangular solves' chains of dependent
- * operations overlap */
-static void auvswarm_solve(const auvswarm_swarm* s, double* k) {
-  enum { R = AUVSWARM_ETA1 - AUVSWARM_ETA0 };
+/* columns c0..c0 + nc - 1 of the eta rows of the tiled k (NX rows) <- H^-1 (those
+ * columns): the right-hand sides solved together, interleaved, so that the triangular
+ * solves' chains of dependent operations overlap, in scratch rows c0.. of their own (no
+ * cache line shared with another group's) */
+static inline void auvswarm_solve_cols(const auvswarm_swarm* s, double* k, casadi_int c0,
+                                       casadi_int nc) {
   casadi_int n = s->n, i, e, c;
-  double* y = auvswarm_w(s, W_SCRATCH);
+  double* y = auvswarm_w(s, W_SCRATCH + c0);
   for (i = 0; i < n; ++i)
-    for (c = 0; c < R; ++c) y[s->perm_r[i] * R + c] = k[AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c, i)];
+    for (c = 0; c < nc; ++c)
+      y[s->perm_r[i] * nc + c] = k[AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c0 + c, i)];
   for (i = 0; i < n; ++i) {
-    double acc[R];
-    for (c = 0; c < R; ++c) acc[c] = y[i * R + c];
+    double acc[AUVSWARM_ETA1 - AUVSWARM_ETA0];
+    for (c = 0; c < nc; ++c) acc[c] = y[i * nc + c];
     for (e = s->l_ptr[i]; e < s->l_ptr[i + 1]; ++e)
-      for (c = 0; c < R; ++c) acc[c] -= s->l_val[e] * y[s->l_col[e] * R + c];
-    for (c = 0; c < R; ++c) y[i * R + c] = acc[c];
+      for (c = 0; c < nc; ++c) acc[c] -= s->l_val[e] * y[s->l_col[e] * nc + c];
+    for (c = 0; c < nc; ++c) y[i * nc + c] = acc[c];
   }
   for (i = n - 1; i >= 0; --i) {
-    double acc[R];
-    for (c = 0; c < R; ++c) acc[c] = y[i * R + c];
+    double acc[AUVSWARM_ETA1 - AUVSWARM_ETA0];
+    for (c = 0; c < nc; ++c) acc[c] = y[i * nc + c];
     for (e = s->u_ptr[i]; e < s->u_ptr[i + 1]; ++e)
-      for (c = 0; c < R; ++c) acc[c] -= s->u_val[e] * y[s->u_col[e] * R + c];
-    for (c = 0; c < R; ++c) y[i * R + c] = acc[c] / s->u_diag[i];
+      for (c = 0; c < nc; ++c) acc[c] -= s->u_val[e] * y[s->u_col[e] * nc + c];
+    for (c = 0; c < nc; ++c) y[i * nc + c] = acc[c] / s->u_diag[i];
   }
   for (i = 0; i < n; ++i)
-    for (c = 0; c < R; ++c) k[AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c, i)] = y[s->perm_c[i] * R + c];
+    for (c = 0; c < nc; ++c)
+      k[AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c0 + c, i)] = y[s->perm_c[i] * nc + c];
+}
+
+/* the solve's two halves of the columns, for two threads (each column's arithmetic is
+ * the same whoever solves it, and with whichever others) */
+enum { AUVSWARM_HALF = (AUVSWARM_ETA1 - AUVSWARM_ETA0 + 1) / 2 };
+
+typedef struct { const auvswarm_swarm* s; double* k; } auvswarm_solve_job;
+
+static void auvswarm_solve_half(const void* ctx, casadi_int g) {
+  const auvswarm_solve_job* j = (const auvswarm_solve_job*)ctx;
+  if (g == 0) auvswarm_solve_cols(j->s, j->k, 0, AUVSWARM_HALF);
+  else auvswarm_solve_cols(j->s, j->k, AUVSWARM_HALF, AUVSWARM_ETA1 - AUVSWARM_ETA0 - AUVSWARM_HALF);
+}
+
+/* the eta rows of the tiled k (NX rows) <- H^-1 (those rows): every column at once when
+ * serial, in two halves shared with a helper thread otherwise (the solve is the step's
+ * one serial stage: alone, it idled the other core for a tenth of the step at N = 10,000) */
+static void auvswarm_solve(const auvswarm_swarm* s, double* k) {
+  auvswarm_solve_job j = {s, k};
+  if (!auvswarm_pool_of(s)) {
+    auvswarm_solve_cols(s, k, 0, AUVSWARM_ETA1 - AUVSWARM_ETA0);
+    return;
+  }
+  auvswarm_parallel(auvswarm_pool_of(s), 2, auvswarm_solve_half, &j);
 }
 
 /* the per-vehicle inputs (x, sums, b, t, lp, D_off, dist, prm) and their tiled rows */

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:64ae1aa5c26c4c6566862fe8f84707a2b24b0da082fb0c5f898489b9796b7347
+ * model content hash: sha256:20329571a0736920ff90123c99292adb74a6cea77e976ce38ed46aaec9fe8c2b
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
