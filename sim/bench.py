@@ -174,6 +174,33 @@ def thread_points(sizes: list[int], sim_s: float | None, repeats: int) -> list[d
     return rows
 
 
+#: The scenario timed whole with ``--threads`` (its draws, log and adaptive threads), and
+#: its simulated seconds.
+REAL_TIME_SCENARIO, REAL_TIME_SIM_S = "swarm-10000", 5.0
+
+
+def scenario_points(name: str = REAL_TIME_SCENARIO, sim_s: float = REAL_TIME_SIM_S
+                    ) -> list[dict]:
+    """The prescribed run of ``name`` on the C backend as a run steps it (two threads,
+    the adaptive choice), idle and with a busy loop on another core: its loop's
+    real-time factor (simulated seconds per second of stepping, set-up apart)."""
+    sc = load_scenario(name).with_overrides(t_final=sim_s)
+    rows = []
+    for busy in (False, True):
+        hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
+        try:
+            r = simulate(sc, backend="c", progress=False)
+        finally:
+            if hog is not None:
+                hog.kill()
+                hog.wait()
+        loop_s = r.wall_time_s - r.setup_time_s
+        rows.append({"scenario": name, "n_followers": sc.n_followers, "busy_core": busy,
+                     "sim_s": sim_s, "setup_s": r.setup_time_s, "loop_s": loop_s,
+                     "real_time_factor": sim_s / loop_s})
+    return rows
+
+
 def run_point(sc: Scenario, backend: str) -> dict:
     """A logged run's loop time (set-up apart), after a short warm-up run."""
     simulate(sc.with_overrides(t_final=10 * sc.dt), backend=backend, progress=False)
@@ -270,6 +297,7 @@ def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 
                     k: v / (1e-9 * r["cpu_ns_per_vehicle_step"]) for k, v in roof.items()}
             if threads:
                 out["threads"] = thread_points(sizes, sim_s, repeats)
+                out["scenario"] = scenario_points()
         out["runs"] = _run_points(sizes, names, sim_s, work)
     return out
 
@@ -315,6 +343,11 @@ def _print(result: dict) -> None:
               f"ns/veh-step adaptive / 2 threads / serial; adaptive steps serial, threaded "
               f"{tuple(r['adaptive_steps_serial_threaded'])}; real time x"
               f"{r['adaptive_real_time_factor']:.2f} adaptive)")
+    for r in result.get("scenario", []):
+        print(f"{r['scenario']} ({r['n_followers']} followers, {r['sim_s']:g} s simulated, "
+              f"{'other core busy' if r['busy_core'] else 'idle'}): stepping "
+              f"{r['loop_s']:.2f} s, {r['real_time_factor']:.2f}x real time on two threads "
+              f"(set-up {r['setup_s']:.2f} s)")
     print(f"load average during the bench: {result['load_average'][0]:.2f}")
 
 

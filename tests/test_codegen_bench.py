@@ -73,3 +73,13 @@ def test_loop_operations_count_the_loop_body_once_per_expression():
                            "k", ("p",))
     c = calibrate.loop_operations(text)
     assert c == {"sin": 1, "arith": 3, "div": 1, "atan2": 1}   # cos(p) hoisted
+
+
+def test_scenario_points_time_the_run_idle_and_busy():
+    from auvswarm.sim import bench
+
+    rows = bench.scenario_points("paper", 0.05)
+    assert [r["busy_core"] for r in rows] == [False, True]
+    for r in rows:
+        assert r["n_followers"] == 6 and r["sim_s"] == 0.05 and r["loop_s"] > 0
+        assert r["real_time_factor"] == 0.05 / r["loop_s"]

@@ -21,29 +21,23 @@ def _whole(dist: Disturbance, n_draws: int, noise: int, seed: int) -> np.ndarray
 
 @settings(max_examples=40, deadline=None)
 @given(n=st.integers(1, 7), noise=st.integers(0, 3), chunk=st.integers(1, 5),
-       cuts=st.lists(st.tuples(st.integers(0, 6), st.integers(1, 9), st.booleans()),
-                     min_size=1, max_size=8))
+       cuts=st.lists(st.tuples(st.integers(0, 6), st.integers(1, 9)), min_size=1,
+                     max_size=8))
 def test_windows_are_the_tables_rows(n, noise, chunk, cuts):
     """Any monotone sequence of windows (overlapping, skipping, growing, with chunks of
-    any size, made ahead in a thread or not) reads the rows of the table made at once,
-    bit for bit; a window made ahead leaves the one held valid meanwhile."""
+    any size) reads the rows of the table made at once, bit for bit."""
     dist = Disturbance(**PAPER, seed=3, n_followers=n)
     n_draws = 60
     whole = _whole(dist, n_draws, noise, 3)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(disturbance, "CHUNK_VALUES", chunk * n * 5)
-        draws, lo, held = Draws(dist, n_draws, noise, 3), 0, None
-        for step, width, ahead in cuts:
-            lo = min(lo + step, n_draws - 1)
-            hi = min(lo + width, n_draws)
-            if ahead:
-                draws.ahead(lo, hi)
-                if held is not None:
-                    np.testing.assert_array_equal(held[0], held[1])
-            got = draws.window(lo, hi)
-            assert got.shape == (hi - lo, 5 + noise, n)
-            np.testing.assert_array_equal(got, whole[lo:hi])
-            held = (got, got.copy())
+        draws, lo = Draws(dist, n_draws, noise, 3), 0
+    for step, width in cuts:
+        lo = min(lo + step, n_draws - 1)
+        hi = min(lo + width, n_draws)
+        got = draws.window(lo, hi)
+        assert got.shape == (hi - lo, 5 + noise, n)
+        np.testing.assert_array_equal(got, whole[lo:hi])
     np.testing.assert_array_equal(draws.at(10 ** 6), whole[-1])
 
 
@@ -54,16 +48,3 @@ def test_a_draw_let_go_or_past_the_run_is_refused():
         draws.window(3, 5)
     with pytest.raises(ValueError, match="draws 8..10: held from 4, 10 in the run"):
         draws.window(8, 11)
-
-
-def test_an_error_made_ahead_is_raised_by_the_next_window(monkeypatch):
-    dist = Disturbance(**PAPER, seed=1, n_followers=2)
-    draws = Draws(dist, 10, 0, 1)
-
-    def broken(rng, out):
-        raise MemoryError("no room for the draws")
-
-    monkeypatch.setattr(Disturbance, "draw", lambda self, rng, out: broken(rng, out))
-    draws.ahead(0, 4)
-    with pytest.raises(MemoryError, match="no room for the draws"):
-        draws.window(0, 4)
