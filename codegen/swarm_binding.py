@@ -126,6 +126,7 @@ class SwarmKernel:
                 raise ValueError(f"threads: 1..9 (helper threads could not start), got {threads}")
             weakref.finalize(self, lib.auvswarm_pool_free, self._s.pool)
         self._graph: Graph | None = None
+        self._log: tuple[np.ndarray, ...] | None = None
 
     def thread_steps(self) -> tuple[int, int]:
         """(steps run serial, steps run threaded) so far by the adaptive choice."""
@@ -150,7 +151,10 @@ class SwarmKernel:
         is passed once: no block-sized copy of the disturbance).
 
         Returns X_next (NX, N) and, with ``log``, X_log (L, NX, N), out (L, NOUT, N)
-        and lead (L, NLEAD): the state and outputs at the start of each interval.
+        and lead (L, NLEAD): the state and outputs at the start of each interval, in
+        buffers the next call of the same L writes again (fresh pages cost more than
+        the log itself at N = 10,000: the kernel's memory is touched once, the caller
+        keeps what it copies).
         """
         X = np.array(X, dtype=float, order="C")
         t = np.ascontiguousarray(t, dtype=float)
@@ -162,12 +166,18 @@ class SwarmKernel:
                              f"L·m = {L * m} steps of (D, {self.meta['ndist']}, {self.n}) draws")
         if row.size and not 0 <= row.min() <= row.max() < dist.shape[0]:
             raise ValueError(f"row: draws 0..{dist.shape[0] - 1}, got {row.min()}..{row.max()}")
-        bufs = ((np.empty((L, self.nx, self.n)), np.empty((L, self.nout, self.n)),
-                 np.empty((L, self.nlead))) if log else ())
+        bufs = self._log_buffers(L) if log else ()
         ptrs = [b.ctypes.data for b in bufs] or [None] * 3
         self._run(ctypes.byref(self._s), X.ctypes.data, t.ctypes.data, dist.ctypes.data,
                   row.ctypes.data, L, m, dt, *ptrs)
         return (X, *bufs)
+
+    def _log_buffers(self, L: int) -> tuple[np.ndarray, ...]:
+        """(X_log, out, lead) for L intervals: the last call's when it had L too."""
+        if self._log is None or len(self._log[0]) != L:
+            self._log = (np.empty((L, self.nx, self.n)), np.empty((L, self.nout, self.n)),
+                         np.empty((L, self.nlead)))
+        return self._log
 
     def outputs(self, X: np.ndarray, t: float, dist: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray]:

@@ -194,8 +194,9 @@ class CBackend(Backend):
         L = len(ts) // self.m
         X_next, X_log, out, lead = self._k.run(X, ts, ds, row, L, self.m, dt)
         named = self._k.split(out, lead)
+        # copies: the kernel writes its buffers again in the next block
         outs = {k: (named[k].T if k in swarm.LEADER_OUTPUTS else named[k].transpose(1, 0, 2))
-                for k in swarm.LOG_OUTPUTS}
+                .copy() for k in swarm.LOG_OUTPUTS}
         return X_next, X_log.transpose(1, 0, 2), outs
 
 

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from auvswarm.codegen import binding, build, generate, swarm_binding, swarm_kernel
+from auvswarm.sim import backends
 from auvswarm.model import swarm
 from auvswarm.model.registry import METHODS
 from auvswarm.sim.runner import BACKENDS, simulate
@@ -255,3 +256,30 @@ def test_the_progress_bar_appears_only_after_its_delay(capsys):
     assert slow.bar is not None and slow.bar.n == 50 and slow.done == 50
     slow.close()
     assert "slow" in capsys.readouterr().err
+
+
+def test_log_buffers_are_written_again_and_a_blocks_outputs_are_copies(swarm_c):
+    """The kernel's log buffers serve the next call of the same L (no fresh pages a
+    block); the backend hands the recorder copies, so a later block leaves them be."""
+    from auvswarm.sim.runner import leader_parameters, model_parameters
+    sc = load_scenario("paper")
+    n = 6
+    args = (leader_parameters(sc), sc.offsets.T, model_parameters(sc))
+    k = swarm_binding.SwarmKernel(swarm_c, n, *args)
+    top = sc.schedule.topologies[0]
+    k.use(swarm_binding.Graph.of(top.A, top.b))
+    X0 = np.array(swarm.initial_function(n)(np.asarray(sc.initial, dtype=float).T))
+    ds, row = np.zeros((1, 5, n)), np.zeros(4, np.int64)
+    first = k.run(X0, 0.005 * np.arange(4), ds, row, 2, 2, 0.005)
+    kept = [b.copy() for b in first[1:]]
+    second = k.run(first[0], 0.005 * np.arange(4, 8), ds, row, 2, 2, 0.005)
+    assert all(a is b for a, b in zip(first[1:], second[1:]))
+    assert not np.array_equal(second[1], kept[0])
+    const = backends.Constants(*args, sc.schedule.topologies)
+    be = backends.CBackend(n, 2, const, METHODS["M1"], k)
+    topo = be.topology(top)
+    _, _, outs = be.block(X0, 0.005 * np.arange(4), ds, row, topo, 0.005)
+    held = {key: v.copy() for key, v in outs.items()}
+    be.block(second[0], 0.005 * np.arange(8, 12), ds, row, topo, 0.005)
+    for key, v in outs.items():
+        np.testing.assert_array_equal(v, held[key])
