@@ -30,9 +30,16 @@ FACTORS = ("l_ptr", "l_col", "l_val", "u_ptr", "u_col", "u_val", "u_diag", "perm
            "perm_c")
 
 
-def key(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, b: np.ndarray) -> str:
-    """The entry's name: SHA-256 of the CSR arrays, b, scipy's version and ``RECIPE``."""
-    h = hashlib.sha256(RECIPE + version("scipy").encode())
+def factorer() -> bytes:
+    """What factors a graph: ``RECIPE`` and scipy's version (read from its metadata,
+    4 ms: a run with several graphs asks once, ``factors``'s ``by``)."""
+    return RECIPE + version("scipy").encode()
+
+
+def key(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, b: np.ndarray,
+        by: bytes | None = None) -> str:
+    """The entry's name: SHA-256 of the CSR arrays, b and ``by`` (default ``factorer()``)."""
+    h = hashlib.sha256(factorer() if by is None else by)
     for a in (indptr.astype(np.int64), indices.astype(np.int64), data.astype(float),
               b.astype(float)):
         h.update(np.ascontiguousarray(a).tobytes())
@@ -60,10 +67,12 @@ def factor(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, b: np.ndar
 
 
 def factors(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, b: np.ndarray,
-            root: Path | None = None) -> dict[str, np.ndarray]:
+            root: Path | None = None, by: bytes | None = None) -> dict[str, np.ndarray]:
     """The LU factors of the graph, from the cache ``root`` (default
-    ``build.cache_root()``) when it holds them whole, else factored and recorded."""
-    path = (root or build.cache_root()) / FOLDER / f"{key(indptr, indices, data, b)}.npz"
+    ``build.cache_root()``) when it holds them whole, else factored and recorded;
+    ``by``: ``factorer()``, if the caller has it."""
+    name = key(indptr, indices, data, b, by)
+    path = (root or build.cache_root()) / FOLDER / f"{name}.npz"
     found = _read(path)
     if found is not None:
         return found

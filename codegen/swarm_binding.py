@@ -52,16 +52,16 @@ class Graph:
 
     @classmethod
     def csr(cls, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray | None,
-            b: np.ndarray, cache: Path | None = None) -> Graph:
+            b: np.ndarray, cache: Path | None = None, by: bytes | None = None) -> Graph:
         """From the adjacency's CSR arrays (column indices sorted in each row; ``data``
         None: every edge of weight 1) and the links b; the LU factors from the cache
-        ``cache`` (``lu_cache.factors``)."""
+        ``cache`` (``lu_cache.factors``, ``by`` its ``factorer()``)."""
         ptr = np.ascontiguousarray(indptr, dtype=np.int64)
         col = np.ascontiguousarray(indices, dtype=np.int64)
         val = np.ones(len(col)) if data is None else np.ascontiguousarray(data, dtype=float)
         b = np.ascontiguousarray(np.ravel(b), dtype=float)
         arrays = {"a_ptr": ptr, "a_col": col, "a_val": val,
-                  **lu_cache.factors(ptr, col, val, b, cache)}
+                  **lu_cache.factors(ptr, col, val, b, cache, by)}
         ints = {k for k in arrays if not k.endswith(("_val", "_diag"))}
         return cls(b, {k: np.ascontiguousarray(v, dtype=np.int64 if k in ints else float)
                        for k, v in arrays.items()})

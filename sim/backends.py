@@ -20,7 +20,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..codegen import build, recipe, swarm_binding, swarm_kernel
+from ..codegen import build, lu_cache, recipe, swarm_binding, swarm_kernel
 from ..model import swarm
 from ..model.spec import Method, Vehicle
 from ..model.vehicle import PAPER_5DOF
@@ -170,12 +170,14 @@ class CBackend(Backend):
                  kernel: swarm_binding.SwarmKernel) -> None:
         super().__init__(n, m, const, method)
         self._k = kernel
+        self._factorer = lu_cache.factorer()     # once, not once a graph
         per_interval = n * (kernel.nx + kernel.nout) + kernel.nlead
         self.max_block = max(1, min(MAX_BLOCK_STEPS // max(m, 1),
                                     MAX_LOG_VALUES // per_interval))
 
     def topology(self, top) -> swarm_binding.Graph:
-        return swarm_binding.Graph.csr(top.indptr, top.indices, None, top.b)
+        return swarm_binding.Graph.csr(top.indptr, top.indices, None, top.b,
+                                       by=self._factorer)
 
     def step(self, X, t, d, topo, dt):
         self._k.use(topo)

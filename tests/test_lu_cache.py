@@ -36,6 +36,9 @@ def test_the_key_changes_with_the_graph():
     b2[np.flatnonzero(b == 0)[0]] = 1.0
     assert lu_cache.key(ptr, col, val, b) != lu_cache.key(ptr, col, val, b2)
     assert len(lu_cache.key(ptr, col, val, b)) == 64
+    # and with what factors it: the default is factorer(), which a run asks once
+    assert lu_cache.key(ptr, col, val, b, lu_cache.factorer()) == lu_cache.key(ptr, col, val, b)
+    assert lu_cache.key(ptr, col, val, b, b"other") != lu_cache.key(ptr, col, val, b)
 
 
 def test_a_graph_from_csr_equals_one_from_scipy_and_a_hit_imports_no_scipy(tmp_path):
