@@ -101,7 +101,8 @@ class Backend:
         X_next : (NXF, N) the state after the block
         X_log : (NXF, L, N) the state at each log instant (start of each interval),
             valid until the next call
-        outs : name -> (rows, L, N) (``p0``, ``s0``: (3, L)), copies
+        outs : name -> (rows, L, N) (``p0``, ``s0``: (3, L)), valid until the next call
+            (the recorder copies them into its series)
         """
         raise NotImplementedError
 
@@ -196,9 +197,8 @@ class CBackend(Backend):
         L = len(ts) // self.m
         X_next, X_log, out, lead = self._k.run(X, ts, ds, row, L, self.m, dt)
         named = self._k.split(out, lead)
-        # copies: the kernel writes its buffers again in the next block
         outs = {k: (named[k].T if k in swarm.LEADER_OUTPUTS else named[k].transpose(1, 0, 2))
-                .copy() for k in swarm.LOG_OUTPUTS}
+                for k in swarm.LOG_OUTPUTS}
         return X_next, X_log.transpose(1, 0, 2), outs
 
 

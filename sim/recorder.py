@@ -81,8 +81,20 @@ def step_counts(t_final: float, dt: float, log_dt: float) -> tuple[int, int]:
     return int(round(t_final / dt)), max(1, int(round(log_dt / dt)))
 
 
+def instants(t_final: float, dt: float, log_dt: float) -> int:
+    """Log instants of the fixed-step loop: every ``step_counts``'s interval from 0, and
+    the last step."""
+    steps, every = step_counts(t_final, dt, log_dt)
+    return steps // every + 1 + (steps % every != 0)
+
+
 class Recorder:
-    """Collects a run's log, chunk by chunk, in one layout for every loop.
+    """Collects a run's log, block by block, in one layout for every loop.
+
+    Each series is one array along time, made at the first block with room for
+    ``instants`` (grown, doubled, past it): a block is copied once, into place, and the
+    log is views of the arrays, not their chunks joined at the end (11-16 ms of the
+    paper run's 0.16 s).
 
     Parameters
     ----------
@@ -90,26 +102,48 @@ class Recorder:
         Logged state quantities: name -> rows of X (``log_rows``).
     extra : tuple of str
         Further per-instant series a loop records (e.g. the network's degrees).
+    instants : int
+        The instants the loop will record (``instants``), if it knows; 0: grown as they come.
     """
 
-    def __init__(self, rows: Mapping[str, np.ndarray], extra: tuple[str, ...] = ()) -> None:
-        self._rows = dict(rows)
+    def __init__(self, rows: Mapping[str, np.ndarray], extra: tuple[str, ...] = (),
+                 instants: int = 0) -> None:
+        self._rows = {k: np.asarray(v) for k, v in rows.items()}
         self._extra = extra
-        self._chunks: dict[str, list] = {k: [] for k in ("t", "sigma", *self._rows,
-                                                         *swarm.LOG_OUTPUTS, *extra)}
+        self._room = instants
+        self._series: dict[str, np.ndarray] = {}
+        self._n = 0
 
     def add_block(self, t: np.ndarray, sigma: np.ndarray, X_tn: np.ndarray,
                   outs: Mapping[str, np.ndarray], **extra: np.ndarray) -> None:
         """L instants: ``t``, ``sigma`` (L,), the state (L, N, rows of X) and the outputs,
         (L, N, k) per follower, (L, 3) for the leader's; ``extra`` series (L, N)."""
-        self._chunks["t"].append(np.asarray(t, dtype=float))
-        self._chunks["sigma"].append(np.asarray(sigma))
+        parts = {"t": np.asarray(t, dtype=float), "sigma": np.asarray(sigma, dtype=int),
+                 **{key: np.asarray(outs[key]) for key in swarm.LOG_OUTPUTS},
+                 **{key: np.asarray(extra[key]) for key in self._extra}}
+        L, n = len(parts["t"]), self._n
+        shapes = {k: (parts[k].shape[1:], parts[k].dtype) for k in ("t", "sigma")}
+        shapes.update({k: ((*X_tn.shape[1:2], *idx.shape), X_tn.dtype)
+                       for k, idx in self._rows.items()})
+        shapes.update({k: (v.shape[1:], v.dtype) for k, v in parts.items() if k not in shapes})
+        self._reserve(n + L, shapes)
         for key, idx in self._rows.items():
-            self._chunks[key].append(X_tn[:, :, idx])
-        for key in swarm.LOG_OUTPUTS:
-            self._chunks[key].append(outs[key])
-        for key in extra:
-            self._chunks[key].append(np.asarray(extra[key]))
+            self._series[key][n:n + L] = X_tn[:, :, idx]
+        for key, v in parts.items():
+            self._series[key][n:n + L] = v
+        self._n = n + L
+
+    def _reserve(self, need: int, shapes: dict[str, tuple[tuple[int, ...], np.dtype]]
+                 ) -> None:
+        """Room for ``need`` instants in every series (made at the first block)."""
+        if self._series and need <= len(self._series["t"]):
+            return
+        room = max(need, self._room, 2 * len(self._series.get("t", ())))
+        for key, (shape, dtype) in shapes.items():
+            grown = np.empty((room, *shape), dtype=dtype)
+            if key in self._series:
+                grown[:self._n] = self._series[key][:self._n]
+            self._series[key] = grown
 
     def add(self, t: float, sigma: int, X: np.ndarray, outs: Mapping[str, np.ndarray],
             **extra: np.ndarray) -> None:
@@ -121,11 +155,5 @@ class Recorder:
                        **{k: np.asarray(extra[k]).ravel()[None] for k in self._extra})
 
     def log(self) -> dict[str, np.ndarray]:
-        """The log: each series joined along time (T, ...); ``sigma`` as int."""
-        out = {}
-        for key, chunks in self._chunks.items():
-            out[key] = np.concatenate(chunks)
-            # each series' chunks go once it is joined: the log is held once, not twice
-            chunks[:] = [out[key]]
-        out["sigma"] = out["sigma"].astype(int)
-        return out
+        """The log: each series along time (T, ...), views of the recorder's arrays."""
+        return {key: v[:self._n] for key, v in self._series.items()}

@@ -17,7 +17,7 @@ from ..model import params, registry, startup, swarm
 from ..model.eso import ESO_ORIGINS
 from ..model.spec import Method, Vehicle
 from . import backends, limits, metrics, prescribed
-from .recorder import Recorder, SimResult, log_rows, step_counts
+from .recorder import Recorder, SimResult, instants, log_rows, step_counts
 from .scenario import Scenario, plant
 from .scenario.rules import multiple
 
@@ -229,7 +229,7 @@ def simulate(sc: Scenario, method: str | Method = "M1", backend: str = backends.
         be = backends.make(backend, n, step_counts(sc.t_final, sc.dt, sc.log_dt)[1],
                            backends.Constants(lp, np.asarray(sc.offsets, dtype=float).T, prm,
                                               sc.schedule.topologies, veh), m)
-        rec = Recorder(rows)
+        rec = Recorder(rows, instants=instants(sc.t_final, sc.dt, sc.log_dt))
         setup_s = time.perf_counter() - t_wall
         div = prescribed.run(sc, be, X, m, veh, rec, progress)
         log = rec.log()

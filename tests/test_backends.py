@@ -258,9 +258,10 @@ def test_the_progress_bar_appears_only_after_its_delay(capsys):
     assert "slow" in capsys.readouterr().err
 
 
-def test_log_buffers_are_written_again_and_a_blocks_outputs_are_copies(swarm_c):
+def test_log_buffers_are_written_again_and_the_recorder_keeps_its_copy(swarm_c):
     """The kernel's log buffers serve the next call of the same L (no fresh pages a
-    block); the backend hands the recorder copies, so a later block leaves them be."""
+    block); the recorder copies a block, so the next block leaves the log be."""
+    from auvswarm.sim.recorder import Recorder, log_rows
     from auvswarm.sim.runner import leader_parameters, model_parameters
     sc = load_scenario("paper")
     n = 6
@@ -278,8 +279,12 @@ def test_log_buffers_are_written_again_and_a_blocks_outputs_are_copies(swarm_c):
     const = backends.Constants(*args, sc.schedule.topologies)
     be = backends.CBackend(n, 2, const, METHODS["M1"], k)
     topo = be.topology(top)
-    _, _, outs = be.block(X0, 0.005 * np.arange(4), ds, row, topo, 0.005)
-    held = {key: v.copy() for key, v in outs.items()}
-    be.block(second[0], 0.005 * np.arange(8, 12), ds, row, topo, 0.005)
-    for key, v in outs.items():
+    rec = Recorder(log_rows(METHODS["M1"], swarm.PLANT), instants=2)
+    X1, X_log, outs = be.block(X0, 0.005 * np.arange(4), ds, row, topo, 0.005)
+    outs = {key: (v.T if key in swarm.LEADER_OUTPUTS else v.transpose(1, 2, 0))
+            for key, v in outs.items()}      # as the prescribed loop hands them on
+    rec.add_block(np.array([0.0, 0.01]), np.zeros(2, int), X_log.transpose(1, 2, 0), outs)
+    held = {key: v.copy() for key, v in rec.log().items()}
+    be.block(X1, 0.005 * np.arange(4, 8), ds, row, topo, 0.005)
+    for key, v in rec.log().items():
         np.testing.assert_array_equal(v, held[key])
