@@ -3,8 +3,8 @@
 A loop hands the recorder what it has at each log instant (or a block of instants):
 the time, the active graph, the swarm state and the logged outputs of
 ``swarm.LOG_OUTPUTS``. The recorder keeps the rows of X that are logged (the plant's
-from the vehicle description, the estimators' from the method description) and joins
-the chunks once at the end. ``SimResult`` and ``Divergence`` are what a run returns.
+from the vehicle description, the estimators' from the method description), each series
+in one array along time. ``SimResult`` and ``Divergence`` are what a run returns.
 """
 from __future__ import annotations
 
