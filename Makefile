@@ -5,7 +5,12 @@ SCENARIO ?= paper
 
 .PHONY: setup run test figures clean generate bench c-example docs
 
+# The package byte-compiled on every setup: Python reads the cached bytecode also where
+# PYTHONDONTWRITEBYTECODE is set (it then never writes any), instead of compiling the
+# ~70 modules a run imports each time (README, "The run path"); a file edited since is
+# compiled again, in memory, as ever.
 setup: .venv/.installed $(CHROMIUM)
+	$(PY) -m compileall -q sim model codegen
 
 .venv/.installed: pyproject.toml
 	python3 -m venv .venv

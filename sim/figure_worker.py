@@ -8,6 +8,12 @@ the figures (``plots.make_figures``, the very code an in-process run uses, so th
 are the same bytes) into the run's staging folder while the first process writes the
 data. The run is published only once both are done (sim/results.py, sim/staged.py).
 
+Once the run arrives the worker forks a second drawer (matplotlib imported, the log
+shared copy-on-write), and the two take the figures from one queue, largest first
+(``DRAW_ORDER``): the paper run's 0.8 s of drawing takes 0.4 s on two cores. The drawer
+is the worker's to end: a signal that ends the worker kills and reaps it first, and its
+error or the signal that ended it reaches the first process as the worker's own.
+
 The worker is single-use and owned by a ``with`` block: leaving it, for whatever reason
 (an error, a signal), ends the process before the staging folder is removed, so nothing
 writes into a run that is being withdrawn. The forked process inherits the loaded
@@ -21,10 +27,11 @@ import contextlib
 import os
 import signal
 import threading
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
 from types import TracebackType
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 if TYPE_CHECKING:
     from multiprocessing.connection import Connection
@@ -43,6 +50,11 @@ JOIN_TIMEOUT_S = 5.0
 MIN_IDLE = 1.5
 #: The signals whose default action the worker restores.
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
+#: The figures, largest first: ms to build and save each for the paper run (idle
+#: machine, 2026-12-16): fig6 270-345, fig4d 100-165, fig5 120, fig4a 100, comms 97. Taken
+#: from the queue in this order, the last ones taken are short; others go after them.
+DRAW_ORDER = ("fig6_estimation", "fig4d_tracking_error", "fig5_pitch", "fig4a_trajectories",
+              "comms")
 
 
 def cores() -> int:
@@ -88,13 +100,160 @@ def _serve(conn: Connection, scenario: Scenario) -> None:
         return
     result, folder = job
     try:
-        from auvswarm.sim import plots
+        exc = _draw_shared(result, scenario, folder, conn)
+    except Exception as err:  # noqa: BLE001 - the first process reports it
+        exc = err
+    _reply(conn, exc)
 
-        plots.make_figures(result, scenario, folder)
-    except Exception as exc:  # noqa: BLE001 - the first process reports it
-        _reply(conn, exc)
-    else:
-        _reply(conn, None)
+
+def draw_order(names: Iterable[str]) -> list[str]:
+    """``names`` (figures of ``plots.RUN_FIGURES``) in ``DRAW_ORDER``, the others after."""
+    names = list(names)
+    return sorted(names, key=lambda n: DRAW_ORDER.index(n) if n in DRAW_ORDER
+                  else len(DRAW_ORDER) + names.index(n))
+
+
+def queue(n: int) -> int:
+    """A queue of the numbers 0..n-1 (n <= 256): the read end of a pipe that holds them,
+    a byte each, its write end closed. Processes forked with it take each number once:
+    a pipe hands each byte to one read."""
+    read, write = os.pipe()
+    try:
+        os.write(write, bytes(range(n)))   # far under the pipe's buffer: never blocks
+    finally:
+        os.close(write)
+    return read
+
+
+def taken(fd: int, names: Sequence[str]) -> Iterator[str]:
+    """The names whose numbers this process takes from the queue ``fd``, one per step."""
+    while byte := os.read(fd, 1):
+        yield names[byte[0]]
+
+
+def _draw_shared(result: SimResult, scenario: Scenario, folder: Path,
+                 conn: Connection) -> BaseException | None:
+    """Draw the run's figures here and in a forked drawer, from one queue; the first
+    error (this process's, else the drawer's), or None. ``conn``: this worker's pipe to
+    the first process, which the drawer closes (its end is the worker's alone)."""
+    from auvswarm.sim import plots
+
+    names = draw_order(plots.RUN_FIGURES)
+    fd = queue(len(names))
+    try:
+        with _Drawer(conn, (fd, names, result, scenario, folder)) as drawer:
+            try:
+                plots.make_figures(result, scenario, folder, names=taken(fd, names))
+            except Exception:
+                drawer.kill()   # its figures belong to a run that is being withdrawn
+                raise
+            return drawer.outcome()
+    finally:
+        os.close(fd)
+
+
+def _drawer_main(conn: Connection, fd: int, names: Sequence[str], result: SimResult,
+                 scenario: Scenario, folder: Path) -> NoReturn:
+    """The second drawer's whole life: the signals' default actions, the figures it takes
+    from the queue ``fd`` while the worker that forked it lives, its reply; then it exits
+    without the worker's clean-up (``os._exit``)."""
+    status = 1
+    try:
+        for s in SIGNALS:
+            signal.signal(s, signal.SIG_DFL)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+        parent = os.getppid()
+        # a worker ended by SIGKILL (close's last resort) leaves nobody to reap this one
+        mine = (n for n in taken(fd, names) if os.getppid() == parent)
+        try:
+            from auvswarm.sim import plots
+
+            plots.make_figures(result, scenario, folder, names=mine)
+        except Exception as exc:  # noqa: BLE001 - the worker reports it
+            _reply(conn, exc)
+        else:
+            _reply(conn, None)
+        status = 0
+    finally:
+        os._exit(status)
+
+
+class _Drawer:
+    """The second drawer, forked by the worker (``_drawer_main``) on entry; on exit it is
+    ended and reaped whatever happened. While it lives, SIGINT and SIGTERM in the worker
+    end it first, then the worker by the signal's default action, so that the first
+    process's ``close`` (SIGTERM, then join) returns with both ended."""
+
+    def __init__(self, parent: Connection, job: tuple[Any, ...]) -> None:
+        import multiprocessing
+
+        self._rx, tx = multiprocessing.Pipe(duplex=False)
+        self.pid: int | None = None
+        self.status = 0
+        self._handlers: dict[int, Any] = {}
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+        try:
+            try:
+                pid = os.fork()
+            except OSError:   # no second process: the worker draws every figure
+                pid = -1
+            if pid == 0:
+                self._rx.close()
+                parent.close()
+                _drawer_main(tx, *job)
+            if pid > 0:
+                self.pid = pid
+                self._handlers = {s: signal.signal(s, self._end) for s in SIGNALS}
+        finally:   # a signal held meanwhile reaches the handler now
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        tx.close()
+
+    def _end(self, signum: int, frame: object) -> None:
+        self.kill()
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+
+    def kill(self) -> None:
+        """End the drawer now (SIGKILL) and reap it."""
+        if self.pid is not None:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.pid, signal.SIGKILL)
+            self._reap()
+
+    def _reap(self) -> None:
+        with contextlib.suppress(ChildProcessError):   # reaped by the handler meanwhile
+            self.status = os.waitpid(self.pid, 0)[1]
+        self.pid = None
+
+    def outcome(self) -> BaseException | None:
+        """Wait for the drawer's reply and end: its error, or None. A drawer ended by
+        SIGINT or SIGTERM ends the worker by the same signal (``FigureWorker.finish``
+        then acts on it), one that ended without replying is a ``RuntimeError``."""
+        if self.pid is None:
+            return None
+        try:
+            exc, replied = self._rx.recv(), True
+        except EOFError:
+            exc, replied = None, False
+        self._reap()
+        if os.WIFSIGNALED(self.status) and os.WTERMSIG(self.status) in SIGNALS:
+            signum = os.WTERMSIG(self.status)
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+        if not replied:
+            code = os.waitstatus_to_exitcode(self.status)
+            return RuntimeError(f"figures: the second drawing process ended (exit status "
+                                f"{code})")
+        return exc
+
+    def __enter__(self) -> _Drawer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.kill()
+        for s, old in self._handlers.items():
+            signal.signal(s, old)
+        self._rx.close()
 
 
 class FigureWorker:

@@ -7,7 +7,7 @@ formation's outline) are in sim/drawing.py.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -86,9 +86,8 @@ def _draw_swarm_paths(ax: Axes, p: np.ndarray) -> None:
         ax.auto_scale_xyz(finite[:, 0], finite[:, 1], finite[:, 2], had_data=True)
 
 
-def trajectories_figure(
-    log: dict[str, np.ndarray], offsets: np.ndarray, instants: Sequence[float]
-) -> Figure:
+def trajectories_figure(log: dict[str, np.ndarray], offsets: np.ndarray,
+                        instants: Sequence[float]) -> Figure:
     """Fig. 4a: 3D paths of the leader and followers with the formation at some instants.
 
     Parameters
@@ -175,15 +174,9 @@ def estimation_figure(
     The norms mix units (m, rad, m/s, ...), as in Eq. (34); panels whose error is None
     are left out.
     """
-    panels = [
-        (E, label)
-        for E, label in (
-            (errors["E_eta"], r"$E_{\eta i}$ (SI, mixed)"),
-            (errors["E_V"], r"$E_{Vi}$ (SI, mixed)"),
-            (errors["E_D"], r"$E_{Di}$ (SI, mixed)"),
-        )
-        if E is not None
-    ]
+    labels = {"E_eta": r"$E_{\eta i}$ (SI, mixed)", "E_V": r"$E_{Vi}$ (SI, mixed)",
+              "E_D": r"$E_{Di}$ (SI, mixed)"}
+    panels = [(errors[k], label) for k, label in labels.items() if errors[k] is not None]
     fig = new_figure(7.0, 2.6 * len(panels) + 0.6, layout=None)
     axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True))
     for ax, (E, label) in zip(axes, panels):
@@ -253,13 +246,23 @@ def run_figures(result: SimResult, scenario: Scenario) -> dict[str, Figure]:
     return {name: fig for name, fig in figures.items() if fig is not None}
 
 
-def make_figures(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike) -> list[Path]:
-    """Write ``run_figures`` as PNGs into the existing directory ``out_dir``; their paths."""
+def make_figures(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike,
+                 names: Iterable[str] | None = None) -> list[Path]:
+    """Write the run's figures (``RUN_FIGURES``) as PNGs into the existing directory
+    ``out_dir``; their paths. ``names``: those to write (keys of ``RUN_FIGURES``), default
+    all, each built and saved as the iterable yields it, so that two processes can share
+    one queue of figures (sim/figure_worker.py); a figure the run has nothing for (Fig. 6
+    of a method without estimators) is skipped."""
     out = Path(out_dir)
+    E = errors_of(result)
     paths = []
-    for name, fig in run_figures(result, scenario).items():
-        atomic_savefig(fig, out / name, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
-        paths.append(out / name)
+    for name in (RUN_FIGURES if names is None else names):
+        fig = RUN_FIGURES[name](result, scenario, E)
+        if fig is None:
+            continue
+        path = out / f"{name}.png"
+        atomic_savefig(fig, path, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
+        paths.append(path)
     return paths
 
 

@@ -99,7 +99,7 @@ class _Signalled(Exception):
 def test_signal_that_ends_the_worker_reaches_the_caller(short_run, tmp_path, monkeypatch):
     scenario, run = short_run
 
-    def killed(result, sc, out):   # the worker, drawing, gets the run's SIGTERM
+    def killed(result, sc, out, names=None):   # a drawer, drawing, gets the run's SIGTERM
         os.kill(os.getpid(), signal.SIGTERM)
 
     def handler(signum, frame):
