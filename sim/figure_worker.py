@@ -84,7 +84,8 @@ def _reply(conn: Connection, exc: BaseException | None) -> None:
 
 
 def _serve(conn: Connection, scenario: Scenario) -> None:
-    """The worker: import matplotlib, wait for ``(result, folder)``, draw, reply."""
+    """The worker: import matplotlib, wait for ``(result, folder)``, draw with a second
+    drawer (``_draw_shared``), reply."""
     for s in SIGNALS:
         signal.signal(s, signal.SIG_DFL)
     # held back by FigureWorker until now: a signal in between would have run the first
@@ -209,6 +210,7 @@ class _Drawer:
         tx.close()
 
     def _end(self, signum: int, frame: object) -> None:
+        """The worker's SIGINT and SIGTERM handler: the drawer first, then the worker."""
         self.kill()
         signal.signal(signum, signal.SIG_DFL)
         os.kill(os.getpid(), signum)
@@ -221,6 +223,7 @@ class _Drawer:
             self._reap()
 
     def _reap(self) -> None:
+        """Wait for the ended drawer; keep its wait status."""
         with contextlib.suppress(ChildProcessError):   # reaped by the handler meanwhile
             self.status = os.waitpid(self.pid, 0)[1]
         self.pid = None
@@ -314,9 +317,10 @@ class FigureWorker:
         Raises
         ------
         Exception
-            What ``plots.make_figures`` raised in the worker (an ``OSError`` of a full
-            disk, ...), or ``RuntimeError`` if the worker ended without replying; a
-            worker ended by SIGINT or SIGTERM sends that signal to this process first.
+            What ``plots.make_figures`` raised in the worker or its drawer (an ``OSError``
+            of a full disk, ...), or ``RuntimeError`` if either ended without replying; a
+            worker or drawer ended by SIGINT or SIGTERM sends that signal to this process
+            first.
         """
         try:
             exc = self._conn.recv()   # the worker replies once it has had all of the run
