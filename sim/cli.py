@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import importlib
 import signal
 import sys
@@ -114,6 +115,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     scenario = scenarios.load_scenario(args.scenario).with_overrides(
         t_final=args.t_final, dt=args.dt, seed=args.seed)
+    # the objects of the imports (numpy, pydantic's models, CasADi) out of the collector's
+    # way for the rest of this short-lived command: its collections scanned them again
+    # and again, and once more at exit (about 50 ms of the paper run's 0.7 s); before
+    # the fork, so the worker's pages stay shared
+    gc.freeze()
     # forked before the simulation: it imports matplotlib meanwhile (sim/figure_worker.py)
     with worker_for(scenario, not args.no_figures) as worker:
         from auvswarm.sim import api
