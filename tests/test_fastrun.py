@@ -15,6 +15,7 @@ import pytest
 from auvswarm.sim import api, plots
 from auvswarm.sim.figure_worker import FigureWorker, wanted, worker_for
 from auvswarm.sim.scenario import load_scenario
+from worker_signal import finish_raises_sigterm
 
 
 @pytest.fixture(scope="module")
@@ -92,28 +93,14 @@ def test_prescribed_figures_import_no_scipy():
     assert out.stdout.strip() == "[]"
 
 
-class _Signalled(Exception):
-    pass
-
-
 def test_signal_that_ends_the_worker_reaches_the_caller(short_run, tmp_path, monkeypatch):
     scenario, run = short_run
 
     def killed(result, sc, out, names=None):   # a drawer, drawing, gets the run's SIGTERM
         os.kill(os.getpid(), signal.SIGTERM)
 
-    def handler(signum, frame):
-        raise _Signalled(signal.Signals(signum).name)
-
     monkeypatch.setattr(plots, "make_figures", killed)
-    old = signal.signal(signal.SIGTERM, handler)
-    try:
-        with FigureWorker(scenario) as worker:
-            assert worker.start(run.result, scenario, tmp_path)
-            with pytest.raises(_Signalled, match="SIGTERM"):
-                worker.finish()
-    finally:
-        signal.signal(signal.SIGTERM, old)
+    finish_raises_sigterm(scenario, run.result, tmp_path)
     assert _workers() == [] and list(tmp_path.iterdir()) == []
 
 

@@ -14,6 +14,7 @@ import pytest
 from auvswarm.sim import api, plots
 from auvswarm.sim.figure_worker import DRAW_ORDER, FigureWorker, draw_order, queue, taken
 from auvswarm.sim.scenario import load_scenario
+from worker_signal import finish_raises_sigterm
 
 FORK = multiprocessing.get_context("fork")
 
@@ -178,10 +179,6 @@ def test_close_ends_both_drawers(short_run, tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["log"]
 
 
-class _Signalled(Exception):
-    pass
-
-
 def test_signal_that_ends_the_drawer_reaches_the_caller(short_run, tmp_path, monkeypatch):
     scenario, run = short_run
     ended = FORK.Event()
@@ -190,17 +187,7 @@ def test_signal_that_ends_the_drawer_reaches_the_caller(short_run, tmp_path, mon
         ended.set()
         os.kill(os.getpid(), signal.SIGTERM)
 
-    def handler(signum, frame):
-        raise _Signalled(signal.Signals(signum).name)
-
     roles = _Roles(monkeypatch, tmp_path / "log", worker=lambda n: ended.wait(60),
                    drawer=drawer)
-    old = signal.signal(signal.SIGTERM, handler)
-    try:
-        with FigureWorker(scenario) as fw:
-            assert fw.start(run.result, scenario, tmp_path)
-            with pytest.raises(_Signalled, match="SIGTERM"):
-                fw.finish()
-    finally:
-        signal.signal(signal.SIGTERM, old)
+    finish_raises_sigterm(scenario, run.result, tmp_path)
     assert all(_gone(p) for _, p in roles.drawn())
