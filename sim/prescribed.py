@@ -132,8 +132,8 @@ def _block(lp: _Loop, rec: Recorder, X: np.ndarray, k: int, span: int,
     sc = lp.sc
     ts, rows = _times_rows(lp, k, span)
     # made here, not in a thread while the kernel steps: a third thread on the two cores
-    # misled the kernel's adaptive choice into serial steps (swarm-10000: 0.91-1.04x real
-    # time against 1.03-1.08x, side by side)
+    # misled the kernel's adaptive choice into serial steps (swarm-10000: 0.81-1.09x real
+    # time against 1.00-1.08x, side by side; README, Generated C)
     ds = lp.draws.window(int(rows[0]), int(rows[-1]) + 1)
     X_next, X_log, out = lp.be.block(X, ts, ds, rows - rows[0], lp.topos[idx], sc.dt)
     if not (np.isfinite(X_next).all() and np.isfinite(X_log).all()):

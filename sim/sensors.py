@@ -1,11 +1,12 @@
 """The sensors' seeded noise draws and their first sample (model/sensors.py).
 
 A vehicle with sensors (``Vehicle.noise``) takes unit Gaussian draws as extra rows of the
-per-step input ``dist``, after the disturbance channels. They are drawn here, one (N,
-rows) block per row of the disturbance table (held like it, at ``disturbance.rate_hz``),
-from a generator of their own seeded by the scenario's seed, so that adding sensors
-changes no disturbance draw. A sensor reads the row of the step at which it samples;
-``sensors.rates`` (sim/scenario/plant.py) keeps every rate at or below the table's.
+per-step input ``dist``, after the disturbance channels: one (N, rows) block per row of
+the disturbance's draws (held like them, at ``disturbance.rate_hz``; made block by block
+by sim/draws.py), from a generator of their own seeded by the scenario's seed
+(``noise_generator``), so that adding sensors changes no disturbance draw. A sensor
+reads the row of the step at which it samples; ``sensors.rates`` (sim/scenario/plant.py)
+keeps every rate at or below the draws'.
 """
 from __future__ import annotations
 
@@ -27,14 +28,6 @@ def noise_table(seed: int, n_draws: int, n_followers: int, rows: int) -> np.ndar
     """Unit normal draws, (n_draws, N, rows); a longer horizon extends a shorter one."""
     # one call fills the rows in order: the same numbers as one (N, rows) draw per row
     return noise_generator(seed).standard_normal((n_draws, n_followers, rows))
-
-
-def with_noise(table: np.ndarray, seed: int, veh: Vehicle) -> np.ndarray:
-    """The disturbance table (n_draws, N, 5) with the vehicle's noise rows appended."""
-    if not veh.noise:
-        return table
-    noise = noise_table(seed, table.shape[0], table.shape[1], len(veh.noise))
-    return np.concatenate([table, noise], axis=2)
 
 
 def first_sample(X: np.ndarray, method: Method, veh: Vehicle, lp: np.ndarray,
