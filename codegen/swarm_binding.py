@@ -152,9 +152,8 @@ class SwarmKernel:
 
         Returns X_next (NX, N) and, with ``log``, X_log (L, NX, N), out (L, NOUT, N)
         and lead (L, NLEAD): the state and outputs at the start of each interval, in
-        buffers the next call of the same L writes again (fresh pages cost more than
-        the log itself at N = 10,000: the kernel's memory is touched once, the caller
-        keeps what it copies).
+        buffers the next call of the same L writes again (fresh pages were a tenth of
+        a logged block at N = 10,000); the caller keeps what it copies.
         """
         X = np.array(X, dtype=float, order="C")
         t = np.ascontiguousarray(t, dtype=float)
