@@ -10,6 +10,8 @@ Two kinds of point:
 * **run** (c, casadi, numpy; N ≤ ``RUN_MAX``): a short logged ``simulate`` of the same
   swarm (the paper itself at N = 6); loop time without the set-up; C / NumPy and
   C / CasADi ratios per N.
+* **scenario** (with ``--threads``): ``swarm-10000`` run whole for 5 s (its draws, its
+  log, the adaptive threads), idle and with the other core busy: its real-time factor.
 
 The roofline, a lower bound on the time of a vehicle-step: the operations one vehicle
 runs inside the kernel's emitted loops (``calibrate.loop_operations``: the loop bodies
