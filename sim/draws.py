@@ -66,12 +66,10 @@ class Draws:
         """Keep draws lo..self._hi - 1 at the buffer's start and make the rest to hi."""
         keep = max(0, self._hi - lo)
         kept = self._buf[self._hi - self._lo - keep:self._hi - self._lo]
-        if hi - lo > len(self._buf):
-            grown = np.empty((hi - lo, *self._buf.shape[1:]))
-            grown[:keep] = kept
-            self._buf = grown
-        elif keep:
-            self._buf[:keep] = kept.copy()
+        buf = (self._buf if hi - lo <= len(self._buf)
+               else np.empty((hi - lo, *self._buf.shape[1:])))
+        buf[:keep] = kept      # numpy copies overlapping slices as if through a buffer
+        self._buf = buf
         # draws between the last one made and lo are made too: the streams go in order
         k = self._hi
         while k < hi:

@@ -32,7 +32,6 @@ class _Loop:
 
     sc: Scenario
     be: Backend
-    dist: Disturbance
     draws: Draws
     topos: dict[int, Topo]
     n_steps: int
@@ -42,7 +41,7 @@ class _Loop:
 
     def disturbance(self, t: float) -> np.ndarray:
         """The disturbance (and sensor noise) held at t, (rows, N)."""
-        return self.draws.at(self.dist.index(t))
+        return self.draws.at(self.draws.dist.index(t))
 
 
 class _NoBar:
@@ -113,8 +112,9 @@ def _block_span(lp: _Loop, k: int) -> int:
         return 0
     nxt = lp.switches[lp.switches > k]
     room = min(lp.n_steps, nxt[0] if nxt.size else lp.n_steps) - k
-    per_draw = lp.dist.n_followers * lp.draws.rows_per_draw
-    per_interval = lp.dist.rate_hz * lp.sc.dt * lp.log_every      # draws an interval spans
+    dist = lp.draws.dist
+    per_draw = dist.n_followers * lp.draws.rows_per_draw
+    per_interval = dist.rate_hz * lp.sc.dt * lp.log_every      # draws an interval spans
     draws = max(1, int((MAX_DRAW_VALUES / per_draw - 1) / per_interval))
     return min(lp.be.max_block, draws, room // lp.log_every) * lp.log_every
 
@@ -122,7 +122,7 @@ def _block_span(lp: _Loop, k: int) -> int:
 def _times_rows(lp: _Loop, k: int, span: int) -> tuple[np.ndarray, np.ndarray]:
     """The times of steps k..k + span − 1 and the draw each reads."""
     ts = np.arange(k, k + span) * lp.sc.dt     # the same floats as k * dt step by step
-    return ts, np.minimum(lp.dist.index(ts), lp.draws.n_draws - 1)
+    return ts, np.minimum(lp.draws.dist.index(ts), lp.draws.n_draws - 1)
 
 
 def _block(lp: _Loop, rec: Recorder, X: np.ndarray, k: int, span: int,
@@ -154,7 +154,7 @@ def run(sc: Scenario, be: Backend, X: np.ndarray, method: Method, veh: Vehicle,
     # each graph in the backend's form once, before the steps
     topos = {i: be.topology(top) for i, top in enumerate(sc.schedule.topologies)}
     draws = Draws(dist, dist.n_draws(sc.t_final), len(veh.noise), sc.seed)
-    lp = _Loop(sc, be, dist, draws, topos, n_steps, log_every,
+    lp = _Loop(sc, be, draws, topos, n_steps, log_every,
                switch_steps(sc, n_steps), swarm.state_names(method, veh))
     X = sensors.first_sample(X, method, veh, be.const.lp, be.const.prm, draws.at(0))
     bar = _bar(progress, n_steps, f"{sc.name} {method.name}")
