@@ -27,6 +27,7 @@ scalar (no vectorization, the scalar libm), the time the best scalar code would 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -37,6 +38,7 @@ import sys
 import tempfile
 import time
 from collections import Counter
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -144,6 +146,19 @@ def kernel_point(n: int, library: Path, sim_s: float, repeats: int, threads: int
 THREAD_MODES = {"serial": (1, False), "threads2": (2, False), "adaptive2": (2, True)}
 
 
+@contextlib.contextmanager
+def busy_core(busy: bool) -> Iterator[None]:
+    """With ``busy``, a busy loop in another process for the block's length (it takes a
+    core of the two); else nothing."""
+    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
+    try:
+        yield
+    finally:
+        if hog is not None:
+            hog.kill()
+            hog.wait()
+
+
 def thread_points(sizes: list[int], sim_s: float | None, repeats: int) -> list[dict]:
     """Serial, two threads and the adaptive choice of two (swarm_binding.SwarmKernel) at
     each N, idle and with a busy loop on another core: side by side, ``repeats`` rounds
@@ -151,8 +166,7 @@ def thread_points(sizes: list[int], sim_s: float | None, repeats: int) -> list[d
     library = build.build(swarm_kernel.swarm_kernel(METHODS["M1"])).library
     rows = []
     for busy in (False, True):
-        hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
-        try:
+        with busy_core(busy):
             for n in (n for n in sizes if n >= THREADS_MIN):
                 T = sim_s or KERNEL_SIM_S.get(n, 0.2)
                 got: dict[str, list[dict]] = {k: [] for k in THREAD_MODES}
@@ -169,10 +183,6 @@ def thread_points(sizes: list[int], sim_s: float | None, repeats: int) -> list[d
                                  got["adaptive2"][-1]["steps_serial_threaded"],
                              "adaptive_real_time_factor": statistics.median(
                                  r["real_time_factor"] for r in got["adaptive2"])})
-        finally:
-            if hog is not None:
-                hog.kill()
-                hog.wait()
     return rows
 
 
@@ -189,13 +199,8 @@ def scenario_points(name: str = REAL_TIME_SCENARIO, sim_s: float = REAL_TIME_SIM
     sc = load_scenario(name).with_overrides(t_final=sim_s)
     rows = []
     for busy in (False, True):
-        hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
-        try:
+        with busy_core(busy):
             r = simulate(sc, backend="c", progress=False)
-        finally:
-            if hog is not None:
-                hog.kill()
-                hog.wait()
         loop_s = r.wall_time_s - r.setup_time_s
         rows.append({"scenario": name, "n_followers": sc.n_followers, "busy_core": busy,
                      "sim_s": sim_s, "setup_s": r.setup_time_s, "loop_s": loop_s,
