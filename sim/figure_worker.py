@@ -83,14 +83,26 @@ def _reply(conn: Connection, exc: BaseException | None) -> None:
         conn.send(RuntimeError(f"figures: {type(exc).__name__}: {exc}"))
 
 
+def _default_signals() -> None:
+    """This forked process's SIGINT and SIGTERM back to their default actions (ending
+    it), then delivered: the fork inherited them blocked."""
+    for s in SIGNALS:
+        signal.signal(s, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+
+
+def _end_by(signum: int) -> None:
+    """End this process by ``signum``'s default action."""
+    signal.signal(signum, signal.SIG_DFL)
+    os.kill(os.getpid(), signum)
+
+
 def _serve(conn: Connection, scenario: Scenario) -> None:
     """The worker: import matplotlib, wait for ``(result, folder)``, draw with a second
     drawer (``_draw_shared``), reply."""
-    for s in SIGNALS:
-        signal.signal(s, signal.SIG_DFL)
     # held back by FigureWorker until now: a signal in between would have run the first
     # process's handler here
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+    _default_signals()
     # matplotlib: the import this process exists to hide; one that fails fails again
     # below, where its error is sent back
     with contextlib.suppress(Exception):
@@ -160,9 +172,7 @@ def _drawer_main(conn: Connection, fd: int, names: Sequence[str], result: SimRes
     without the worker's clean-up (``os._exit``)."""
     status = 1
     try:
-        for s in SIGNALS:
-            signal.signal(s, signal.SIG_DFL)
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+        _default_signals()
         parent = os.getppid()
         # a worker ended by SIGKILL (close's last resort) leaves nobody to reap this one
         mine = (n for n in taken(fd, names) if os.getppid() == parent)
@@ -212,8 +222,7 @@ class _Drawer:
     def _end(self, signum: int, frame: object) -> None:
         """The worker's SIGINT and SIGTERM handler: the drawer first, then the worker."""
         self.kill()
-        signal.signal(signum, signal.SIG_DFL)
-        os.kill(os.getpid(), signum)
+        _end_by(signum)
 
     def kill(self) -> None:
         """End the drawer now (SIGKILL) and reap it."""
@@ -240,9 +249,7 @@ class _Drawer:
             exc, replied = None, False
         self._reap()
         if os.WIFSIGNALED(self.status) and os.WTERMSIG(self.status) in SIGNALS:
-            signum = os.WTERMSIG(self.status)
-            signal.signal(signum, signal.SIG_DFL)
-            os.kill(os.getpid(), signum)
+            _end_by(os.WTERMSIG(self.status))
         if not replied:
             code = os.waitstatus_to_exitcode(self.status)
             return RuntimeError(f"figures: the second drawing process ended (exit status "

@@ -7,7 +7,7 @@ formation's outline) are in sim/drawing.py.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -225,41 +225,33 @@ RUN_FIGURES: dict[str, Callable[[SimResult, Scenario, Errors], Figure | None]] =
 
 
 def run_figures(result: SimResult, scenario: Scenario) -> dict[str, Figure]:
-    """The run's figures (``RUN_FIGURES``), keyed by file name, not written.
+    """The run's figures (``RUN_FIGURES``) of ``result`` and the scenario it ran, keyed
+    by file name, not written: ``fig4a_trajectories.png``, ``fig4d_tracking_error.png``,
+    ``fig5_pitch.png``, ``fig6_estimation.png`` when the method has estimators, and
+    ``comms.png`` (sim/comms_plots.py)."""
+    return {f"{name}.png": fig for name, fig in _built(result, scenario, RUN_FIGURES)}
 
-    Parameters
-    ----------
-    result : SimResult
-        Simulation output.
-    scenario : Scenario
-        The scenario run (steady window, limits, offsets, horizon, graphs).
 
-    Returns
-    -------
-    dict of str to Figure
-        ``fig4a_trajectories.png``, ``fig4d_tracking_error.png``, ``fig5_pitch.png``,
-        ``fig6_estimation.png`` when the method has estimators, and ``comms.png``
-        (sim/comms_plots.py).
-    """
+def _built(result: SimResult, scenario: Scenario, names: Iterable[str]
+           ) -> Iterator[tuple[str, Figure]]:
+    """(name, figure) of ``RUN_FIGURES`` for each of ``names`` as it comes, less those the
+    run has nothing for (Fig. 6 of a method without estimators)."""
     E = errors_of(result)
-    figures = {f"{name}.png": build(result, scenario, E) for name, build in RUN_FIGURES.items()}
-    return {name: fig for name, fig in figures.items() if fig is not None}
+    for name in names:
+        fig = RUN_FIGURES[name](result, scenario, E)
+        if fig is not None:
+            yield name, fig
 
 
 def make_figures(result: SimResult, scenario: Scenario, out_dir: str | os.PathLike,
                  names: Iterable[str] | None = None) -> list[Path]:
-    """Write the run's figures (``RUN_FIGURES``) as PNGs into the existing directory
-    ``out_dir``; their paths. ``names``: those to write (keys of ``RUN_FIGURES``), default
-    all, each built and saved as the iterable yields it, so that two processes can share
-    one queue of figures (sim/figure_worker.py); a figure the run has nothing for (Fig. 6
-    of a method without estimators) is skipped."""
+    """Write the run's figures (``_built``) as PNGs into the existing directory
+    ``out_dir``; their paths. ``names``: keys of ``RUN_FIGURES`` (default all), each
+    built and saved as the iterable yields it: two processes share one queue of them
+    (sim/figure_worker.py)."""
     out = Path(out_dir)
-    E = errors_of(result)
     paths = []
-    for name in (RUN_FIGURES if names is None else names):
-        fig = RUN_FIGURES[name](result, scenario, E)
-        if fig is None:
-            continue
+    for name, fig in _built(result, scenario, RUN_FIGURES if names is None else names):
         path = out / f"{name}.png"
         atomic_savefig(fig, path, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
         paths.append(path)
