@@ -15,7 +15,7 @@ import contextlib
 import json
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
@@ -46,12 +46,13 @@ def named(exc: OSError, path: str | os.PathLike) -> OSError:
 
 @contextlib.contextmanager
 def _atomic(path: str | os.PathLike) -> Iterator[IO[bytes]]:
-    """Binary file object whose content replaces ``path`` only on success."""
+    """Binary file object, readable and writable, whose content replaces ``path`` only on
+    success."""
     path = Path(path)
     tmp: str | None = None
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        with os.fdopen(fd, "wb") as f:
+        with os.fdopen(fd, "w+b") as f:
             # mkstemp makes the file private; outputs are meant to be shared.
             os.fchmod(f.fileno(), 0o644)
             yield f
@@ -73,6 +74,13 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes | memoryview) -> Non
     """Write bytes (or a view of them) to ``path`` atomically."""
     with _atomic(path) as f:
         f.write(data)
+
+
+def atomic_write_with(path: str | os.PathLike, write: Callable[[IO[bytes]], None]) -> None:
+    """Write ``path`` atomically by ``write(f)``: ``f`` is a readable, writable, seekable
+    binary file (a writer such as HDF5 reads back what it wrote)."""
+    with _atomic(path) as f:
+        write(f)
 
 
 def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:

@@ -12,7 +12,7 @@ prescribed graphs) are edge lists (``EDGES``, sim/edges.py), never N × N arrays
 N = 10,000 one dense graph is 100 MB even as bytes.
 
 ``layout`` labels a log; ``to_dataset`` makes it an ``xarray.Dataset`` and
-``netcdf_bytes`` a netCDF-4 file that ``xarray.open_dataset`` reads back as that dataset.
+``write_netcdf`` a netCDF-4 file that ``xarray.open_dataset`` reads back as that dataset.
 ``to_log`` is the inverse: ``to_log(to_dataset(layout(log, ...)))`` gives back the same
 arrays, bit for bit.
 """
@@ -28,6 +28,7 @@ import numpy as np
 from auvswarm.sim.edges import graph_log
 
 if TYPE_CHECKING:
+    import h5netcdf
     import xarray as xr
 
     from auvswarm.model.spec import Vehicle
@@ -197,7 +198,7 @@ Variable = tuple[tuple[str, ...], Any, dict[str, Any]]
 @dataclass(frozen=True)
 class Layout:
     """A run's dataset before any library holds it: what ``to_dataset`` gives xarray and
-    ``netcdf_bytes`` writes (so that writing a run does not import xarray and pandas,
+    ``write_netcdf`` writes (so that writing a run does not import xarray and pandas,
     a second of the command line's time)."""
 
     coords: dict[str, Variable]
@@ -274,45 +275,59 @@ def to_dataset(lay: Layout) -> xr.Dataset:
     return xr.Dataset(lay.data, coords=lay.coords, attrs=lay.attrs)
 
 
-def netcdf_bytes(lay: Layout) -> bytes:
-    """The layout as a netCDF-4 file (``netcdf_buffer``), as bytes."""
-    return netcdf_buffer(lay).tobytes()
+def write_netcdf(lay: Layout, target: IO[bytes]) -> None:
+    """Write the layout as a netCDF-4 file (h5netcdf, uncompressed) into ``target``: what
+    ``xarray.open_dataset`` reads back as ``to_dataset(lay)``.
 
+    Parameters
+    ----------
+    lay : Layout
+        The run's layout.
+    target : binary file
+        Readable, writable and seekable (HDF5 reads back what it wrote): the run's
+        temporary file (sim/atomic.py), or a ``BytesIO``.
 
-def netcdf_buffer(lay: Layout) -> memoryview:
-    """The layout as a netCDF-4 file (h5netcdf, uncompressed), built in memory: what
-    ``xarray.open_dataset`` reads back as ``to_dataset(lay)``. The view of the buffer
-    it was built in, not a copy (``getvalue``'s), so that writing a run holds the file
-    once (93 MB at N = 10,000). In memory, not straight into the file: HDF5 writing
-    into a file whose disk fills up crashes the interpreter (a segmentation fault
-    where an error is due)."""
-    import io
-
-    buf = io.BytesIO()
-    _write_netcdf(lay, buf)
-    return buf.getbuffer()
-
-
-def _write_netcdf(lay: Layout, target: IO[bytes]) -> None:
-    """Write the layout with h5netcdf into a binary buffer."""
+    Notes
+    -----
+    A file object, never a path: given a path, HDF5's own file driver crashes the
+    interpreter (a segmentation fault, exit status 139) when the disk fills up, while
+    h5py's file-object driver raises the ``OSError`` of the failed ``write``. Straight
+    into the file, not built in memory first: the buffer (its fresh pages, its copy into
+    the file) cost the paper run's ``auvswarm run --no-figures`` 0.08 s (medians of 16
+    alternated runs: 0.735 → 0.655 s), and held the whole file (93 MB at N = 10,000).
+    """
     import h5netcdf
     import h5py
 
-    with h5netcdf.File(target, "w") as f:
-        variables = {**lay.coords, **lay.data}
-        # every dimension, also those without a coordinate (the edge lists')
-        f.dimensions = {d: n for dims, values, _ in variables.values()
-                        for d, n in zip(dims, np.shape(values))}
-        for name, (dims, values, attrs) in variables.items():
-            values = np.asarray(values)
-            text = values.dtype.kind == "U"
-            # the data given at creation: a later var[...] = values checked the
-            # dimensions again, a fifth of the paper run's write
-            var = f.create_variable(name, dims,
-                                    dtype=h5py.string_dtype() if text else values.dtype,
-                                    data=values.astype(object) if text else values)
-            var.attrs.update(attrs)
-        f.attrs.update(lay.attrs)
+    # the h5py file is ours to close, after h5netcdf's wrapper: when a write fails
+    # (a full disk) the wrapper is closed all the same, and its finalizer, which would
+    # otherwise flush it again at exit into a closed file, crashes nothing
+    h5 = h5py.File(target, "w", track_order=True)   # h5netcdf's own default
+    try:
+        with h5netcdf.File(h5, "w") as f:
+            _fill(f, lay)
+    finally:
+        h5.close()
+
+
+def _fill(f: h5netcdf.File, lay: Layout) -> None:
+    """Write the layout's dimensions, variables and attributes into an open file."""
+    import h5py
+
+    variables = {**lay.coords, **lay.data}
+    # every dimension, also those without a coordinate (the edge lists')
+    f.dimensions = {d: n for dims, values, _ in variables.values()
+                    for d, n in zip(dims, np.shape(values))}
+    for name, (dims, values, attrs) in variables.items():
+        values = np.asarray(values)
+        text = values.dtype.kind == "U"
+        # the data given at creation: a later var[...] = values checked the
+        # dimensions again, a fifth of the paper run's write
+        var = f.create_variable(name, dims,
+                                dtype=h5py.string_dtype() if text else values.dtype,
+                                data=values.astype(object) if text else values)
+        var.attrs.update(attrs)
+    f.attrs.update(lay.attrs)
 
 
 def to_log(ds: xr.Dataset) -> dict[str, np.ndarray]:

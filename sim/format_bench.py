@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from auvswarm.sim import dataset
+from auvswarm.sim.atomic import atomic_write_with
 from auvswarm.sim.results import open_run
 
 
@@ -33,7 +34,8 @@ def writers(run_dir: Path) -> dict[str, Callable[[Path], object]]:
     out = {
         "npz": lambda p: np.savez(p, **log),
         "npz (zlib)": lambda p: np.savez_compressed(p, **log),
-        "netCDF, as written here": lambda p: p.write_bytes(dataset.netcdf_bytes(lay)),
+        "netCDF, as written here": lambda p: atomic_write_with(
+            p, lambda f: dataset.write_netcdf(lay, f)),
         "netCDF (xarray)": lambda p: ds.to_netcdf(p, engine="h5netcdf"),
         "netCDF, gzip 1": lambda p: ds.to_netcdf(p, engine="h5netcdf", encoding=gzip),
     }

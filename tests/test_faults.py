@@ -108,3 +108,51 @@ def test_signal_while_writing(tmp_path, signum):
     proc.send_signal(signum)
     _assert_interrupted(proc, signum, out)
     assert out.is_dir()      # the user's directory stays, as it was: empty
+
+
+_NETCDF_UNDER_LIMITS = """
+import errno, os, resource, signal, sys
+import numpy as np
+from auvswarm.sim.atomic import atomic_write_with
+from auvswarm.sim.dataset import Layout, write_netcdf
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+folder = sys.argv[1]
+lay = Layout({"time": (("time",), np.arange(2000.0), {"units": "s"})},
+             {f"x{i}": (("time", "k"), np.full((2000, 3), float(i)), {"units": "m"})
+              for i in range(8)} | {"name": (("k",), np.array(["a", "b", "c"]), {})},
+             {"scenario": "x" * 5000})
+hard = resource.getrlimit(resource.RLIMIT_FSIZE)[1]
+size = 0
+for limit in [None, *map(int, sys.argv[2:])]:
+    resource.setrlimit(resource.RLIMIT_FSIZE, (resource.RLIM_INFINITY if limit is None
+                                               else limit, hard))
+    path = os.path.join(folder, "timeseries.nc")
+    try:
+        atomic_write_with(path, lambda f: write_netcdf(lay, f))
+        size = os.path.getsize(path)
+        os.unlink(path)
+    except OSError as exc:
+        assert exc.errno == errno.EFBIG and os.listdir(folder) == [], (limit, exc)
+        print("refused", limit)
+print("size", size)
+"""
+
+
+def test_netcdf_writer_under_a_full_disk_at_any_point(tmp_path):
+    """The disk filling at any point of the netCDF write (a file-size limit; one
+    process, which then exits): an ``OSError`` of the write, no file, and no crash,
+    also at exit. HDF5 given a path, or h5netcdf left owning the h5py file, ended in a
+    segmentation fault (sim/dataset.py, ``write_netcdf``)."""
+    # the file is about 418 kB: 8 * 48 kB of data, the rest is HDF5's; the last limits
+    # fall in what is written on closing
+    limits = [0, 1, 2_000, 4_096, 100_000, 300_000, 400_000, 410_000, 415_000, 417_000,
+              417_500]
+    proc = subprocess.run([sys.executable, "-c", _NETCDF_UNDER_LIMITS, str(tmp_path),
+                           *map(str, limits)], capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    written = int(lines[-1].split()[1])
+    assert 417_500 < written < 440_000
+    assert lines[:-1] == [f"refused {n}" for n in limits if n < written]
+    assert proc.stderr == ""
