@@ -45,18 +45,19 @@ def named(exc: OSError, path: str | os.PathLike) -> OSError:
 
 
 @contextlib.contextmanager
-def _atomic(path: str | os.PathLike) -> Iterator[IO[bytes]]:
-    """Binary file object, readable and writable, whose content replaces ``path`` only on
-    success."""
+def _staged_file(path: str | os.PathLike) -> Iterator[tuple[IO[bytes], Path]]:
+    """A temporary file beside ``path``, open and by name, whose content replaces
+    ``path`` only on success."""
     path = Path(path)
     tmp: str | None = None
     try:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        with os.fdopen(fd, "w+b") as f:
+        with os.fdopen(fd, "wb") as f:
             # mkstemp makes the file private; outputs are meant to be shared.
             os.fchmod(f.fileno(), 0o644)
-            yield f
+            yield f, Path(tmp)
             f.flush()
+            # the file's data, whichever descriptor wrote it (a library by name, too)
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException as exc:
@@ -70,17 +71,24 @@ def _atomic(path: str | os.PathLike) -> Iterator[IO[bytes]]:
         raise renamed from exc
 
 
+@contextlib.contextmanager
+def _atomic(path: str | os.PathLike) -> Iterator[IO[bytes]]:
+    """Binary file object whose content replaces ``path`` only on success."""
+    with _staged_file(path) as (f, _):
+        yield f
+
+
 def atomic_write_bytes(path: str | os.PathLike, data: bytes | memoryview) -> None:
     """Write bytes (or a view of them) to ``path`` atomically."""
     with _atomic(path) as f:
         f.write(data)
 
 
-def atomic_write_with(path: str | os.PathLike, write: Callable[[IO[bytes]], None]) -> None:
-    """Write ``path`` atomically by ``write(f)``: ``f`` is a readable, writable, seekable
-    binary file (a writer such as HDF5 reads back what it wrote)."""
-    with _atomic(path) as f:
-        write(f)
+def atomic_write_path(path: str | os.PathLike, write: Callable[[Path], None]) -> None:
+    """Write ``path`` atomically by ``write(tmp)``, for a writer that opens its file by
+    name (netCDF-C): ``tmp`` is the temporary file, which it may truncate and rewrite."""
+    with _staged_file(path) as (_, tmp):
+        write(tmp)
 
 
 def atomic_write_json(path: str | os.PathLike, obj: Any) -> None:

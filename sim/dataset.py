@@ -19,16 +19,17 @@ arrays, bit for bit.
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import IO, TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from auvswarm.sim.edges import graph_log
 
 if TYPE_CHECKING:
-    import h5netcdf
+    import netCDF4
     import xarray as xr
 
     from auvswarm.model.spec import Vehicle
@@ -275,59 +276,85 @@ def to_dataset(lay: Layout) -> xr.Dataset:
     return xr.Dataset(lay.data, coords=lay.coords, attrs=lay.attrs)
 
 
-def write_netcdf(lay: Layout, target: IO[bytes]) -> None:
-    """Write the layout as a netCDF-4 file (h5netcdf, uncompressed) into ``target``: what
-    ``xarray.open_dataset`` reads back as ``to_dataset(lay)``.
+def write_netcdf(lay: Layout, path: str | os.PathLike) -> None:
+    """Write the layout as a netCDF-4 file (netCDF-C, through netCDF4; uncompressed) to
+    ``path``: what ``xarray.open_dataset`` reads back as ``to_dataset(lay)``.
 
     Parameters
     ----------
     lay : Layout
         The run's layout.
-    target : binary file
-        Readable, writable and seekable (HDF5 reads back what it wrote): the run's
-        temporary file (sim/atomic.py), or a ``BytesIO``.
+    path : str or path
+        The file, created or truncated (the run's temporary file, sim/atomic.py).
+
+    Raises
+    ------
+    OSError
+        The file system's error where the file could not grow to the layout's size (a
+        full disk, ENOSPC; a file-size limit, EFBIG), with no file name: netCDF-C says
+        only "HDF error" (or, when the limit is met at its first write, "Permission
+        denied"), so the file system is asked itself (``_room_error``).
 
     Notes
     -----
-    A file object, never a path: given a path, HDF5's own file driver crashes the
-    interpreter (a segmentation fault, exit status 139) when the disk fills up, while
-    h5py's file-object driver raises the ``OSError`` of the failed ``write``. Straight
-    into the file, not built in memory first: the buffer (its fresh pages, its copy into
-    the file) cost the paper run's ``auvswarm run --no-figures`` 0.08 s (medians of 16
-    alternated runs: 0.735 → 0.655 s), and held the whole file (93 MB at N = 10,000).
+    netCDF-C, not h5netcdf on h5py: the same file, 2.5 times faster to import and write
+    (0.07 s against 0.14 s for the paper run's 27 MB, in a fresh process), as the
+    variables' dimension scales are attached in C, not by h5netcdf's Python.
     """
-    import h5netcdf
-    import h5py
+    import netCDF4
 
-    # the h5py file is ours to close, after h5netcdf's wrapper: when a write fails
-    # (a full disk) the wrapper is closed all the same, and its finalizer, which would
-    # otherwise flush it again at exit into a closed file, crashes nothing
-    h5 = h5py.File(target, "w", track_order=True)   # h5netcdf's own default
     try:
-        with h5netcdf.File(h5, "w") as f:
+        with netCDF4.Dataset(path, "w", format="NETCDF4") as f:
             _fill(f, lay)
-    finally:
-        h5.close()
+    except (RuntimeError, OSError) as exc:
+        cause = _room_error(path, _size(lay))
+        if cause is None:
+            raise
+        raise cause from exc
 
 
-def _fill(f: h5netcdf.File, lay: Layout) -> None:
+def _fill(f: netCDF4.Dataset, lay: Layout) -> None:
     """Write the layout's dimensions, variables and attributes into an open file."""
-    import h5py
-
     variables = {**lay.coords, **lay.data}
     # every dimension, also those without a coordinate (the edge lists')
-    f.dimensions = {d: n for dims, values, _ in variables.values()
-                    for d, n in zip(dims, np.shape(values))}
+    for d, n in {d: n for dims, values, _ in variables.values()
+                 for d, n in zip(dims, np.shape(values))}.items():
+        f.createDimension(d, n)
     for name, (dims, values, attrs) in variables.items():
         values = np.asarray(values)
         text = values.dtype.kind == "U"
-        # the data given at creation: a later var[...] = values checked the
-        # dimensions again, a fifth of the paper run's write
-        var = f.create_variable(name, dims,
-                                dtype=h5py.string_dtype() if text else values.dtype,
-                                data=values.astype(object) if text else values)
-        var.attrs.update(attrs)
-    f.attrs.update(lay.attrs)
+        var = f.createVariable(name, str if text else values.dtype, dims)
+        var[...] = values.astype(object) if text else values
+        var.setncatts(attrs)
+    f.setncatts(lay.attrs)
+
+
+def _size(lay: Layout) -> int:
+    """Bytes the layout's file takes at most: its values, its attributes twice, 16 kB a
+    variable and 256 kB for HDF5's own structures (the paper run's 27.13 MB file is
+    0.09 MB over its values)."""
+    variables = [*lay.coords.values(), *lay.data.values()]
+    data = sum(np.asarray(v).nbytes if np.asarray(v).dtype.kind != "U"
+               else sum(32 + len(str(x).encode()) for x in np.ravel(v)) for _, v, _ in variables)
+    attrs = sum(len(str(x).encode()) for _, _, a in variables for x in a.values())
+    attrs += sum(len(str(x).encode()) for x in lay.attrs.values())
+    return data + 2 * attrs + 2**14 * len(variables) + 2**18
+
+
+def _room_error(path: str | os.PathLike, size: int) -> OSError | None:
+    """The file system's error on growing ``path`` to ``size`` bytes (``posix_fallocate``),
+    or None where it can: a failed write that was not for want of room."""
+    try:
+        fd = os.open(path, os.O_WRONLY)
+    except OSError:
+        return None
+    try:
+        os.posix_fallocate(fd, 0, size)
+    except OSError as err:
+        return err
+    finally:
+        os.close(fd)
+    return None
 
 
 def to_log(ds: xr.Dataset) -> dict[str, np.ndarray]:

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from auvswarm.sim import dataset
-from auvswarm.sim.atomic import atomic_write_with
+from auvswarm.sim.atomic import atomic_write_path
 from auvswarm.sim.results import open_run
 
 
@@ -34,8 +34,8 @@ def writers(run_dir: Path) -> dict[str, Callable[[Path], object]]:
     out = {
         "npz": lambda p: np.savez(p, **log),
         "npz (zlib)": lambda p: np.savez_compressed(p, **log),
-        "netCDF, as written here": lambda p: atomic_write_with(
-            p, lambda f: dataset.write_netcdf(lay, f)),
+        "netCDF, as written here": lambda p: atomic_write_path(
+            p, lambda tmp: dataset.write_netcdf(lay, tmp)),
         "netCDF (xarray)": lambda p: ds.to_netcdf(p, engine="h5netcdf"),
         "netCDF, gzip 1": lambda p: ds.to_netcdf(p, engine="h5netcdf", encoding=gzip),
     }

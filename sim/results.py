@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from auvswarm.sim import dataset, edges, metrics
-from auvswarm.sim.atomic import atomic_write_json, atomic_write_with
+from auvswarm.sim.atomic import atomic_write_json, atomic_write_path
 from auvswarm.sim.dataset import FILE_NAME as TIMESERIES
 from auvswarm.sim.dataset import Layout
 from auvswarm.sim.staged import staged
@@ -124,7 +124,7 @@ def write_timeseries(path: str | os.PathLike, result: SimResult,
                      scenario: Scenario | None) -> None:
     """Write ``timeseries.nc`` of a run to ``path`` atomically."""
     lay = _layout(result, scenario)
-    atomic_write_with(path, lambda f: dataset.write_netcdf(lay, f))
+    atomic_write_path(path, lambda tmp: dataset.write_netcdf(lay, tmp))
 
 
 def _write_files(result: SimResult, scenario: Scenario, folder: Path, figures: bool,

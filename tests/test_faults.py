@@ -87,7 +87,7 @@ SLOW_WRITER = """
 import sys, time
 from auvswarm.sim import cli, plots
 real = plots.make_figures
-def make_figures(result, scenario, out):
+def make_figures(result, scenario, out, names=None):   # in-process or the figure worker's
     (out / ".fig4a_trajectories.png.partial.tmp").write_bytes(b"half")
     time.sleep(60)
 plots.make_figures = make_figures
@@ -113,7 +113,7 @@ def test_signal_while_writing(tmp_path, signum):
 _NETCDF_UNDER_LIMITS = """
 import errno, os, resource, signal, sys
 import numpy as np
-from auvswarm.sim.atomic import atomic_write_with
+from auvswarm.sim.atomic import atomic_write_path
 from auvswarm.sim.dataset import Layout, write_netcdf
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
 folder = sys.argv[1]
@@ -128,7 +128,7 @@ for limit in [None, *map(int, sys.argv[2:])]:
                                                else limit, hard))
     path = os.path.join(folder, "timeseries.nc")
     try:
-        atomic_write_with(path, lambda f: write_netcdf(lay, f))
+        atomic_write_path(path, lambda tmp: write_netcdf(lay, tmp))
         size = os.path.getsize(path)
         os.unlink(path)
     except OSError as exc:
@@ -140,9 +140,9 @@ print("size", size)
 
 def test_netcdf_writer_under_a_full_disk_at_any_point(tmp_path):
     """The disk filling at any point of the netCDF write (a file-size limit; one
-    process, which then exits): an ``OSError`` of the write, no file, and no crash,
-    also at exit. HDF5 given a path, or h5netcdf left owning the h5py file, ended in a
-    segmentation fault (sim/dataset.py, ``write_netcdf``)."""
+    process, which then exits): the file system's ``OSError`` (netCDF-C says only "HDF
+    error"), no file, and no crash, also at exit (h5py writing by path, or h5netcdf left
+    owning its h5py file, ended in a segmentation fault)."""
     # the file is about 418 kB: 8 * 48 kB of data, the rest is HDF5's; the last limits
     # fall in what is written on closing
     limits = [0, 1, 2_000, 4_096, 100_000, 300_000, 400_000, 410_000, 415_000, 417_000,
