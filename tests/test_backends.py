@@ -219,11 +219,12 @@ def test_divergence_is_located_like_step_by_step(cache):
 
 
 def test_threads_give_the_serial_result_bit_for_bit(cache):
-    """Two threads (and the adaptive choice): every follower's arithmetic is its own."""
+    """Two and three threads (and the adaptive choice): every follower's arithmetic is
+    its own, whichever thread's range holds its tile or takes it from another's."""
     lib = build.build(swarm_kernel.swarm_kernel(METHODS["M1"])).library
     sc = load_scenario("paper")
     from auvswarm.sim.runner import leader_parameters, model_parameters
-    n = 2100     # 33 tiles: threaded with 2 (16 tiles a thread), serial with 3
+    n = 2100     # 33 tiles: threaded with 2 (16 tiles a thread); with 3 adaptive, serial
     A, b = _chain(n, 7)
     rng = np.random.default_rng(8)
     X = rng.standard_normal((swarm.NXF, n))
@@ -231,7 +232,7 @@ def test_threads_give_the_serial_result_bit_for_bit(cache):
     D_off = rng.standard_normal((3, n))
     ds = 0.2 * rng.standard_normal((4, 5, n))
     res = []
-    for threads, adaptive in ((1, False), (2, False), (2, True), (3, True)):
+    for threads, adaptive in ((1, False), (2, False), (2, True), (3, False), (3, True)):
         k = swarm_binding.SwarmKernel(lib, n, leader_parameters(sc), D_off,
                                       model_parameters(sc), threads, adaptive)
         k.use(swarm_binding.Graph.of(A, b))

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:20329571a0736920ff90123c99292adb74a6cea77e976ce38ed46aaec9fe8c2b
+ * model content hash: sha256:cac540f6dd020b3c162472bc4cacf4fff2db2e5bd611bb0c835931589970c7cf
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
