@@ -45,7 +45,7 @@ def named(exc: OSError, path: str | os.PathLike) -> OSError:
 
 
 @contextlib.contextmanager
-def _staged_file(path: str | os.PathLike) -> Iterator[tuple[IO[bytes], Path]]:
+def _replacing(path: str | os.PathLike) -> Iterator[tuple[IO[bytes], Path]]:
     """A temporary file beside ``path``, open and by name, whose content replaces
     ``path`` only on success."""
     path = Path(path)
@@ -74,7 +74,7 @@ def _staged_file(path: str | os.PathLike) -> Iterator[tuple[IO[bytes], Path]]:
 @contextlib.contextmanager
 def _atomic(path: str | os.PathLike) -> Iterator[IO[bytes]]:
     """Binary file object whose content replaces ``path`` only on success."""
-    with _staged_file(path) as (f, _):
+    with _replacing(path) as (f, _):
         yield f
 
 
@@ -87,7 +87,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes | memoryview) -> Non
 def atomic_write_path(path: str | os.PathLike, write: Callable[[Path], None]) -> None:
     """Write ``path`` atomically by ``write(tmp)``, for a writer that opens its file by
     name (netCDF-C): ``tmp`` is the temporary file, which it may truncate and rewrite."""
-    with _staged_file(path) as (_, tmp):
+    with _replacing(path) as (_, tmp):
         write(tmp)
 
 

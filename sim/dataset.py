@@ -18,6 +18,7 @@ arrays, bit for bit.
 """
 from __future__ import annotations
 
+import errno
 import json
 import os
 from collections.abc import Sequence
@@ -39,6 +40,8 @@ if TYPE_CHECKING:
 FILE_NAME = "timeseries.nc"
 #: Dataset attribute holding the scenario's merged mapping (JSON).
 SCENARIO_ATTR = "scenario_raw"
+#: The file system's errors for want of room: a full disk, a file-size limit, a quota.
+ROOM_ERRNOS = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
 #: Dataset attributes holding ``meta`` entries that are not plain scalars (JSON).
 JSON_PREFIX = "json_"
 
@@ -342,8 +345,8 @@ def _size(lay: Layout) -> int:
 
 
 def _room_error(path: str | os.PathLike, size: int) -> OSError | None:
-    """The file system's error on growing ``path`` to ``size`` bytes (``posix_fallocate``),
-    or None where it can: a failed write that was not for want of room."""
+    """The file system's error on growing ``path`` to ``size`` bytes (``posix_fallocate``)
+    for want of room (``ROOM_ERRNOS``), or None: a failed write that was not for that."""
     try:
         fd = os.open(path, os.O_WRONLY)
     except OSError:
@@ -351,7 +354,7 @@ def _room_error(path: str | os.PathLike, size: int) -> OSError | None:
     try:
         os.posix_fallocate(fd, 0, size)
     except OSError as err:
-        return err
+        return err if err.errno in ROOM_ERRNOS else None
     finally:
         os.close(fd)
     return None
