@@ -30,14 +30,14 @@ def writers(run_dir: Path) -> dict[str, Callable[[Path], object]]:
     ds = run.data
     lay = dataset.layout(log, {}, {name: tuple(ds[name].values) for name in ds.dims
                                    if ds[name].dtype.kind == "U"})
-    gzip = {k: {"compression": "gzip", "compression_opts": 1} for k in ds.data_vars}
+    gzip = {k: {"zlib": True, "complevel": 1} for k in ds.data_vars}
     out = {
         "npz": lambda p: np.savez(p, **log),
         "npz (zlib)": lambda p: np.savez_compressed(p, **log),
         "netCDF, as written here": lambda p: atomic_write_path(
             p, lambda tmp: dataset.write_netcdf(lay, tmp)),
-        "netCDF (xarray)": lambda p: ds.to_netcdf(p, engine="h5netcdf"),
-        "netCDF, gzip 1": lambda p: ds.to_netcdf(p, engine="h5netcdf", encoding=gzip),
+        "netCDF (xarray)": lambda p: ds.to_netcdf(p, engine="netcdf4"),
+        "netCDF, gzip 1": lambda p: ds.to_netcdf(p, engine="netcdf4", encoding=gzip),
     }
     if importlib.util.find_spec("zarr") is not None:
         out["zarr"] = lambda p: ds.to_zarr(p, mode="w")

@@ -354,7 +354,7 @@ def read_timeseries(d: Path) -> tuple[dict, dict, dict | None]:
     if (d / TIMESERIES).is_file() or not (d / LEGACY_TIMESERIES).is_file():
         import xarray as xr
 
-        with xr.open_dataset(d / TIMESERIES, engine="h5netcdf") as ds:
+        with xr.open_dataset(d / TIMESERIES, engine="netcdf4") as ds:
             ds.load()
             # a comms run written before the sparse comms log holds dense rounds
             return (edges.from_dense(dataset.to_log(ds)), dataset.meta_of(ds),

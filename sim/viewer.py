@@ -184,7 +184,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
         raise UsageError(f"{path}: missing (not a run directory written by auvswarm run)")
     out = Path(args.out) if args.out else Path(args.run_dir) / "viewer.html"
     try:
-        ds = xr.open_dataset(path, engine="h5netcdf")
+        ds = xr.open_dataset(path, engine="netcdf4")
     except (OSError, ValueError) as exc:
         raise UsageError(f"{path}: unreadable ({exc})") from None
     with ds:

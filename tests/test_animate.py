@@ -119,7 +119,7 @@ def test_corrupt_and_incomplete_runs(short_run, tmp_path, capsys):
     (bad / "timeseries.nc").write_bytes(b"not hdf5")
     code, _, err = _main(capsys, "animate", str(bad))
     assert code == 2 and "unreadable" in err
-    xr.Dataset(coords={"time": np.zeros(3)}).to_netcdf(bad / "timeseries.nc", engine="h5netcdf")
+    xr.Dataset(coords={"time": np.zeros(3)}).to_netcdf(bad / "timeseries.nc", engine="netcdf4")
     code, _, err = _main(capsys, "animate", str(bad))
     assert code == 2 and "no array" in err
     (bad / "timeseries.nc").write_bytes((short_run / "timeseries.nc").read_bytes())

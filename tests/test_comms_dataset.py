@@ -59,7 +59,7 @@ def test_dense_rounds_of_an_older_directory_open(comms_run, tmp_path):
     old["comms_A"] = (("round", "follower", "neighbour"), A)
     old["comms_b"] = (("round", "follower"), b)
     (tmp_path / "old").mkdir()
-    old.to_netcdf(tmp_path / "old" / "timeseries.nc", engine="h5netcdf")
+    old.to_netcdf(tmp_path / "old" / "timeseries.nc", engine="netcdf4")
     (tmp_path / "old" / "summary.json").write_bytes((out / "summary.json").read_bytes())
     back = aw.open_run(tmp_path / "old")
     assert "comms_A" not in back.result.log

@@ -126,12 +126,12 @@ def test_save_run(tmp_path, monkeypatch):
 
 def test_timeseries_is_labelled_netcdf(tmp_path):
     """The log opens with xarray alone, every array as it was, uncompressed."""
-    import h5py
+    import netCDF4
 
     write_run(fake_result(), FakeScenario(), tmp_path / "run", figures=False)
     path = tmp_path / "run" / "timeseries.nc"
-    with h5py.File(path) as f:
-        assert {f[k].compression for k in ("p", "nu", "tau")} == {None}
+    with netCDF4.Dataset(path) as f:
+        assert {f[k].filters()["zlib"] for k in ("p", "nu", "tau")} == {False}
     with xr.open_dataset(path) as ds:
         for key, value in fake_result().log.items():
             np.testing.assert_array_equal(ds["time" if key == "t" else key].values, value)
@@ -144,7 +144,7 @@ def test_timeseries_is_labelled_netcdf(tmp_path):
 
 
 def test_written_file_reads_back_as_the_dataset(tmp_path):
-    """The netCDF writer (h5netcdf, no xarray) and the in-memory dataset agree exactly:
+    """The netCDF writer (netCDF-C, no xarray) and the in-memory dataset agree exactly:
     names, dimensions, coordinates, values and attributes."""
     write_run(fake_result(), FakeScenario(), tmp_path / "run", figures=False)
     with xr.open_dataset(tmp_path / "run" / "timeseries.nc") as back:
