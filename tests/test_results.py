@@ -151,6 +151,22 @@ def test_written_file_reads_back_as_the_dataset(tmp_path):
         xr.testing.assert_identical(back.load(), results.timeseries(fake_result(), FakeScenario()))
 
 
+def test_large_attributes_and_strings_read_back(tmp_path):
+    """A scenario's mapping of a megabyte (a user's explicit edges or states) is one
+    attribute, past HDF5's 64 kB compact attribute; non-ASCII text reads back as it was."""
+    import dataclasses
+
+    from auvswarm.sim import dataset
+    from auvswarm.sim.atomic import atomic_write_path
+
+    lay = results._layout(fake_result(), FakeScenario())
+    big = dataclasses.replace(lay, attrs={**lay.attrs, dataset.SCENARIO_ATTR: "é" * 2**19,
+                                          "source": "ünterwasser"})
+    atomic_write_path(tmp_path / "big.nc", lambda tmp: dataset.write_netcdf(big, tmp))
+    with xr.open_dataset(tmp_path / "big.nc") as back:
+        xr.testing.assert_identical(back.load(), dataset.to_dataset(big))
+
+
 def test_labels_follow_the_vehicle():
     """Component names come from the vehicle description: a plant with six velocities
     labels six, and units that were written for five are not guessed for it."""
