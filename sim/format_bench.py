@@ -19,7 +19,6 @@ from pathlib import Path
 import numpy as np
 
 from auvswarm.sim import dataset
-from auvswarm.sim.atomic import atomic_write_path
 from auvswarm.sim.results import open_run
 
 
@@ -34,8 +33,7 @@ def writers(run_dir: Path) -> dict[str, Callable[[Path], object]]:
     out = {
         "npz": lambda p: np.savez(p, **log),
         "npz (zlib)": lambda p: np.savez_compressed(p, **log),
-        "netCDF, as written here": lambda p: atomic_write_path(
-            p, lambda tmp: dataset.write_netcdf(lay, tmp)),
+        "netCDF, as written here": lambda p: dataset.write_netcdf(lay, p),
         "netCDF (xarray)": lambda p: ds.to_netcdf(p, engine="netcdf4"),
         "netCDF, gzip 1": lambda p: ds.to_netcdf(p, engine="netcdf4", encoding=gzip),
     }
