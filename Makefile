@@ -46,18 +46,18 @@ generate: setup
 bench: setup
 	.venv/bin/auvswarm bench --json runs/bench.json
 
-# The swarm as deployed (sim/bench_deployed.py): engines and paths side by side;
+# The swarm as deployed (sim/tools/bench_deployed.py): engines and paths side by side;
 # BENCH_ARGS=--large adds swarm-1000-comms.
 .PHONY: bench-deployed
 BENCH_ARGS ?=
 bench-deployed: setup
-	$(PY) -m auvswarm.sim.bench_deployed --json runs/bench-deployed.json $(BENCH_ARGS)
+	$(PY) -m auvswarm.sim.tools.bench_deployed --json runs/bench-deployed.json $(BENCH_ARGS)
 
 # Standalone C examples, no Python (c_example/): one follower's onboard controller, and
 # a swarm of onboard programs exchanging messages through a C array.
 c-example: setup
-	$(PY) -m auvswarm.sim.c_example build/c_example/inputs.h
-	$(PY) -m auvswarm.sim.c_swarm_example build/c_example/swarm_inputs.h
+	$(PY) -m auvswarm.sim.tools.c_example build/c_example/inputs.h
+	$(PY) -m auvswarm.sim.tools.c_swarm_example build/c_example/swarm_inputs.h
 	$(MAKE) -C c_example run OUT=../build/c_example
 
 # The paper's comparison (Methods 1-3, Figs. 4-6) on paper-dy2 and paper (and SCENARIO).
@@ -65,7 +65,7 @@ c-example: setup
 compare: setup
 	for s in $(sort paper-dy2 paper $(SCENARIO)); do .venv/bin/auvswarm compare $$s --out runs/compare-$$s || exit $$?; done
 
-# Monte Carlo campaign (sim/sweep.py): make sweep SCENARIO=range-comms RUNS=100
+# Monte Carlo campaign (sim/studies/sweep/run.py): make sweep SCENARIO=range-comms RUNS=100
 # SWEEP_ARGS='--vary gains.kinematic.b_x=0.1:0.3 --workers 4'
 .PHONY: sweep
 RUNS ?= 20
@@ -73,17 +73,17 @@ SWEEP_ARGS ?=
 sweep: setup
 	.venv/bin/auvswarm sweep $(SCENARIO) --runs $(RUNS) $(SWEEP_ARGS)
 
-# Robustness of M1 on the 6-DOF truth plant (sim/robustness.py): 50 seeds per cell
+# Robustness of M1 on the 6-DOF truth plant (sim/studies/robustness.py): 50 seeds per cell
 .PHONY: robustness
 ROBUST_SCENARIO ?= paper-6dof
 ROBUST_RUNS ?= 50
 robustness: setup
-	.venv/bin/python -m auvswarm.sim.robustness $(ROBUST_SCENARIO) $(ROBUST_RUNS) runs/robustness
+	.venv/bin/python -m auvswarm.sim.studies.robustness $(ROBUST_SCENARIO) $(ROBUST_RUNS) runs/robustness
 
-# Methods 1-3 on the 6-DOF truth plant beside the 5-DOF design model (sim/sixdof_report.py)
+# Methods 1-3 on the 6-DOF truth plant beside the 5-DOF design model (sim/studies/sixdof.py)
 .PHONY: sixdof-report
 sixdof-report: setup
-	.venv/bin/python -m auvswarm.sim.sixdof_report
+	.venv/bin/python -m auvswarm.sim.studies.sixdof
 
 # The underwater channels' campaigns (README "Underwater channels"):
 # make channel-sweeps RUNS=100 SWEEP_ARGS='--workers 2'
@@ -92,7 +92,7 @@ channel-sweeps: setup
 	for s in acoustic-6 range-comms optical-100; do .venv/bin/auvswarm sweep $$s --runs $(RUNS) $(SWEEP_ARGS) || exit $$?; done
 
 # Issue 13's campaigns and where-it-breaks maps, then one table of their distributions
-# (sim/sweep_table.py): runs/campaigns/table/campaigns.md. SEEDS seeds per campaign,
+# (sim/studies/sweep/table.py): runs/campaigns/table/campaigns.md. SEEDS seeds per campaign,
 # CELL runs per map cell (--grid, the same CELL seeds in every cell). Resumable: a rerun
 # skips the runs already there. Wall time on the shared 2-core machine: README "Campaigns".
 .PHONY: campaigns
@@ -121,7 +121,7 @@ campaigns: setup
 	$(CAMPAIGN_SWEEP) acoustic-100 --grid --runs $(CELL) --out $(CAMPAIGNS)/map-acoustic-100-round \
 	  --vary comms.period=13.0,20.0,30.0,45.0,61.0 --vary comms.drop=0.05,0.3 \
 	  --vary comms.acoustic.preamble=0.0 --vary comms.acoustic.bit_rate=100000.0
-	$(PY) -m auvswarm.sim.sweep_table $(CAMPAIGNS)/range-comms $(CAMPAIGNS)/acoustic-6 \
+	$(PY) -m auvswarm.sim.studies.sweep.table $(CAMPAIGNS)/range-comms $(CAMPAIGNS)/acoustic-6 \
 	  $(CAMPAIGNS)/optical-100 $(CAMPAIGNS)/acoustic-100 $(CAMPAIGNS)/map-range-comms \
 	  $(CAMPAIGNS)/map-acoustic-6 $(CAMPAIGNS)/map-optical-100 \
 	  $(CAMPAIGNS)/map-optical-100-period $(CAMPAIGNS)/map-acoustic-100-round \

@@ -14,7 +14,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from . import build
+from auvswarm.codegen import build
 
 _INT = ctypes.c_longlong  # casadi_int of the generated code
 

@@ -28,7 +28,7 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-from .generate import Kernel
+from auvswarm.codegen.generate import Kernel
 
 #: The issue's flags: the generated code compiles without warnings under them.
 CFLAGS = ("-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Wno-unused-parameter")

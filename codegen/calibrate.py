@@ -13,7 +13,7 @@ libm, and the swarm kernel's flags with libmvec) and times it over ``N`` vehicle
 the best of several: seconds per operation and element, the memory class (a copy)
 subtracted from the others. Counts priced at those costs are a lower bound on a loop's
 time (each counted operation is at least one instruction, at its best throughput; no
-memory traffic): the roofline of sim/bench.py.
+memory traffic): the roofline of sim/tools/bench.py.
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from . import build, soa, swarm_kernel
+from auvswarm.codegen import build, soa, swarm_kernel
 
 _TRANSCENDENTAL = ("sin", "cos", "tan", "asin", "atan", "tanh", "atan2", "exp", "log", "pow")
 _CLASSES = {"OP_DIV": "div", "OP_INV": "div", "OP_SQRT": "sqrt", "OP_INPUT": "memory",

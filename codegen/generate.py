@@ -16,8 +16,8 @@ from typing import Callable
 
 import casadi as ca
 
-from ..model import kernels, protocol
-from ..model.spec import Method
+from auvswarm.model import kernels, protocol
+from auvswarm.model.spec import Method
 
 #: The command recorded in the generated files (the parameters follow it).
 COMMAND = "auvswarm codegen [SCENARIO]  (or: make generate)"

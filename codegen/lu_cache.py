@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import build
+from auvswarm.codegen import build
 
 #: Sub-folder of the cache (``build.cache_root``) holding the factors.
 FOLDER = "lu"

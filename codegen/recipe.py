@@ -24,9 +24,9 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from ..model import registry
-from ..model.spec import Method, Vehicle
-from . import build
+from auvswarm.model import registry
+from auvswarm.model.spec import Method, Vehicle
+from auvswarm.codegen import build
 
 #: Bumped when what a recipe covers changes.
 VERSION = b"auvswarm-kernel-recipe-1"

@@ -19,9 +19,9 @@ import hashlib
 
 import casadi as ca
 
-from ..model import onboard, protocol, sil, swarm
-from ..model.spec import Method, Vehicle
-from .generate import Kernel
+from auvswarm.model import onboard, protocol, sil, swarm
+from auvswarm.model.spec import Method, Vehicle
+from auvswarm.codegen.generate import Kernel
 
 #: Largest number of ticks in one block call (10 s at 100 Hz).
 MAX_BLOCK_TICKS = 1000

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import build, lu_cache
-from .swarm_kernel import ABI
+from auvswarm.codegen import build, lu_cache
+from auvswarm.codegen.swarm_kernel import ABI
 
 _INT = ctypes.c_longlong
 #: Doubles of the driver's adaptive-threads state (``AUVSWARM_NTUNE``, swarm_driver.c).

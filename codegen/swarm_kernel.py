@@ -23,12 +23,12 @@ from importlib import resources
 
 import casadi as ca
 
-from ..model import kernels, swarm
-from ..model.spec import Method, Vehicle
-from . import soa
-from .generate import Kernel
+from auvswarm.model import kernels, swarm
+from auvswarm.model.spec import Method, Vehicle
+from auvswarm.codegen import soa
+from auvswarm.codegen.generate import Kernel
 
-#: Flags of the swarm kernel, chosen on measurement (sim/bench.py, README): -O3 and the
+#: Flags of the swarm kernel, chosen on measurement (sim/tools/bench.py, README): -O3 and the
 #: CPU's instruction set vectorize the loops; no reassociation and no contraction, so a
 #: vehicle's arithmetic is the interpreter's (the SIMD libm differs by a few ulp). On
 #: x86-64 the vectors are as wide as the CPU has (AVX-512: 8 doubles, where gcc stops at
@@ -41,7 +41,7 @@ LIBS = ("-lmvec", "-lm", "-pthread")
 #: Version of the driver's interface (in the metadata; the binding checks it); 3: a
 #: block's disturbance is its draws and each step's row of them.
 ABI = 3
-#: Threads a run's kernel may use (sim/backends.py; the driver chooses, step by step,
+#: Threads a run's kernel may use (sim/loop/backends.py; the driver chooses, step by step,
 #: serial or these, codegen/swarm_pool.c, and runs serial below 16 tiles a thread):
 #: `bench --threads` on the idle 2-core machine, adaptive / serial: 1.01 (N = 600),
 #: 1.15 (2,000), 1.24 (6,000), 1.29 (10,000) idle and 1.00, 0.98, 1.16, 1.31 with a busy

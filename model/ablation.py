@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import protocol
-from .spec import Layers, Method
+from auvswarm.model import protocol
+from auvswarm.model.spec import Layers, Method
 
 NO_DELTA = Layers(delta=False)
 NO_F_HAT = Layers(f_hat=False)

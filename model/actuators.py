@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .frames import sat
+from auvswarm.model.frames import sat
 
 #: The actuator states, in order: thrust (N), stern-plane and rudder deflections (rad).
 STATES: tuple[str, ...] = ("thrust", "delta_s", "delta_r")

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .frames import sat, ssa
+from auvswarm.model.frames import sat, ssa
 
 
 def rhs(z: ca.SX, error: ca.SX, rate: ca.SX, omega: ca.SX, zeta: ca.SX) -> ca.SX:

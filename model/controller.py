@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .frames import sat, ssa
+from auvswarm.model.frames import sat, ssa
 
 
 def kinematic(theta: ca.SX, psi: ca.SX, q_hat: ca.SX, r_hat: ca.SX, cf_theta: ca.SX,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .frames import R_IB, S_BI
+from auvswarm.model.frames import R_IB, S_BI
 
 #: The values of ``gains.eso.origin``, in the order of the parameter ``eso_origin``.
 ESO_ORIGINS = ("leader", "formation")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .frames import R_FI, R_IB, sat
+from auvswarm.model.frames import R_FI, R_IB, sat
 
 
 def estimated_errors(p_e_hat: ca.SX, s_hat: ca.SX, d: ca.SX, nu_hat: ca.SX, psi: ca.SX,

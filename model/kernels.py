@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import leader, observer, params, protocol, swarm, vehicle
-from .spec import Method, Vehicle
+from auvswarm.model import leader, observer, params, protocol, swarm, vehicle
+from auvswarm.model.spec import Method, Vehicle
 
 #: Inputs of the per-vehicle rate and outputs (one column each).
 VEHICLE_INPUTS = ("x", "deg", "nbr_eta", "nbr_rel", "b", "t", "lp", "D_off", "dist", "prm")

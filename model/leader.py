@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .frames import R_FI
+from auvswarm.model.frames import R_FI
 
 NLP = 13
 

@@ -26,9 +26,9 @@ import itertools
 import casadi as ca
 import numpy as np
 
-from . import guidance, leader, params, vehicle
-from .frames import ssa
-from .spec import Method
+from auvswarm.model import guidance, leader, params, vehicle
+from auvswarm.model.frames import ssa
+from auvswarm.model.spec import Method
 
 #: RBF centres in the scaled velocity space: the corners of [−1, 1]⁵ and the origin.
 CENTRES = np.vstack([np.zeros(5), np.array(list(itertools.product((-1.0, 1.0), repeat=5)))])

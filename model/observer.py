@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .eso import p0_dot_hat
-from .frames import R_IB
+from auvswarm.model.eso import p0_dot_hat
+from auvswarm.model.frames import R_IB
 
 
 def mu(eta_hat: ca.SX, nbr_eta: ca.SX, nbr_rel: ca.SX, deg: ca.SX, b: ca.SX,
@@ -64,7 +64,7 @@ def prediction(psi: ca.SX, theta: ca.SX, nu_hat: ca.SX, s_hat: ca.SX) -> ca.SX:
 
     Not in the paper. η_i = [p_i − p0; s0] moves with the vehicle's own velocity
     (Eq. (6), from its ESO) minus the leader's (Eq. (19), from its own estimate ŝ).
-    Under delayed, lossy messages (sim/network.py) the observer integrates this
+    Under delayed, lossy messages (sim/comms/network.py) the observer integrates this
     prediction and lets the consensus of Eq. (12) correct it: an isolated follower, or a
     group that has lost the leader, then dead-reckons with the last known leader motion
     instead of holding a position estimate that the leader has left behind.

@@ -3,7 +3,7 @@
 The program runs once per control tick (period T, ``control.rate``) and reads only what
 the vehicle has: its sensors (attitude [θ, ψ], and its own position p_i under global
 positioning), its controller state c and its receive buffer ``rx`` (what its messages
-gave it, kept by the network: sim/network.py). It writes the torques to the actuators
+gave it, kept by the network: sim/comms/network.py). It writes the torques to the actuators
 (held until the next tick), its next controller state and its message.
 
 Receive buffer (``RX_LAYOUT``, one column a follower): the sums over its latest round
@@ -39,9 +39,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import eso, leader, observer, params, protocol, recovery, safety, swarm
-from .frames import R_IB
-from .spec import Layout, Method, block_offset, split_blocks
+from auvswarm.model import eso, leader, observer, params, protocol, recovery, safety, swarm
+from auvswarm.model.frames import R_IB
+from auvswarm.model.spec import Layout, Method, block_offset, split_blocks
 
 RX_LAYOUT: Layout = (
     ("deg", 1), ("b", 1),

@@ -21,10 +21,10 @@ from functools import partial
 
 import casadi as ca
 
-from . import command_filter as cf
-from . import controller, eso, guidance, observer, params, safety, vehicle
-from .frames import sat
-from .spec import Layers, Method, block_offset, split_blocks
+from auvswarm.model import command_filter as cf
+from auvswarm.model import controller, eso, guidance, observer, params, safety, vehicle
+from auvswarm.model.frames import sat
+from auvswarm.model.spec import Layers, Method, block_offset, split_blocks
 
 CTRL_LAYOUT: tuple[tuple[str, int], ...] = (
     ("eta_hat", 6),    # [p̂_e, χ̂0, υ̂0, Û0], Eq. (12)

@@ -81,7 +81,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from . import leader
+from auvswarm.model import leader
 
 #: The values of ``recovery.dead_reckoning``.
 DEAD_RECKONING = ("off", "plan")

@@ -10,8 +10,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from types import MappingProxyType
 
-from . import ablation, method3, protocol, vehicle, vehicle6dof
-from .spec import Method, Vehicle
+from auvswarm.model import ablation, method3, protocol, vehicle, vehicle6dof
+from auvswarm.model.spec import Method, Vehicle
 
 METHODS: Mapping[str, Method] = MappingProxyType(
     {m.name: m for m in (protocol.M1, protocol.M2, method3.M3, *ablation.VARIANTS)})

@@ -82,9 +82,9 @@ import itertools
 
 import casadi as ca
 
-from . import eso
-from .frames import R_IB, sat
-from .spec import Layout, split_blocks
+from auvswarm.model import eso
+from auvswarm.model.frames import R_IB, sat
+from auvswarm.model.spec import Layout, split_blocks
 
 #: Neighbour slots in the receive buffer (a compile-time constant of the program).
 K: int = 4

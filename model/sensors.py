@@ -3,7 +3,7 @@
 Not in the paper (its controller reads θ, ψ and p_i − p_j exactly and continuously).
 Three sensors, each sampled at its own rate and held between samples (zero-order hold);
 at a sample it reads the truth plus seeded Gaussian noise (unit draws n from the driver,
-sim/sensors.py, scaled here):
+sim/loop/sensors.py, scaled here):
 
 * AHRS: [θ_m, ψ_m] = [θ, ψ] + s [σθ nθ, σψ nψ];
 * pressure sensor: the depth, as the vertical offset to the leader r_z = z − z0 + s σz nz;
@@ -37,7 +37,7 @@ PARAMETERS: tuple[tuple[str, int], ...] = (
 #: The rate of each sensor, in the order of ``due``.
 RATES: tuple[str, ...] = ("sen_rate_ahrs", "sen_rate_depth", "sen_rate_acoustic")
 
-#: Slack in floor(t · rate): as sim/disturbance.py, a sample instant reached a hair early
+#: Slack in floor(t · rate): as sim/loop/disturbance.py, a sample instant reached a hair early
 #: must still count.
 INDEX_TOL = 1e-9
 

@@ -2,7 +2,7 @@
 
 One control tick of period T: every follower runs its onboard program
 (model/onboard.py) on its sensors and its receive buffer, mapped over the followers
-(no coupling: the network couples them, between ticks, in sim/network.py); then the
+(no coupling: the network couples them, between ticks, in sim/comms/network.py); then the
 plants (the vehicle description's ``plant``, model/spec.py: any vehicle) integrate
 continuously over the tick with the torques held, by m RK4 steps of T/m, with the
 disturbance of each step and the ocean current. A *block* is L ticks chained by
@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import leader, onboard, params, protocol, recovery, swarm, vehicle
-from .spec import Method, Vehicle
+from auvswarm.model import leader, onboard, params, protocol, recovery, swarm, vehicle
+from auvswarm.model.spec import Method, Vehicle
 
 TICK_INPUTS = ("X", "rx", "t", "lp", "plan", "dist", "D_off", "prm", "T", "rec")
 TICK_OUTPUTS = ("X_next", *swarm.LOG_OUTPUTS)

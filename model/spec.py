@@ -100,7 +100,7 @@ class Method:
     measurements : tuple of str
         What its follower reads (names of ``MEASUREMENTS``).
     backends : tuple of str
-        The backends (sim/backends.py) that implement it.
+        The backends (sim/loop/backends.py) that implement it.
     logged : mapping
         Logged estimator quantities: name -> ((block, indices), ...) in ``layout``.
     layers : Layers or None
@@ -190,7 +190,7 @@ class Vehicle:
     energy : callable or None
         ``(x, P) -> E``: kinetic plus restoring energy, for the conservation checks.
     backends : tuple of str
-        The backends (sim/backends.py) that implement it: the NumPy peer is written for
+        The backends (sim/loop/backends.py) that implement it: the NumPy peer is written for
         the paper's plant; the generated kernels take any vehicle (one per method ×
         vehicle), the interpreter too.
     own_parameters : tuple of (name, size)

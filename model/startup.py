@@ -24,9 +24,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import eso, leader, params, swarm
-from .spec import Method, Vehicle
-from .swarm import M1, PLANT, eta_rows
+from auvswarm.model import eso, leader, params, swarm
+from auvswarm.model.spec import Method, Vehicle
+from auvswarm.model.swarm import M1, PLANT, eta_rows
 
 #: The values of ``startup.estimates``.
 ESTIMATES = ("zero", "plan")

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import leader, observer, params, protocol, sensors, vehicle
-from .spec import Method, Vehicle, split_blocks
+from auvswarm.model import leader, observer, params, protocol, sensors, vehicle
+from auvswarm.model.spec import Method, Vehicle, split_blocks
 
 NXF: int = vehicle.NX + protocol.NC
 ETA0: int = vehicle.NX + protocol.offset("eta_hat")

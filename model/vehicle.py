@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import params
-from .frames import R_IB, S_BI, sat
-from .spec import Vehicle
+from auvswarm.model import params
+from auvswarm.model.frames import R_IB, S_BI, sat
+from auvswarm.model.spec import Vehicle
 
 #: The state of Eq. (35): pose [x, y, z, θ, ψ], then ν = [u, v, w, q, r].
 STATES: tuple[str, ...] = ("x", "y", "z", "theta", "psi", "u", "v", "w", "q", "r")

@@ -32,10 +32,10 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import actuators, sensors
-from .frames import Rz, Ry, sat, skew
-from .spec import Vehicle
-from .vehicle import ACTUATED, DOFS, INERTIA
+from auvswarm.model import actuators, sensors
+from auvswarm.model.frames import Rz, Ry, sat, skew
+from auvswarm.model.spec import Vehicle
+from auvswarm.model.vehicle import ACTUATED, DOFS, INERTIA
 
 RIGID: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 STATES: tuple[str, ...] = RIGID + actuators.STATES + sensors.STATES

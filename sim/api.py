@@ -32,17 +32,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from auvswarm.sim.results import Run, open_run
-from auvswarm.sim.runner import RunError
+from auvswarm.sim.output.results import Run, open_run
+from auvswarm.sim.loop.runner import RunError
 from auvswarm.sim.scenario import Scenario, ScenarioError
-from auvswarm.sim.sweep_vary import SweepError
+from auvswarm.sim.studies.sweep.vary import SweepError
 
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
 
     from auvswarm.model.spec import Method
-    from auvswarm.sim.sweep import CampaignResult
+    from auvswarm.sim.studies.sweep.run import CampaignResult
 
 __all__ = ["Comparison", "Run", "RunError", "ScenarioError", "Sweep", "SweepError",
            "Verification", "compare", "load", "open_run", "simulate", "sweep", "verify"]
@@ -138,7 +138,7 @@ def simulate(scenario: str | os.PathLike | Mapping[str, Any] | Scenario,
     ScenarioError, RunError
         One line naming the field and what is allowed.
     """
-    from auvswarm.sim import metrics, runner
+    from auvswarm.sim.loop import metrics, runner
 
     sc = load(scenario)
     _checked(method, max_memory)
@@ -159,28 +159,28 @@ class Comparison:
     @property
     def summary(self) -> dict[str, dict]:
         """``comparison.json``: each method's summary with its ``constraints`` block."""
-        from auvswarm.sim import compare as cmp
+        from auvswarm.sim.studies import compare as cmp
 
         return cmp.comparison(self._results(), self.scenario)
 
     def table(self) -> str:
         """``comparison.md``: the per-follower and per-method tables and the findings."""
-        from auvswarm.sim import compare as cmp
+        from auvswarm.sim.studies import compare as cmp
 
         return cmp.table_markdown(self.summary, self.scenario, self.skipped,
                                   [r.result.method for r in self.runs.values()])
 
     def figures(self) -> dict[str, Figure]:
         """Figs. 4, 5 and 6 for the methods side by side, keyed by file name."""
-        from auvswarm.sim import compare as cmp
+        from auvswarm.sim.studies import compare as cmp
 
         return cmp.figures(self._results(), self.scenario)
 
     def save(self, out: str | os.PathLike | None = None) -> Path:
         """Write the comparison directory (``auvswarm compare``'s), whole or not at all;
         default ``runs/<scenario>-compare-<time>``. Returns the directory."""
-        from auvswarm.sim import compare as cmp
-        from auvswarm.sim.results import run_dir
+        from auvswarm.sim.studies import compare as cmp
+        from auvswarm.sim.output.results import run_dir
 
         path = run_dir(out, self.scenario, "compare")
         cmp.write_comparison(self._results(), self.scenario, path, self.skipped)
@@ -212,8 +212,8 @@ def compare(scenario: str | os.PathLike | Mapping[str, Any] | Scenario,
     """
     import warnings
 
-    from auvswarm.sim import compare as cmp
-    from auvswarm.sim import metrics
+    from auvswarm.sim.studies import compare as cmp
+    from auvswarm.sim.loop import metrics
 
     sc = load(scenario)
     if not isinstance(methods, (str, list, tuple)):
@@ -243,7 +243,7 @@ class Sweep:
     @property
     def frame(self) -> pd.DataFrame:
         """One row per run: ``run``, ``status``, ``seed``, the varied settings, metrics."""
-        from auvswarm.sim.sweep_report import table_frame
+        from auvswarm.sim.studies.sweep.report import table_frame
 
         return table_frame(self.result.rows)
 
@@ -255,7 +255,7 @@ class Sweep:
     def figures(self) -> dict[str, Figure]:
         """Histograms of the key metrics and, with two varied settings, the heat-map of
         the success rate over them, keyed by file name."""
-        from auvswarm.sim.sweep_report import campaign_figures
+        from auvswarm.sim.studies.sweep.report import campaign_figures
 
         return campaign_figures(self.result.rows, self.summary)
 
@@ -288,7 +288,7 @@ def sweep(scenario: str | os.PathLike | Mapping[str, Any] | Scenario, runs: int,
     ScenarioError, SweepError
         A bad scenario, a bad ``vary``, an unknown method or backend.
     """
-    from auvswarm.sim import sweep as campaigns
+    from auvswarm.sim.studies.sweep import run as campaigns
 
     sc = load(scenario)
     campaign = campaigns.make_campaign(sc, runs, vary, method, backend, t_final, seed, grid=grid)
@@ -321,6 +321,6 @@ def verify(scenario: str | os.PathLike | Mapping[str, Any] | Scenario = "paper",
     """The model's derivations, gains, structure and Lyapunov terms checked against the
     paper on ``scenario`` (``auvswarm verify``); ``t_final`` shortens the simulated
     checks' horizon."""
-    from auvswarm.sim.verify_cmd import run_checks
+    from auvswarm.sim.studies.verify import run_checks
 
     return Verification(run_checks(load(scenario).replace(t_final=t_final)))

@@ -42,7 +42,7 @@ MAX_BASE_CHAIN = 32
 MAX_MESSAGE = 400
 
 #: Logged floats per follower and log sample: position, attitude, velocity, the estimates
-#: and commands of the widest method (sim/recorder.py), rounded up.
+#: and commands of the widest method (sim/loop/recorder.py), rounded up.
 LOGGED_PER_FOLLOWER = 64
 #: State floats per follower (every filter and ESO state of the widest method), times the
 #: copies an RK4 step holds at once.

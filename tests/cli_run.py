@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-CLI = "import sys; from auvswarm.sim.cli import main; sys.exit(main())"
+CLI = "import sys; from auvswarm.sim.cli.main import main; sys.exit(main())"
 
 
 def run_error(tmp_path: Path, document: str) -> str:

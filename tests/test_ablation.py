@@ -6,8 +6,8 @@ import pytest
 
 from auvswarm.model import ablation, protocol, registry
 from auvswarm.model.protocol import FOLLOWER_INPUTS, offset
-from auvswarm.sim import ablation as report
-from auvswarm.sim.runner import model_parameters
+from auvswarm.sim.studies import ablation as report
+from auvswarm.sim.loop.runner import model_parameters
 from auvswarm.sim.scenario import load_scenario
 
 SWITCH = {"M1-delta": "delta", "M1-fhat": "f_hat", "M1-phi": "velocity_compensator",
@@ -122,7 +122,7 @@ def test_ablation_table_row_is_the_worst_follower():
 def test_the_command_filter_is_what_keeps_q_in_range():
     """paper-dy2, seed 1, 100 s: without the filter q leaves its 0.5 rad/s range (1.80
     measured), M1 and M2 (which keep it) stay inside (0.309, 0.308)."""
-    from auvswarm.sim.runner import simulate
+    from auvswarm.sim.loop.runner import simulate
     sc = load_scenario("paper-dy2")
     q = {m: float(np.abs(simulate(sc, m, progress=False).log["nu"][..., 3]).max())
          for m in ("M1", "M1-filter", "M2")}
@@ -135,7 +135,7 @@ def test_the_command_filter_is_what_keeps_q_in_range():
 def test_variant_on_the_c_kernel_matches_the_interpreter(name, scenario):
     """A variant runs on its own SoA kernel (model/kernels.py vehicle_functions): M1-eso
     reads the vehicle's velocity rows, M1-filter has no filter rates; 0.5 s, N = 6."""
-    from auvswarm.sim.runner import simulate
+    from auvswarm.sim.loop.runner import simulate
     sc = load_scenario(scenario).with_overrides(t_final=0.5)
     a = simulate(sc, name, backend="c", progress=False)
     b = simulate(sc, name, backend="casadi", progress=False)

@@ -6,7 +6,8 @@ import xarray as xr
 import pytest
 from PIL import Image
 
-from auvswarm.sim import animate, animate_frames, cli
+from auvswarm.sim.output import animation, animation_frames
+from auvswarm.sim.cli import main as cli
 from auvswarm.sim.scenario import load_scenario
 
 
@@ -43,17 +44,17 @@ def test_gif_frames(short_run, tmp_path, capsys):
 
 
 def test_default_output_next_to_run(short_run):
-    path = animate.animate(short_run, frames=4)
+    path = animation.animate(short_run, frames=4)
     assert path == short_run / "animation.gif"
     with Image.open(path) as im:
         assert im.n_frames == 4
 
 
 def test_frame_indices():
-    idx = animate.frame_indices(10001)
+    idx = animation.frame_indices(10001)
     assert 95 <= len(idx) <= 101 and idx[0] == 0 and idx[-1] == 10000
-    assert list(animate.frame_indices(10, every=4)) == [0, 4, 8, 9]
-    assert list(animate.frame_indices(1)) == [0]
+    assert list(animation.frame_indices(10, every=4)) == [0, 4, 8, 9]
+    assert list(animation.frame_indices(1)) == [0]
 
 
 def _links(fig, label):
@@ -74,7 +75,7 @@ def test_topology_links_follow_the_schedule():
     sc = load_scenario("paper-dy2")
     t = np.array([1.0, 6.0, 11.0])          # G1, G2, G3 (setup.md)
     log = _fake_log(sc, t)
-    fig, update = animate_frames.build_animation(log, sc, np.arange(3))
+    fig, update = animation_frames.build_animation(log, sc, np.arange(3))
     expect = []
     for k in range(3):
         update(k)
@@ -98,7 +99,7 @@ def test_topology_links_follow_the_schedule():
 
 def test_centralized_method_draws_every_leader_link():
     sc = load_scenario("paper-dy2")
-    fig, update = animate_frames.build_animation(_fake_log(sc, np.array([1.0])), sc, np.arange(1),
+    fig, update = animation_frames.build_animation(_fake_log(sc, np.array([1.0])), sc, np.arange(1),
                                           centralized=True)
     update(0)
     assert _links(fig, "Leader link (b)") == 6 and _links(fig, "Follower link (A)") == 0
@@ -146,7 +147,7 @@ def test_older_npz_run_still_animates(short_run, tmp_path, capsys):
 def test_bad_output_names(short_run, tmp_path, capsys, monkeypatch):
     code, _, err = _main(capsys, "animate", str(short_run), "--out", str(tmp_path / "a.avi"))
     assert code == 2 and ".gif" in err
-    monkeypatch.setattr(animate.shutil, "which", lambda name: None)
+    monkeypatch.setattr(animation.shutil, "which", lambda name: None)
     code, _, err = _main(capsys, "animate", str(short_run), "--out", str(tmp_path / "a.mp4"))
     assert code == 2 and "ffmpeg" in err
     code, _, err = _main(capsys, "animate", str(short_run), "--every", "0")
@@ -162,7 +163,7 @@ def test_comms_run_draws_the_last_message_round():
             "comms_round": np.array([0, 0] + [1] * 30), "comms_src": np.r_[0, 1, src1],
             "comms_dst": np.r_[1, 0, dst1], "comms_leader_round": np.array([0, 1, 1, 1]),
             "comms_leader": np.array([0, 0, 1, 2])}
-    fig, update = animate_frames.build_animation(log, sc, np.arange(3))
+    fig, update = animation_frames.build_animation(log, sc, np.arange(3))
     counts = []
     for k in range(3):
         update(k)

@@ -16,7 +16,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import auvswarm as aw
-from auvswarm.sim import api, dataset
+from auvswarm.sim import api
+from auvswarm.sim.output import dataset
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 
@@ -180,7 +181,7 @@ def test_simulate_hostile_arguments(method, backend, max_memory):
 def test_format_bench_writes_every_format(short, tmp_path):
     """The benchmark behind the format (README's table): every format written, the two
     netCDF writers' files within 5 % of each other and of the plain npz."""
-    from auvswarm.sim import format_bench
+    from auvswarm.sim.tools import format_bench
 
     rows = format_bench.bench(short.save(tmp_path / "run", figures=False), tmp_path, reps=1)
     assert {"npz", "npz (zlib)", "netCDF, as written here", "netCDF (xarray)"} <= set(rows)

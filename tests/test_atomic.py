@@ -1,4 +1,4 @@
-"""Atomic writes (sim/atomic.py): the old file or the new one, never half of one."""
+"""Atomic writes (sim/output/atomic.py): the old file or the new one, never half of one."""
 from __future__ import annotations
 
 import errno
@@ -7,8 +7,8 @@ import os
 
 import pytest
 
-from auvswarm.sim import atomic
-from auvswarm.sim.atomic import (
+from auvswarm.sim.output import atomic
+from auvswarm.sim.output.atomic import (
     atomic_savefig,
     atomic_write_bytes,
     atomic_write_json,
@@ -101,12 +101,12 @@ def test_interrupt_removes_temp(old_file):
 
 
 def test_writers_import_no_results_module():
-    """plots (and the other writers) use sim/atomic.py: no plots <-> results cycle."""
+    """plots (and the other writers) use sim/output/atomic.py: no plots <-> results cycle."""
     import subprocess
     import sys
 
-    code = ("import sys; import auvswarm.sim.plots, auvswarm.sim.atomic; "
-            "print('auvswarm.sim.results' in sys.modules)")
+    code = ("import sys; import auvswarm.sim.output.figures.plots, auvswarm.sim.output.atomic; "
+            "print('auvswarm.sim.output.results' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "False"

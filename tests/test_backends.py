@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 
 from auvswarm.codegen import binding, build, generate, swarm_binding, swarm_kernel
-from auvswarm.sim import backends
+from auvswarm.sim.loop import backends
 from auvswarm.model import swarm
 from auvswarm.model.registry import METHODS
-from auvswarm.sim.runner import BACKENDS, simulate
+from auvswarm.sim.loop.runner import BACKENDS, simulate
 from auvswarm.sim.scenario import load_scenario
 
 pytestmark = pytest.mark.skipif(build.find_compiler() is None, reason="no C compiler")
@@ -55,7 +55,7 @@ def test_swarm_kernel_equals_the_interpreter_after_one_step(swarm_c, graph):
     A, b = _graphs()[graph]
     n = len(b)
     sc = load_scenario("paper")
-    from auvswarm.sim.runner import leader_parameters, model_parameters
+    from auvswarm.sim.loop.runner import leader_parameters, model_parameters
     lp, prm = leader_parameters(sc), model_parameters(sc)
     rng = np.random.default_rng(graph)
     D_off = rng.standard_normal((3, n))
@@ -81,7 +81,7 @@ def test_block_equals_its_steps(swarm_c):
     """L intervals of m steps in one call: the steps one by one and the outputs at each
     interval's start; a draw held over steps (row) is the one each step reads."""
     sc = load_scenario("paper")
-    from auvswarm.sim.runner import leader_parameters, model_parameters
+    from auvswarm.sim.loop.runner import leader_parameters, model_parameters
     n, L, m = 6, 3, 2
     k = swarm_binding.SwarmKernel(swarm_c, n, leader_parameters(sc), sc.offsets.T,
                                   model_parameters(sc))
@@ -128,7 +128,7 @@ def test_graph_factors_solve_the_coupling():
 
 def test_kernel_refuses_a_graph_of_another_size(swarm_c):
     sc = load_scenario("paper")
-    from auvswarm.sim.runner import leader_parameters, model_parameters
+    from auvswarm.sim.loop.runner import leader_parameters, model_parameters
     k = swarm_binding.SwarmKernel(swarm_c, 6, leader_parameters(sc), sc.offsets.T,
                                   model_parameters(sc))
     with pytest.raises(ValueError, match="graph of 7 followers for a kernel of 6"):
@@ -141,7 +141,7 @@ def test_onboard_kernel_equals_casadi(cache):
     c = binding.load(build.build(k).library, k.functions)[f.name()]
     rng = np.random.default_rng(5)
     sc = load_scenario("paper")
-    from auvswarm.sim.runner import model_parameters
+    from auvswarm.sim.loop.runner import model_parameters
     for _ in range(5):
         args = [rng.standard_normal(f.size_in(i)) for i in range(f.n_in())]
         args[f.index_in("prm")] = model_parameters(sc).reshape(-1, 1)
@@ -223,7 +223,7 @@ def test_threads_give_the_serial_result_bit_for_bit(cache):
     its own, whichever thread's range holds its tile or takes it from another's."""
     lib = build.build(swarm_kernel.swarm_kernel(METHODS["M1"])).library
     sc = load_scenario("paper")
-    from auvswarm.sim.runner import leader_parameters, model_parameters
+    from auvswarm.sim.loop.runner import leader_parameters, model_parameters
     n = 2100     # 33 tiles: threaded with 2 (16 tiles a thread); with 3 adaptive, serial
     A, b = _chain(n, 7)
     rng = np.random.default_rng(8)
@@ -245,7 +245,7 @@ def test_threads_give_the_serial_result_bit_for_bit(cache):
 
 
 def test_the_progress_bar_appears_only_after_its_delay(capsys):
-    from auvswarm.sim import prescribed
+    from auvswarm.sim.loop import prescribed
 
     quick = prescribed._LateBar(100, "quick", delay=3600.0)
     quick.update(40)
@@ -262,8 +262,8 @@ def test_the_progress_bar_appears_only_after_its_delay(capsys):
 def test_log_buffers_are_written_again_and_the_recorder_keeps_its_copy(swarm_c):
     """The kernel's log buffers serve the next call of the same L (no fresh pages a
     block); the recorder copies a block, so the next block leaves the log be."""
-    from auvswarm.sim.recorder import Recorder, log_rows
-    from auvswarm.sim.runner import leader_parameters, model_parameters
+    from auvswarm.sim.loop.recorder import Recorder, log_rows
+    from auvswarm.sim.loop.runner import leader_parameters, model_parameters
     sc = load_scenario("paper")
     n = 6
     args = (leader_parameters(sc), sc.offsets.T, model_parameters(sc))

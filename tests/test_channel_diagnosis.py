@@ -1,12 +1,12 @@
-"""The channel diagnosis (sim/channel_diagnosis.py) on a short range-comms run."""
+"""The channel diagnosis (sim/studies/channels.py) on a short range-comms run."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from auvswarm.sim import channel_diagnosis as cd
-from auvswarm.sim.metrics import summarize
-from auvswarm.sim.runner import simulate
+from auvswarm.sim.studies import channels as cd
+from auvswarm.sim.loop.metrics import summarize
+from auvswarm.sim.loop.runner import simulate
 from auvswarm.sim.scenario import load_scenario
 
 

@@ -1,5 +1,5 @@
-"""The channel link models: the shared acoustic channel (sim/acoustic.py) and the optical
-links (sim/optical.py) against hand-worked cases; their scenario fields and errors."""
+"""The channel link models: the shared acoustic channel (sim/comms/acoustic.py) and the optical
+links (sim/comms/optical.py) against hand-worked cases; their scenario fields and errors."""
 import math
 
 import numpy as np
@@ -8,10 +8,11 @@ import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from auvswarm.model import onboard
-from auvswarm.sim import acoustic, cli, optical
-from auvswarm.sim.links import LINK_MODELS, Round
-from auvswarm.sim.network import CommsModel, Mode, Network
-from auvswarm.sim.networked import network_of
+from auvswarm.sim.comms import acoustic, optical
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.comms.links import LINK_MODELS, Round
+from auvswarm.sim.comms.network import CommsModel, Mode, Network
+from auvswarm.sim.loop.deployed import network_of
 from auvswarm.sim.scenario import ScenarioError, load_scenario
 from auvswarm.sim.scenario.schema import Acoustic, Optical
 

@@ -14,7 +14,10 @@ import pytest
 import xarray as xr
 from test_metrics import FakeScenario, fake_result, truncate
 
-from auvswarm.sim import api, atomic, cli, runner, scenario
+from auvswarm.sim import api, scenario
+from auvswarm.sim.output import atomic
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.loop import runner
 
 REAL_LOAD = scenario.load_scenario   # before any test replaces it
 
@@ -199,7 +202,7 @@ def test_full_disk_names_the_file_exit_2(tmp_path, capsys, fake_sim, monkeypatch
 
 
 def test_figure_failure_leaves_no_summary(tmp_path, capsys, fake_sim, monkeypatch):
-    from auvswarm.sim import plots
+    from auvswarm.sim.output.figures import plots
 
     def make_figures(result, scenario, out, names=None):   # here or in the figure worker
         raise ValueError("Image size of 1000000x800 pixels is too large")
@@ -262,7 +265,7 @@ def test_signal_wrapped_by_a_library(capsys, fake_sim, monkeypatch):
 
 
 def test_signal_while_writing_leaves_nothing(tmp_path, capsys, fake_sim, monkeypatch):
-    from auvswarm.sim import plots
+    from auvswarm.sim.output.figures import plots
 
     def make_figures(result, scenario, out, names=None):   # here or in the figure worker
         (out / "fig4a_trajectories.png").write_bytes(b"\x89PNG")
@@ -369,14 +372,14 @@ def _modules_after(code: str) -> set[str]:
 
 
 def test_run_imports_no_other_command():
-    mods = _modules_after("from auvswarm.sim import cli; cli.build_parser('run')")
-    assert not {"matplotlib", "casadi", "auvswarm.sim.animate", "auvswarm.sim.compare",
-                "auvswarm.sim.sweep", "auvswarm.sim.verify_cmd"} & mods
+    mods = _modules_after("from auvswarm.sim.cli import main; main.build_parser('run')")
+    assert not {"matplotlib", "casadi", "auvswarm.sim.output.animation", "auvswarm.sim.studies.compare",
+                "auvswarm.sim.studies.sweep.run", "auvswarm.sim.studies.verify"} & mods
 
 
 def test_run_without_figures_imports_no_matplotlib():
-    mods = _modules_after("from auvswarm.sim import cli, results")
-    assert "matplotlib" not in mods and "auvswarm.sim.plots" not in mods
+    mods = _modules_after("from auvswarm.sim.cli import main; from auvswarm.sim.output import results")
+    assert "matplotlib" not in mods and "auvswarm.sim.output.figures.plots" not in mods
 
 
 def test_parser_still_has_every_command():

@@ -6,8 +6,8 @@ per session.
 import numpy as np
 import pytest
 
-from auvswarm.sim.metrics import summarize, tracking_errors
-from auvswarm.sim.runner import simulate
+from auvswarm.sim.loop.metrics import summarize, tracking_errors
+from auvswarm.sim.loop.runner import simulate
 from auvswarm.sim.scenario import load_scenario
 
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from auvswarm.codegen import binding, build, generate
-from auvswarm.sim import kernel_targets as targets
-from auvswarm.sim import backends
+from auvswarm.sim.tools import kernels
+from auvswarm.sim.loop import backends
 from auvswarm.sim.scenario import load_scenario
 
 needs_cc = pytest.mark.skipif(build.find_compiler() is None, reason="no C compiler")
@@ -17,12 +17,12 @@ needs_cc = pytest.mark.skipif(build.find_compiler() is None, reason="no C compil
 
 @pytest.fixture(scope="module")
 def paper_kernels():
-    return targets.scenario_kernels(load_scenario(targets.DEFAULT_SCENARIO))
+    return kernels.scenario_kernels(load_scenario(kernels.DEFAULT_SCENARIO))
 
 
 def test_generated_is_in_sync_with_the_model(paper_kernels, tmp_path):
-    committed = targets.repo_generated()
-    targets.write_kernels(paper_kernels, tmp_path)
+    committed = kernels.repo_generated()
+    kernels.write_kernels(paper_kernels, tmp_path)
     for k in paper_kernels:
         for fname in k.sources():
             fresh = (tmp_path / k.name / fname).read_bytes()
@@ -85,7 +85,7 @@ def test_fallback_without_compiler(monkeypatch, tmp_path):
     monkeypatch.setenv("AUVSWARM_CACHE", str(tmp_path))
     sc = load_scenario("paper")
     from auvswarm.model.registry import METHODS
-    from auvswarm.sim.runner import leader_parameters, model_parameters
+    from auvswarm.sim.loop.runner import leader_parameters, model_parameters
     const = backends.Constants(leader_parameters(sc), sc.offsets.T, model_parameters(sc))
     with pytest.warns(backends.BackendUnavailable, match="CasADi interpreter"):
         be = backends.make("c", sc.n_followers, 2, const, METHODS["M1"])
@@ -95,7 +95,7 @@ def test_fallback_without_compiler(monkeypatch, tmp_path):
 
 def test_fallback_run_says_so_once(monkeypatch):
     monkeypatch.setattr(build, "find_compiler", lambda: None)
-    from auvswarm.sim.runner import simulate
+    from auvswarm.sim.loop.runner import simulate
     sc = load_scenario("paper").with_overrides(t_final=0.05)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -8,8 +8,9 @@ import pytest
 
 from auvswarm.codegen import build, calibrate, soa, swarm_kernel
 from auvswarm.model.registry import METHODS
-from auvswarm.sim import bench, cli
-from auvswarm.sim.cliargs import UsageError
+from auvswarm.sim.tools import bench
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.cli.args import UsageError
 
 
 def test_bench_writes_rows(tmp_path, capsys):
@@ -76,7 +77,7 @@ def test_loop_operations_count_the_loop_body_once_per_expression():
 
 
 def test_scenario_points_time_the_run_idle_and_busy():
-    from auvswarm.sim import bench
+    from auvswarm.sim.tools import bench
 
     rows = bench.scenario_points("paper", 0.05)
     assert [r["busy_core"] for r in rows] == [False, True]

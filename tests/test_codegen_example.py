@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvswarm.sim import c_example as example, kernel_targets as targets
+from auvswarm.sim.tools import c_example as example, kernels
 
 ROOT = Path(__file__).resolve().parent.parent
 CC = shutil.which("cc")
@@ -16,7 +16,7 @@ CC = shutil.which("cc")
 def test_c_example_matches_python(tmp_path):
     data = example.record()
     (tmp_path / "inputs.h").write_text(example.header(data))
-    kernel = targets.repo_generated() / "follower_onboard_method1"
+    kernel = kernels.repo_generated() / "follower_onboard_method1"
     exe = tmp_path / "example"
     subprocess.run([CC, "-O2", "-Wall", "-Wextra", "-Wno-unused-parameter", "-Werror",
                     f"-I{tmp_path}", f"-I{kernel}", "-o", str(exe),
@@ -34,7 +34,7 @@ def test_c_example_matches_python(tmp_path):
 def test_onboard_rate_equals_the_swarm_coupling():
     """With the neighbours' exact rates, Eq. (12) on the vehicle gives the swarm's dη̂/dt."""
     from auvswarm.model import kernels, swarm
-    from auvswarm.sim.runner import leader_parameters, model_parameters
+    from auvswarm.sim.loop.runner import leader_parameters, model_parameters
     from auvswarm.sim.scenario import load_scenario
     data = example.record(steps=1)
     sc = load_scenario(example.SCENARIO)
@@ -58,10 +58,10 @@ def test_onboard_rate_equals_the_swarm_coupling():
 @pytest.mark.skipif(CC is None, reason="no C compiler")
 def test_standalone_swarm_matches_the_python_driver(tmp_path):
     """c_example/swarm.c: onboard programs exchanging messages through a C array."""
-    from auvswarm.sim import c_swarm_example as swarm_example
+    from auvswarm.sim.tools import c_swarm_example as swarm_example
     data = swarm_example.record()
     (tmp_path / "swarm_inputs.h").write_text(swarm_example.header(data))
-    gen = targets.repo_generated()
+    gen = kernels.repo_generated()
     program, plant = gen / "follower_program_method1", gen / "plant_step_paper_5dof_m2"
     exe = tmp_path / "swarm"
     subprocess.run([CC, "-O2", "-Wall", "-Wextra", "-Wno-unused-parameter", "-Werror",

@@ -1,4 +1,4 @@
-"""The sparse comms log in a run's labelled dataset (sim/dataset.py, sim/edges.py): edge
+"""The sparse comms log in a run's labelled dataset (sim/output/dataset.py, sim/comms/edges.py): edge
 lists on ``link`` and ``leader_link``, read back bit for bit, drawn by the viewer and the
 comms figure; a run directory written with the dense rounds before still opens."""
 from __future__ import annotations
@@ -8,7 +8,9 @@ import pytest
 import xarray as xr
 
 import auvswarm as aw
-from auvswarm.sim import comms_plots, edges, viewer
+from auvswarm.sim.output.figures import communication
+from auvswarm.sim.comms import edges
+from auvswarm.sim.output import viewer
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +39,7 @@ def test_links_are_edge_lists(comms_run):
         assert ds["comms_leader"].values.min() >= 1 and ds["comms_leader"].values.max() <= 6
         assert ds["comms_src"].attrs == {"long_name": "sending follower j of the link",
                                          "units": "1",
-                                         "equation": "Assumption 2; sim/network.py (CommsLog)"}
+                                         "equation": "Assumption 2; sim/comms/network.py (CommsLog)"}
         assert not [k for k in ds.variables if str(k).startswith("graph")]
         assert all(v.dims.count("follower") <= 1 for v in ds.variables.values())
     back = aw.open_run(out).result.log
@@ -73,7 +75,7 @@ def test_viewer_and_comms_figure_read_the_links(comms_run):
     run, _ = comms_run
     log = run.result.log
     # the comms figure's rounds: none broke Assumption 2, as the run's report says
-    t_rounds, broken = comms_plots.broken_rounds(log)
+    t_rounds, broken = communication.broken_rounds(log)
     assert t_rounds.tolist() == list(range(7)) and not broken.any()
     assert run.result.meta["comms"]["assumption2_broken_s"] == 0.0
     fig = viewer.viewer_figure(run.data)
@@ -89,8 +91,8 @@ def test_prescribed_graphs_cost_their_edges_not_n_squared():
     """At N = 20,000 a chain's two directions, 39,998 links, and its leader links: 0.48 MB
     of edge lists where one dense N × N graph of bytes would be 400 MB."""
     from auvswarm.model.vehicle import PAPER_5DOF
-    from auvswarm.sim import dataset
-    from auvswarm.sim.topology import Topology
+    from auvswarm.sim.output import dataset
+    from auvswarm.sim.comms.topology import Topology
 
     n = 20_000
     chain = Topology.from_edges("C", n, [1, n], [(i, i + 1) for i in range(1, n)])

@@ -12,7 +12,9 @@ import numpy as np
 import pytest
 from test_metrics import SUMMARY_KEYS, FakeScenario, fake_result
 
-from auvswarm.sim import cli, compare, plots
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.studies import compare
+from auvswarm.sim.output.figures import plots
 
 PNG = b"\x89PNG\r\n\x1a\n"
 METHODS = ("M1", "M2", "M3")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from auvswarm.sim.disturbance import Disturbance
+from auvswarm.sim.loop.disturbance import Disturbance
 
 PAPER = dict(sigma=0.2 / 3, bound=0.2, rate_hz=100.0, n_followers=6)
 
@@ -85,7 +85,7 @@ def test_table_drawn_in_chunks_is_the_one_draw(monkeypatch):
     dist = Disturbance(**PAPER, seed=5)
     whole = np.clip(dist.sigma * np.random.default_rng(5).standard_normal((301, 6, 5)),
                     -dist.bound, dist.bound)
-    from auvswarm.sim import disturbance
+    from auvswarm.sim.loop import disturbance
 
     for values in (1, 7, 30, 1 << 20):     # one row per chunk, ragged chunks, one chunk
         monkeypatch.setattr(disturbance, "CHUNK_VALUES", values)

@@ -1,12 +1,12 @@
-"""sim/draws.py: the draws made block by block are the whole table's, channels first."""
+"""sim/loop/draws.py: the draws made block by block are the whole table's, channels first."""
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from auvswarm.sim import disturbance, sensors
-from auvswarm.sim.disturbance import Disturbance
-from auvswarm.sim.draws import Draws
+from auvswarm.sim.loop import disturbance, sensors
+from auvswarm.sim.loop.disturbance import Disturbance
+from auvswarm.sim.loop.draws import Draws
 
 PAPER = {"sigma": 0.2 / 3, "bound": 0.2, "rate_hz": 100.0}
 

@@ -7,7 +7,7 @@ import pytest
 
 import auvswarm as aw
 from auvswarm.model import eso, params, registry, startup, swarm
-from auvswarm.sim.runner import leader_parameters, model_parameters
+from auvswarm.sim.loop.runner import leader_parameters, model_parameters
 
 #: F6 moved 80 m back and 40 m down, the lever arm of a 100-vehicle wedge's back rows,
 #: and launched within a metre of its place (p0(0) + d = [-79.8, 10, 45.6]).

@@ -1,4 +1,4 @@
-"""The run path's second process (sim/figure_worker.py): the figures it draws are the
+"""The run path's second process (sim/output/figures/worker.py): the figures it draws are the
 bytes the first process draws, its errors reach the caller, it never outlives its block,
 and drawing a prescribed run's figures imports no scipy."""
 from __future__ import annotations
@@ -12,8 +12,9 @@ from pathlib import Path
 
 import pytest
 
-from auvswarm.sim import api, plots
-from auvswarm.sim.figure_worker import FigureWorker, wanted, worker_for
+from auvswarm.sim import api
+from auvswarm.sim.output.figures import plots
+from auvswarm.sim.output.figures.worker import FigureWorker, wanted, worker_for
 from auvswarm.sim.scenario import load_scenario
 from worker_signal import finish_raises_sigterm
 
@@ -86,7 +87,7 @@ def test_no_worker_without_figures(short_run):
 
 
 def test_prescribed_figures_import_no_scipy():
-    code = ("import sys; import auvswarm.sim.plots, auvswarm.sim.comms_plots; "
+    code = ("import sys; import auvswarm.sim.output.figures.plots, auvswarm.sim.output.figures.communication; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] == 'scipy'))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, timeout=120)

@@ -1,4 +1,4 @@
-"""The figure worker's second drawer (sim/figure_worker.py): the two processes take each
+"""The figure worker's second drawer (sim/output/figures/worker.py): the two processes take each
 figure once from one queue, largest first, write the bytes an in-process run writes, and
 an error or a signal in either reaches the first process with both processes ended."""
 from __future__ import annotations
@@ -11,8 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from auvswarm.sim import api, plots
-from auvswarm.sim.figure_worker import DRAW_ORDER, FigureWorker, draw_order, queue, taken
+from auvswarm.sim import api
+from auvswarm.sim.output.figures import plots
+from auvswarm.sim.output.figures.worker import DRAW_ORDER, FigureWorker, draw_order, queue, taken
 from auvswarm.sim.scenario import load_scenario
 from worker_signal import finish_raises_sigterm
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-CLI = [sys.executable, "-c", "import sys; from auvswarm.sim.cli import main; sys.exit(main())"]
+CLI = [sys.executable, "-c", "import sys; from auvswarm.sim.cli.main import main; sys.exit(main())"]
 HERE = Path(__file__).parent
 
 
@@ -85,7 +85,8 @@ def test_signal_during_a_run(tmp_path, signum):
 # while the run's files, some of them temporary, are in the run directory.
 SLOW_WRITER = """
 import sys, time
-from auvswarm.sim import cli, plots
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.output.figures import plots
 real = plots.make_figures
 def make_figures(result, scenario, out, names=None):   # in-process or the figure worker's
     (out / ".fig4a_trajectories.png.partial.tmp").write_bytes(b"half")
@@ -113,8 +114,8 @@ def test_signal_while_writing(tmp_path, signum):
 _NETCDF_UNDER_LIMITS = """
 import errno, os, resource, signal, sys
 import numpy as np
-from auvswarm.sim.atomic import atomic_write_path
-from auvswarm.sim.dataset import Layout, write_netcdf
+from auvswarm.sim.output.atomic import atomic_write_path
+from auvswarm.sim.output.dataset import Layout, write_netcdf
 signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
 folder = sys.argv[1]
 lay = Layout({"time": (("time",), np.arange(2000.0), {"units": "s"})},

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvswarm.sim import formations, metrics
+from auvswarm.sim.scenario import formations
+from auvswarm.sim.loop import metrics
 from auvswarm.sim.scenario import ScenarioError, load_scenario
 
 SQ3 = math.sqrt(3.0)

@@ -11,7 +11,11 @@ import pytest
 from test_compare import _fake_run
 from test_metrics import FakeScenario
 
-from auvswarm.sim import cli, compare, formations, limits, runner
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.studies import compare
+from auvswarm.sim.scenario import formations
+from auvswarm.sim import limits
+from auvswarm.sim.loop import runner
 from auvswarm.sim.scenario import ScenarioError, load_scenario
 
 LEADER_LIMIT = ("the path must stay within +-1e+07 m over the run "
@@ -228,7 +232,7 @@ def test_sweep_arguments_are_checked_up_front(tmp_path, capsys, argv, message):
 
 
 def test_sweep_checks_every_draw_not_only_the_ends(monkeypatch):
-    from auvswarm.sim import sweep
+    from auvswarm.sim.studies.sweep import run as sweep
     # both ends divide every span; values between them do not
     with pytest.raises(sweep.SweepError, match=r"^--vary: run \d+ draws time.dt="):
         sweep.make_campaign("paper", 5, ["time.dt=0.0025:0.005"], t_final=1.0)

@@ -94,4 +94,4 @@ def test_the_checks_can_fail():
     assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": {"b"}, "b": set()}) is None
     g = graph()
-    assert "auvswarm.model.swarm" in g["auvswarm.sim.runner"]   # the walk sees imports
+    assert "auvswarm.model.swarm" in g["auvswarm.sim.loop.runner"]   # the walk sees imports

@@ -16,8 +16,9 @@ from auvswarm.model.verification.eso_matrices import lyapunov_matrix
 from auvswarm.model.verification.latex import to_latex
 from auvswarm.model.verification.lyapunov_bounds import claimed_bound, lyapunov_check
 from auvswarm.model.verification.lyapunov_forms import describe
-from auvswarm.sim import cli, verify_cmd
-from auvswarm.sim.runner import simulate
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.studies import verify
+from auvswarm.sim.loop.runner import simulate
 from auvswarm.sim.scenario import load_scenario
 
 T_SHORT = 20.0
@@ -30,23 +31,23 @@ def sc():
 
 @pytest.fixture(scope="module")
 def traj(sc):
-    return verify_cmd.record(sc, every_s=0.05)
+    return verify.record(sc, every_s=0.05)
 
 
 @pytest.fixture(scope="module")
 def series(traj):
-    return verify_cmd.lyapunov_series(traj)
+    return verify.lyapunov_series(traj)
 
 
 @pytest.fixture(scope="module")
 def fine(sc):
     """Every step of the first 2 s: for finite differences of V."""
-    return verify_cmd.record(sc.with_overrides(t_final=2.0), every_s=sc.dt)
+    return verify.record(sc.with_overrides(t_final=2.0), every_s=sc.dt)
 
 
 def test_recorder_is_the_runners_trajectory(sc):
     short = sc.with_overrides(t_final=1.0)
-    tr = verify_cmd.record(short, every_s=short.log_dt)
+    tr = verify.record(short, every_s=short.log_dt)
     res = simulate(short, backend="casadi", progress=False)
     assert np.allclose(tr.t, res.log["t"])
     assert np.abs(tr.X[:, 0:3, :].transpose(0, 2, 1) - res.log["p"]).max() < 1e-12
@@ -118,9 +119,9 @@ def test_to_latex():
 
 @pytest.mark.parametrize("term", ly.TERMS)
 def test_describe(term, sc):
-    text = describe(term, verify_cmd.model_parameters(sc), sc)
+    text = describe(term, verify.model_parameters(sc), sc)
     assert "V =" in text and "dV/dt =" in text and "conditions" in text
-    latex = describe(term, verify_cmd.model_parameters(sc), sc, latex=True)
+    latex = describe(term, verify.model_parameters(sc), sc, latex=True)
     assert "\\" in latex.split("V =", 1)[1]
 
 

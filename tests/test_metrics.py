@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 
-from auvswarm.sim.metrics import convergence_time, errors_of, summarize, tracking_errors, wrap_angle
+from auvswarm.sim.loop.metrics import convergence_time, errors_of, summarize, tracking_errors, wrap_angle
 from auvswarm.sim.scenario import load_scenario
 from auvswarm.sim.scenario.schema import Limits, Vehicle
-from auvswarm.sim.topology import ScheduleEntry, SwitchingSchedule, Topology
+from auvswarm.sim.comms.topology import ScheduleEntry, SwitchingSchedule, Topology
 
 N, T = 3, 201
 T_GRID = np.linspace(0.0, 100.0, T)  # 0.5 s samples

@@ -1,12 +1,12 @@
-"""The communication model (sim/network.py): links, delays, rounds, modes, Assumption 2."""
+"""The communication model (sim/comms/network.py): links, delays, rounds, modes, Assumption 2."""
 import casadi as ca
 import numpy as np
 import pytest
 
 from auvswarm.model import onboard
-from auvswarm.sim.links import Round, range_links
-from auvswarm.sim.network import CommsModel, Mode, Network, assumption2, modes_at
-from auvswarm.sim.runner import simulate
+from auvswarm.sim.comms.links import Round, range_links
+from auvswarm.sim.comms.network import CommsModel, Mode, Network, assumption2, modes_at
+from auvswarm.sim.loop.runner import simulate
 from auvswarm.sim.scenario import ScenarioError, load_scenario
 
 T = 0.01
@@ -203,7 +203,7 @@ def test_range_comms_runs_and_reports_assumption2():
     assert log["comms_t"].tolist() == [float(k) for k in range(7)]
     assert log["comms_src"].shape == log["comms_dst"].shape == log["comms_round"].shape
     assert rep["mean_degree"] == pytest.approx(len(log["comms_src"]) / 6 / 7)
-    from auvswarm.sim.metrics import summarize
+    from auvswarm.sim.loop.metrics import summarize
     assert summarize(r, sc)["comms"] == rep
     assert np.isfinite(r.log["e_p"]).all()
 
@@ -216,7 +216,7 @@ def _tdma_slots(params, n):
 
 def _tdma_links(params, rnd):
     """Every follower hears every sender; delay = 0.05 s of bits + distance / 1500 m/s."""
-    from auvswarm.sim.links import Links
+    from auvswarm.sim.comms.links import Links
     src = np.repeat(rnd.senders, rnd.P.shape[1])
     dst = np.tile(np.arange(rnd.P.shape[1]), len(rnd.senders))
     keep = src != dst
@@ -227,7 +227,7 @@ def _tdma_links(params, rnd):
 
 
 def test_a_slotted_channel_with_propagation_delays_plugs_in():
-    from auvswarm.sim.links import LinkModel
+    from auvswarm.sim.comms.links import LinkModel
     toy = LinkModel("tdma", "slots, bits and sound speed (test only)", _tdma_links,
                     _tdma_slots)
     model = CommsModel(range=1.0, leader_range=1.0, drop=0.0, period=0.3, delay=0.1, seed=0)

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from auvswarm.model import params, protocol, swarm
-from auvswarm.sim import numpy_swarm as ns
-from auvswarm.sim.runner import leader_parameters, model_parameters
+from auvswarm.sim.loop import numpy_swarm as ns
+from auvswarm.sim.loop.runner import leader_parameters, model_parameters
 from auvswarm.sim.scenario import load_scenario
 
 

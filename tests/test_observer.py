@@ -3,7 +3,7 @@ import casadi as ca
 import numpy as np
 
 from auvswarm.model import observer
-from auvswarm.sim.topology import Topology
+from auvswarm.sim.comms.topology import Topology
 
 N = 4
 TOPO = Topology.from_edges("path", N, leader=[1], edges=[[1, 2], [2, 3], [3, 4]])

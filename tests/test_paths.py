@@ -1,10 +1,10 @@
-"""Which path runs a method on a vehicle (sim/runner.py ``_path``): the swarm as deployed
+"""Which path runs a method on a vehicle (sim/loop/runner.py ``_path``): the swarm as deployed
 (any ``comms:``, Method 3) or the prescribed-σ loop, and the one-line refusals of what
 neither runs."""
 import pytest
 
 import auvswarm as aw
-from auvswarm.sim.runner import RunError, simulate
+from auvswarm.sim.loop.runner import RunError, simulate
 
 
 def test_a_method_reading_measured_velocities_is_refused_as_deployed():

@@ -15,8 +15,8 @@ from hypothesis import given, settings, strategies as st
 
 import auvswarm as aw
 from auvswarm.model import leader, method3, onboard, protocol, recovery, sil
-from auvswarm.sim import networked
-from auvswarm.sim.runner import leader_parameters, model_parameters, plan_parameters
+from auvswarm.sim.loop import deployed
+from auvswarm.sim.loop.runner import leader_parameters, model_parameters, plan_parameters
 from auvswarm.sim.scenario import ScenarioError, list_scenarios
 
 from cli_run import run_error
@@ -66,7 +66,7 @@ def test_the_truth_is_flown_and_the_followers_hold_the_plan():
     # the launch: eta_hat(0) = p_i(0) - planned p0(0), the truth p_i(0) - flown p0(0)
     gap = d["eta_hat"].values[0, :, 0:3] - d["eta"].values[0, :, 0:3]
     np.testing.assert_allclose(gap, np.tile([2.0, 1.0, 0.0], (sc.n_followers, 1)), atol=1e-9)
-    prep = networked.prepare(sc, protocol.M1, aw.model.swarm.PLANT, model_parameters(sc),
+    prep = deployed.prepare(sc, protocol.M1, aw.model.swarm.PLANT, model_parameters(sc),
                              flown, "casadi", plan)
     s = prep.loop.eng.setup
     assert np.array_equal(s.lp, flown) and np.array_equal(s.held, plan)

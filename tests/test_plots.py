@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from test_metrics import FakeScenario, fake_result, truncate
 
-from auvswarm.sim import drawing, plots
-from auvswarm.sim.metrics import tracking_errors
+from auvswarm.sim.output.figures import drawing, plots
+from auvswarm.sim.loop.metrics import tracking_errors
 
 PNG = b"\x89PNG\r\n\x1a\n"
 # Table II offsets of the paper's six-follower wedge.

@@ -9,7 +9,7 @@ import pytest
 
 from auvswarm.codegen import build, recipe, swarm_kernel
 from auvswarm.model.registry import METHODS, VEHICLES
-from auvswarm.sim import backends
+from auvswarm.sim.loop import backends
 
 pytestmark = pytest.mark.skipif(build.find_compiler() is None, reason="no C compiler")
 

@@ -1,9 +1,9 @@
-"""The recorder's log (sim/recorder.py)."""
+"""The recorder's log (sim/loop/recorder.py)."""
 import numpy as np
 
 from auvswarm.model import swarm
 from auvswarm.model.registry import METHODS, VEHICLES
-from auvswarm.sim.recorder import Recorder, log_rows
+from auvswarm.sim.loop.recorder import Recorder, log_rows
 
 
 def test_recorder_log_holds_the_blocks_in_order_whatever_its_room():

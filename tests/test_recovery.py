@@ -19,8 +19,8 @@ from hypothesis import given, settings, strategies as st
 import auvswarm as aw
 from auvswarm.model import eso, leader, onboard, protocol, recovery, swarm
 from auvswarm.model.frames import R_IB
-from auvswarm.sim.network import CommsModel, Mode, Network, Outage
-from auvswarm.sim.runner import leader_parameters, model_parameters
+from auvswarm.sim.comms.network import CommsModel, Mode, Network, Outage
+from auvswarm.sim.loop.runner import leader_parameters, model_parameters
 from auvswarm.sim.scenario import ScenarioError
 
 from cli_run import run_error

@@ -8,8 +8,8 @@ import pytest
 
 from auvswarm.model import params, registry, swarm, vehicle
 from auvswarm.model.spec import Method, Vehicle
-from auvswarm.sim import compare
-from auvswarm.sim.runner import RunError, simulate
+from auvswarm.sim.studies import compare
+from auvswarm.sim.loop.runner import RunError, simulate
 from auvswarm.sim.scenario import load_scenario
 
 # --- a toy Method 4: centralized, its own state layout (two integrators) ------------
@@ -130,15 +130,15 @@ def test_unknown_vehicle_is_refused(short):
 # --- a toy link model: everyone hears everyone, the leader only follower 1 ----------
 
 def all_links(params, rnd):
-    from auvswarm.sim.links import Links
+    from auvswarm.sim.comms.links import Links
     src, dst = np.nonzero(np.ones((3, 3)) - np.eye(3))
     return Links(src, dst, np.zeros(len(src)), np.array([0]), np.zeros(1))
 
 
 def test_toy_link_model_plugs_in():
     from auvswarm.model import onboard
-    from auvswarm.sim.links import LINK_MODELS, LinkModel
-    from auvswarm.sim.network import CommsModel, Mode, Network
+    from auvswarm.sim.comms.links import LINK_MODELS, LinkModel
+    from auvswarm.sim.comms.network import CommsModel, Mode, Network
     toy = LinkModel("all", "complete graph (test only)", all_links)
     model = CommsModel(range=1.0, leader_range=1.0, drop=0.0, period=0.1, delay=0.0, seed=0)
     P = np.array([[0.0, 100.0, 200.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])

@@ -11,8 +11,9 @@ import xarray as xr
 import pytest
 from test_metrics import FakeScenario, fake_result
 
-from auvswarm.sim import atomic, plots, results
-from auvswarm.sim.results import run_dir, save_run, slug, write_run
+from auvswarm.sim.output import atomic, results
+from auvswarm.sim.output.figures import plots
+from auvswarm.sim.output.results import run_dir, save_run, slug, write_run
 
 
 def test_run_dir_default_is_unique(tmp_path, monkeypatch):
@@ -156,8 +157,8 @@ def test_large_attributes_and_strings_read_back(tmp_path):
     attribute, past HDF5's 64 kB compact attribute; non-ASCII text reads back as it was."""
     import dataclasses
 
-    from auvswarm.sim import dataset
-    from auvswarm.sim.atomic import atomic_write_path
+    from auvswarm.sim.output import dataset
+    from auvswarm.sim.output.atomic import atomic_write_path
 
     lay = results._layout(fake_result(), FakeScenario())
     big = dataclasses.replace(lay, attrs={**lay.attrs, dataset.SCENARIO_ATTR: "é" * 2**19,
@@ -173,7 +174,7 @@ def test_labels_follow_the_vehicle():
     import dataclasses
 
     from auvswarm.model.vehicle import PAPER_5DOF
-    from auvswarm.sim import dataset
+    from auvswarm.sim.output import dataset
 
     six = dataclasses.replace(PAPER_5DOF, states=(*PAPER_5DOF.states, "p"),
                               velocity=(*PAPER_5DOF.velocity, 10))

@@ -1,4 +1,4 @@
-"""The safety filter (model/safety.py), its slots (sim/nearest.py) and its settings."""
+"""The safety filter (model/safety.py), its slots (sim/comms/nearest.py) and its settings."""
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -6,9 +6,9 @@ from hypothesis import strategies as st
 from scipy.optimize import minimize
 
 from auvswarm.model import onboard, safety
-from auvswarm.sim import cli
-from auvswarm.sim.nearest import Nearest
-from auvswarm.sim.runner import simulate
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.comms.nearest import Nearest
+from auvswarm.sim.loop.runner import simulate
 from auvswarm.sim.scenario import ScenarioError, build_scenario, load_scenario
 
 ON = np.array([1.0, 0.5, 1.0, 0.0, 0.0, 100.0])     # on, D, γ, margin, ε, τ_max

@@ -1,9 +1,9 @@
-"""The swarm as deployed (model/onboard.py, model/sil.py, sim/networked.py)."""
+"""The swarm as deployed (model/onboard.py, model/sil.py, sim/loop/deployed.py)."""
 import numpy as np
 import pytest
 
-from auvswarm.sim.metrics import summarize
-from auvswarm.sim.runner import simulate
+from auvswarm.sim.loop.metrics import summarize
+from auvswarm.sim.loop.runner import simulate
 from auvswarm.sim.scenario import load_scenario
 
 STEADY = ("EP_steady_max", "EP_steady_rms", "EV_steady_max", "EV_steady_rms",

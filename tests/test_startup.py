@@ -14,10 +14,10 @@ import pytest
 
 import auvswarm as aw
 from auvswarm.model import eso, leader, params, registry, startup, swarm
-from auvswarm.sim.runner import leader_parameters, model_parameters
+from auvswarm.sim.loop.runner import leader_parameters, model_parameters
 from auvswarm.sim.scenario import ScenarioError
 
-CLI = "import sys; from auvswarm.sim.cli import main; sys.exit(main())"
+CLI = "import sys; from auvswarm.sim.cli.main import main; sys.exit(main())"
 
 
 def _start(sc, estimates: str, method: str = "M1") -> np.ndarray:

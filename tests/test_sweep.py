@@ -11,8 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from auvswarm.sim import cli, sweep, sweep_campaign, sweep_pool, sweep_worker
-from auvswarm.sim.sweep import Campaign, SweepError, make_campaign, parse_vary, run_campaign
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.studies.sweep import (run as sweep, campaign,
+    pool as sweep_pool, worker as sweep_worker)
+from auvswarm.sim.studies.sweep.run import Campaign, SweepError, make_campaign, parse_vary, run_campaign
 
 T_FINAL = 4.0    # steady window becomes [2.8, 4] s: inside the run
 VARY = ("gains.kinematic.b_x=0.1:0.3", "positioning=global,relative")
@@ -152,8 +154,8 @@ _NO_SIDE_EFFECTS = """
 import sys
 import matplotlib
 from pathlib import Path
-import auvswarm.sim.sweep
-from auvswarm.sim.sweep_report import distribution, write_figures
+import auvswarm.sim.studies.sweep.run
+from auvswarm.sim.studies.sweep.report import distribution, write_figures
 vals = [0.1, 0.2, 0.4, 0.3]
 rows = [{"status": "ok", "EP_steady_max.max": v} for v in vals]
 summary = {"campaign": {"scenario": "x"}, "key_metrics": {"EP_steady_max.max": distribution(vals)}}
@@ -210,8 +212,8 @@ def test_failed_run_records_a_failed_row_and_is_retried(tmp_path):
     # A failed row on disk does not count as finished.
     out = tmp_path / "c"
     (out / "rows").mkdir(parents=True)
-    sweep_campaign.write_row(out, {**row, "settings": c.settings(0)})
-    assert sweep_campaign.pending_runs(c, out) == [0, 1]
+    campaign.write_row(out, {**row, "settings": c.settings(0)})
+    assert campaign.pending_runs(c, out) == [0, 1]
 
 
 def crash_on_run_1(task: dict) -> dict:

@@ -1,6 +1,6 @@
-"""``sweep --grid`` (sim/sweep_vary.py, sim/sweep_campaign.py): every combination of the
+"""``sweep --grid`` (sim/studies/sweep/vary.py, sim/studies/sweep/campaign.py): every combination of the
 listed values, R runs per cell on the same R seeds, the cells' table and heat-maps
-(sim/sweep_report.py), and the one-line refusals of bad grids (hypothesis-fuzzed)."""
+(sim/studies/sweep/report.py), and the one-line refusals of bad grids (hypothesis-fuzzed)."""
 from __future__ import annotations
 
 import string
@@ -11,11 +11,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from auvswarm.sim import cli, sweep_report as rep
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.studies.sweep import report as rep
 from auvswarm.sim.limits import MAX_MESSAGE
 from auvswarm.sim.scenario import ScenarioError, load_scenario
-from auvswarm.sim.sweep import SweepError, make_campaign
-from auvswarm.sim.sweep_vary import MAX_GRID_CELLS, grid_cell, grid_cells, parse_vary
+from auvswarm.sim.studies.sweep.run import SweepError, make_campaign
+from auvswarm.sim.studies.sweep.vary import MAX_GRID_CELLS, grid_cell, grid_cells, parse_vary
 
 GRID = ("positioning=global,relative", "gains.kinematic.b_x=0.1,0.2,0.3")
 
@@ -173,11 +174,11 @@ def test_a_third_grid_setting_gives_one_heatmap_per_value():
                      "success-comms.period-comms.drop-comms.range=8.0.png"]
 
 
-# --- One table of several campaigns (sim/sweep_table.py). ---
+# --- One table of several campaigns (sim/studies/sweep/table.py). ---
 
 def _write_campaign(out, campaign, rows) -> None:
-    from auvswarm.sim.atomic import atomic_write_json
-    from auvswarm.sim.sweep_campaign import write_row
+    from auvswarm.sim.output.atomic import atomic_write_json
+    from auvswarm.sim.studies.sweep.campaign import write_row
 
     (out / "rows").mkdir(parents=True)
     atomic_write_json(out / "campaign.json", campaign.describe())
@@ -189,7 +190,7 @@ def _write_campaign(out, campaign, rows) -> None:
 
 
 def test_table_lines_per_campaign_and_per_cell(tmp_path, capsys):
-    from auvswarm.sim import sweep_table
+    from auvswarm.sim.studies.sweep import table
 
     c, rows = _grid_rows()
     _write_campaign(tmp_path / "map", c, rows)
@@ -198,18 +199,18 @@ def test_table_lines_per_campaign_and_per_cell(tmp_path, capsys):
              "convergence_time.max": 20.0 + r, "EP_steady_max.max": [0.1, 0.2, 0.25, 0.4][r],
              "min_distance.min": [1.5, 0.9, 1.2, 1.1][r]} for r in range(4)]
     _write_campaign(tmp_path / "plain", plain, flat)
-    assert sweep_table.main([str(tmp_path / "plain"), str(tmp_path / "map"),
+    assert table.main([str(tmp_path / "plain"), str(tmp_path / "map"),
                              "--out", str(tmp_path / "t")]) == 0
-    lines = sweep_table.campaign_lines(tmp_path / "plain")
+    lines = table.campaign_lines(tmp_path / "plain")
     assert lines == [{"campaign": "range-comms (plain)", "cell": "all", "runs": 4,
                       "converged": "4/4", "EP median": "0.225", "EP p95": "0.377",
                       "EP worst": "0.4", "t_conv p95": "22.9", "min dist median": "1.15",
                       "min dist worst": "0.9", "worst run": "1", "meets bar": "no"}]
-    cells = sweep_table.campaign_lines(tmp_path / "map")
+    cells = table.campaign_lines(tmp_path / "map")
     assert [(x["cell"], x["converged"]) for x in cells[:3]] == [
         ("period=1.0, drop=0.1", "3/3"), ("period=1.0, drop=0.5", "0/3"),
         ("period=1.0, drop=0.9", "0/3")]
     text = (tmp_path / "t" / "campaigns.md").read_text()
     assert text.count("\n") == 2 + 1 + 6 and "| range-comms (plain) | all | 4 | 4/4 |" in text
-    assert sweep_table.main([str(tmp_path), "--out", str(tmp_path / "t")]) == 2
+    assert table.main([str(tmp_path), "--out", str(tmp_path / "t")]) == 2
     assert capsys.readouterr().err.startswith("auvswarm: error: dirs: not a campaign directory")

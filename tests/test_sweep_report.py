@@ -1,12 +1,12 @@
 """A campaign's table as a DataFrame / Parquet, and the success-rate heat-map over two
-varied settings (sim/sweep_report.py), on synthetic rows with known answers."""
+varied settings (sim/studies/sweep/report.py), on synthetic rows with known answers."""
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from auvswarm.sim import sweep_report as rep
+from auvswarm.sim.studies.sweep import report as rep
 
 
 def _rows() -> list[dict]:
@@ -73,7 +73,8 @@ def test_campaign_figures_include_the_heatmap_with_two_varied_settings():
 
 @pytest.mark.parametrize("broken", [[], [2, 3, 7]])
 def test_comms_figure_shades_the_rounds_that_break_assumption2(broken):
-    from auvswarm.sim import comms_plots, edges
+    from auvswarm.sim.output.figures import communication
+    from auvswarm.sim.comms import edges
 
     n, rounds = 3, 10
     A = np.tile(np.array([[0, 1, 0], [1, 0, 1], [0, 1, 0]], np.uint8), (rounds, 1, 1))
@@ -86,8 +87,8 @@ def test_comms_figure_shades_the_rounds_that_break_assumption2(broken):
                             "comms_t": np.arange(rounds, dtype=float), "comms_A": A,
                             "comms_b": b})
     assert "comms_A" not in log and len(log["comms_src"]) == 4 * (rounds - len(broken))
-    times, flags = comms_plots.broken_rounds(log)
+    times, flags = communication.broken_rounds(log)
     assert np.flatnonzero(flags).tolist() == broken
-    fig = comms_plots.comms_figure(log, schedule=None)
+    fig = communication.comms_figure(log, schedule=None)
     title = fig.axes[0].get_title(loc="left")
     assert title == f"(a)  Assumption 2 broken (shaded): {len(broken):.3g} s over {len(broken)} rounds"

@@ -4,7 +4,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from auvswarm.model import params, vehicle
-from auvswarm.sim.runner import model_parameters
+from auvswarm.sim.loop.runner import model_parameters
 from auvswarm.sim.scenario import load_scenario
 
 

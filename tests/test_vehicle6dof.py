@@ -4,7 +4,7 @@ import numpy as np
 
 from auvswarm.model import actuators, params, sensors, vehicle, vehicle6dof
 from auvswarm.model.vehicle6dof import SIXDOF
-from auvswarm.sim.runner import model_parameters
+from auvswarm.sim.loop.runner import model_parameters
 from auvswarm.sim.scenario import load_scenario
 
 
@@ -149,7 +149,7 @@ def test_sensor_due_and_noise_by_hand():
 
 
 def test_c_backend_matches_the_interpreter_and_runs_are_seeded():
-    from auvswarm.sim.runner import simulate
+    from auvswarm.sim.loop.runner import simulate
     sc = load_scenario("paper-6dof").with_overrides(t_final=1.0)
     a = simulate(sc, "M1", backend="c", progress=False)
     b = simulate(sc, "M1", backend="casadi", progress=False)
@@ -163,7 +163,7 @@ def test_c_backend_matches_the_interpreter_and_runs_are_seeded():
 
 
 def test_noise_table_is_seeded_and_extends():
-    from auvswarm.sim.sensors import noise_table
+    from auvswarm.sim.loop.sensors import noise_table
     short, long = noise_table(3, 10, 4, 5), noise_table(3, 20, 4, 5)
     assert short.shape == (10, 4, 5)
     assert np.array_equal(long[:10], short)
@@ -215,8 +215,8 @@ def test_hostile_plant_settings_are_one_line_errors():
 def test_m1_converges_on_the_rigid_6dof_body_with_roll():
     """paper-6dof-rigid (near-ideal actuators and sensors), seed 1: steady E_P max within
     the issue's 0.2 m (0.189 m measured), roll below 0.1 rad (0.046)."""
-    from auvswarm.sim.metrics import summarize
-    from auvswarm.sim.runner import simulate
+    from auvswarm.sim.loop.metrics import summarize
+    from auvswarm.sim.loop.runner import simulate
     sc = load_scenario("paper-6dof-rigid")
     res = simulate(sc, "M1", progress=False, keep_state=True)
     assert res.divergence is None
@@ -227,7 +227,7 @@ def test_m1_converges_on_the_rigid_6dof_body_with_roll():
 def test_c_kernel_holds_the_sensors_as_the_interpreter():
     """The held measurements (AHRS 100 Hz, depth 10 Hz, acoustic 1 Hz) in the C kernel's
     state follow the interpreter's through two acoustic fixes, and change only at them."""
-    from auvswarm.sim.runner import simulate
+    from auvswarm.sim.loop.runner import simulate
     sc = load_scenario("paper-6dof").with_overrides(t_final=2.5)
     a = simulate(sc, "M1", backend="c", progress=False, keep_state=True)
     b = simulate(sc, "M1", backend="casadi", progress=False, keep_state=True)
@@ -250,6 +250,6 @@ def test_sampled_kernel_is_compiled_for_the_sixdof_plant_only():
     assert paper.count(b"auvswarm_sample(s, Xs, t, dt, X);") == 1   # behind the #ifdef
     meta = json.loads(json.loads(six.split(b"#define AUVSWARM_META ")[1].split(b"\n")[0]))
     assert (meta["ndist"], meta["nx"]) == (10, SIXDOF.nx + protocol.M1.nc)
-    from auvswarm.sim.kernel_targets import scenario_kernels
+    from auvswarm.sim.tools.kernels import scenario_kernels
     names = [scenario_kernels(load_scenario(s))[0].name for s in ("paper", "paper-6dof")]
     assert names == ["swarm_method1", "swarm_method1_6dof"]

@@ -29,8 +29,9 @@ from auvswarm.model.verification.derivation_plant import (check_eq1_Dw, check_eq
                                                           printed_F36)
 from auvswarm.model.verification.eso_matrices import eso_error_dynamics, eso_matrix
 from auvswarm.model.verification.layout import X_BOX
-from auvswarm.sim import cli, verify_cmd
-from auvswarm.sim.runner import leader_parameters, model_parameters
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.studies import verify
+from auvswarm.sim.loop.runner import leader_parameters, model_parameters
 from auvswarm.sim.scenario import load_scenario
 
 T_SHORT = 12.0     # covers G1 -> G2 -> G3 (switches at 5 and 10 s)
@@ -58,7 +59,7 @@ def short(sc):
 
 @pytest.fixture(scope="module")
 def traj(short):
-    return verify_cmd.record(short, every_s=0.05)
+    return verify.record(short, every_s=0.05)
 
 
 @pytest.fixture(scope="module")
@@ -184,7 +185,7 @@ def test_theorem1_H_fails_for_a_leaderless_graph(sc):
 
 def test_theorem1_beta_against_gamma(traj, short):
     """Table I's β_η = 0.1 is far below γ_M during the transient (honest fail)."""
-    series = verify_cmd.lyapunov_series(traj, ["observer"])["observer"][1]
+    series = verify.lyapunov_series(traj, ["observer"])["observer"][1]
     gam = series["pert"][:, 0]
     c = conditions.theorem1_beta(0.1, traj.t, gam, short.steady_window)
     assert gam.max() > 1.0

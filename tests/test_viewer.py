@@ -1,4 +1,4 @@
-"""The viewer (sim/viewer.py) in a real headless browser: Debian's Chromium (installed by
+"""The viewer (sim/output/viewer.py) in a real headless browser: Debian's Chromium (installed by
 ``make setup``) driven by Playwright. The page must render its 3D scene and dragging the
 time slider must move the vehicles to the logged positions of that instant."""
 from __future__ import annotations
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import auvswarm as aw
-from auvswarm.sim import cli, viewer
+from auvswarm.sim.cli import main as cli
+from auvswarm.sim.output import viewer
 
 CHROMIUM = Path("/usr/bin/chromium")
 #: The flags a closed network and a root user need (no sandbox, no background fetches).

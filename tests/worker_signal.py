@@ -4,7 +4,7 @@ import signal
 
 import pytest
 
-from auvswarm.sim.figure_worker import FigureWorker
+from auvswarm.sim.output.figures.worker import FigureWorker
 
 
 class Signalled(Exception):

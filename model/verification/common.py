@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field
 import casadi as ca
 import numpy as np
 
-from .. import params
+from auvswarm.model import params
 
 KINDS = ("derivation", "hurwitz", "condition", "lyapunov", "structure")
 STATUSES = ("pass", "fail", "differs_from_print")

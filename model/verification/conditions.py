@@ -11,9 +11,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import layout
-from .common import Check, fmt, numeric
-from .eso_matrices import lyapunov_matrix
+from auvswarm.model.verification import layout
+from auvswarm.model.verification.common import Check, fmt, numeric
+from auvswarm.model.verification.eso_matrices import lyapunov_matrix
 
 ESO_NAMES = {"q": ("L_q", "(48)-(50)"), "r": ("L_r", "(51)"), "p": ("L_p", "(52)")}
 

@@ -7,12 +7,12 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .. import eso
-from . import layout
-from .common import (Check, derivation_check, fmt, symbolic_parameters, time_derivative,
-                     worst_residual)
-from .eso_matrices import eso_error_dynamics, eso_matrix
-from .flows import plant_flow
+from auvswarm.model import eso
+from auvswarm.model.verification import layout
+from auvswarm.model.verification.common import (Check, derivation_check, fmt, symbolic_parameters,
+    time_derivative, worst_residual)
+from auvswarm.model.verification.eso_matrices import eso_error_dynamics, eso_matrix
+from auvswarm.model.verification.flows import plant_flow
 
 
 def check_eso_model(which: str, prm: np.ndarray, lp: np.ndarray) -> Check:

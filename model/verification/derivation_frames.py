@@ -7,12 +7,12 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .. import leader, vehicle
-from ..frames import R_FI, R_IB, S_BI, S_FI, Rzy
-from . import layout
-from .common import (Check, derivation_check, derivation_status, fmt, time_derivative,
-                     worst_residual)
-from .flows import R_ANG, R_PITCH, R_POS, R_RATE, R_T, R_VEL, leader_flow
+from auvswarm.model import leader, vehicle
+from auvswarm.model.frames import R_FI, R_IB, S_BI, S_FI, Rzy
+from auvswarm.model.verification import layout
+from auvswarm.model.verification.common import (Check, derivation_check, derivation_status, fmt,
+    time_derivative, worst_residual)
+from auvswarm.model.verification.flows import R_ANG, R_PITCH, R_POS, R_RATE, R_T, R_VEL, leader_flow
 
 def check_eq4() -> Check:
     """Eq. (4): Ṙ^F_I = S^F_I R^F_I for R^F_I(χ0(t), υ0(t)), against both forms."""

@@ -7,11 +7,11 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .. import guidance
-from ..frames import R_FI, R_IB, Rzy
-from .common import (Check, derivation_check, derivation_status, fmt, symbolic_parameters,
-                     worst_residual)
-from .flows import R_ANG, R_POS
+from auvswarm.model import guidance
+from auvswarm.model.frames import R_FI, R_IB, Rzy
+from auvswarm.model.verification.common import (Check, derivation_check, derivation_status, fmt,
+    symbolic_parameters, worst_residual)
+from auvswarm.model.verification.flows import R_ANG, R_POS
 
 
 def _exact_guidance(prm: np.ndarray) -> dict[str, ca.SX]:

@@ -6,10 +6,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .. import observer
-from .common import (Check, derivation_check, derivation_status, fmt, symbolic_parameters,
-                     time_derivative, worst_residual)
-from .flows import R_ANG, R_POS, R_RATE, R_VEL
+from auvswarm.model import observer
+from auvswarm.model.verification.common import (Check, derivation_check, derivation_status, fmt,
+    symbolic_parameters, time_derivative, worst_residual)
+from auvswarm.model.verification.flows import R_ANG, R_POS, R_RATE, R_VEL
 
 #: A fixed test topology for the observer identities (4 followers, a path F1-F2-F3-F4
 #: plus the cycle edge F4-F1, leader at F2 and F3): nothing in the identities depends on it.

@@ -6,10 +6,11 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .. import vehicle
-from . import layout
-from .common import Check, derivation_check, symbolic_parameters, worst_residual
-from .flows import R_D, R_TAU, plant_flow
+from auvswarm.model import vehicle
+from auvswarm.model.verification import layout
+from auvswarm.model.verification.common import (Check, derivation_check, symbolic_parameters,
+    worst_residual)
+from auvswarm.model.verification.flows import R_D, R_TAU, plant_flow
 
 
 def kirchhoff_F(x: ca.SX, P: dict[str, ca.SX]) -> ca.SX:

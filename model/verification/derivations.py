@@ -11,13 +11,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from .common import Check
-from .derivation_eso import check_eso_error, check_eso_model, check_table1_Kp3
-from .derivation_frames import check_eq4, check_eq5, check_eq7_8, check_eq16_17
-from .derivation_guidance import check_eq22_67, check_eq24_25, check_eq26_Delta, check_eq69
-from .derivation_observer import check_eq37_I6, check_eq38
-from .derivation_plant import check_eq1_Dw, check_eq36
-from .eso_matrices import ESOS
+from auvswarm.model.verification.common import Check
+from auvswarm.model.verification.derivation_eso import (check_eso_error, check_eso_model,
+    check_table1_Kp3)
+from auvswarm.model.verification.derivation_frames import (check_eq4, check_eq5, check_eq7_8,
+    check_eq16_17)
+from auvswarm.model.verification.derivation_guidance import (check_eq22_67, check_eq24_25,
+    check_eq26_Delta, check_eq69)
+from auvswarm.model.verification.derivation_observer import check_eq37_I6, check_eq38
+from auvswarm.model.verification.derivation_plant import check_eq1_Dw, check_eq36
+from auvswarm.model.verification.eso_matrices import ESOS
 
 
 def derivation_checks(prm: np.ndarray, lp: np.ndarray) -> list[Check]:

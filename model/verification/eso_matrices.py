@@ -11,11 +11,12 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from .. import eso
-from ..frames import R_IB, S_BI
-from . import layout
-from .common import time_derivative
-from .flows import R_D, R_ERR, R_T, R_TAU, PlantFlow, leader_flow, plant_flow
+from auvswarm.model import eso
+from auvswarm.model.frames import R_IB, S_BI
+from auvswarm.model.verification import layout
+from auvswarm.model.verification.common import time_derivative
+from auvswarm.model.verification.flows import (R_D, R_ERR, R_T, R_TAU, PlantFlow, leader_flow,
+    plant_flow)
 
 #: The ESO of each error-dynamics equation: "q" Eq. (13) → (48), "r" Eq. (14) → (51),
 #: "p" Eq. (18) → (52).

@@ -8,9 +8,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .. import leader, vehicle
-from . import layout
-from .common import symbolic_parameters, time_derivative
+from auvswarm.model import leader, vehicle
+from auvswarm.model.verification import layout
+from auvswarm.model.verification.common import symbolic_parameters, time_derivative
 
 PI = float(np.pi)
 # Sampling ranges: attitudes away from the θ = ±π/2 singularity of Eq. (35), velocities

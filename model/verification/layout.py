@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import vehicle
+from auvswarm.model import vehicle
 
 _X = vehicle.STATES.index
 _DOF = vehicle.DOFS.index

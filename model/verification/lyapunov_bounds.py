@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .common import Check
-from .eso_matrices import lyapunov_matrix
-from .lyapunov_terms import (CHANNEL, DESCRIPTIONS, EQUATIONS, ESO_BLOCK, TermFunction,
-                             gain_matrix_min, term_eso_matrix)
+from auvswarm.model.verification.common import Check
+from auvswarm.model.verification.eso_matrices import lyapunov_matrix
+from auvswarm.model.verification.lyapunov_terms import (CHANNEL, DESCRIPTIONS, EQUATIONS,
+    ESO_BLOCK, TermFunction, gain_matrix_min, term_eso_matrix)
 
 #: ‖μ‖ below which the observer is taken as converged (the exponential claim of
 #: Theorem 1 has bound 0; round-off and the tanh boundary layer keep μ from 0 exactly).

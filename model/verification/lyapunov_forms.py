@@ -10,14 +10,14 @@ from collections.abc import Callable
 import casadi as ca
 import numpy as np
 
-from .. import controller, observer
-from .common import Check, numeric, symbolic_parameters
-from .conditions import hurwitz_check, theorem3, theorem4
-from .eso_matrices import lyapunov_matrix
-from .latex import to_latex
-from .layout import CHANNEL_INERTIA, CHANNELS
-from .lyapunov_terms import (CHANNEL, DESCRIPTIONS, EQUATIONS, ESO_BLOCK, check_term,
-                             family, term_eso_matrix)
+from auvswarm.model import controller, observer
+from auvswarm.model.verification.common import Check, numeric, symbolic_parameters
+from auvswarm.model.verification.conditions import hurwitz_check, theorem3, theorem4
+from auvswarm.model.verification.eso_matrices import lyapunov_matrix
+from auvswarm.model.verification.latex import to_latex
+from auvswarm.model.verification.layout import CHANNEL_INERTIA, CHANNELS
+from auvswarm.model.verification.lyapunov_terms import (CHANNEL, DESCRIPTIONS, EQUATIONS,
+    ESO_BLOCK, check_term, family, term_eso_matrix)
 
 
 def _met(checks: list[Check]) -> list[tuple[str, bool]]:

@@ -16,13 +16,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .. import leader, params, protocol, swarm
-from ..controller import velocity_compensator
-from ..frames import R_IB, ssa
-from ..observer import sgn
-from . import layout
-from .common import numeric
-from .eso_matrices import eso_matrix, lyapunov_matrix
+from auvswarm.model import leader, params, protocol, swarm
+from auvswarm.model.controller import velocity_compensator
+from auvswarm.model.frames import R_IB, ssa
+from auvswarm.model.observer import sgn
+from auvswarm.model.verification import layout
+from auvswarm.model.verification.common import numeric
+from auvswarm.model.verification.eso_matrices import eso_matrix, lyapunov_matrix
 
 TERMS: tuple[str, ...] = ("observer", "eso-pitch", "eso-yaw", "eso-translational",
                           "dynamic-u", "dynamic-q", "dynamic-r", "kinematic-angle",

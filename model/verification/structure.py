@@ -15,9 +15,9 @@ from collections.abc import Iterable
 import casadi as ca
 import numpy as np
 
-from .. import leader, params, protocol, swarm
-from . import layout
-from .common import Check, fmt
+from auvswarm.model import leader, params, protocol, swarm
+from auvswarm.model.verification import layout
+from auvswarm.model.verification.common import Check, fmt
 
 
 def _symbols(n: int) -> dict[str, ca.SX]:

@@ -1,7 +1,7 @@
 """Scenarios: typed, validated, immutable descriptions of a run (a package).
 
-A scenario is a YAML mapping (built-in ones in the data folder ``sim/scenarios/``;
-``paper.yaml`` shows every section). Modules:
+A scenario is a YAML mapping (built-in ones in this package's data folder
+``builtin/``; ``paper.yaml`` shows every section). Modules:
 
 - ``schema.py``: the typed schema, one frozen pydantic model per section, and every default;
 - ``leader.py``, ``comms.py``, ``plant.py``, ``recovery.py``, ``safety.py``: the
@@ -11,6 +11,7 @@ A scenario is a YAML mapping (built-in ones in the data folder ``sim/scenarios/`
 - ``errors.py``: ``ScenarioError`` (``<dotted field path>: <what is allowed>``) and the
   translation of the library's errors into it;
 - ``files.py``: finding and reading files, ``base:`` merging;
+- ``formations.py``: formation generators and generated communication graphs;
 - ``rules.py``: cross-field rules, generated followers, the switching schedule
   (``channel_rules.py`` for the channels, ``bounds.py`` for the size of the work);
 - ``build.py``: the ``Scenario`` object, ``build_scenario`` and ``load_scenario``;
@@ -18,15 +19,15 @@ A scenario is a YAML mapping (built-in ones in the data folder ``sim/scenarios/`
 
 ``followers`` is either Table II's explicit list or a generator mapping
 ``{formation: {shape, n, spacing, ...}, initial: {spread, seed, theta, psi}}``
-(sim/formations.py; see ``sim/scenarios/swarm-100.yaml``), and a graph of
+(sim/scenario/formations.py; see ``sim/scenario/builtin/swarm-100.yaml``), and a graph of
 ``topology.graphs`` either ``{leader, edges}`` or ``{generator: chain|ring|nearest, k,
 leader}``.
 """
 
-from .build import Scenario, build_scenario, load_scenario
-from .errors import ScenarioError
-from .files import list_scenarios
-from .settings import check_setting_path
+from auvswarm.sim.scenario.build import Scenario, build_scenario, load_scenario
+from auvswarm.sim.scenario.errors import ScenarioError
+from auvswarm.sim.scenario.files import list_scenarios
+from auvswarm.sim.scenario.settings import check_setting_path
 
 __all__ = ["Scenario", "ScenarioError", "build_scenario", "check_setting_path", "list_scenarios",
            "load_scenario"]

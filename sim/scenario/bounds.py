@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..limits import (MAX_ANGLE, MAX_FOLLOWERS, MAX_LOG_SAMPLES, MAX_MESSAGE_PERIODS, MAX_POSITION,
-                      MAX_STEPS)
-from .errors import ScenarioError
-from .leader import Axis
-from .schema import Document, GeneratedFollowers
+from auvswarm.sim.limits import (MAX_ANGLE, MAX_FOLLOWERS, MAX_LOG_SAMPLES, MAX_MESSAGE_PERIODS,
+    MAX_POSITION, MAX_STEPS)
+from auvswarm.sim.scenario.errors import ScenarioError
+from auvswarm.sim.scenario.leader import Axis
+from auvswarm.sim.scenario.schema import Document, GeneratedFollowers
 
 
 def _at_most_steps(field: str, span: float, dt: float) -> None:

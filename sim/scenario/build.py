@@ -16,17 +16,17 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from ..topology import SwitchingSchedule
-from .bounds import (check_followers_size, check_leader_path, check_positions, check_time_sizes,
-                     check_yaw)
-from .plant import check_sensors
-from .rules import (check_gains, check_limits, check_time, generated_followers, listed_followers,
-                    resolved_comms, switching_schedule)
-from .settings import assign, check_setting_path, leaves, plain
-from .errors import ScenarioError, from_validation
-from .files import list_scenarios, locate, resolve
-from .schema import (TAGS, Comms, Current, DisturbanceSection, Document, Gains, GeneratedFollowers,
-                     Leader, Limits, Mode, Vehicle)
+from auvswarm.sim.comms.topology import SwitchingSchedule
+from auvswarm.sim.scenario.bounds import (check_followers_size, check_leader_path, check_positions,
+    check_time_sizes, check_yaw)
+from auvswarm.sim.scenario.plant import check_sensors
+from auvswarm.sim.scenario.rules import (check_gains, check_limits, check_time,
+    generated_followers, listed_followers, resolved_comms, switching_schedule)
+from auvswarm.sim.scenario.settings import assign, check_setting_path, leaves, plain
+from auvswarm.sim.scenario.errors import ScenarioError, from_validation
+from auvswarm.sim.scenario.files import list_scenarios, locate, resolve
+from auvswarm.sim.scenario.schema import (TAGS, Comms, Current, DisturbanceSection, Document,
+    Gains, GeneratedFollowers, Leader, Limits, Mode, Vehicle)
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:

@@ -3,9 +3,9 @@
 The parameter sections ``comms.acoustic`` and ``comms.optical`` (schema.py) belong to
 their model: one given for another model is refused (it would be silently unused), and
 a missing one takes its defaults. The acoustic TDMA round must hold N + 1 slots of a
-packet and its guard (sim/acoustic.py), N + ceil(N / k) with a super-frame
+packet and its guard (sim/comms/acoustic.py), N + ceil(N / k) with a super-frame
 (``leader_every: k``, TDMA only), and ``comms.delay``, after which a round closes
-behind its last slot (sim/network.py), must cover the longest link's delay. Each
+behind its last slot (sim/comms/network.py), must cover the longest link's delay. Each
 raises ScenarioError naming the field, what is allowed and the value got.
 """
 
@@ -13,9 +13,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from .. import acoustic, optical
-from .errors import ScenarioError
-from .schema import Acoustic, Comms, Optical
+from auvswarm.sim.comms import acoustic, optical
+from auvswarm.sim.scenario.errors import ScenarioError
+from auvswarm.sim.scenario.schema import Acoustic, Comms, Optical
 
 #: The link models with a parameter section of their own, by name (= the section's key).
 SECTIONS = {"acoustic": Acoustic, "optical": Optical}
@@ -55,7 +55,7 @@ def check_channel(c: Comms, n: int, T: float) -> Comms:
 
 
 def _check_acoustic(c: Comms, ch: Any, n: int, T: float) -> None:
-    """The super-frame is TDMA's; the period must hold the round's slots (sim/acoustic.py)."""
+    """The super-frame is TDMA's; the period must hold the round's slots (sim/comms/acoustic.py)."""
     if ch.access == "aloha" and ch.leader_every is not None:
         raise ScenarioError("comms.acoustic.leader_every", "is for access tdma only "
                             f"(remove it), got access aloha and {ch.leader_every}")

@@ -18,8 +18,8 @@ from typing import Any
 from pydantic import ValidationError
 from pydantic_core import PydanticCustomError
 
-from ..limits import MAX_MESSAGE
-from ..topology import FieldError
+from auvswarm.sim.limits import MAX_MESSAGE
+from auvswarm.sim.comms.topology import FieldError
 
 #: Longest echo of an offending value in a message.
 ECHO_MAX = 80

@@ -2,8 +2,8 @@
 
 A file may name a ``base`` scenario (a built-in name or a path relative to the file): the
 file is deep-merged over it (mappings merge recursively, lists and scalars replace). The
-built-in scenarios are the YAML files of the data folder ``sim/scenarios/`` (beside this
-package, ``sim/scenario/``).
+built-in scenarios are the YAML files of this package's data folder
+``sim/scenario/builtin/``.
 
 A file is read within the limits of sim/limits.py: its size, its nesting depth, its node
 count with every alias expanded (a "billion laughs" file is refused while it is parsed,
@@ -19,8 +19,8 @@ from pathlib import Path
 import yaml
 from yaml.events import AliasEvent
 
-from ..limits import MAX_BASE_CHAIN, MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES
-from .errors import ScenarioError, invalid
+from auvswarm.sim.limits import MAX_BASE_CHAIN, MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES
+from auvswarm.sim.scenario.errors import ScenarioError, invalid
 
 
 class TooLarge(Exception):
@@ -92,12 +92,12 @@ def parse(text: str) -> object:
 
 
 def builtin_dir() -> Path:
-    """The folder of the built-in scenarios, ``sim/scenarios/``."""
-    return Path(str(resources.files("auvswarm.sim").joinpath("scenarios")))
+    """The folder of the built-in scenarios, ``sim/scenario/builtin/``."""
+    return Path(str(resources.files("auvswarm.sim.scenario").joinpath("builtin")))
 
 
 def list_scenarios() -> list[str]:
-    """Names of the built-in scenarios (``sim/scenarios/*.yaml``), sorted."""
+    """Names of the built-in scenarios (``sim/scenario/builtin/*.yaml``), sorted."""
     return sorted(path.stem for path in builtin_dir().glob("*.yaml"))
 
 

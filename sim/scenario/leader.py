@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .types import NONNEGATIVE, REAL, Section
+from auvswarm.sim.scenario.types import NONNEGATIVE, REAL, Section
 
 #: The terms of one axis, in the order of the leader vector (model/leader.py).
 TERMS = ("offset", "rate", "cos", "sin")

@@ -11,9 +11,9 @@ sensor- or servo-class numbers.
 """
 from __future__ import annotations
 
-from ...model.vehicle6dof import OWN_PARAMETERS
-from .errors import ScenarioError
-from .types import NONNEGATIVE, POSITIVE, Section, vector
+from auvswarm.model.vehicle6dof import OWN_PARAMETERS
+from auvswarm.sim.scenario.errors import ScenarioError
+from auvswarm.sim.scenario.types import NONNEGATIVE, POSITIVE, Section, vector
 
 #: m − X_u̇, m − Y_v̇, m − Z_ẇ, Ixx − K_ṗ, Iyy − M_q̇, Izz − N_ṙ (Prestero: m = W / g =
 #: 30.48 kg, X_u̇ = −0.93, Y_v̇ = Z_ẇ = −35.5 kg, Ixx = 0.177, Iyy = Izz = 3.45,

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from typing import Optional
 
-from ...model.recovery import DEAD_RECKONING, EXTRAPOLATE
-from .types import NONNEGATIVE, POSITIVE, Section, choice, integer, optional, sequence
+from auvswarm.model.recovery import DEAD_RECKONING, EXTRAPOLATE
+from auvswarm.sim.scenario.types import (NONNEGATIVE, POSITIVE, Section, choice, integer, optional,
+    sequence)
 
 
 class Outage(Section):
-    """A comms fault (sim/network.py): every message sent in [t, t + duration) to
+    """A comms fault (sim/comms/network.py): every message sent in [t, t + duration) to
     ``followers`` (1-based; None: all) is lost, the leader's and the neighbours'."""
     t: NONNEGATIVE
     duration: POSITIVE

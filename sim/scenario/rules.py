@@ -13,12 +13,13 @@ import math
 
 import numpy as np
 
-from ...model.leader import path as leader_path
-from .. import formations
-from ..topology import SwitchingSchedule, Topology, TopologyError
-from .channel_rules import check_channel
-from .errors import ScenarioError
-from .schema import Comms, Document, Eso, GeneratedFollowers, GeneratedGraph, Leader, Limits, TopologySection
+from auvswarm.model.leader import path as leader_path
+from auvswarm.sim.scenario import formations
+from auvswarm.sim.comms.topology import SwitchingSchedule, Topology, TopologyError
+from auvswarm.sim.scenario.channel_rules import check_channel
+from auvswarm.sim.scenario.errors import ScenarioError
+from auvswarm.sim.scenario.schema import (Comms, Document, Eso, GeneratedFollowers, GeneratedGraph,
+    Leader, Limits, TopologySection)
 
 #: Relative tolerance for "dt divides a span": spans are decimal numbers that are rarely
 #: exact binary multiples of dt.

@@ -1,6 +1,6 @@
 """The scenario's ``safety`` section: the minimum distance and the filter that keeps it.
 
-``distance`` is what sim/metrics.py's proximity counts encounters below, and what the
+``distance`` is what sim/loop/metrics.py's proximity counts encounters below, and what the
 safety filter (model/safety.py, the deployed swarm only) keeps every pair apart by. Its
 default, 0.5 m, is the metric's as before: about a third of a REMUS 100's 1.6 m hull
 (Prestero 2001, the truth plant's vehicle, sim/scenario/plant.py), above the 0.19 m at
@@ -9,7 +9,7 @@ wants a whole hull length writes ``distance: 1.6``.
 """
 from __future__ import annotations
 
-from .types import FLAG, NONNEGATIVE, POSITIVE, Section
+from auvswarm.sim.scenario.types import FLAG, NONNEGATIVE, POSITIVE, Section
 
 
 class Safety(Section):

@@ -2,7 +2,7 @@
 
 ``Document`` is a whole (merged) scenario file; each default of a scenario lives here and
 only here (the 0.5 m safety distance included; a formation's parameters take their
-generator's defaults, from sim/formations.py). The vehicle's keys are ``model`` (a
+generator's defaults, from sim/scenario/formations.py). The vehicle's keys are ``model`` (a
 registered vehicle) and ``model.vehicle.PARAMETERS``. ``TAGS`` are the union tags
 pydantic puts in an error's location, dropped from the dotted paths of messages.
 """
@@ -14,20 +14,20 @@ from typing import Annotated, Any, Optional, Union
 
 from pydantic import BaseModel, BeforeValidator, Discriminator, Tag, create_model
 
-from ...model.eso import ESO_ORIGINS
-from ...model.registry import DEFAULT_VEHICLE, VEHICLES
-from ...model.startup import ESTIMATES
-from ...model.vehicle import PARAMETERS
-from .. import formations
-from ..limits import MAX_FOLLOWERS
-from .errors import must_be, problem
-from .leader import Leader
-from .plant import Actuators, Sensors, SixDof
-from .comms import Acoustic, Comms, Optical
-from .recovery import Recovery
-from .safety import Safety
-from .types import (ANGLE, FLAG, NONNEGATIVE, OPEN_UNIT, POSITIONING, POSITIVE, REAL,
-                    TEXT, Section, choice, integer, named, optional, sequence, vector)
+from auvswarm.model.eso import ESO_ORIGINS
+from auvswarm.model.registry import DEFAULT_VEHICLE, VEHICLES
+from auvswarm.model.startup import ESTIMATES
+from auvswarm.model.vehicle import PARAMETERS
+from auvswarm.sim.scenario import formations
+from auvswarm.sim.limits import MAX_FOLLOWERS
+from auvswarm.sim.scenario.errors import must_be, problem
+from auvswarm.sim.scenario.leader import Leader
+from auvswarm.sim.scenario.plant import Actuators, Sensors, SixDof
+from auvswarm.sim.scenario.comms import Acoustic, Comms, Optical
+from auvswarm.sim.scenario.recovery import Recovery
+from auvswarm.sim.scenario.safety import Safety
+from auvswarm.sim.scenario.types import (ANGLE, FLAG, NONNEGATIVE, OPEN_UNIT, POSITIONING,
+    POSITIVE, REAL, TEXT, Section, choice, integer, named, optional, sequence, vector)
 
 
 class Time(Section):
@@ -212,7 +212,7 @@ class Current(Section):
 
 
 class Control(Section):
-    """The followers' onboard programs (sim/networked.py): ``rate`` (Hz) of their
+    """The followers' onboard programs (sim/loop/deployed.py): ``rate`` (Hz) of their
     control ticks, the torques held between ticks."""
     rate: POSITIVE = 100.0
 
@@ -224,7 +224,7 @@ class Startup(Section):
 
 
 class Mode(Section):
-    """A decentralization mode from time t on (sim/network.py)."""
+    """A decentralization mode from time t on (sim/comms/network.py)."""
     t: NONNEGATIVE
     positioning: POSITIONING
     leader: choice("distributed", "star")

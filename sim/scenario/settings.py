@@ -13,7 +13,7 @@ import re
 from collections.abc import Mapping
 from typing import Any
 
-from .errors import ScenarioError, join
+from auvswarm.sim.scenario.errors import ScenarioError, join
 
 _TOKEN = re.compile(r"\[(\d+)\]|([^.\[\]]+)")
 

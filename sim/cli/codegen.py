@@ -1,0 +1,63 @@
+"""The ``auvswarm codegen`` and ``auvswarm bench`` subcommands (listed in sim/cli/main.py)."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from auvswarm.model.registry import METHODS
+from auvswarm.sim.scenario import load_scenario
+from auvswarm.codegen import build
+from auvswarm.sim.tools import kernels
+
+
+def _cmd_codegen(args: argparse.Namespace) -> int:
+    sc = load_scenario(args.scenario)
+    needed = kernels.scenario_kernels(sc, args.method)
+    for k, folder in zip(needed, kernels.write_kernels(needed, Path(args.out))):
+        line = f"{folder}  sha256:{k.content_hash()[:16]}"
+        if args.build:
+            b = build.build(k)
+            line += (f"  built in {b.compile_s:.2f} s" if b.compiled else "  cached") \
+                + f" -> {b.library}"
+        print(line)
+    return 0
+
+
+def add_codegen(sub: argparse._SubParsersAction) -> None:
+    """``auvswarm codegen [SCENARIO] [--method M] [--out DIR] [--build]``."""
+    p = sub.add_parser("codegen", help="write the generated C kernels of a scenario")
+    p.add_argument("scenario", nargs="?", default=kernels.DEFAULT_SCENARIO,
+                   help=f"scenario whose N and log step fix the swarm kernel "
+                        f"(default: {kernels.DEFAULT_SCENARIO})")
+    p.add_argument("--method", default="M1",
+                   choices=[name for name, m in METHODS.items() if "c" in m.backends],
+                   help="control method (default: M1)")
+    p.add_argument("--out", default="generated", metavar="DIR",
+                   help="output folder, one subfolder per kernel (default: generated)")
+    p.add_argument("--build", action="store_true",
+                   help="also compile into the cache ($AUVSWARM_CACHE or ~/.cache/auvswarm)")
+    p.set_defaults(func=_cmd_codegen)
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from auvswarm.sim.tools import bench
+    return bench.main(args)
+
+
+def add_bench(sub: argparse._SubParsersAction) -> None:
+    """``auvswarm bench [--json FILE] [--sizes N ...] [--sim-seconds T]``."""
+    p = sub.add_parser("bench", help="time the kernel and the backends side by side")
+    p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    p.add_argument("--sizes", type=int, nargs="+", default=[6, 60, 600, 6000, 10000],
+                   metavar="N", help="numbers of followers (default: 6 60 600 6000 10000; "
+                   "the backends' runs up to 600)")
+    p.add_argument("--sim-seconds", type=float, default=None, metavar="T",
+                   help="simulated seconds per point (default: shorter for larger N)")
+    p.add_argument("--repeats", type=int, default=5,
+                   help="the median of this many timed kernel blocks (default: 5)")
+    p.add_argument("--threads", action="store_true",
+                   help="also time the kernel on two threads and the adaptive choice of "
+                        "two against serial, idle and with a busy loop on another core")
+    p.add_argument("--backends", nargs="+", default=["c", "casadi", "numpy"],
+                   choices=("c", "casadi", "numpy"), help="backends to time")
+    p.set_defaults(func=_cmd_bench)

@@ -1,0 +1,376 @@
+"""The ``auvswarm`` command line.
+
+Each subcommand is one ``_add_<name>(subparsers)`` function that builds its parser and
+sets ``func`` to the handler ``(args) -> int``; adding a command means writing one such
+function and listing it in ``commands()``.
+
+Exit statuses, each failure with one line on stderr:
+
+- 0: success.
+- 1: a diverged run (written up to its last finite sample), ``auvswarm: diverged: ...``.
+- 2: bad input or an environment that refuses (a missing file, a full disk),
+  ``auvswarm: error: <where>: <what is allowed>``.
+- 3: anything unexpected (a bug), ``auvswarm: error: <command>: <Type>: <message>``;
+  ``auvswarm --debug ...`` prints the traceback too.
+- 130 / 143: SIGINT (Ctrl-C) / SIGTERM, ``auvswarm: interrupted by SIGINT``; the
+  writers' clean-up runs, so no temporary file and no partial run is left behind.
+
+Warnings are one ``auvswarm: warning: ...`` line each. Every line is printed with
+control characters escaped, so that it stays one line.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import gc
+import importlib
+import signal
+import sys
+import threading
+import traceback
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+
+from auvswarm.sim.cli.args import PROG, UsageError, positive_float
+from auvswarm.sim.limits import max_memory
+
+#: The longest message printed; the rest is elided (an error must not echo megabytes).
+MAX_MESSAGE = 2000
+
+#: The signals main turns into a clean exit with status 128 + signal number.
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class Interrupted(BaseException):
+    """Raised by main's signal handlers. A BaseException, as KeyboardInterrupt is, so that
+    the ``except Exception`` of library code lets it through to the clean-up."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class Signals:
+    """The signals received while main runs. Its handlers raise ``Interrupted``, but a
+    C extension may swallow that exception (CasADi's SWIG wrappers clear errors raised
+    while they convert arguments): ``check`` raises it again where it matters."""
+
+    def __init__(self) -> None:
+        self.received: list[int] = []
+        #: set while main reports: a second Ctrl-C must not break the one line
+        self.reporting = False
+
+    def check(self) -> None:
+        """Raise ``Interrupted`` for the first signal received, if any."""
+        if self.received:
+            raise Interrupted(self.received[0])
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(message)
+
+
+def one_line(text: object) -> str:
+    """``text`` with newlines and other unprintable characters escaped as ``repr`` does
+    (``\\n``, ``\\x07``, ``\\udcff``), and cut to ``MAX_MESSAGE`` characters."""
+    raw = str(text)
+    # cut before escaping: a message may be hundreds of megabytes (an alias bomb echoed)
+    s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in raw[:MAX_MESSAGE])
+    if len(s) > MAX_MESSAGE or len(raw) > MAX_MESSAGE:
+        s = f"{s[:MAX_MESSAGE]}... ({len(raw) - MAX_MESSAGE} more characters)"
+    return s
+
+
+def _fmt(x: float | None, spec: str = ".3g") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def _print_table(summary: dict) -> None:
+    """Per-follower table of the main metrics of a summary."""
+    lo, hi = summary["steady_window"]
+    cols = [
+        ("EP max", summary["EP_steady_max"]),
+        ("EP rms", summary["EP_steady_rms"]),
+        ("t_conv", summary["convergence_time"]),
+        ("Eeta max", summary["Eeta_steady_max"]),
+        ("EV max", summary["EV_steady_max"]),
+        ("ED max", summary["ED_steady_max"]),
+        ("|q| max", summary["max_abs"]["q"]),
+        ("|tau_q| max", summary["max_abs"]["tau_q"]),
+        ("t |q|>qmax", summary["time_outside"]["q"]),
+    ]
+    print(one_line(f"{summary['scenario']} {summary['method']}: "
+                   f"steady window {lo:g}-{hi:g} s"))
+    print(f"{'':4}" + "".join(f"{name:>13}" for name, _ in cols))
+    for i in range(summary["n_followers"]):
+        row = "".join(f"{_fmt(None if v is None else v[i]):>13}" for _, v in cols)
+        print(f"F{i + 1:<3}{row}")
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    # imported here, not at the top: see commands()
+    from auvswarm.sim import scenario as scenarios
+    from auvswarm.sim.output.figures.worker import worker_for
+
+    scenario = scenarios.load_scenario(args.scenario).with_overrides(
+        t_final=args.t_final, dt=args.dt, seed=args.seed)
+    # the objects of the imports (numpy, pydantic's models, CasADi) out of the collector's
+    # way for the rest of this short-lived command: its collections scanned them again
+    # and again, and once more at exit (about 50 ms of the paper run's 0.7 s); before
+    # the fork, so the worker's pages stay shared
+    gc.freeze()
+    # forked before the simulation: it imports matplotlib meanwhile (sim/output/figures/worker.py)
+    with worker_for(scenario, not args.no_figures) as worker:
+        from auvswarm.sim import api
+
+        run = api.simulate(scenario, method=args.method, backend=args.backend,
+                           progress=not args.no_progress, max_memory=args.max_memory)
+        check = getattr(args, "signals", Signals()).check
+        check()   # a signal the simulation swallowed: write nothing
+        out = run.save(args.out, figures=not args.no_figures, check=check, worker=worker)
+    _print_table(run.summary)
+    print(one_line(f"wrote {out}"))
+    if run.result.divergence is not None:
+        print(one_line(f"{PROG}: diverged: {run.result.divergence.message}"), file=sys.stderr)
+        return 1
+    return 0
+
+
+def _add_run(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("run", help="simulate a scenario and write a run directory")
+    p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
+    p.add_argument("--method", default="M1", help="control method (default: M1)")
+    p.add_argument("--out", metavar="DIR",
+                   help="run directory (default: runs/<scenario>-<method>-<time>)")
+    p.add_argument("--t-final", type=positive_float, metavar="T", help="horizon override (s)")
+    p.add_argument("--dt", type=positive_float, help="integration step override (s)")
+    p.add_argument("--seed", type=int, help="disturbance seed override")
+    p.add_argument("--backend", default="c", help="dynamics backend: c, casadi or numpy (default: c)")
+    p.add_argument("--max-memory", type=max_memory, metavar="GB",
+                   help="memory the run may take, in GiB (default: what the machine has available)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.add_argument("--no-figures", action="store_true",
+                   help="write timeseries.nc and summary.json only (no PNGs)")
+    p.set_defaults(func=_cmd_run)
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from auvswarm.sim.scenario import list_scenarios
+
+    for name in list_scenarios():
+        print(one_line(name))
+    return 0
+
+
+def _add_scenarios(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("scenarios", help="list the built-in scenarios")
+    p.set_defaults(func=_cmd_scenarios)
+
+
+#: The subcommands, in the order of ``--help``: (name, module, its ``add_<name>``); module
+#: None is this one. The modules are named, not imported, so that a command imports only
+#: what it runs (see ``commands``).
+COMMANDS = (
+    ("run", None, "_add_run"),
+    ("scenarios", None, "_add_scenarios"),
+    ("codegen", "auvswarm.sim.cli.codegen", "add_codegen"),
+    ("bench", "auvswarm.sim.cli.codegen", "add_bench"),
+    ("verify", "auvswarm.sim.studies.verify", "add_verify"),
+    ("lyapunov", "auvswarm.sim.studies.verify", "add_lyapunov"),
+    ("compare", "auvswarm.sim.studies.compare", "add_compare"),
+    ("animate", "auvswarm.sim.output.animation", "add_animate"),
+    ("view", "auvswarm.sim.output.viewer", "add_view"),
+    ("sweep", "auvswarm.sim.studies.sweep.run", "add_sweep"),
+)
+
+
+def commands(only: str | None = None
+             ) -> tuple[Callable[[argparse._SubParsersAction], None], ...]:
+    """Each subcommand's ``add_<name>(subparsers)``, in the order of ``--help``.
+
+    The subcommand modules are imported here, not at the top of this module: importing
+    them (CasADi, matplotlib, dask) takes most of a second, so ``auvswarm run`` imports
+    none of the others; and main installs its signal handlers first, so that a Ctrl-C
+    during the imports ends as cleanly as one later.
+
+    Parameters
+    ----------
+    only : str, optional
+        A subcommand's name: just its ``add_<name>``. None, or a name that is no
+        subcommand (argparse then lists them all), gives all of them.
+
+    Returns
+    -------
+    tuple of callable
+        The ``add_<name>`` functions, in ``COMMANDS`` order.
+    """
+    known = {name for name, _, _ in COMMANDS}
+    chosen = [c for c in COMMANDS if only not in known or c[0] == only]
+    here = sys.modules[__name__]
+    return tuple(getattr(here if module is None else importlib.import_module(module), add)
+                 for _, module, add in chosen)
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The ``auvswarm`` parser with one subparser per entry of ``commands(only)``."""
+    parser = _Parser(prog=PROG, description="3D formation control of underactuated AUV swarms")
+    parser.add_argument("--debug", action="store_true",
+                        help="print the traceback of an unexpected error")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                parser_class=_Parser)
+    for add in commands(only):
+        add(sub)
+    for p in sub.choices.values():
+        # also after the subcommand; SUPPRESS keeps a global --debug from being reset
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help=argparse.SUPPRESS)
+    return parser
+
+
+def _bad_input() -> tuple[type[BaseException], ...]:
+    """The errors that mean bad input or a refusing environment (exit 2)."""
+    from auvswarm.codegen.build import CompilerMissing
+    from auvswarm.sim.loop.runner import RunError
+    from auvswarm.sim.scenario import ScenarioError
+
+    return (UsageError, ScenarioError, RunError, OSError, CompilerMissing)
+
+
+def _text(exc: BaseException) -> str:
+    """``str(exc)``, or a note when even that fails (a broken ``__str__``)."""
+    try:
+        return str(exc)
+    except Exception as err:  # noqa: BLE001 - the report must not fail in turn
+        return f"<message unavailable: {type(err).__name__}>"
+
+
+def _describe_os_error(exc: OSError) -> str:
+    """``<path>: <what happened>`` (``[Errno 28] ...: '<path>'`` buries the path)."""
+    if exc.filename is None or exc.strerror is None:
+        return _text(exc)
+    names = [str(exc.filename)] + ([str(exc.filename2)] if exc.filename2 else [])
+    return f"{' -> '.join(names)}: {exc.strerror}"
+
+
+def _command_of(argv: Sequence[str], args: argparse.Namespace | None) -> str:
+    if args is not None and getattr(args, "command", None):
+        return args.command
+    return next((a for a in argv if not a.startswith("-")), PROG)
+
+
+def _interrupted(exc: BaseException | None, received: list[int]) -> int | None:
+    """The signal that ended the command (a library may have wrapped its exception: CasADi
+    turns it into a SystemError), or None."""
+    if received:
+        return received[0]
+    if isinstance(exc, Interrupted):
+        return exc.signum
+    if isinstance(exc, KeyboardInterrupt):  # main ran outside the main thread
+        return signal.SIGINT
+    return None
+
+
+def _exit_code(exc: SystemExit) -> int:
+    """``sys.exit(x)`` as a status: --help's 0 stays 0; a message is an unexpected exit."""
+    if exc.code is None or isinstance(exc.code, int):
+        return int(exc.code or 0)
+    print(one_line(f"{PROG}: error: {exc.code}"), file=sys.stderr)
+    return 3
+
+
+def _report(exc: BaseException, argv: Sequence[str], args: argparse.Namespace | None,
+            received: list[int]) -> int:
+    """Print the one line for ``exc`` and return the exit status."""
+    signum = _interrupted(exc, received)
+    if signum is not None:
+        print(f"{PROG}: interrupted by {signal.Signals(signum).name}", file=sys.stderr)
+        return 128 + signum
+    if isinstance(exc, SystemExit):
+        return _exit_code(exc)
+    try:
+        bad_input = isinstance(exc, _bad_input())
+    except Exception:  # noqa: BLE001 - the project does not import: report exc itself
+        bad_input = False
+    if bad_input:
+        text = _describe_os_error(exc) if isinstance(exc, OSError) else _text(exc)
+        print(one_line(f"{PROG}: error: {text}"), file=sys.stderr)
+        return 2
+    if getattr(args, "debug", False) or "--debug" in argv:
+        traceback.print_exception(type(exc), exc, exc.__traceback__)
+    text = _text(exc)
+    what = f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+    print(one_line(f"{PROG}: error: {_command_of(argv, args)}: {what}"), file=sys.stderr)
+    return 3
+
+
+def _show_warning(message: Warning | str, category: type[Warning], filename: str,
+                  lineno: int, file: object = None, line: str | None = None) -> None:
+    """``warnings.showwarning`` for the command line: one line, no source location."""
+    print(one_line(f"{PROG}: warning: {message}"), file=sys.stderr)
+
+
+@contextlib.contextmanager
+def _one_line_warnings(debug: bool) -> Iterator[None]:
+    """Warnings print as ``auvswarm: warning: ...`` while the block runs (with --debug,
+    Python's own two lines, which name the source line)."""
+    with warnings.catch_warnings():   # restores showwarning afterwards
+        if not debug:
+            warnings.showwarning = _show_warning
+        yield
+
+
+@contextlib.contextmanager
+def _signal_handlers(signals: Signals) -> Iterator[None]:
+    """SIGINT and SIGTERM raise ``Interrupted`` (and are recorded in ``signals``) while
+    the block runs; the previous handlers are restored after it. Signal handlers can only
+    be set in the main thread: elsewhere this does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: object) -> None:
+        signals.received.append(signum)
+        if not signals.reporting:
+            raise Interrupted(signum)
+
+    # an ignored signal stays ignored: a shell starts background jobs with SIGINT
+    # ignored, so that the terminal's Ctrl-C does not reach them (nohup, likewise)
+    old = {s: signal.signal(s, handler) for s in SIGNALS
+           if signal.getsignal(s) is not signal.SIG_IGN}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            # None: a handler not set from Python; the default is the best we can restore
+            signal.signal(s, signal.SIG_DFL if h is None else h)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name; ``sys.argv[1:]`` when None.
+
+    Returns
+    -------
+    int
+        0 on success, 1 for a diverged run, 2 for bad input, 3 for an unexpected error,
+        130 / 143 when interrupted by SIGINT / SIGTERM.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    signals = Signals()
+    args: argparse.Namespace | None = None
+    with _signal_handlers(signals), _one_line_warnings("--debug" in argv):
+        try:
+            # only the named command's module is imported (--help and typos: all)
+            args = build_parser(_command_of(argv, None)).parse_args(argv)
+            args.signals = signals   # for the handlers' checks (see Signals)
+            code = args.func(args)
+            signals.check()   # a library swallowed the signal's exception and carried on
+        except BaseException as exc:  # noqa: BLE001 - every failure becomes one line
+            signals.reporting = True
+            return _report(exc, argv, args, signals.received)
+        return code

@@ -1,0 +1,110 @@
+"""Graphs as edge lists: a prescribed graph's links, one message round's links of the
+sparse comms log (sim/comms/network.py), and the undirected pairs the figures draw.
+
+Nothing here builds an N × N array, so the labelled dataset (sim/output/dataset.py), the
+viewer, the animation and the comms figure cost O(N + links) at any swarm size (at
+N = 10,000 one dense graph is 800 MB of doubles).
+
+An ``Edges`` holds 0-based follower indices: ``src[k] → dst[k]`` a follower link
+(``dst`` hears ``src``: a_dst,src = 1) and ``leader`` the followers that hear the
+leader (b_i = 1).
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, NamedTuple, Sequence
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from auvswarm.sim.comms.topology import Topology
+
+#: The comms log's edge-list keys (``CommsLog.arrays`` besides ``comms_t``).
+COMMS_KEYS = ("comms_round", "comms_src", "comms_dst", "comms_leader_round", "comms_leader")
+#: The prescribed graphs' edge-list keys (``graph_log``), ``*_graph`` the graph index.
+GRAPH_KEYS = ("graph_link_graph", "graph_src", "graph_dst", "graph_leader_graph",
+              "graph_leader")
+
+
+class Edges(NamedTuple):
+    """The links active at one instant (0-based follower indices)."""
+
+    src: np.ndarray
+    dst: np.ndarray
+    leader: np.ndarray
+
+    def pairs(self) -> np.ndarray:
+        """(K, 2) undirected pairs i < j carried in at least one direction, sorted."""
+        pairs = np.sort(np.stack([self.src, self.dst], axis=1), axis=1).reshape(-1, 2)
+        return np.unique(pairs, axis=0)
+
+
+def _empty() -> np.ndarray:
+    return np.zeros(0, dtype=np.int32)
+
+
+#: No link at all (a centralized method's follower graph; before the first round).
+NONE = Edges(_empty(), _empty(), _empty())
+
+
+def of_topology(top: Topology) -> Edges:
+    """A prescribed graph's links from its sparse adjacency (CSR order: by receiver i,
+    then sender j)."""
+    rows, cols = top.coo()
+    return Edges(cols.astype(np.int32), rows.astype(np.int32),
+                 np.flatnonzero(top.b).astype(np.int32))
+
+
+def _select(keys: np.ndarray, k: int) -> slice:
+    """The run of ``k`` in the non-decreasing ``keys`` (the logs are written in order)."""
+    return slice(int(np.searchsorted(keys, k, "left")), int(np.searchsorted(keys, k, "right")))
+
+
+def of_round(log: dict[str, np.ndarray], r: int) -> Edges:
+    """Round r's carried links of a sparse comms log (keys ``COMMS_KEYS``)."""
+    f = _select(np.asarray(log["comms_round"]), r)
+    lead = _select(np.asarray(log["comms_leader_round"]), r)
+    return Edges(np.asarray(log["comms_src"])[f], np.asarray(log["comms_dst"])[f],
+                 np.asarray(log["comms_leader"])[lead])
+
+
+def of_graph(log: dict[str, np.ndarray], g: int) -> Edges:
+    """Graph g's links of ``graph_log``'s arrays."""
+    f = _select(np.asarray(log["graph_link_graph"]), g)
+    lead = _select(np.asarray(log["graph_leader_graph"]), g)
+    return Edges(np.asarray(log["graph_src"])[f], np.asarray(log["graph_dst"])[f],
+                 np.asarray(log["graph_leader"])[lead])
+
+
+def last_round(comms_t: np.ndarray, t: float) -> int:
+    """Index of the last message round sent at or before ``t`` (−1: none yet)."""
+    return int(np.searchsorted(np.asarray(comms_t), t, side="right")) - 1
+
+
+def _stack(parts: Sequence[Edges]) -> tuple[np.ndarray, ...]:
+    """The edge lists ``parts`` as one, each entry tagged with its part's index: (part of
+    each link, src, dst, part of each leader link, leader), int32."""
+    def cat(arrays):
+        return np.concatenate([np.asarray(a) for a in arrays]).astype(np.int32) \
+            if arrays else _empty()
+    return (cat([np.full(len(e.src), k) for k, e in enumerate(parts)]),
+            cat([e.src for e in parts]), cat([e.dst for e in parts]),
+            cat([np.full(len(e.leader), k) for k, e in enumerate(parts)]),
+            cat([e.leader for e in parts]))
+
+
+def graph_log(topologies: Sequence[Topology]) -> dict[str, np.ndarray]:
+    """The prescribed graphs as one edge list (keys ``GRAPH_KEYS``), graph by graph."""
+    return dict(zip(GRAPH_KEYS, _stack([of_topology(g) for g in topologies])))
+
+
+def from_dense(log: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """A log of a run directory written before the sparse comms log, whose rounds are
+    dense ``comms_A`` (R, N, N; a_ij: i hears j) and ``comms_b`` (R, N): the same
+    rounds as ``COMMS_KEYS`` edge lists, the dense arrays left out. Other logs are
+    returned as they are."""
+    if "comms_A" not in log:
+        return log
+    A, b = np.asarray(log["comms_A"]), np.asarray(log["comms_b"])
+    rounds = [Edges(*np.nonzero(A[r])[::-1], np.flatnonzero(b[r])) for r in range(len(A))]
+    out = {k: v for k, v in log.items() if k not in ("comms_A", "comms_b")}
+    return {**out, **dict(zip(COMMS_KEYS, _stack(rounds)))}

@@ -1,0 +1,385 @@
+"""Underwater communication: range-limited, lossy, periodic, delayed messages, as events.
+
+Sec. III assumes every message arrives at once. Acoustic modems talk at about 1 Hz over a
+limited range and lose messages, so here, on the followers' control ticks
+(sim/loop/deployed.py):
+
+* every ``period`` s a round begins; each follower j sends its onboard program's
+  message (model/onboard.py: η̂_j and its drift, its transmitted rate, p_j and its
+  velocity over ground R_j ν̂_j) at its slot, and the leader (p0, the velocity s0
+  implies, s0, ṡ0) at the round's start and its further slots, if any (the acoustic
+  super-frame: a later leader message of the round replaces the one held);
+* the link model (sim/comms/links.py; ``comms.model``) draws which links carry each message
+  and with what delay; every link is delivered at the first control tick at or after
+  its send time plus its delay;
+* a follower runs on the messages of the latest round it heard: the first delivery of a
+  newer round replaces its received information, later ones of that round add to it,
+  and a follower that heard nothing of a round is cleared when the round closes (the
+  round's last slot plus ``delay``): it then holds or dead-reckons its estimate
+  (model/observer.py);
+* what a follower holds is its receive buffer (``onboard.RX_LAYOUT``): sums over its
+  links of the received values written as lines in time, value − t_send · rate and
+  rate, so that its program extrapolates them to the present itself (p_j + τ R_j ν̂_j,
+  p̂_ej + τ (R_j ν̂_j − ṗ^e_0(ŝ_j)), ŝ_j + τ ŝ'_j, p0 + τ v0, s0 + τ ṡ0) whatever each
+  message's send time;
+* under relative positioning the relative positions Σ_j a_ij (p_i − p_j) and p_i − p0
+  are measured when the message arrives (acoustic ranging rides on the message) and
+  held; under global positioning they are formed from the received positions and the
+  follower's own (measured) one;
+* a decentralization schedule switches followers between global and relative
+  positioning and between distributed leader links and a centralized star (every
+  follower hears the leader) mid-run.
+
+Everything is sparse: per round only the links that carried a message are kept (the
+comms log is an edge list), and Assumption 2 is monitored on each round's delivered
+graph, not assumed.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sps
+from scipy.sparse.csgraph import connected_components
+
+from auvswarm.model import onboard
+from auvswarm.sim.comms import edges
+from auvswarm.sim.comms.links import DEFAULT_LINK_MODEL, LINK_MODELS, LinkModel, Links, Round
+from auvswarm.sim.comms.nearest import Nearest
+
+#: Rows of the receive buffer that a follower's message adds to (``onboard.RX_LAYOUT``).
+_F0 = onboard.rx_offset("eta")
+_F1 = onboard.rx_offset("p0")
+_W, _AGE = onboard.rx_offset("w"), onboard.rx_offset("age")   # model/recovery.py
+_DEG, _B, _REL = (onboard.rx_offset(k) for k in ("deg", "b", "relative"))
+_RELM, _REL0M = onboard.rx_offset("rel_m"), onboard.rx_offset("rel0_m")
+_SAFE, _NEAR = onboard.rx_offset("safety"), onboard.rx_offset("nearest")
+_MSG_P = onboard.msg_offset("p")       # a message's [p − t v; v] rows
+#: A sender's entry in the nearest slots lasts this many rounds (sim/comms/nearest.py).
+NEAREST_ROUNDS = 3
+
+
+@dataclass(frozen=True)
+class Mode:
+    """The decentralization in force from ``t`` on, for ``followers`` (0-based)."""
+
+    t: float
+    positioning: str          # "global" | "relative"
+    leader: str               # "distributed" | "star"
+    followers: tuple[int, ...] | None = None   # None: every follower
+
+
+@dataclass(frozen=True)
+class CommsModel:
+    """Link and message parameters (scenario section ``comms``); ``model`` names the
+    link model (sim/comms/links.py)."""
+
+    range: float
+    leader_range: float
+    drop: float
+    period: float
+    delay: float
+    seed: int
+    model: str = DEFAULT_LINK_MODEL
+    channel: Any = None        # the link model's own section (comms.acoustic, ...), or None
+    outage: Outage | None = None   # recovery.outage: a fault injected for tests
+
+
+@dataclass(frozen=True)
+class Outage:
+    """Every message sent in [t, t + duration) to ``followers`` (0-based; None: all)
+    is lost (scenario ``recovery.outage``)."""
+
+    t: float
+    duration: float
+    followers: tuple[int, ...] | None = None
+
+    def cut(self, links: Links, t: float, n: int) -> Links:
+        """``links`` without those to the silenced followers when t is in the window."""
+        if not self.t - 1e-9 <= t < self.t + self.duration - 1e-9:
+            return links
+        deaf = np.ones(n, bool) if self.followers is None else np.isin(np.arange(n),
+                                                                       self.followers)
+        keep, keep0 = ~deaf[links.dst], ~deaf[links.leader]
+        return Links(links.src[keep], links.dst[keep], links.delay[keep],
+                     links.leader[keep0], links.leader_delay[keep0])
+
+
+@dataclass
+class _Batch:
+    """Links of one round delivered at one tick: receivers' buffer rows to add."""
+
+    round: int
+    t: float                   # the send time (the leader's information is 0 s old then)
+    src: np.ndarray
+    dst: np.ndarray
+    payload: np.ndarray        # (rows _F0:_F1, N): each sender's contribution
+    leader: np.ndarray         # followers hearing the leader in this batch
+    lead_payload: np.ndarray   # (12,): [p0 − t v0, v0, s0 − t ṡ0, ṡ0]
+
+
+@dataclass
+class CommsLog:
+    """The sparse comms log: send instants, and per carried link its round."""
+
+    t: list = field(default_factory=list)
+    rounds: list = field(default_factory=list)
+    src: list = field(default_factory=list)
+    dst: list = field(default_factory=list)
+    lead_rounds: list = field(default_factory=list)
+    lead: list = field(default_factory=list)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """``comms_t`` (sends), ``comms_round``/``comms_src``/``comms_dst`` (carried
+        follower links) and ``comms_leader_round``/``comms_leader`` (leader links)."""
+        def cat(parts, dtype):
+            return np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype)
+        return {"comms_t": np.array(self.t, dtype=float),
+                "comms_round": cat(self.rounds, np.int32), "comms_src": cat(self.src, np.int32),
+                "comms_dst": cat(self.dst, np.int32),
+                "comms_leader_round": cat(self.lead_rounds, np.int32),
+                "comms_leader": cat(self.lead, np.int32)}
+
+
+def _gather(values: np.ndarray, dst: np.ndarray, n: int) -> np.ndarray:
+    """Column sums of ``values`` (k, E) by receiver ``dst`` (E,): (k, N), in edge order."""
+    out = np.zeros((n, values.shape[0]))
+    np.add.at(out, dst, values.T)
+    return out.T
+
+
+def _clear(rx: np.ndarray, cols) -> None:
+    """Clear followers' buffers but their ``age`` line: what a follower heard last
+    keeps ageing while it hears nothing (model/recovery.py)."""
+    rx[:_AGE, cols] = 0.0
+    rx[_AGE + 1:, cols] = 0.0
+
+
+def assumption2(A, b: np.ndarray) -> bool:
+    """Follower graph (dense or sparse) connected and at least one follower hears the
+    leader."""
+    n_comp, _ = connected_components(A, directed=False)
+    return n_comp == 1 and bool(np.any(b > 0))
+
+
+def modes_at(schedule: tuple[Mode, ...], t: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(relative positioning?, star leader link?) per follower at time t."""
+    relative = np.zeros(n, dtype=bool)
+    star = np.zeros(n, dtype=bool)
+    for m in schedule:
+        if m.t <= t + 1e-9:
+            idx = slice(None) if m.followers is None else list(m.followers)
+            relative[idx] = m.positioning == "relative"
+            star[idx] = m.leader == "star"
+    return relative, star
+
+
+def ticks(seconds, T: float):
+    """Control ticks of period T in ``seconds`` (a number or an array), rounded up: a
+    delivery waits for the first tick at or after its instant."""
+    n = np.ceil(np.asarray(seconds) / T - 1e-9).astype(int)
+    return int(n) if n.ndim == 0 else n
+
+
+class Network:
+    """The message state of one run: the links in flight, the rounds, the log.
+
+    Explicit and owned by the run loop; ``rng`` is the run's link-drop generator, ``T``
+    the control period (events fall on ticks), ``graph(t)`` the prescribed graph, A
+    sparse (``Topology.adjacency``) or dense, and b (the ``schedule`` link model);
+    ``safety`` the safety filter's settings (``safety.CONFIG_LAYOUT``; None: off, its
+    rows stay 0), with which the network also keeps each follower's nearest senders;
+    ``plan(t)`` the leader's planned line [p0 − t v0; v0] at t where the messages are
+    written relative to the plan (``recovery.extrapolate: plan``), None otherwise. The
+    followers' receive buffer ``rx`` (``onboard.NRX`` × N) is the loop's and is updated
+    in place by ``deliver``.
+    """
+
+    def __init__(self, model: CommsModel, schedule: tuple[Mode, ...], n: int, T: float,
+                 graph: Callable[[float], tuple[sps.spmatrix | np.ndarray, np.ndarray]]
+                 | None = None,
+                 links: LinkModel | None = None, safety: np.ndarray | None = None,
+                 plan: Callable[[float], np.ndarray] | None = None) -> None:
+        self.model, self.schedule, self.n, self.T = model, schedule, n, T
+        # the safety filter's settings (model/safety.py CONFIG_LAYOUT) and slots, or None
+        self._safety, self._plan = safety, plan
+        self._nearest = (None if safety is None
+                         else Nearest(n, NEAREST_ROUNDS * model.period + model.delay))
+        # a link model of the caller's own, or the registered one the scenario names
+        self._links = links or LINK_MODELS[model.model]
+        self._graph = graph
+        self.rng = np.random.default_rng(model.seed)
+        self.per_round = max(1, int(round(model.period / T)))
+        slots = self._links.slots(model, n) if self._links.slots else np.zeros(n)
+        self._slot = np.round(np.asarray(slots) / T).astype(int) % self.per_round
+        lead = self._links.leader_slots(model, n) if self._links.leader_slots else [0.0]
+        # the leader's ticks in a round, the round's start (0) always among them
+        self._lead_slot = np.unique(np.append(np.round(np.asarray(lead) / T).astype(int)
+                                              % self.per_round, 0))
+        self._offsets = np.unique(np.append(self._slot, self._lead_slot))
+        self._close_after = int(self._offsets.max()) + ticks(model.delay, T)
+        self._mode_ticks = sorted({ticks(m.t, T) for m in schedule})
+        self._pending: dict[int, list[_Batch]] = {}
+        self._close: dict[int, int] = {}
+        self._heard = np.full(n, -1)       # latest round each follower heard
+        self.log = CommsLog()
+
+    def sends_at(self, k: int) -> tuple[np.ndarray, bool] | None:
+        """(senders, leader sends?) at tick k, or None when nobody sends."""
+        off = k % self.per_round
+        senders = np.flatnonzero(self._slot == off)
+        leader = bool(np.isin(off, self._lead_slot))
+        if not (senders.size or leader):
+            return None
+        return senders, leader
+
+    def nominal_spans(self) -> list[int]:
+        """Ticks between the events of a round (sends, deliveries after ``delay``, the
+        close), cyclically: the block lengths an engine is built for."""
+        d = ticks(self.model.delay, self.T)
+        at = np.unique(np.concatenate([self._offsets, self._slot + d, [self._close_after]])
+                       % self.per_round)
+        return np.diff(np.append(at, at[0] + self.per_round)).tolist()
+
+    def next_event(self, k: int) -> int:
+        """The first tick ≥ k with a send, a delivery, a round's close or a mode switch."""
+        base, off = divmod(k, self.per_round)
+        later = self._offsets[self._offsets >= off]
+        nxt = [base * self.per_round + (later[0] if later.size else self.per_round)]
+        nxt += [j for j in (*self._pending, *self._close, *self._mode_ticks) if j >= k]
+        return min(nxt)
+
+    def send(self, k: int, msg: np.ndarray, P: np.ndarray, lead: np.ndarray,
+             p0: np.ndarray) -> None:
+        """Send tick k's messages: ``msg`` (``onboard.NMSG`` × N) the followers'
+        program outputs, ``lead`` the leader's (``onboard.leader_message``); ``P``
+        (3, N) and ``p0`` the true positions, for the link draw."""
+        sends = self.sends_at(k)
+        if sends is None:
+            return
+        senders, leader = sends
+        t, r = k * self.T, k // self.per_round
+        links = self._links.links(self.model, Round(t, P, p0, senders, leader, self.rng,
+                                                    self._graph))
+        links = self._with_star(links, t, leader)
+        if self.model.outage is not None:
+            links = self.model.outage.cut(links, t, self.n)
+        if k % self.per_round == 0:   # the round's start (the leader speaks first)
+            self.log.t.append(t)
+            self._close[r * self.per_round + self._close_after] = r
+        self.log.rounds.append(np.full(len(links.src), r))
+        self.log.src.append(links.src)
+        self.log.dst.append(links.dst)
+        self.log.lead_rounds.append(np.full(len(links.leader), r))
+        self.log.lead.append(links.leader)
+        payload, lead_payload = msg.copy(), lead.copy()
+        at, at0 = (k + ticks(np.asarray(d, dtype=float), self.T)
+                   for d in (links.delay, links.leader_delay))
+        for j in np.unique(np.concatenate([at, at0])):
+            sel, sel0 = at == j, at0 == j
+            self._pending.setdefault(int(j), []).append(
+                _Batch(r, t, links.src[sel], links.dst[sel], payload, links.leader[sel0],
+                       lead_payload))
+
+    def _with_star(self, links: Links, t: float, leader: bool) -> Links:
+        """Add the leader links of followers in star mode (centralized: always heard)."""
+        _, star = modes_at(self.schedule, t, self.n)
+        extra = np.setdiff1d(np.flatnonzero(star), links.leader) if leader else star[:0]
+        if not extra.size:
+            return links
+        return Links(links.src, links.dst, links.delay,
+                     np.concatenate([links.leader, extra]),
+                     np.concatenate([links.leader_delay, np.full(extra.size, self.model.delay)]))
+
+    def deliver(self, k: int, rx: np.ndarray, P: np.ndarray, p0: np.ndarray) -> None:
+        """Deliver what arrives at tick k into ``rx``; close rounds; set the modes.
+
+        ``P`` and ``p0`` are the true present positions, used only for what the
+        followers measure (relative positions).
+        """
+        for batch in self._pending.pop(k, []):
+            self._apply(batch, rx, P, p0)
+            self._hear_nearest(batch, k * self.T, P)
+        r = self._close.pop(k, None)
+        if r is not None:    # heard nothing of round r: isolated until the next one
+            silent = self._heard < r
+            _clear(rx, silent)
+            self._heard[silent] = r
+        relative, _ = modes_at(self.schedule, k * self.T, self.n)
+        rx[_REL] = relative
+        if self._nearest is not None:   # after any clearing: the slots outlive rounds
+            self._nearest.expire(k * self.T, P)
+            rx[_SAFE:_SAFE + len(self._safety)] = self._safety[:, None]
+            rx[_NEAR:_NEAR + self._nearest.rows.shape[0]] = self._nearest.rows
+
+    def _hear_nearest(self, batch: _Batch, t: float, P: np.ndarray) -> None:
+        """The batch's messages into the nearest slots (sim/comms/nearest.py)."""
+        if self._nearest is None:
+            return
+        lead = np.full(len(batch.leader), self.n)
+        # a sender's own [p − t v; v]: its message's rows without the freshness weight and,
+        # along the plan, with the plan's line at the send time added back (model/recovery.py)
+        own = batch.payload[_MSG_P:_MSG_P + 6, batch.src] / batch.payload[_W - _F0, batch.src]
+        if self._plan is not None:
+            own = own + self._plan(batch.t)[:, None]
+        lines = np.concatenate([own,
+                                np.repeat(batch.lead_payload[:6, None], len(lead), 1)], axis=1)
+        self._nearest.add(t, batch.t, P, np.concatenate([batch.dst, batch.leader]),
+                          np.concatenate([batch.src, lead]), lines)
+
+    def _apply(self, batch: _Batch, rx: np.ndarray, P: np.ndarray, p0: np.ndarray) -> None:
+        r, n = batch.round, self.n
+        to = np.union1d(batch.dst, batch.leader)
+        new = to[self._heard[to] < r]
+        _clear(rx, new)
+        self._heard[new] = r
+        keep = self._heard[batch.dst] == r         # a late message of an older round: dropped
+        src, dst = batch.src[keep], batch.dst[keep]
+        count = np.bincount(dst, minlength=n)
+        rx[_F0:_AGE] += _gather(batch.payload[:_AGE - _F0, src], dst, n)
+        np.minimum.at(rx[_AGE], dst, batch.payload[_AGE - _F0, src])   # the freshest
+        rx[_DEG] += count
+        w = batch.payload[_W - _F0, src]       # freshness weights (1 without weighting)
+        rx[_RELM:_RELM + 3] += P * _gather(w[None], dst, n) - _gather(P[:, src] * w, dst, n)
+        lead = batch.leader[self._heard[batch.leader] == r]
+        rx[_AGE, lead] = np.minimum(rx[_AGE, lead], -batch.t)
+        rx[_B, lead] = 1.0
+        rx[_F1:_F1 + onboard.NLEADER_MSG, lead] = batch.lead_payload[:, None]
+        rx[_REL0M:_REL0M + 3, lead] = P[:, lead] - p0[:, None]
+
+    def report(self, t_final: float) -> dict:
+        """Assumption 2 over the run: time broken, longest interval, link statistics."""
+        a = self.log.arrays()
+        R, n = len(a["comms_t"]), self.n
+        ok = assumption2_rounds(a, n)
+        longest, run = 0, 0
+        for flag in ~ok:
+            run = run + 1 if flag else 0
+            longest = max(longest, run)
+        period = self.model.period
+        return {
+            "assumption2_broken_s": float((~ok).sum() * period),
+            "assumption2_longest_broken_s": float(longest * period),
+            "mean_degree": float(len(a["comms_src"]) / n / max(R, 1)),
+            "mean_leader_links": float(len(a["comms_leader"]) / max(R, 1)),
+            "periods": int(R),
+        }
+
+
+def assumption2_rounds(log: dict[str, np.ndarray], n: int) -> np.ndarray:
+    """Whether each message round of a sparse comms log (``CommsLog.arrays``) met
+    Assumption 2 on the links it carried; (R,) bool."""
+    R = len(log["comms_t"])
+    ok = np.zeros(R, dtype=bool)
+    seen: dict[bytes, bool] = {}     # a graph met again (a fixed schedule) once
+    for r in range(R):
+        e = edges.of_round(log, r)
+        key = np.stack([e.src, e.dst]).astype(np.int64).tobytes() + b"|" + \
+            np.sort(e.leader).astype(np.int64).tobytes()
+        if key not in seen:
+            A = sps.csr_matrix((np.ones(len(e.src)), (e.src, e.dst)), shape=(n, n))
+            seen[key] = assumption2(A, np.bincount(e.leader, minlength=n))
+        ok[r] = seen[key]
+    return ok

@@ -1,0 +1,227 @@
+"""The stepping loop of the swarm as deployed: onboard programs, plants, messages.
+
+Used by ``runner.simulate`` when a scenario has a ``comms`` section. Each follower
+runs its onboard program (model/onboard.py) as a discrete-time program at the control
+rate (``control.rate``), the plants integrate continuously in between (model/sil.py),
+and the followers are coupled only by the messages the network (sim/comms/network.py)
+carries. Between two network events (a send, a delivery, a round's close, a mode
+switch) nothing is stepped in Python: the engine (sim/loop/engines.py) advances the whole
+block of ticks in one call, and the loop handles only the events, vectorized over
+the followers.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sps
+from tqdm import tqdm
+
+from auvswarm.codegen.sil import MAX_BLOCK_TICKS, block_lengths
+from auvswarm.model import leader, onboard, recovery, safety, swarm
+from auvswarm.model.spec import Method, Vehicle
+from auvswarm.sim.loop import engines
+from auvswarm.sim.loop.disturbance import Disturbance
+from auvswarm.sim.comms.network import CommsModel, Mode, Network, Outage
+from auvswarm.sim.loop.recorder import Divergence, Recorder, first_divergence
+from auvswarm.sim.scenario import Scenario, ScenarioError
+from auvswarm.sim.scenario.channel_rules import channel_of
+
+#: Series the networked loop records beside the state and outputs.
+EXTRA = ("deg", "b_link")
+
+
+def control_period(sc: Scenario) -> float:
+    """T = 1 / ``control.rate``: the onboard programs' tick."""
+    return 1.0 / sc.document.control.rate
+
+
+def network_of(sc: Scenario, lp: np.ndarray | None = None) -> Network:
+    """The run's network from the scenario's ``comms`` and ``decentralization``; ``lp``
+    the leader's plan (its parameters, model/leader.py), needed along the plan."""
+    c, out = sc.comms, sc.document.recovery.outage
+    model = CommsModel(range=c.range, leader_range=c.leader_range, drop=c.drop,
+                       period=c.period, delay=c.delay, seed=c.seed, model=c.model,
+                       channel=channel_of(c), outage=None if out is None else Outage(
+                           out.t, out.duration, None if out.followers is None
+                           else tuple(i - 1 for i in out.followers)))
+    modes = tuple(Mode(t=m.t, positioning=m.positioning, leader=m.leader,
+                       followers=None if m.followers is None
+                       else tuple(i - 1 for i in m.followers))
+                  for m in sc.decentralization)
+    if not modes or modes[0].t > 0:
+        modes = (Mode(0.0, sc.positioning, "distributed"),) + modes
+    s = sc.document.safety
+    safe = (np.array([1.0] + [getattr(s, name) for name, _ in safety.CONFIG_LAYOUT[1:]])
+            if s.enabled else None)     # model/safety.py CONFIG_LAYOUT
+
+    def graph(t: float) -> tuple[sps.csr_matrix, np.ndarray]:
+        # the sparse adjacency: the dense A is for the interpreters, O(N^2) at swarm sizes
+        top = sc.schedule.active(t)
+        return top.adjacency, top.b
+    plan = None
+    if sc.document.recovery.extrapolate == "plan":
+        if lp is None:
+            raise ValueError("network_of: recovery.extrapolate: plan needs the plan lp")
+        lead = leader.leader_function()
+
+        def plan(t: float) -> np.ndarray:
+            p0, v0 = (np.asarray(v, dtype=float).ravel() for v in lead(t, lp)[:2])
+            return np.concatenate([p0 - t * v0, v0])
+    return Network(model, modes, sc.n_followers, control_period(sc), graph, safety=safe,
+                   plan=plan)
+
+
+@dataclass
+class _Loop:
+    """What the loop holds fixed: clock, disturbance per plant step, engine, network."""
+
+    sc: Scenario
+    eng: engines.CasadiEngine | engines.CEngine
+    net: Network | None        # None: a centralized method, no messages
+    table: np.ndarray          # (draws, N, rows)
+    draw: np.ndarray           # draw index of every plant step of the run (+ one tick)
+    m: int
+    T: float
+    n_ticks: int
+    log_every: int
+    names: list[str]
+    position: list[int]
+    lp: np.ndarray             # the flown path: the leader's messages and position
+
+    def disturbances(self, k: int, L: int) -> np.ndarray:
+        """Ticks k..k+L−1: (rows, L·N·m), column (j·N + i)·m + s = tick j, follower i,
+        plant step s (model/sil.py)."""
+        d = self.table[self.draw[k * self.m:(k + L) * self.m]]    # (L·m, N, rows)
+        n, rows = d.shape[1], d.shape[2]
+        d = d.reshape(L, self.m, n, rows)
+        return np.transpose(d, (3, 0, 2, 1)).reshape(rows, -1)
+
+
+def _setup(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.ndarray,
+           net: Network | None, T: float, m: int, plan: np.ndarray) -> engines.Setup:
+    # without a network (a centralized method) no event splits the run
+    spans = net.nominal_spans() if net is not None else [MAX_BLOCK_TICKS]
+    r = sc.document.recovery      # dead reckoning on the plan, age weighting
+    rec = recovery.settings_vector(r.dead_reckoning, r.relax, r.age_scale, r.extrapolate)
+    return engines.Setup(sc.n_followers, m, method, veh, net is not None and sc.comms.predict,
+                     lp, np.asarray(sc.offsets, dtype=float).T, prm, T, block_lengths(spans),
+                     rec,
+                     # the filter's code only where it is on: off, the programs as before
+                     shield=sc.document.safety.enabled, plan=plan)
+
+
+@dataclass
+class Prepared:
+    """A deployed run ready to step: its loop (engine built, disturbance drawn)."""
+
+    loop: _Loop
+    lead: ca.Function         # onboard.leader_message
+
+
+def prepare(sc: Scenario, method: Method, veh: Vehicle, prm: np.ndarray, lp: np.ndarray,
+            backend: str = "c", plan: np.ndarray | None = None) -> Prepared:
+    """Build the engine (sim/loop/engines.py), the network and the disturbance of a run.
+
+    ``lp`` the path the leader flies (the truth: its messages, the metrics), ``plan``
+    the one its followers hold (default ``lp``; runner.leader_parameters)."""
+    if sc.document.safety.enabled and not onboard.shielded(method):
+        raise ScenarioError("safety.enabled", f"method {method.name}'s onboard program has "
+                            "no safety filter (a layered law of model/protocol.py that takes "
+                            "a shield)")
+    T = control_period(sc)
+    m = max(1, int(round(T / sc.dt)))
+    plan = lp if plan is None else plan
+    net = network_of(sc, plan) if sc.comms is not None else None
+    eng = engines.make(backend, _setup(sc, method, veh, prm, lp, net, T, m, plan))
+    dist = Disturbance.of(sc)
+    table = dist.table(sc.t_final)
+    n_ticks = int(round(sc.t_final / T))
+    steps = np.arange((n_ticks + 1) * m) * (T / m)
+    draw = np.minimum([dist.index(t) for t in steps], len(table) - 1)
+    loop = _Loop(sc, eng, net, table, draw, m, T, n_ticks,
+                 max(1, int(round(sc.log_dt / T))), swarm.state_names(method, veh),
+                 list(veh.position), lp)
+    return Prepared(loop, onboard.leader_message())
+
+
+def run(prep: Prepared, X: np.ndarray, rec: Recorder, progress: bool
+        ) -> tuple[dict, Divergence | None]:
+    """Run the deployed swarm from X, recording into ``rec`` (made with ``EXTRA``).
+
+    Returns the comms log (sparse: sim/comms/network.py's ``CommsLog``) with the comms report
+    under ``report`` (empty without a network: a centralized method), and the
+    divergence or None.
+    """
+    loop, lead = prep.loop, prep.lead
+    eng, net, T, n_ticks = loop.eng, loop.net, loop.T, loop.n_ticks
+    rx = np.zeros((onboard.NRX, loop.sc.n_followers), order="F")
+    bar = tqdm(total=n_ticks, disable=not progress, unit="tick", mininterval=0.5,
+               desc=f"{loop.sc.name} (deployed)", leave=False)
+    k, divergence = 0, None
+    while True:
+        t = k * T
+        P = X[loop.position]
+        if net is not None:
+            msg0, p0 = (np.array(v).ravel() for v in lead(t, loop.lp))
+            if net.sends_at(k) is not None:
+                net.send(k, eng.message(X, rx, t), P, msg0, p0)
+            net.deliver(k, rx, P, p0)
+        if k == n_ticks:
+            _record(loop, rec, X, rx, k, *eng.block(X, rx, np.array([t]), loop.disturbances(k, 1)),
+                    final=True)
+            break
+        k_next = min(net.next_event(k + 1) if net is not None else n_ticks, n_ticks)
+        X, divergence = _advance(loop, rec, X, rx, k, k_next)
+        if divergence is not None:
+            break
+        bar.update(k_next - k)
+        k = k_next
+    bar.close()
+    if net is None:
+        return {}, divergence
+    return {**net.log.arrays(), "report": net.report(loop.sc.t_final)}, divergence
+
+
+def _advance(loop: _Loop, rec: Recorder, X: np.ndarray, rx: np.ndarray, k: int,
+             k_end: int) -> tuple[np.ndarray, Divergence | None]:
+    """Ticks k..k_end−1 in blocks of the engine's lengths, recorded; the state at k_end
+    or the first non-finite one."""
+    while k < k_end:
+        L = next(L for L in loop.eng.lengths if L <= k_end - k)
+        ts = (k + np.arange(L)) * loop.T
+        X_ticks, logs = loop.eng.block(X, rx, ts, loop.disturbances(k, L))
+        bad = ~np.isfinite(X_ticks).all(axis=(0, 2))
+        if bad.any():
+            j = int(np.argmax(bad))
+            _record(loop, rec, X, rx, k, X_ticks[:, :j + 1], logs, upto=j + 1)
+            return X, first_divergence(X_ticks[:, j, :], ts[j] + loop.T, loop.names)
+        _record(loop, rec, X, rx, k, X_ticks, logs)
+        X, k = X_ticks[:, -1, :].copy(), k + L
+    return X, None
+
+
+def _record(loop: _Loop, rec: Recorder, X: np.ndarray, rx: np.ndarray, k: int,
+            X_ticks: np.ndarray, logs: dict, upto: int | None = None,
+            final: bool = False) -> None:
+    """Record the ticks of a block that fall on log instants (their starting states)."""
+    L = logs["p0"].shape[1] if upto is None else upto
+    j = np.arange(L)
+    j = j if final else j[(k + j) % loop.log_every == 0]
+    if not j.size:
+        return
+    # time-major copies: the recorder joins them along time at the end
+    starts = np.concatenate([X[:, None, :], X_ticks[:, :L - 1, :]], axis=1)[:, j, :]
+    outs = {key: np.ascontiguousarray(v[:, j].T if key in swarm.LEADER_OUTPUTS
+                                      else v[:, j, :].transpose(1, 2, 0))
+            for key, v in logs.items()}
+    t = (k + j) * loop.T
+    if loop.net is None:   # centralized: the prescribed graph index, as the prescribed loop
+        sigma = np.array([loop.sc.schedule.index_at(ti) for ti in t])
+        rec.add_block(t, sigma, np.ascontiguousarray(starts.transpose(1, 2, 0)), outs)
+        return
+    deg = np.repeat(rx[onboard.rx_offset("deg")][None], j.size, axis=0)
+    b = np.repeat(rx[onboard.rx_offset("b")][None], j.size, axis=0)
+    rec.add_block(t, np.zeros(j.size, dtype=int), np.ascontiguousarray(starts.transpose(1, 2, 0)),
+                  outs, deg=deg, b_link=b)

@@ -1,0 +1,159 @@
+"""Engines of the deployed swarm (software in the loop): who evaluates the ticks.
+
+Both evaluate the same functions of model/sil.py, a block of L control ticks with the
+receive buffers held and the followers' messages, so the network (sim/comms/network.py)
+sees the same messages from either:
+
+* ``c``: the generated kernel (codegen/sil.py) compiled into the cache, one call per
+  block of L ticks (``lengths``) with preallocated buffers;
+* ``casadi``: the CasADi interpreter on the (expanded) tick, tick by tick: the check.
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from auvswarm.codegen import binding, build
+from auvswarm.codegen import sil as sil_codegen
+from auvswarm.model import recovery, sil, swarm
+from auvswarm.model.spec import Method, Vehicle
+from auvswarm.sim.loop.backends import BackendUnavailable
+
+NAMES = ("c", "casadi")
+
+#: (X after each tick (NXF, L, N), the logged outputs of each tick's start: per
+#: follower (rows, L, N), the leader's (3, L)).
+Block = tuple[np.ndarray, dict[str, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What an engine is built for and holds fixed over a run."""
+
+    n: int
+    m: int                      # plant RK4 steps per tick
+    method: Method
+    vehicle: Vehicle
+    predict: bool
+    lp: np.ndarray
+    D_off: np.ndarray           # (3, N)
+    prm: np.ndarray
+    T: float                    # control period
+    lengths: tuple[int, ...]    # ticks per block call, largest first
+    rec: np.ndarray = field(default_factory=lambda: recovery.settings_vector())
+    shield: bool = False        # the programs with the safety filter (model/safety.py)
+    #: the leader's plan the programs hold (None: ``lp``, the path the leader flies)
+    plan: np.ndarray | None = None
+
+    @property
+    def held(self) -> np.ndarray:
+        """The plan the onboard programs are given."""
+        return self.lp if self.plan is None else self.plan
+
+
+def _split(setup: Setup, outs: list, L: int) -> Block:
+    n = setup.n
+    # copies: the C engine's outputs are its buffers, overwritten by the next call
+    X_ticks = np.array(outs[0]).reshape(-1, L, n)
+    logs = {}
+    for k, v in zip(swarm.LOG_OUTPUTS, outs[1:]):
+        v = np.array(v)
+        logs[k] = v if k in swarm.LEADER_OUTPUTS else v.reshape(v.shape[0], L, n)
+    return X_ticks, logs
+
+
+class CasadiEngine:
+    """The CasADi interpreter on the tick function, one tick per call."""
+
+    name = "casadi"
+    #: Above this many followers the tick is interpreted as MX rather than expanded.
+    EXPAND_MAX = 200
+
+    def __init__(self, setup: Setup) -> None:
+        self.setup = setup
+        self.lengths = setup.lengths
+        s = setup
+        self._tick = sil.tick_function(s.n, s.m, s.method, s.vehicle, s.predict, s.shield)
+        self._msg = (None if s.method.centralized
+                     else sil.message_function(s.n, s.method, s.vehicle, s.predict))
+        if s.n <= self.EXPAND_MAX:
+            self._tick = self._tick.expand()
+            self._msg = self._msg and self._msg.expand()
+
+    def block(self, X: np.ndarray, rx: np.ndarray, ts: np.ndarray, ds: np.ndarray) -> Block:
+        """len(ts) ticks from X with ``rx`` held, disturbances ``ds`` (rows, N·m·L)."""
+        s, w = self.setup, self.setup.n * self.setup.m
+        parts: list[list] = []
+        for j, t in enumerate(ts):
+            out = self._tick(X, rx, t, s.lp, s.held, ds[:, j * w:(j + 1) * w], s.D_off,
+                             s.prm, s.T, s.rec)
+            X = np.array(out[0])
+            parts.append([np.array(o) for o in out])
+        return _split(s, [np.hstack(col) for col in zip(*parts)], len(ts))
+
+    def message(self, X: np.ndarray, rx: np.ndarray, t: float) -> np.ndarray:
+        """The followers' messages (NMSG, N) at (X, rx, t)."""
+        s = self.setup
+        return np.array(self._msg(X, rx, t, s.D_off, s.prm, s.T, s.held, s.rec))
+
+
+class CEngine:
+    """The generated kernel: one call per block of L ticks, L in ``lengths``."""
+
+    name = "c"
+
+    def __init__(self, setup: Setup, cc: str) -> None:
+        self.setup = s = setup
+        kernel = sil_codegen.sil_kernel(s.n, s.m, s.lengths, s.method, s.vehicle, s.predict,
+                                        s.shield)
+        fns = binding.load(build.build(kernel, cc=cc).library, kernel.functions)
+        self._msg = next((f for name, f in fns.items() if name.startswith("sil_message")),
+                         None)   # a centralized method sends none
+        self._blocks = {f.inputs["t"].shape[1]: f for f in fns.values() if f is not self._msg}
+        self.lengths = tuple(sorted(self._blocks, reverse=True))
+        for f in fns.values():   # the constants are written once
+            f.inputs["D_off"][...] = s.D_off
+            f.inputs["prm"][:, 0] = s.prm
+            f.inputs["T"][0, 0] = s.T
+            if "lp" in f.inputs:
+                f.inputs["lp"][:, 0] = s.lp
+            if "plan" in f.inputs:
+                f.inputs["plan"][:, 0] = s.held
+            if "rec" in f.inputs:
+                f.inputs["rec"][:, 0] = s.rec
+
+    def block(self, X: np.ndarray, rx: np.ndarray, ts: np.ndarray, ds: np.ndarray) -> Block:
+        """len(ts) ticks (a length of ``lengths``) in one call."""
+        f = self._blocks[len(ts)]
+        f.inputs["X"][...] = X
+        f.inputs["rx"][...] = rx
+        f.inputs["t"][0, :] = ts
+        f.inputs["dist"][...] = ds
+        f()
+        return _split(self.setup, list(f.outputs.values()), len(ts))
+
+    def message(self, X: np.ndarray, rx: np.ndarray, t: float) -> np.ndarray:
+        f = self._msg
+        f.inputs["X"][...] = X
+        f.inputs["rx"][...] = rx
+        f.inputs["t"][0, 0] = t
+        f()
+        return f.outputs["msg"].copy()
+
+
+def make(name: str, setup: Setup) -> CasadiEngine | CEngine:
+    """The engine ``name`` (one of ``NAMES``); ``c`` without a compiler warns once and
+    returns the interpreter."""
+    if name not in NAMES:
+        raise ValueError(f"backend: '{name}' does not run the deployed swarm; "
+                         f"allowed: {', '.join(NAMES)}")
+    if name == "c":
+        cc = build.find_compiler()
+        if cc is not None:
+            return CEngine(setup, cc)
+        warnings.warn("backend 'c': no C compiler found (set $CC or install cc); using "
+                      "the CasADi interpreter instead", BackendUnavailable, stacklevel=3)
+    return CasadiEngine(setup)
+

@@ -1,0 +1,307 @@
+"""Performance metrics of Eq. (34) and the content of ``summary.json``.
+
+Eq. (34) defines, per follower i, the total formation tracking error
+E_Pi = ||e_pi|| and the total estimation errors E_etai, E_Vi, E_Di. The summary
+condenses them over the steady window (the 70-100 s insets of Figs. 4d-f) and adds
+the constraint figures discussed around Fig. 5.
+"""
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from auvswarm.sim.loop.recorder import SimResult
+    from auvswarm.sim.scenario import Scenario
+    from auvswarm.sim.scenario.schema import Physical
+
+# eta = [p_i - p0, chi0, upsilon0, U0]: chi0 and upsilon0 are angles.
+_ETA_ANGLES = (3, 4)
+# nu = [u, v, w, q, r]
+_NU_INDEX = {"u": 0, "q": 3, "r": 4}
+_TAU_AXES = ("u", "q", "r")
+
+
+def wrap_angle(x: np.ndarray) -> np.ndarray:
+    """Wrap angles to the interval (-pi, pi].
+
+    Parameters
+    ----------
+    x : ndarray
+        Angles in radians.
+
+    Returns
+    -------
+    ndarray
+        ``x`` shifted by multiples of 2 pi into (-pi, pi].
+    """
+    return np.pi - np.mod(np.pi - np.asarray(x, dtype=float), 2.0 * np.pi)
+
+
+def tracking_errors(log: dict[str, np.ndarray]) -> dict[str, np.ndarray | None]:
+    """Total tracking and estimation errors of Eq. (34).
+
+    Parameters
+    ----------
+    log : dict of ndarray
+        A simulation log (see ``auvswarm.sim.loop.runner.SimResult``).
+
+    Returns
+    -------
+    dict
+        ``E_P``, ``E_eta``, ``E_V``, ``E_D``: arrays of shape (T, N). The estimation
+        errors are None when the log has no estimates (methods without observers).
+    """
+    out: dict[str, np.ndarray | None] = {"E_P": np.linalg.norm(log["e_p"], axis=-1)}
+    if "eta_hat" in log:
+        err = np.asarray(log["eta_hat"], dtype=float) - log["eta"]
+        # An estimate of chi0 near -pi is close to a true chi0 near +pi.
+        err[..., _ETA_ANGLES] = wrap_angle(err[..., _ETA_ANGLES])
+        out["E_eta"] = np.linalg.norm(err, axis=-1)
+    else:
+        out["E_eta"] = None
+    for key, hat, true in (("E_V", "nu_hat", "nu"), ("E_D", "D_hat", "D")):
+        out[key] = np.linalg.norm(log[hat] - log[true], axis=-1) if hat in log else None
+    return out
+
+
+def errors_of(result: SimResult) -> dict[str, np.ndarray | None]:
+    """``tracking_errors`` of a run's log: those the runner computed (``result.errors``),
+    else computed now (a run read back from its directory)."""
+    return tracking_errors(result.log) if result.errors is None else result.errors
+
+
+def convergence_time(t: np.ndarray, E_P: np.ndarray, threshold: float = 0.5) -> np.ndarray:
+    """First time after which each follower's E_P stays below a threshold.
+
+    Parameters
+    ----------
+    t : ndarray, shape (T,)
+        Sample times.
+    E_P : ndarray, shape (T, N)
+        Tracking error per follower.
+    threshold : float
+        Bound that E_P must stay strictly below, in metres.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        Convergence time per follower; NaN if E_P is not below the threshold at the
+        last sample. Non-finite samples count as above the threshold.
+    """
+    above = ~(np.asarray(E_P) < threshold)
+    out = np.full(above.shape[1], np.nan)
+    for i in range(above.shape[1]):
+        idx = np.flatnonzero(above[:, i])
+        if idx.size == 0:
+            out[i] = t[0]
+        elif idx[-1] < len(t) - 1:
+            out[i] = t[idx[-1] + 1]
+    return out
+
+
+#: Above this many followers the pairwise distances come from a k-d tree per sample
+#: (measured crossover near 150 followers).
+_DENSE_MAX_FOLLOWERS = 160
+#: Pair-samples per chunk of the dense path (about 1 MB: cache-sized).
+_CHUNK_PAIR_SAMPLES = 1 << 17
+
+
+def proximity(p: np.ndarray, safety_distance: float) -> tuple[np.ndarray, int]:
+    """Minimum inter-follower distance and encounters below a safety distance.
+
+    Parameters
+    ----------
+    p : ndarray, shape (T, N, 3)
+        Follower positions per sample.
+    safety_distance : float
+        An encounter starts at a sample where a pair is closer than this and was not
+        at the previous sample (a pair already closer at the first sample counts once).
+
+    Returns
+    -------
+    min_distance : ndarray, shape (N,)
+        Per follower, the smallest distance to any other follower over the samples
+        (NaN with a single follower). Non-finite samples are ignored.
+    encounters : int
+        Number of (pair, onset) events.
+    """
+    p = np.asarray(p, dtype=float)
+    n = p.shape[1]
+    if n < 2 or p.shape[0] == 0:
+        return np.full(n, np.nan), 0
+    if n > _DENSE_MAX_FOLLOWERS:
+        return _proximity_tree(p, safety_distance)
+    i, j = np.triu_indices(n, k=1)
+    axes = [np.ascontiguousarray(p[..., k]) for k in range(3)]
+    pair_min = np.full(i.size, np.inf)   # squared distances until the end
+    below_prev = np.zeros(i.size, dtype=bool)
+    limit = safety_distance**2
+    encounters = 0
+    # Small chunks over time: each is a few vector ops on (step, pairs) arrays that stay
+    # in cache, which is several times faster than one pass over (T, pairs, 3).
+    step = max(1, _CHUNK_PAIR_SAMPLES // i.size)
+    for start in range(0, p.shape[0], step):
+        d2 = np.zeros((min(step, p.shape[0] - start), i.size))
+        for x in axes:
+            chunk = x[start:start + step]
+            diff = chunk[:, i] - chunk[:, j]
+            d2 += diff * diff
+        pair_min = np.fmin(pair_min, np.fmin.reduce(d2, axis=0))
+        below = d2 < limit
+        onset = below.copy()
+        onset[1:] &= ~below[:-1]
+        onset[0] &= ~below_prev
+        encounters += int(np.count_nonzero(onset))
+        below_prev = below[-1]
+    full = np.full((n, n), np.inf)
+    full[i, j] = full[j, i] = pair_min
+    out = np.sqrt(full.min(axis=1))
+    out[~np.isfinite(out)] = np.nan
+    return out, encounters
+
+
+def _proximity_tree(p: np.ndarray, safety_distance: float) -> tuple[np.ndarray, int]:
+    """``proximity`` for large swarms: O(N log N) per sample instead of O(N^2)."""
+    # Imported here: scipy.spatial adds about 0.5 s to every command's start, and only
+    # swarms above _DENSE_MAX_FOLLOWERS need it. It imports nothing of this package.
+    from scipy.spatial import cKDTree
+
+    n = p.shape[1]
+    best = np.full(n, np.inf)
+    prev = np.empty(0, dtype=np.int64)
+    encounters = 0
+    # query_pairs keeps pairs at distance <= r; the metric is strictly below.
+    radius = np.nextafter(safety_distance, 0.0)
+    for frame in p:
+        ok = np.isfinite(frame).all(axis=1)
+        index = np.flatnonzero(ok)
+        if index.size < 2:
+            prev = np.empty(0, dtype=np.int64)
+            continue
+        tree = cKDTree(frame[index])
+        dist, _ = tree.query(frame[index], k=2)
+        best[index] = np.minimum(best[index], dist[:, 1])
+        pairs = index[tree.query_pairs(radius, output_type="ndarray")]
+        codes = np.sort(pairs, axis=1) @ np.array([n, 1], dtype=np.int64) if pairs.size else prev[:0]
+        encounters += int(np.setdiff1d(codes, prev, assume_unique=True).size)
+        prev = codes
+    best[~np.isfinite(best)] = np.nan
+    return best, encounters
+
+
+def floats(x: Any) -> Any:
+    """Plain Python floats (lists for arrays) with NaN and Inf as None."""
+    if x is None:
+        return None
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim == 0:
+        v = float(arr)
+        return v if math.isfinite(v) else None
+    return [floats(v) for v in arr]
+
+
+def _reduce(E: np.ndarray | None, mask: np.ndarray, how: str) -> list | None:
+    """Per-follower max or RMS of E over the samples selected by mask."""
+    if E is None:
+        return None
+    sel = E[mask]
+    if sel.shape[0] == 0:
+        return [None] * E.shape[1]
+    val = np.max(sel, axis=0) if how == "max" else np.sqrt(np.mean(sel**2, axis=0))
+    return floats(val)
+
+
+def _max_abs(x: np.ndarray) -> list:
+    return floats(np.max(np.abs(x), axis=0))
+
+
+def time_outside(t: np.ndarray, outside: np.ndarray) -> list:
+    """Seconds per follower with the condition true, each sample held until the next."""
+    hold = np.diff(t, append=t[-1])
+    return floats(hold @ outside.astype(float))
+
+
+def _steady(E: dict[str, np.ndarray | None], steady: np.ndarray) -> dict[str, list | None]:
+    """Per-follower maxima and RMS of the Eq. (34) errors over the steady window."""
+    return {
+        "EP_steady_max": _reduce(E["E_P"], steady, "max"),
+        "EP_steady_rms": _reduce(E["E_P"], steady, "rms"),
+        "Eeta_steady_max": _reduce(E["E_eta"], steady, "max"),
+        "EV_steady_max": _reduce(E["E_V"], steady, "max"),
+        "EV_steady_rms": _reduce(E["E_V"], steady, "rms"),
+        "ED_steady_max": _reduce(E["E_D"], steady, "max"),
+        "ED_steady_rms": _reduce(E["E_D"], steady, "rms"),
+    }
+
+
+def _peaks(nu: np.ndarray, tau_cmd: np.ndarray, tau: np.ndarray) -> dict[str, list]:
+    """Per-follower peak |value| of u, q, r and of the commanded and applied torques."""
+    peaks = {k: _max_abs(nu[..., j]) for k, j in _NU_INDEX.items()}
+    for j, axis in enumerate(_TAU_AXES):
+        peaks[f"tau_{axis}_cmd"] = _max_abs(tau_cmd[..., j])
+    for j, axis in enumerate(_TAU_AXES):
+        peaks[f"tau_{axis}"] = _max_abs(tau[..., j])
+    return peaks
+
+
+def _outside_bounds(t: np.ndarray, nu: np.ndarray, tau: np.ndarray,
+                    physical: Physical) -> dict[str, list]:
+    """Seconds per follower beyond the physical bounds of q, r, u and of tau (any axis)."""
+    outside = {k: np.abs(nu[..., _NU_INDEX[k]]) > getattr(physical, k) for k in ("q", "r", "u")}
+    outside["tau"] = np.any(np.abs(tau) > physical.tau, axis=-1)
+    return {k: time_outside(t, v) for k, v in outside.items()}
+
+
+def summarize(result: SimResult, scenario: Scenario) -> dict[str, Any]:
+    """Content of ``summary.json`` for one run.
+
+    Parameters
+    ----------
+    result : SimResult
+        The simulation output (possibly truncated at a divergence).
+    scenario : Scenario
+        The scenario that was run, with any overrides applied.
+
+    Returns
+    -------
+    dict
+        JSON-serialisable summary: per-follower lists of steady-window maxima and
+        RMS of E_P, E_eta, E_V, E_D (null when not estimated), convergence times,
+        peak velocities and torques, E_P at the steady window's ends, time spent
+        outside the physical bounds, the minimum distance of each follower to any other
+        and the number of encounters closer than the safety distance (``proximity``),
+        wall time and divergence.
+    """
+    log = result.log
+    t = np.asarray(log["t"], dtype=float)
+    E = errors_of(result)
+    lo, hi = (float(w) for w in scenario.steady_window)
+    safety = float(scenario.safety_distance)
+    min_distance, encounters = proximity(log["p"], safety)
+    div = result.divergence
+    return {
+        "method": result.meta.get("method"),
+        "scenario": scenario.name,
+        "seed": int(scenario.seed),
+        "dt": float(scenario.dt),
+        "t_final": float(scenario.t_final),
+        "n_followers": int(scenario.n_followers),
+        "steady_window": [lo, hi],
+        **_steady(E, (t >= lo) & (t <= hi)),
+        "convergence_time": floats(convergence_time(t, E["E_P"])),
+        "max_abs": _peaks(log["nu"], log["tau_cmd"], log["tau"]),
+        "EP_at": {str(w): floats(E["E_P"][np.argmin(np.abs(t - w))]) for w in (lo, hi)},
+        "time_outside": _outside_bounds(t, log["nu"], log["tau"], scenario.limits.physical),
+        "min_distance": floats(min_distance),
+        "encounters": encounters,
+        "safety_distance": safety,
+        # the communication model's report (Assumption 2 broken, longest interval, link
+        # statistics; sim/comms/network.py); null under a prescribed topology
+        "comms": result.meta.get("comms"),
+        "wall_time_s": floats(result.wall_time_s),
+        "diverged": None if div is None else {
+            "t": floats(div.t), "follower": int(div.follower), "quantity": str(div.quantity)},
+    }

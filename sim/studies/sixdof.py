@@ -1,0 +1,67 @@
+"""``paper-6dof`` beside ``paper-dy2`` (``make sixdof-report``): Methods 1-3 on the 6-DOF
+truth plant and on the design model they were tuned on.
+
+Per method and plant, the worst follower's steady E_P max, the largest |φ| (roll; 0 on
+the 5-DOF plant, which has none) and |q|, and the time at saturation: on the 6-DOF plant
+the longest time any actuator of a follower sits at its limit (thrust at T_max, a fin
+at δ_max, within ``SATURATION_TOL`` of it), on the 5-DOF plant any applied torque at
+τ_max (sim/studies/compare.py's ``t_tau_any_saturated``).
+
+``python -m auvswarm.sim.studies.sixdof [METHODS...]``.
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from auvswarm.model import actuators, registry, swarm
+from auvswarm.sim.studies.compare import constraints
+from auvswarm.sim.loop.metrics import summarize
+from auvswarm.sim.loop.runner import simulate
+from auvswarm.sim.scenario import Scenario, load_scenario
+
+#: A lagged actuator approaches its clipped command only asymptotically: "at its limit"
+#: means within this fraction of it.
+SATURATION_TOL = 0.01
+
+
+def saturated_time(t: np.ndarray, X: np.ndarray, names: list[str], sc: Scenario) -> float:
+    """The longest time, over the followers, with some actuator at its limit (s)."""
+    act = sc.vehicle.actuators
+    limits = np.array([act.thrust_max, act.fin_max, act.fin_max])
+    rows = [names.index(k) for k in actuators.STATES]
+    at = np.any(np.abs(X[:, :, rows]) >= (1 - SATURATION_TOL) * limits, axis=-1)
+    dt = np.diff(t, append=t[-1])
+    return float((at * dt[:, None]).sum(axis=0).max())
+
+
+def row(sc: Scenario, method: str) -> dict[str, float]:
+    """The report's numbers for one method on one scenario (seeded, deterministic)."""
+    res = simulate(sc, method=method, progress=False, keep_state=True)
+    log, summary = res.log, summarize(res, sc)
+    names = swarm.state_names(res.method, registry.resolve_vehicle(sc.vehicle.model))
+    roll = names.index("phi") if "phi" in names else None
+    return {"EP_steady_max": max(summary["EP_steady_max"]),
+            "max_phi": float(np.abs(log["X"][:, :, roll]).max()) if roll is not None else 0.0,
+            "max_q": float(np.abs(log["nu"][..., 3]).max()),
+            "t_saturated": (saturated_time(log["t"], log["X"], names, sc) if roll is not None
+                            else max(constraints(res, sc)["t_tau_any_saturated"])),
+            "diverged": res.divergence is not None}
+
+
+def report(methods: tuple[str, ...] = ("M1", "M2", "M3")) -> str:
+    """The table, markdown: each method on paper-6dof and paper-dy2."""
+    lines = ["| method | plant | E_P steady max (m) | max abs phi (rad) | max abs q (rad/s) | "
+             "t at saturation (s) |", "|---|---|---:|---:|---:|---:|"]
+    for m in methods:
+        for name in ("paper-6dof", "paper-dy2"):
+            r = row(load_scenario(name), m)
+            lines.append(f"| {m} | {name} | {r['EP_steady_max']:.3g} | {r['max_phi']:.3g} | "
+                         f"{r['max_q']:.3g} | {r['t_saturated']:.3g} |"
+                         + (" diverged |" if r["diverged"] else ""))
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(report(tuple(sys.argv[1:]) or ("M1", "M2", "M3")))

@@ -1,0 +1,8 @@
+"""Monte Carlo campaigns (``auvswarm sweep``).
+
+- ``vary.py``: the varied settings, ``--vary KEY=RANGE``;
+- ``campaign.py``: what a campaign runs and its row files;
+- ``run.py``: making and running a campaign;
+- ``pool.py``, ``worker.py``: where its runs execute, and one run on a worker;
+- ``report.py``, ``table.py``: a campaign's results, and several campaigns as one table.
+"""

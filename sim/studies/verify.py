@@ -1,0 +1,197 @@
+"""``auvswarm verify`` and ``auvswarm lyapunov``: trajectories, reports, JSON.
+
+The checks themselves are pure functions of the package model/verification/; this module
+only runs the scenario, feeds them numbers and prints.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from auvswarm.model import swarm
+from auvswarm.model.registry import DEFAULT_VEHICLE
+from auvswarm.model.verification import conditions, lyapunov_bounds, lyapunov_forms, structure
+from auvswarm.model.verification import lyapunov_terms as ly
+from auvswarm.model.verification.common import Check, fmt
+from auvswarm.model.verification.derivations import derivation_checks
+from auvswarm.sim.cli.args import positive_float
+from auvswarm.sim.loop.disturbance import Disturbance
+from auvswarm.sim.loop.runner import leader_parameters, model_parameters, simulate
+from auvswarm.sim.scenario import Scenario, ScenarioError, load_scenario
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """The full closed-loop state along a run, for the Lyapunov terms.
+
+    The terms need every row of X (filter and ESO output states too): the runner's
+    ``keep_state`` log, with the inputs that held at each sample.
+    ``X`` is (T, NXF, N), ``dist`` (T, 5, N), ``sigma`` (T,) the topology index.
+    """
+
+    t: np.ndarray
+    X: np.ndarray
+    dist: np.ndarray
+    sigma: np.ndarray
+    lp: np.ndarray
+    prm: np.ndarray
+    D_off: np.ndarray
+    scenario: Scenario
+
+    def inputs(self, k: int) -> tuple:
+        """The swarm functions' inputs (model/swarm.py SWARM_INPUTS) at sample k."""
+        topo = self.scenario.schedule.topologies[int(self.sigma[k])]
+        return (self.X[k], self.t[k], self.lp, topo.A, topo.b.reshape(1, -1),
+                np.linalg.inv(topo.H), self.dist[k], self.D_off, self.prm)
+
+
+def record(sc: Scenario, every_s: float = 0.05) -> Trajectory:
+    """Run ``sc`` with sim/loop/runner.py (CasADi backend) and keep X every ``every_s`` s."""
+    r = simulate(sc.with_settings({"time.log_dt": every_s}), backend="casadi",
+                 progress=False, keep_state=True)
+    dist = Disturbance.of(sc)
+    table = dist.table(sc.t_final)
+    t = r.log["t"]
+    d = np.array([table[min(dist.index(tk), len(table) - 1)].T for tk in t])
+    return Trajectory(t, r.log["X"].transpose(0, 2, 1), d, r.log["sigma"],
+                      leader_parameters(sc), model_parameters(sc),
+                      np.asarray(sc.offsets, dtype=float).T, sc)
+
+
+def write_json(checks: list[Check], path: str | Path) -> None:
+    """The JSON report: a list of {id, equation, kind, status, detail, value, numbers}."""
+    Path(path).write_text(json.dumps([c.as_json() for c in checks], indent=2,
+                                     ensure_ascii=False) + "\n")
+
+
+def print_report(checks: list[Check]) -> None:
+    """One line a check, then a summary by status."""
+    for c in checks:
+        print(f"[{c.status:>18}] {c.id:<34} {c.equation:<14} {c.kind:<10} {c.detail}")
+    counts = {s: sum(c.status == s for c in checks) for s in ("pass", "differs_from_print", "fail")}
+    print(f"{len(checks)} checks: {counts['pass']} pass, "
+          f"{counts['differs_from_print']} differ from print, {counts['fail']} fail")
+
+
+def lyapunov_series(traj: Trajectory, terms: Iterable[str] | None = None) -> dict[str, tuple]:
+    """Evaluate Lyapunov terms along a trajectory: {term: (TermFunction, series)}."""
+    out = {}
+    n = traj.X.shape[2]
+    samples = [traj.inputs(k) for k in range(len(traj.t))]
+    for term in terms or ly.TERMS:
+        tf = ly.term_function(term, n, traj.prm)
+        out[term] = (tf, ly.evaluate(tf, samples))
+    return out
+
+
+def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20) -> list[Check]:
+    """Every check of ``auvswarm verify`` on scenario ``sc``, in report order."""
+    prm, lp = model_parameters(sc), leader_parameters(sc)
+    checks = derivation_checks(prm, lp)
+    traj = record(sc, every_s)
+    series = lyapunov_series(traj)
+    steady = sc.steady_window
+    # N̄ of Eq. (50): max ‖N‖ = ‖π̇ − L π‖ along the closed loop, exact with the
+    # disturbance held between draws (Ḋ = Ḟ there). A finite difference of D across a
+    # draw would instead read the jump of the held noise as Ḋ: report its size.
+    dist = Disturbance.of(sc)
+    jump = float(np.abs(np.diff(dist.table(sc.t_final), axis=0)).max() * dist.rate_hz)
+    w = (traj.t >= steady[0]) & (traj.t <= steady[1])
+    for which, term in (("q", "eso-pitch"), ("r", "eso-yaw"), ("p", "eso-translational")):
+        tf, s = series[term]
+        nbar = float(s["pert"].max())
+        nst = float(s["pert"][w].max()) if w.any() else float("nan")
+        note = (f" (max ‖π̇ − Lπ‖ along the simulated loop, disturbance held; over the steady "
+                f"window {fmt(nst)}; finite differences of D across the 100 Hz draws would "
+                f"give |Ḋ| up to {fmt(jump)}: the held noise breaks Assumption 1's bounded Ḋ)")
+        checks.append(conditions.hurwitz_check(which, tf.m1, nbar, note))
+    checks.append(conditions.theorem1_H(sc.schedule.topologies))
+    checks.append(conditions.theorem1_dwell([e.duration for e in sc.schedule.entries],
+                                            sc.schedule.dwell_min))
+    gam = series["observer"][1]["pert"][:, 0]
+    checks.append(conditions.theorem1_beta(float(sc.gains.observer.beta_eta), traj.t, gam,
+                                           steady))
+    checks += conditions.theorem3(prm)
+    checks += conditions.theorem4(prm)
+    F = swarm.swarm_functions(sc.n_followers)
+    checks.append(structure.velocity_free(F["rhs"], F["outputs"], sc.n_followers))
+    checks.append(structure.distributed(F["rhs"], F["outputs"], sc.schedule.topologies))
+    idx = np.linspace(0, len(traj.t) - 1, min(structure_samples, len(traj.t))).astype(int)
+    checks.append(structure.translation_invariant(F["rhs"], F["outputs"],
+                                                  [traj.inputs(k) for k in idx]))
+    for term, (tf, s) in series.items():
+        checks.append(lyapunov_bounds.lyapunov_check(term, s, traj.t, prm, steady, tf))
+    return checks
+
+
+# --- command line (wired into sim/cli/main.py's COMMANDS) ---------------------------------
+
+def _error(message: str) -> int:
+    """Print ``auvswarm: error: message`` to stderr; the exit status 2 (bad input)."""
+    print(f"auvswarm: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    """The scenario named on the command line, with its ``--t-final`` override; its
+    vehicle the design model (the checks are of the paper's plant and its controller)."""
+    sc = load_scenario(args.scenario).with_overrides(t_final=args.t_final)
+    if sc.vehicle.model != DEFAULT_VEHICLE:
+        raise ScenarioError("vehicle.model", f"must be {DEFAULT_VEHICLE} (the design model "
+                            f"the checks are of), got {sc.vehicle.model}")
+    return sc
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    """``auvswarm verify``: 0 if no check fails, 1 otherwise (2: bad input)."""
+    checks = run_checks(_scenario(args))
+    print_report(checks)
+    if args.json:
+        write_json(checks, args.json)
+    return 1 if any(c.status == "fail" for c in checks) else 0
+
+
+def add_verify(sub: argparse._SubParsersAction) -> None:
+    """The ``verify`` subparser."""
+    p = sub.add_parser("verify", help="check the model's derivations, gains, structure and "
+                       "Lyapunov terms against the paper")
+    p.add_argument("scenario", nargs="?", default="paper",
+                   help="built-in scenario name or YAML path (default: paper)")
+    p.add_argument("--json", metavar="FILE", help="also write the report as JSON")
+    p.add_argument("--t-final", type=positive_float, metavar="T",
+                   help="horizon override for the simulated checks (s)")
+    p.set_defaults(func=cmd_verify)
+
+
+def cmd_lyapunov(args: argparse.Namespace) -> int:
+    """``auvswarm lyapunov``: print one term (or ``--list`` them)."""
+    if args.list:
+        for term in ly.TERMS:
+            print(f"{term:<20} {ly.EQUATIONS[term]:<12} {ly.DESCRIPTIONS[term]}")
+        return 0
+    if args.term is None:
+        return _error(f"lyapunov: name a term or use --list; terms: {', '.join(ly.TERMS)}")
+    if args.term not in ly.TERMS:
+        return _error(f"unknown Lyapunov term {args.term!r}; terms: {', '.join(ly.TERMS)}")
+    sc = _scenario(args)
+    text = lyapunov_forms.describe(args.term, model_parameters(sc), sc, latex=args.latex)
+    print(text)
+    return 0
+
+
+def add_lyapunov(sub: argparse._SubParsersAction) -> None:
+    """The ``lyapunov`` subparser."""
+    p = sub.add_parser("lyapunov", help="print a Lyapunov function of the paper as the "
+                       "model builds it")
+    p.add_argument("term", nargs="?", help="the term (see --list)")
+    p.add_argument("scenario", nargs="?", default="paper",
+                   help="built-in scenario name or YAML path (default: paper)")
+    p.add_argument("--latex", action="store_true", help="print the expressions as LaTeX")
+    p.add_argument("--list", action="store_true", help="list the terms")
+    p.set_defaults(func=cmd_lyapunov, t_final=None)   # the full horizon, always

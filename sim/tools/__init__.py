@@ -1,0 +1,8 @@
+"""Benchmarks and the inputs of the standalone C examples.
+
+- ``bench.py``: the swarm kernel and the backends side by side;
+- ``bench_deployed.py``: the swarm as deployed, engines and paths side by side;
+- ``format_bench.py``: the run directory's format against its alternatives;
+- ``kernels.py``: the kernels a scenario needs, written to ``generated/``;
+- ``c_example.py``, ``c_swarm_example.py``: the C examples' inputs and references.
+"""
