@@ -1,7 +1,7 @@
 """The sparse LU factors of H_σ, cached by the graph's content (codegen/swarm_binding.py).
 
 A run factors each of its topologies once (scipy's SuperLU); importing scipy.sparse
-costs more than the whole 100 s paper run steps (≈ 0.3 s), so the factors of a graph
+costs more than stepping the whole 100 s paper run, so the factors of a graph
 are kept beside the kernels, keyed by the SHA-256 of the graph's CSR arrays, b, and the
 version of scipy that factored them, and a later run reads them back without importing
 scipy. A damaged or unreadable entry is refactored (and rewritten); a cache that
@@ -31,8 +31,8 @@ FACTORS = ("l_ptr", "l_col", "l_val", "u_ptr", "u_col", "u_val", "u_diag", "perm
 
 
 def factorer() -> bytes:
-    """What factors a graph: ``RECIPE`` and scipy's version (read from its metadata,
-    4 ms: a run with several graphs asks once, ``factors``'s ``by``)."""
+    """What factors a graph: ``RECIPE`` and scipy's version (read from its metadata;
+    a run with several graphs asks once, ``factors``'s ``by``)."""
     return RECIPE + version("scipy").encode()
 
 

@@ -2,7 +2,7 @@
 
 ``build.build`` keys a library by the sha256 of its generated C source, so finding a
 library already in the cache means generating that source first (the CasADi graph and
-the code generator: 0.05-0.1 s of each run's start, 3 s at N = 1000). A recipe key is
+the code generator: a sizeable part of each run's start, seconds at N = 1000). A recipe key is
 known before any generation: the content of every file of ``model/`` and ``codegen/``
 (the equations, the kernel's structure, its flags), the method and vehicle by name, the
 compiler (path, size and modification time of the executable), CasADi's version and

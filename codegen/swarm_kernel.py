@@ -28,11 +28,11 @@ from auvswarm.model.spec import Method, Vehicle
 from auvswarm.codegen import soa
 from auvswarm.codegen.generate import Kernel
 
-#: Flags of the swarm kernel, chosen on measurement (sim/tools/bench.py, README): -O3 and the
+#: Flags of the swarm kernel, chosen on measurement (``auvswarm bench``): -O3 and the
 #: CPU's instruction set vectorize the loops; no reassociation and no contraction, so a
 #: vehicle's arithmetic is the interpreter's (the SIMD libm differs by a few ulp). On
 #: x86-64 the vectors are as wide as the CPU has (AVX-512: 8 doubles, where gcc stops at
-#: 256 bits by default): 1.2-1.4x on this machine's Xeon (README); a CPU without AVX-512
+#: 256 bits by default), measured faster on an AVX-512 Xeon; a CPU without AVX-512
 #: keeps its widest, and the cache key holds the CPU's instruction set.
 CFLAGS = ("-O3", "-march=native", "-ffp-contract=off", *soa.SIMD_FLAGS,
           *(("-mprefer-vector-width=512",) if platform.machine() in ("x86_64", "AMD64")
@@ -42,10 +42,9 @@ LIBS = ("-lmvec", "-lm", "-pthread")
 #: block's disturbance is its draws and each step's row of them.
 ABI = 3
 #: Threads a run's kernel may use (sim/loop/backends.py; the driver chooses, step by step,
-#: serial or these, codegen/swarm_pool.c, and runs serial below 16 tiles a thread):
-#: `bench --threads` on the idle 2-core machine, adaptive / serial: 1.01 (N = 600),
-#: 1.15 (2,000), 1.24 (6,000), 1.29 (10,000) idle and 1.00, 0.98, 1.16, 1.31 with a busy
-#: loop on the other core (README); the results are the same bit for bit either way.
+#: serial or these, codegen/swarm_pool.c, and runs serial below 16 tiles a thread;
+#: ``auvswarm bench --threads`` measures the gain, idle and with the other core busy):
+#: the results are the same bit for bit either way.
 THREADS = 2
 #: Followers per tile of the driver's internal layout (codegen/swarm_driver.c): a tile's
 #: rows are contiguous, so a loop streams a few blocks whatever N; 64 keeps a tile of

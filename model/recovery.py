@@ -1,4 +1,4 @@
-"""Recovery of a follower that hears nothing, and the age of relayed information (issue 13).
+"""Recovery of a follower that hears nothing, and the age of relayed information.
 
 Three extensions of the paper (README, departures), all off by default (``recovery``
 section of a scenario), so the paper's Eq. (12) and every result before them stand:

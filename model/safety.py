@@ -36,7 +36,7 @@ no velocity meets every barrier (an infeasible QP). v* goes back to (u, θ, ψ) 
 the surge and pitch bounds (``command``); with no constraint active the command passes
 unchanged, its surge floored at 0.
 
-The guidance's surge floored at 0 (issue 13). The LOS guidance steers only a vehicle
+The guidance's surge floored at 0. The LOS guidance steers only a vehicle
 that moves forward: backwards its heading and depth loops have the wrong sign. A
 follower ahead of its target gets u_d = −b_x ê_x + ... < 0 from Eq. (26) itself; in
 acoustic-6 seed 26 the filter's start-up activity (slot entries 2-4 s old,
@@ -47,7 +47,7 @@ take max(u_d, 0): a follower ahead of its target stops and lets it catch up. The
 filter's own back-off (u < 0 while a barrier is active, ``command``) stays: a torpedo
 reverses its thrust faster than it turns, and a back-off ends with the encounter.
 
-Well-posedness (issue 13). A formation at spacing d_f moving at v_ref must meet every
+Well-posedness. A formation at spacing d_f moving at v_ref must meet every
 barrier with v = v_ref, i.e. s γ h ≥ 2 d_f ε: d_f² − (D + margin + ε τ)² ≥ 4 d_f ε / γ.
 Messages 12 s old (acoustic-6: a 4 s round, lost ones) grow the radius to 1.95 m,
 which with the 2 m spacing of the paper's wedge fails it: the filter pushed a follower

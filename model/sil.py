@@ -74,7 +74,7 @@ def tick_function(n: int, m: int, method: Method = protocol.M1, veh: Vehicle = s
     (NXF × N), ``rx`` (``onboard.NRX`` × N, held over the tick), ``t`` the tick's
     time, ``lp`` (the path the leader flies: the logged p0, s0, e_p and Method 3's
     link), ``plan`` (the leader's plan the programs hold; the same as ``lp`` unless
-    ``leader.deviation``, issue 13), ``dist`` (rows × N·m, column block i = follower i's m RK4 steps),
+    ``leader.deviation``), ``dist`` (rows × N·m, column block i = follower i's m RK4 steps),
     ``D_off``, ``prm``, ``T``, ``rec`` (model/recovery.py). Outputs ``X_next`` and the logged outputs at ``t``.
     """
     S = _symbols(n, m, 1, method, veh)

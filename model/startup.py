@@ -1,4 +1,4 @@
-"""Start-up of the followers' estimates: what a launch gives each vehicle (issue 13).
+"""Start-up of the followers' estimates: what a launch gives each vehicle.
 
 An extension of the paper. The paper (setup.md) starts every follower with
 η̂_i(0) = 0 = [p̂_e, χ̂0, υ̂0, Û0], so in a large formation the estimates start 50-100 m

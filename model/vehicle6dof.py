@@ -18,7 +18,7 @@ Not in the paper. The controllers still believe the 5-DOF model of model/vehicle
 
 Departures from a full REMUS model (Prestero 2001), documented here: the inertia is
 diagonal (the off-diagonal m z_G and added-mass cross terms Y_ṙ, Z_q̇, M_ẇ, N_v̇ are
-dropped: the issue asks for a diagonal inertia); the speed-proportional body-lift
+dropped: the design model's inertia is diagonal, and so is the plant's); the speed-proportional body-lift
 terms (Y_uv, Z_uw, M_uq, N_ur) are left out (the Munk moment itself is in C(ν) ν, from
 the added masses); the vehicle is neutrally buoyant (Prestero's W − B ≈ −7 N left
 out); the propeller's roll torque is left out. The lumped disturbance d of Eq. (1)

@@ -14,7 +14,7 @@ pytestmark = pytest.mark.skipif(build.find_compiler() is None, reason="no C comp
 
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory):
-    """One compiled cache for the module (the N = 6 kernel compiles in ~2 s)."""
+    """One compiled cache for the module (compiling is the slow part)."""
     root = tmp_path_factory.mktemp("auvswarm-cache")
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("AUVSWARM_CACHE", str(root))

@@ -89,7 +89,7 @@ def _child(tmp_path: Path, code: str) -> subprocess.CompletedProcess:
 
 
 def test_truncated_library_never_reaches_dlopen(tmp_path):
-    """The SIGBUS of the issue, in child processes: they must end normally."""
+    """A truncated library would give dlopen a SIGBUS; in child processes they must end normally."""
     built = build.build(_tiny(), root=tmp_path)
     _truncate(built.library)
     direct = _child(tmp_path, f"binding.load(pathlib.Path({str(built.library)!r}), "

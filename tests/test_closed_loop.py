@@ -1,7 +1,7 @@
-"""Method 1 on the paper's scenarios: the bands of the Method 1 issue (Figs. 4d, 5, 6).
+"""Method 1 on the paper's scenarios: the bands of Figs. 4d, 5 and 6.
 
-Each full 100 s run takes ~10 s on the CasADi interpreter, so both scenarios run once
-per session.
+Each full 100 s run is long on the CasADi interpreter, so both scenarios run once
+per test session.
 """
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""A leader that departs from its plan (issue 13; ``leader.deviation``).
+"""A leader that departs from its plan (``leader.deviation``).
 
 The leader flies plan + deviation; its followers hold the plan. Off (the default) the
 two are one vector and a run is unchanged; with a deviation the logged p0 is the flown

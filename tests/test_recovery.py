@@ -1,4 +1,4 @@
-"""Recovery of a follower that hears nothing, and the age of relayed values (issue 13;
+"""Recovery of a follower that hears nothing, and the age of relayed values (
 model/recovery.py, ``recovery`` section).
 
 A follower silent for 30 s after convergence stays within ``recovery.silence_bound`` of

@@ -226,7 +226,7 @@ def test_the_filter_keeps_a_head_on_encounter_apart():
 
 
 def test_acoustic6_seed26_keeps_its_formation_with_the_filter_on():
-    """Issue 13: with the filter on, F3 of acoustic-6 seed 26 reversed after its start-up
+    """With the filter on, F3 of acoustic-6 seed 26 reversed after its start-up
     (u_d < 0 ahead of its target) and ran away (steady E_P max 215 m); forward only and
     τ_max, every follower stays in formation and every pair 0.5 m apart."""
     sc = load_scenario("acoustic-6").replace({"safety.enabled": True}, seed=26)

@@ -1,4 +1,4 @@
-"""Property-based: hostile scenario files, generated from the built-ins (issue 10).
+"""Property-based: hostile scenario files, generated from the built-ins.
 
 Each case writes a document derived from a built-in scenario (a value swapped for one of
 another type, a key deleted, an unknown key added at any level, a number made non-finite
@@ -30,10 +30,10 @@ from auvswarm.sim.scenario import Scenario, ScenarioError, load_scenario
 from auvswarm.sim.scenario.errors import bounded
 from auvswarm.sim.scenario.schema import Document
 
-#: Built-ins the documents start from (swarm-1000 is left out: 0.3 s a load).
+#: Built-ins the documents start from (swarm-1000 is left out: slow to load).
 BASES = ("paper", "paper-dy2", "range-comms", "swarm-100", "acoustic-6", "optical-100")
 RAW = {name: load_scenario(name).raw for name in BASES}
-#: Slow machines (2 shared cores): a load takes 30-100 ms, 50x that is a hang.
+#: Slow machines (2 shared cores): a load far past this deadline is a hang.
 DEADLINE = timedelta(seconds=5)
 EXAMPLES = {"mutation": 600, "numbers": 500, "unknown": 200, "deep": 60, "alias": 60, "bytes": 100,
             "base": 60}

@@ -1,4 +1,4 @@
-"""The followers' start-up (model/startup.py, ``startup.estimates``; issue 13).
+"""The followers' start-up (model/startup.py, ``startup.estimates``).
 
 ``plan``: each follower's η̂_i(0) is its true η_i(0) = [p_i(0) − p0(0); s0(0)] and the
 translational ESO's output state its first measurement R^B_I p̂_e; ``zero`` (the

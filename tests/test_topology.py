@@ -195,7 +195,7 @@ def test_topology_is_immutable_and_its_arrays_read_only():
 
 
 def test_loading_a_scenario_imports_no_scipy():
-    # scipy is 0.15-0.3 s of a run's start: only the paths that use it import it
+    # scipy is slow to import: only the paths that use it import it
     import subprocess
     import sys
 

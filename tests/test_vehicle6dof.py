@@ -214,7 +214,7 @@ def test_hostile_plant_settings_are_one_line_errors():
 
 def test_m1_converges_on_the_rigid_6dof_body_with_roll():
     """paper-6dof-rigid (near-ideal actuators and sensors), seed 1: steady E_P max within
-    the issue's 0.2 m (0.189 m measured), roll below 0.1 rad (0.046)."""
+    the 0.2 m band, roll below 0.1 rad."""
     from auvswarm.sim.loop.metrics import summarize
     from auvswarm.sim.loop.runner import simulate
     sc = load_scenario("paper-6dof-rigid")

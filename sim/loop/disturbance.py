@@ -89,8 +89,8 @@ class Disturbance:
         out = np.empty((self.n_draws(t_final), self.n_followers, len(CHANNELS)))
         # filled chunk by chunk, in place: the same numbers as one (N, 5) draw per row
         # (the generator's stream does not depend on how it is cut), without the two
-        # temporaries of the whole table that sigma * rows and clip made (2.4 GB peak at
-        # N = 10,000 over 20 s)
+        # temporaries of the whole table that sigma * rows and clip would make (gigabytes at
+        # N = 10,000)
         step = self.chunk_rows()
         for k in range(0, len(out), step):
             self.draw(rng, out[k:k + step])

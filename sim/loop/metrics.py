@@ -165,7 +165,7 @@ def proximity(p: np.ndarray, safety_distance: float) -> tuple[np.ndarray, int]:
 
 def _proximity_tree(p: np.ndarray, safety_distance: float) -> tuple[np.ndarray, int]:
     """``proximity`` for large swarms: O(N log N) per sample instead of O(N^2)."""
-    # Imported here: scipy.spatial adds about 0.5 s to every command's start, and only
+    # Imported here: scipy.spatial would slow every command's start, and only
     # swarms above _DENSE_MAX_FOLLOWERS need it. It imports nothing of this package.
     from scipy.spatial import cKDTree
 

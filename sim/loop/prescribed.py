@@ -46,7 +46,7 @@ class _Loop:
 
 class _NoBar:
     """The progress bar's interface, doing nothing: a run without a bar (the API's
-    default) does not import tqdm (0.035 s of CPU)."""
+    default) does not import tqdm."""
 
     def update(self, n: int) -> None:
         """Ignore ``n`` more steps."""
@@ -57,7 +57,7 @@ class _NoBar:
 
 class _LateBar:
     """A tqdm bar that appears only once the run has taken ``delay`` seconds: a run
-    shorter than that (the paper's, 0.2 s) neither imports tqdm (0.035 s) nor prints a
+    shorter than that (the paper's) neither imports tqdm nor prints a
     bar that would be gone before it is read. The steps done before it appears are its
     initial count."""
 
@@ -132,8 +132,7 @@ def _block(lp: _Loop, rec: Recorder, X: np.ndarray, k: int, span: int,
     sc = lp.sc
     ts, rows = _times_rows(lp, k, span)
     # made here, not in a thread while the kernel steps: a third thread on the two cores
-    # misled the kernel's adaptive choice into serial steps (swarm-10000: 0.81-1.09x real
-    # time against 1.00-1.08x, side by side; README, Generated C)
+    # misled the kernel's adaptive choice into serial steps (measured on swarm-10000)
     ds = lp.draws.window(int(rows[0]), int(rows[-1]) + 1)
     X_next, X_log, out = lp.be.block(X, ts, ds, rows - rows[0], lp.topos[idx], sc.dt)
     if not (np.isfinite(X_next).all() and np.isfinite(X_log).all()):

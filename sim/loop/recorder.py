@@ -45,7 +45,7 @@ class SimResult:
     #: The method that ran (``meta["method"]`` is its name).
     method: Method | None = None
     #: The Eq. (34) errors of ``log`` (``metrics.tracking_errors``), computed once by the
-    #: runner for the summary and the figures alike (0.2 s at N = 1000); None: not yet
+    #: runner for the summary and the figures alike (real work at N = 1000); None: not yet
     #: computed (a run read back from its directory), each user computes them.
     errors: dict[str, np.ndarray | None] | None = None
 
@@ -93,8 +93,7 @@ class Recorder:
 
     Each series is one array along time, made at the first block with room for
     ``instants`` (grown, doubled, past it): a block is copied once, into place, and the
-    log is views of the arrays, not their chunks joined at the end (11-16 ms of the
-    paper run's 0.16 s).
+    log is views of the arrays, not their chunks joined at the end.
 
     Parameters
     ----------

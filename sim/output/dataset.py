@@ -300,9 +300,9 @@ def write_netcdf(lay: Layout, path: str | os.PathLike) -> None:
 
     Notes
     -----
-    netCDF-C, not h5netcdf on h5py: the same file, 2.5 times faster to import and write
-    (0.07 s against 0.14 s for the paper run's 27 MB, in a fresh process), as the
-    variables' dimension scales are attached in C, not by h5netcdf's Python.
+    netCDF-C, not h5netcdf on h5py: the same file, faster to import and write (measured
+    by ``auvswarm bench-format``), as the variables' dimension scales are attached in C,
+    not by h5netcdf's Python.
     """
     import netCDF4
 

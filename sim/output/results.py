@@ -141,7 +141,7 @@ def _write_files(result: SimResult, scenario: Scenario, folder: Path, figures: b
     if drawn:
         worker.finish()
     elif figures:
-        # imported here: matplotlib takes 0.35 s to import, wasted on a run without figures
+        # imported here: matplotlib is slow to import, wasted on a run without figures
         from auvswarm.sim.output.figures import plots
 
         plots.make_figures(result, scenario, folder)

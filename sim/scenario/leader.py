@@ -1,5 +1,5 @@
-"""The scenario's ``leader`` section: the leader's path (Sec. VI) and, an extension
-(issue 13), its ``deviation`` from the plan the followers are given.
+"""The scenario's ``leader`` section: the leader's path (Sec. VI) and, an extension of
+the paper, its ``deviation`` from the plan the followers are given.
 
 The path per axis is c0 + c1 t + a cos(ω t) + b sin(ω t) (model/leader.py). The
 leader FLIES ``plan + deviation`` (each term added, the same ω): what it transmits and

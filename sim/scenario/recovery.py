@@ -1,4 +1,4 @@
-"""The scenario's ``recovery`` section (model/recovery.py; issue 13): a follower that
+"""The scenario's ``recovery`` section (model/recovery.py): a follower that
 hears nothing, the age of relayed information, and a comms outage to test them."""
 from __future__ import annotations
 

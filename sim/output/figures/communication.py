@@ -49,8 +49,8 @@ def broken_rounds(log: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     without the comms model."""
     if "comms_round" not in log:
         return np.zeros(0), np.zeros(0, dtype=bool)
-    # imported here: sim/comms/network.py imports scipy (0.2 s), which a prescribed run's
-    # figure never needs
+    # imported here: sim/comms/network.py imports scipy, slow to import, which a prescribed
+    # run's figure never needs
     from auvswarm.sim.comms.network import assumption2_rounds
 
     ok = assumption2_rounds(log, np.shape(log["deg"])[1])

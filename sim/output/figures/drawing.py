@@ -8,8 +8,8 @@ everywhere; the leader is black.
 
 Above ``MAX_FOLLOWER_LINES`` followers a per-follower time series is drawn as its spread
 across the followers (``plot_spread``: median, 95th percentile and worst) with a
-three-entry legend, since hundreds of lines and legend entries are unreadable (and took
-24 s to lay out at N = 1000).
+three-entry legend, since hundreds of lines and legend entries are unreadable (and slow to
+lay out).
 """
 from __future__ import annotations
 
@@ -60,7 +60,7 @@ def follower_colors(n: int) -> list[tuple[float, float, float, float]]:
     """
     if n <= 10:
         return [colormaps["tab10"](i) for i in range(n)]
-    # one lookup for all: a call per follower took 0.2 s at N = 1000
+    # one lookup for all: a call per follower is slow at N = 1000
     return [tuple(c) for c in colormaps["turbo"](np.linspace(0.05, 0.95, n)).tolist()]
 
 
@@ -99,8 +99,8 @@ def legend_below(fig: Figure, handles: Sequence) -> int:
 
 
 #: Fixed margins of the run's figures (inches): the constrained layout measured every
-#: text of a figure before drawing it, 45 % of the time of writing the paper run's
-#: figures, for margins that are the same from one run to the next. ``left``: the y
+#: text of a figure before drawing it, most of the time of writing a run's figures,
+#: for margins that are the same from one run to the next. ``left``: the y
 #: tick labels and label; ``xlabel``: the x tick labels and label below the axes;
 #: ``legend_row``/``legend_box``: each legend row and the legend's frame.
 MARGINS = {"left": 0.85, "right": 0.15, "top": 0.12, "title": 0.3, "xlabel": 0.55,

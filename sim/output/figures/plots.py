@@ -29,8 +29,7 @@ if TYPE_CHECKING:
     from auvswarm.sim.scenario.schema import Limits
 
 DPI = 120
-#: zlib's fastest level: the PNGs are 15 % larger and encoded in 0.7 of the time
-#: (encoding was a tenth of writing the paper run's figures).
+#: zlib's fastest level: the PNGs are a little larger and encoded in less time.
 PNG_COMPRESS_LEVEL = 1
 #: Most points of each follower's path in a swarm's trajectory figure.
 MAX_PATH_POINTS = 200
@@ -209,7 +208,7 @@ def _comms(result: SimResult, scenario: Scenario, E: Errors) -> Figure:
 
 
 #: The errors of Eq. (34) (``metrics.tracking_errors``), computed once for the summary and
-#: all figures (``metrics.errors_of``): 0.2 s of work at N = 1000.
+#: all figures (``metrics.errors_of``): they cost real work at N = 1000.
 Errors = dict[str, np.ndarray | None]
 #: A run's figures by name (file ``<name>.png``): (result, scenario, errors) -> Figure,
 #: or None where the run has nothing to draw (Fig. 6 of a method without estimators).

@@ -1,7 +1,7 @@
 """A run's figures drawn in a second process while the first writes the rest of the run.
 
-``auvswarm run`` spends most of its time on matplotlib: importing it (0.3 s) and drawing
-the figures (0.8 s for the paper run), while simulating and writing ``timeseries.nc``
+``auvswarm run`` spends most of its time on matplotlib, importing it and drawing the
+figures, while simulating and writing ``timeseries.nc``
 and ``summary.json`` keep one core busy. ``FigureWorker`` forks a process as soon as the
 scenario is loaded; it imports matplotlib while the first process simulates, then draws
 the figures (``plots.make_figures``, the very code an in-process run uses, so the PNGs
@@ -10,7 +10,7 @@ data. The run is published only once both are done (sim/output/results.py, sim/o
 
 Once the run arrives the worker forks a second drawer (matplotlib imported, the log
 shared copy-on-write), and the two take the figures from one queue, largest first
-(``DRAW_ORDER``): the paper run's 0.8 s of drawing takes 0.4 s on two cores. The drawer
+(``DRAW_ORDER``), so the drawing takes about half its time on two cores. The drawer
 is the worker's to end: a signal that ends the worker kills and reaps it first, and its
 error or the signal that ended it reaches the first process as the worker's own.
 
@@ -45,8 +45,8 @@ MAX_LOG_BYTES = 256 * 2**20
 #: Seconds ``close`` waits for the worker to end after it was told to, before ending it.
 JOIN_TIMEOUT_S = 5.0
 #: Idle CPUs (CPUs less the load average) a run needs to fork a worker: on a machine
-#: whose cores are busy the worker costs 0.2 s of CPU (its own heap, copied pages, the
-#: log sent) and gains no time (README, "The run path").
+#: whose cores are busy the worker costs CPU (its own heap, copied pages, the log sent)
+#: and gains no time (docs, "The run path").
 MIN_IDLE = 1.5
 #: The signals whose default action the worker restores.
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -384,7 +384,7 @@ def worker_for(scenario: Scenario, figures: bool) -> Any:
     yields None: the figures are then drawn in-process."""
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
     if wanted(figures, cores(), load) and hasattr(signal, "pthread_sigmask"):
-        import multiprocessing   # 10 ms: not for a run without a worker
+        import multiprocessing   # not imported by a run without a worker
 
         if "fork" in multiprocessing.get_all_start_methods():
             return FigureWorker(scenario)

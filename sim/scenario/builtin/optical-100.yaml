@@ -28,7 +28,7 @@ comms:
 # A launch gives each follower the leader's plan (its path parameters) and a surface
 # position fix (GNSS before diving), so the estimates start at the truth instead of the
 # paper's eta_hat(0) = 0, 50-100 m off in a large formation, which Eq. (12) on held
-# messages corrects only in ~50 s (issue 13; model/startup.py).
+# messages corrects only in ~50 s (model/startup.py).
 startup:
   estimates: plan
 

@@ -19,7 +19,7 @@ current:
 
 # A launch gives each follower the leader's plan (its path parameters) and a surface
 # position fix (GNSS before diving), so the estimates start at the truth instead of the
-# paper's eta_hat(0) = 0 (issue 13; model/startup.py). From 0, 2 runs of 100 lost the
+# paper's eta_hat(0) = 0 (model/startup.py). From 0, 2 runs of 100 lost the
 # leader for over 40 s and ended 41-75 m off.
 startup:
   estimates: plan
