@@ -29,8 +29,13 @@ docs: setup
 run: setup
 	.venv/bin/auvswarm run $(SCENARIO)
 
+# The suite leaves the checkout as it found it: no file a test writes stays behind.
 test: setup
-	$(PY) -m pytest -q
+	@before="$$(.ci/checkout-state)"; \
+	$(PY) -m pytest -q || exit $$?; \
+	after="$$(.ci/checkout-state)"; \
+	if [ "$$before" != "$$after" ]; then \
+	  printf 'make test: the suite left files in the checkout:\n%s\n' "$$after"; exit 1; fi
 
 figures: setup
 	.venv/bin/auvswarm run paper-dy2 --out runs/figures-paper-dy2
