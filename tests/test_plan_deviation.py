@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import auvswarm as aw
-from auvswarm.model import leader, method3, onboard, protocol, recovery, sil
+from auvswarm.model import deployed_swarm, leader, method3, onboard, protocol, recovery
 from auvswarm.sim.loop import deployed
 from auvswarm.sim.loop.runner import leader_parameters, model_parameters, plan_parameters
 from auvswarm.sim.scenario import ScenarioError, list_scenarios
@@ -78,7 +78,7 @@ def test_the_truth_is_flown_and_the_followers_hold_the_plan():
 
 @pytest.mark.parametrize("method", [protocol.M1, method3.M3])
 def test_tick_reads_the_flown_path_for_the_truth_and_the_plan_for_the_programs(method):
-    tick = sil.tick_function(2, 1, method)
+    tick = deployed_swarm.tick_function(2, 1, method)
     fed = {out: [name for name in ("lp", "plan")
                  if tick.sparsity_jac(name, out).nnz() > 0] for out in ("X_next", "p0", "e_p")}
     assert fed["p0"] == ["lp"] and fed["e_p"] == ["lp"]
@@ -86,7 +86,7 @@ def test_tick_reads_the_flown_path_for_the_truth_and_the_plan_for_the_programs(m
     # is the leader itself
     assert fed["X_next"] == (["plan"] if not method.centralized else ["lp"])
     if not method.centralized:
-        msg = sil.message_function(2, method)
+        msg = deployed_swarm.message_function(2, method)
         assert "lp" not in msg.name_in() and msg.sparsity_jac("plan", "msg").nnz() > 0
 
 

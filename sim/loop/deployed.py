@@ -2,7 +2,7 @@
 
 Used by ``runner.simulate`` when a scenario has a ``comms`` section. Each follower
 runs its onboard program (model/onboard.py) as a discrete-time program at the control
-rate (``control.rate``), the plants integrate continuously in between (model/sil.py),
+rate (``control.rate``), the plants integrate continuously in between (model/deployed_swarm.py),
 and the followers are coupled only by the messages the network (sim/comms/network.py)
 carries. Between two network events (a send, a delivery, a round's close, a mode
 switch) nothing is stepped in Python: the engine (sim/loop/engines.py) advances the whole
@@ -18,7 +18,7 @@ import numpy as np
 import scipy.sparse as sps
 from tqdm import tqdm
 
-from auvswarm.codegen.sil import MAX_BLOCK_TICKS, block_lengths
+from auvswarm.codegen.deployed_kernels import MAX_BLOCK_TICKS, block_lengths
 from auvswarm.model import leader, onboard, recovery, safety, swarm
 from auvswarm.model.spec import Method, Vehicle
 from auvswarm.sim.loop import engines
@@ -92,7 +92,7 @@ class _Loop:
 
     def disturbances(self, k: int, L: int) -> np.ndarray:
         """Ticks k..k+L−1: (rows, L·N·m), column (j·N + i)·m + s = tick j, follower i,
-        plant step s (model/sil.py)."""
+        plant step s (model/deployed_swarm.py)."""
         d = self.table[self.draw[k * self.m:(k + L) * self.m]]    # (L·m, N, rows)
         n, rows = d.shape[1], d.shape[2]
         d = d.reshape(L, self.m, n, rows)

@@ -1,10 +1,10 @@
 """Engines of the deployed swarm (software in the loop): who evaluates the ticks.
 
-Both evaluate the same functions of model/sil.py, a block of L control ticks with the
+Both evaluate the same functions of model/deployed_swarm.py, a block of L control ticks with the
 receive buffers held and the followers' messages, so the network (sim/comms/network.py)
 sees the same messages from either:
 
-* ``c``: the generated kernel (codegen/sil.py) compiled into the cache, one call per
+* ``c``: the generated kernel (codegen/deployed_kernels.py) compiled into the cache, one call per
   block of L ticks (``lengths``) with preallocated buffers;
 * ``casadi``: the CasADi interpreter on the (expanded) tick, tick by tick: the check.
 """
@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from auvswarm.codegen import binding, build
-from auvswarm.codegen import sil as sil_codegen
-from auvswarm.model import recovery, sil, swarm
+from auvswarm.codegen import deployed_kernels
+from auvswarm.model import deployed_swarm, recovery, swarm
 from auvswarm.model.spec import Method, Vehicle
 from auvswarm.sim.loop.backends import BackendUnavailable
 
@@ -75,9 +75,10 @@ class CasadiEngine:
         self.setup = setup
         self.lengths = setup.lengths
         s = setup
-        self._tick = sil.tick_function(s.n, s.m, s.method, s.vehicle, s.predict, s.shield)
+        self._tick = deployed_swarm.tick_function(s.n, s.m, s.method, s.vehicle, s.predict,
+                                                  s.shield)
         self._msg = (None if s.method.centralized
-                     else sil.message_function(s.n, s.method, s.vehicle, s.predict))
+                     else deployed_swarm.message_function(s.n, s.method, s.vehicle, s.predict))
         if s.n <= self.EXPAND_MAX:
             self._tick = self._tick.expand()
             self._msg = self._msg and self._msg.expand()
@@ -106,7 +107,7 @@ class CEngine:
 
     def __init__(self, setup: Setup, cc: str) -> None:
         self.setup = s = setup
-        kernel = sil_codegen.sil_kernel(s.n, s.m, s.lengths, s.method, s.vehicle, s.predict,
+        kernel = deployed_kernels.sil_kernel(s.n, s.m, s.lengths, s.method, s.vehicle, s.predict,
                                         s.shield)
         fns = binding.load(build.build(kernel, cc=cc).library, kernel.functions)
         self._msg = next((f for name, f in fns.items() if name.startswith("sil_message")),

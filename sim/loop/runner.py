@@ -98,7 +98,7 @@ def resolve_method(method: str | Method, field: str = "method") -> Method:
 
 def _backend_for(m: Method, veh: Vehicle, backend: str, deployed: bool = False) -> str:
     """The backend that runs ``m`` on ``veh``; ``deployed``: the swarm as deployed,
-    whose kernels are built from any vehicle's description (model/sil.py)."""
+    whose kernels are built from any vehicle's description (model/deployed_swarm.py)."""
     if backend not in BACKENDS:
         raise RunError(f"backend: unknown '{backend}', allowed: {', '.join(BACKENDS)}")
     able_veh = BACKENDS if deployed else veh.backends
@@ -156,7 +156,7 @@ def _path(sc: Scenario, m: Method, veh: Vehicle, backend: str, keep_state: bool,
           max_memory: float | None) -> tuple[bool, str]:
     """Whether ``m`` on ``veh`` runs as deployed (sim/loop/deployed.py) and on which backend;
     refuses, with a ``RunError``, what neither path runs."""
-    # the deployed kernels (model/sil.py) step a plant without own parameters or sensors
+    # the deployed kernels (model/deployed_swarm.py) step a plant without own parameters or sensors
     deployable = not (veh.n_own or veh.noise)
     # the swarm as deployed; Method 3 on a truth plant keeps the prescribed path's
     # interpreter (its path before the deployed swarm), the only one that steps it there

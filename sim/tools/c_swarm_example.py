@@ -28,7 +28,7 @@ SCENARIO, TICKS = "paper-dy2-deployed", 200
 
 def scenario(ticks: int = TICKS) -> Scenario:
     """``SCENARIO`` over ``ticks`` control ticks (within its first graph's dwell), with
-    the prediction of the committed program (codegen/sil.py's ``program_kernel``)."""
+    the prediction of the committed program (codegen/deployed_kernels.py's ``program_kernel``)."""
     sc = load_scenario(SCENARIO).with_settings({"comms.predict": True})
     return sc.with_overrides(t_final=ticks * control_period(sc))
 

@@ -1,4 +1,4 @@
-"""The swarm as deployed (model/onboard.py, model/sil.py, sim/loop/deployed.py)."""
+"""The swarm as deployed (model/onboard.py, model/deployed_swarm.py, sim/loop/deployed.py)."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""Kernels of the swarm as deployed (model/sil.py, model/onboard.py).
+"""Kernels of the swarm as deployed (model/deployed_swarm.py, model/onboard.py).
 
 * ``program_kernel(method)``: one follower's onboard program, the deployable artefact
   (``generated/follower_program_<law>``, committed; independent of N).
@@ -19,7 +19,7 @@ import hashlib
 
 import casadi as ca
 
-from auvswarm.model import onboard, protocol, sil, swarm
+from auvswarm.model import deployed_swarm, onboard, protocol, swarm
 from auvswarm.model.spec import Method, Vehicle
 from auvswarm.codegen.generate import Kernel
 
@@ -45,10 +45,10 @@ def program_kernel(method: Method = protocol.M1, predict: bool = True) -> Kernel
 
 def plant_kernel(veh: Vehicle = swarm.PLANT, m: int = 2) -> Kernel:
     """``plant_step_<vehicle>_m{m}``: one vehicle over one control tick and the leader's
-    message (model/sil.py, model/onboard.py): with the onboard programs, the parts of
+    message (model/deployed_swarm.py, model/onboard.py): with the onboard programs, the parts of
     the standalone swarm (c_example/swarm.c)."""
-    return casadi_kernel(f"plant_step_{sil.c_name(veh)}_m{m}",
-                (sil.plant_step_function(veh, m), onboard.leader_message()),
+    return casadi_kernel(f"plant_step_{deployed_swarm.c_name(veh)}_m{m}",
+                (deployed_swarm.plant_step_function(veh, m), onboard.leader_message()),
                 {"vehicle": veh.name, "m": m})
 
 
@@ -66,11 +66,12 @@ def sil_functions(n: int, m: int, lengths: tuple[int, ...], method: Method,
                   ) -> tuple[ca.Function, ...]:
     """The blocks for each L of ``lengths``, the single tick and the message function,
     sharing one tick Function (the code generator writes it once)."""
-    tick = sil.tick_function(n, m, method, veh, predict, shield)
-    blocks = tuple(sil.block_function(tick, n, m, L, method, veh) for L in lengths if L > 1)
+    tick = deployed_swarm.tick_function(n, m, method, veh, predict, shield)
+    blocks = tuple(deployed_swarm.block_function(tick, n, m, L, method, veh)
+                   for L in lengths if L > 1)
     if method.centralized:   # no messages
         return (*blocks, tick)
-    return (*blocks, tick, sil.message_function(n, method, veh, predict))
+    return (*blocks, tick, deployed_swarm.message_function(n, method, veh, predict))
 
 
 def sil_kernel(n: int, m: int, lengths: tuple[int, ...], method: Method = protocol.M1,
