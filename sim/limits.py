@@ -25,7 +25,6 @@ by a ``MemoryError`` half-way through. The numbers (all documented in README.md,
 
 from __future__ import annotations
 
-import argparse
 import os
 from pathlib import Path
 
@@ -115,14 +114,3 @@ def memory_problem(need: int, max_gib: float | None = None,
     where = "the machine has available" if max_gib is None else "--max-memory allows"
     return (f"the run needs about {need / GIB:.3g} GiB, more than the {bound / GIB:.3g} GiB "
             f"{where} ({hint})")
-
-
-def max_memory(text: str) -> float:
-    """argparse type of ``--max-memory``: a finite number of GiB > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0 < value < 1e9:
-        raise argparse.ArgumentTypeError(f"must be a number of GiB in (0, 1e9), got {text}")
-    return value

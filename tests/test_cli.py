@@ -374,7 +374,10 @@ def _modules_after(code: str) -> set[str]:
 def test_run_imports_no_other_command():
     mods = _modules_after("from auvswarm.sim.cli import main; main.build_parser('run')")
     assert not {"matplotlib", "casadi", "auvswarm.sim.output.animation", "auvswarm.sim.studies.compare",
-                "auvswarm.sim.studies.sweep.run", "auvswarm.sim.studies.verify"} & mods
+                "auvswarm.sim.studies.sweep.run", "auvswarm.sim.studies.verify",
+                "auvswarm.sim.output.viewer", "auvswarm.sim.tools.bench"} & mods
+    assert {m for m in mods if m.startswith("auvswarm.sim.cli.")} == {
+        "auvswarm.sim.cli.main", "auvswarm.sim.cli.args", "auvswarm.sim.cli.run"}
 
 
 def test_run_without_figures_imports_no_matplotlib():

@@ -1,6 +1,5 @@
 """``auvswarm bench``: smoke runs of its JSON and its pieces (timings are not tested)."""
 import json
-import re
 
 import casadi as ca
 import numpy as np
@@ -10,7 +9,6 @@ from auvswarm.codegen import build, calibrate, soa, swarm_kernel
 from auvswarm.model.registry import METHODS
 from auvswarm.sim.tools import bench
 from auvswarm.sim.cli import main as cli
-from auvswarm.sim.cli.args import UsageError
 
 
 def test_bench_writes_rows(tmp_path, capsys):
@@ -60,9 +58,12 @@ def test_lattice_and_chain_shapes():
     ([0], None, "--sizes: must be follower counts in 1..10000, got 0"),
     ([10001], None, "--sizes: must be follower counts in 1..10000, got 10001"),
     ([6], 0.0, "--sim-seconds: must be a number in (0, 100] s, got 0.0")])
-def test_bench_refuses_bad_sizes(sizes, sim_s, message):
-    with pytest.raises(UsageError, match=re.escape(message)):
-        bench.check_sizes(sizes, sim_s)
+def test_bench_refuses_bad_sizes(sizes, sim_s, message, capsys):
+    assert bench.size_problem(sizes, sim_s) == message
+    argv = ["bench", "--sizes", *map(str, sizes)] + ([] if sim_s is None else
+                                                   ["--sim-seconds", str(sim_s)])
+    assert cli.main(argv) == 2
+    assert capsys.readouterr().err == f"auvswarm: error: {message}\n"
 
 
 def test_loop_operations_count_the_loop_body_once_per_expression():

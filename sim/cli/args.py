@@ -1,5 +1,6 @@
-"""What every subcommand's parser shares: the program name, the usage error and the
-argument types. Subcommand modules import this, never sim/cli/main.py (which imports them)."""
+"""What every subcommand's parser shares: the program name, the usage error, the argument
+types and the one-line form of a message. Subcommand modules import this, never
+sim/cli/main.py (which imports them)."""
 from __future__ import annotations
 
 import argparse
@@ -7,9 +8,23 @@ import math
 
 PROG = "auvswarm"
 
+#: The longest message printed; the rest is elided (an error must not echo megabytes).
+MAX_MESSAGE = 2000
+
 
 class UsageError(Exception):
     """Bad command line; argparse's own error path would exit from inside parse_args."""
+
+
+def one_line(text: object) -> str:
+    """``text`` with newlines and other unprintable characters escaped as ``repr`` does
+    (``\\n``, ``\\x07``, ``\\udcff``), and cut to ``MAX_MESSAGE`` characters."""
+    raw = str(text)
+    # cut before escaping: a message may be hundreds of megabytes (an alias bomb echoed)
+    s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in raw[:MAX_MESSAGE])
+    if len(s) > MAX_MESSAGE or len(raw) > MAX_MESSAGE:
+        s = f"{s[:MAX_MESSAGE]}... ({len(raw) - MAX_MESSAGE} more characters)"
+    return s
 
 
 def positive_float(text: str) -> float:
@@ -31,4 +46,15 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def max_memory(text: str) -> float:
+    """argparse type of ``--max-memory``: a finite number of GiB > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0 < value < 1e9:
+        raise argparse.ArgumentTypeError(f"must be a number of GiB in (0, 1e9), got {text}")
     return value

@@ -4,9 +4,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvswarm.model.registry import METHODS
-from auvswarm.sim.scenario import load_scenario
 from auvswarm.codegen import build
+from auvswarm.model.registry import METHODS
+from auvswarm.sim.cli.args import UsageError
+from auvswarm.sim.scenario import load_scenario
 from auvswarm.sim.tools import kernels
 
 
@@ -41,7 +42,13 @@ def add_codegen(sub: argparse._SubParsersAction) -> None:
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from auvswarm.sim.tools import bench
-    return bench.main(args)
+
+    problem = bench.size_problem(args.sizes, args.sim_seconds)
+    if problem is not None:
+        raise UsageError(problem)
+    bench.report(args.sizes, args.backends, args.sim_seconds, args.repeats, args.threads,
+                 args.json)
+    return 0
 
 
 def add_bench(sub: argparse._SubParsersAction) -> None:
@@ -61,3 +68,4 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--backends", nargs="+", default=["c", "casadi", "numpy"],
                    choices=("c", "casadi", "numpy"), help="backends to time")
     p.set_defaults(func=_cmd_bench)
+

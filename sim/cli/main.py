@@ -1,8 +1,10 @@
-"""The ``auvswarm`` command line.
+"""The ``auvswarm`` command line: the entry point, the subcommand table and the error
+contract.
 
-Each subcommand is one ``_add_<name>(subparsers)`` function that builds its parser and
-sets ``func`` to the handler ``(args) -> int``; adding a command means writing one such
-function and listing it in ``commands()``.
+Each subcommand is one ``add_<name>(subparsers)`` function, in a module of sim/cli/ per
+group of subcommands, that builds its parser and sets ``func`` to the handler
+``(args) -> int``; adding a command means writing one such function and listing it in
+``COMMANDS``.
 
 Exit statuses, each failure with one line on stderr:
 
@@ -22,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import gc
 import importlib
 import signal
 import sys
@@ -31,11 +32,7 @@ import traceback
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 
-from auvswarm.sim.cli.args import PROG, UsageError, positive_float
-from auvswarm.sim.limits import max_memory
-
-#: The longest message printed; the rest is elided (an error must not echo megabytes).
-MAX_MESSAGE = 2000
+from auvswarm.sim.cli.args import MAX_MESSAGE, PROG, UsageError, one_line
 
 #: The signals main turns into a clean exit with status 128 + signal number.
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -71,117 +68,20 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def one_line(text: object) -> str:
-    """``text`` with newlines and other unprintable characters escaped as ``repr`` does
-    (``\\n``, ``\\x07``, ``\\udcff``), and cut to ``MAX_MESSAGE`` characters."""
-    raw = str(text)
-    # cut before escaping: a message may be hundreds of megabytes (an alias bomb echoed)
-    s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in raw[:MAX_MESSAGE])
-    if len(s) > MAX_MESSAGE or len(raw) > MAX_MESSAGE:
-        s = f"{s[:MAX_MESSAGE]}... ({len(raw) - MAX_MESSAGE} more characters)"
-    return s
-
-
-def _fmt(x: float | None, spec: str = ".3g") -> str:
-    return "-" if x is None else format(x, spec)
-
-
-def _print_table(summary: dict) -> None:
-    """Per-follower table of the main metrics of a summary."""
-    lo, hi = summary["steady_window"]
-    cols = [
-        ("EP max", summary["EP_steady_max"]),
-        ("EP rms", summary["EP_steady_rms"]),
-        ("t_conv", summary["convergence_time"]),
-        ("Eeta max", summary["Eeta_steady_max"]),
-        ("EV max", summary["EV_steady_max"]),
-        ("ED max", summary["ED_steady_max"]),
-        ("|q| max", summary["max_abs"]["q"]),
-        ("|tau_q| max", summary["max_abs"]["tau_q"]),
-        ("t |q|>qmax", summary["time_outside"]["q"]),
-    ]
-    print(one_line(f"{summary['scenario']} {summary['method']}: "
-                   f"steady window {lo:g}-{hi:g} s"))
-    print(f"{'':4}" + "".join(f"{name:>13}" for name, _ in cols))
-    for i in range(summary["n_followers"]):
-        row = "".join(f"{_fmt(None if v is None else v[i]):>13}" for _, v in cols)
-        print(f"F{i + 1:<3}{row}")
-
-
-def _cmd_run(args: argparse.Namespace) -> int:
-    # imported here, not at the top: see commands()
-    from auvswarm.sim import scenario as scenarios
-    from auvswarm.sim.output.figures.worker import worker_for
-
-    scenario = scenarios.load_scenario(args.scenario).with_overrides(
-        t_final=args.t_final, dt=args.dt, seed=args.seed)
-    # the objects of the imports (numpy, pydantic's models, CasADi) out of the collector's
-    # way for the rest of this short-lived command: its collections scanned them again
-    # and again, and once more at exit (about 50 ms of the paper run's 0.7 s); before
-    # the fork, so the worker's pages stay shared
-    gc.freeze()
-    # forked before the simulation: it imports matplotlib meanwhile (sim/output/figures/worker.py)
-    with worker_for(scenario, not args.no_figures) as worker:
-        from auvswarm.sim import api
-
-        run = api.simulate(scenario, method=args.method, backend=args.backend,
-                           progress=not args.no_progress, max_memory=args.max_memory)
-        check = getattr(args, "signals", Signals()).check
-        check()   # a signal the simulation swallowed: write nothing
-        out = run.save(args.out, figures=not args.no_figures, check=check, worker=worker)
-    _print_table(run.summary)
-    print(one_line(f"wrote {out}"))
-    if run.result.divergence is not None:
-        print(one_line(f"{PROG}: diverged: {run.result.divergence.message}"), file=sys.stderr)
-        return 1
-    return 0
-
-
-def _add_run(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("run", help="simulate a scenario and write a run directory")
-    p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
-    p.add_argument("--method", default="M1", help="control method (default: M1)")
-    p.add_argument("--out", metavar="DIR",
-                   help="run directory (default: runs/<scenario>-<method>-<time>)")
-    p.add_argument("--t-final", type=positive_float, metavar="T", help="horizon override (s)")
-    p.add_argument("--dt", type=positive_float, help="integration step override (s)")
-    p.add_argument("--seed", type=int, help="disturbance seed override")
-    p.add_argument("--backend", default="c", help="dynamics backend: c, casadi or numpy (default: c)")
-    p.add_argument("--max-memory", type=max_memory, metavar="GB",
-                   help="memory the run may take, in GiB (default: what the machine has available)")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    p.add_argument("--no-figures", action="store_true",
-                   help="write timeseries.nc and summary.json only (no PNGs)")
-    p.set_defaults(func=_cmd_run)
-
-
-def _cmd_scenarios(args: argparse.Namespace) -> int:
-    from auvswarm.sim.scenario import list_scenarios
-
-    for name in list_scenarios():
-        print(one_line(name))
-    return 0
-
-
-def _add_scenarios(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("scenarios", help="list the built-in scenarios")
-    p.set_defaults(func=_cmd_scenarios)
-
-
-#: The subcommands, in the order of ``--help``: (name, module, its ``add_<name>``); module
-#: None is this one. The modules are named, not imported, so that a command imports only
-#: what it runs (see ``commands``).
+#: The subcommands, in the order of ``--help``: (name, module, its ``add_<name>``). The
+#: modules are named, not imported, so that a command imports only what it runs (see
+#: ``commands``).
 COMMANDS = (
-    ("run", None, "_add_run"),
-    ("scenarios", None, "_add_scenarios"),
+    ("run", "auvswarm.sim.cli.run", "add_run"),
+    ("scenarios", "auvswarm.sim.cli.run", "add_scenarios"),
     ("codegen", "auvswarm.sim.cli.codegen", "add_codegen"),
     ("bench", "auvswarm.sim.cli.codegen", "add_bench"),
-    ("verify", "auvswarm.sim.studies.verify", "add_verify"),
-    ("lyapunov", "auvswarm.sim.studies.verify", "add_lyapunov"),
-    ("compare", "auvswarm.sim.studies.compare", "add_compare"),
-    ("animate", "auvswarm.sim.output.animation", "add_animate"),
-    ("view", "auvswarm.sim.output.viewer", "add_view"),
-    ("sweep", "auvswarm.sim.studies.sweep.run", "add_sweep"),
+    ("verify", "auvswarm.sim.cli.verify", "add_verify"),
+    ("lyapunov", "auvswarm.sim.cli.verify", "add_lyapunov"),
+    ("compare", "auvswarm.sim.cli.compare", "add_compare"),
+    ("animate", "auvswarm.sim.cli.view", "add_animate"),
+    ("view", "auvswarm.sim.cli.view", "add_view"),
+    ("sweep", "auvswarm.sim.cli.sweep", "add_sweep"),
 )
 
 
@@ -207,9 +107,7 @@ def commands(only: str | None = None
     """
     known = {name for name, _, _ in COMMANDS}
     chosen = [c for c in COMMANDS if only not in known or c[0] == only]
-    here = sys.modules[__name__]
-    return tuple(getattr(here if module is None else importlib.import_module(module), add)
-                 for _, module, add in chosen)
+    return tuple(getattr(importlib.import_module(module), add) for _, module, add in chosen)
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:

@@ -1,4 +1,4 @@
-"""``auvswarm animate``: a run directory as an animated GIF (or MP4).
+"""A run directory as an animated GIF (or MP4), what ``auvswarm animate`` writes.
 
 This module reads the run (``load_run``), picks the samples shown (``frame_indices``)
 and writes the file; what each frame shows is drawn by sim/output/animation_frames.py. GIF
@@ -6,7 +6,6 @@ through Pillow; MP4 through ffmpeg when it is on the PATH.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -21,7 +20,6 @@ from matplotlib import animation
 
 from auvswarm.model.registry import METHODS
 from auvswarm.sim.output.animation_frames import AnimateError, build_animation
-from auvswarm.sim.cli.args import UsageError, positive_float, positive_int
 from auvswarm.sim.output.atomic import atomic_write_bytes
 from auvswarm.sim.output.results import LEGACY_TIMESERIES, TIMESERIES, read_timeseries
 from auvswarm.sim.scenario import load_scenario
@@ -162,32 +160,3 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None,
                 writer.grab_frame()
         atomic_write_bytes(path, tmp_file.read_bytes())
     return path
-
-
-# --- Command line: ``auvswarm animate``. ---
-
-def _cmd_animate(args: argparse.Namespace) -> int:
-    """Run ``auvswarm animate``; a bad run directory or output name is a usage error."""
-    try:
-        scenario = None if args.scenario is None else load_scenario(args.scenario)
-        path = animate(args.run_dir, args.out, fps=args.fps, every=args.every,
-                       scenario=scenario)
-    except AnimateError as exc:
-        raise UsageError(str(exc)) from None
-    print(f"wrote {path}")
-    return 0
-
-
-def add_animate(sub: argparse._SubParsersAction) -> None:
-    """The ``animate`` subcommand (sim/cli/main.py lists it in ``COMMANDS``)."""
-    p = sub.add_parser("animate", help="animated GIF (or MP4) of a run directory")
-    p.add_argument("run_dir", metavar="RUN_DIR", help="directory written by auvswarm run")
-    p.add_argument("--out", metavar="FILE",
-                   help="output .gif, or .mp4 with ffmpeg (default: RUN_DIR/animation.gif)")
-    p.add_argument("--fps", type=positive_float, default=DEFAULT_FPS,
-                   help=f"frames per second (default: {DEFAULT_FPS})")
-    p.add_argument("--every", type=positive_int, metavar="K",
-                   help=f"every K-th logged sample (default: about {DEFAULT_FRAMES} frames)")
-    p.add_argument("--scenario", help="scenario of the run, if not the one named in "
-                   "summary.json (e.g. a YAML file run from another directory)")
-    p.set_defaults(func=_cmd_animate)

@@ -6,11 +6,10 @@ of up to ``MAX_FRAMES`` instants, with a time slider and a play button. Everythi
 page needs (plotly.js included) is in the file: it opens offline, from a file://
 address, and reads only the run's ``timeseries.nc`` (sim/output/dataset.py).
 
-``auvswarm view RUN_DIR [--out FILE]`` writes ``RUN_DIR/viewer.html``.
+``auvswarm view RUN_DIR [--out FILE]`` (sim/cli/view.py) writes ``RUN_DIR/viewer.html``.
 """
 from __future__ import annotations
 
-import argparse
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -169,34 +168,3 @@ def write_viewer(ds: xr.Dataset, path: str | os.PathLike,
                                               auto_play=False, div_id="viewer")
     atomic_write_bytes(path, html.encode())
     return Path(path)
-
-
-# --- command line (sim/cli/main.py lists it in COMMANDS) ---------------------------------
-
-def _cmd_view(args: argparse.Namespace) -> int:
-    import xarray as xr
-
-    from auvswarm.sim.cli.args import UsageError
-    from auvswarm.sim.output.dataset import FILE_NAME, scenario_raw
-    from auvswarm.sim.scenario import build_scenario
-
-    path = Path(args.run_dir) / FILE_NAME
-    if not path.is_file():
-        raise UsageError(f"{path}: missing (not a run directory written by auvswarm run)")
-    out = Path(args.out) if args.out else Path(args.run_dir) / "viewer.html"
-    try:
-        ds = xr.open_dataset(path, engine="netcdf4")
-    except (OSError, ValueError) as exc:
-        raise UsageError(f"{path}: unreadable ({exc})") from None
-    with ds:
-        raw = scenario_raw(ds)
-        print(write_viewer(ds, out, None if raw is None else build_scenario(raw).offsets))
-    return 0
-
-
-def add_view(sub: argparse._SubParsersAction) -> None:
-    """The ``view`` subparser."""
-    p = sub.add_parser("view", help="write an interactive 3D viewer (HTML) of a run")
-    p.add_argument("run_dir", help="run directory (auvswarm run, or one method of compare)")
-    p.add_argument("--out", metavar="FILE", help="HTML file (default: RUN_DIR/viewer.html)")
-    p.set_defaults(func=_cmd_view)

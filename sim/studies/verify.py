@@ -1,13 +1,11 @@
-"""``auvswarm verify`` and ``auvswarm lyapunov``: trajectories, reports, JSON.
+"""What ``auvswarm verify`` and ``auvswarm lyapunov`` run: trajectories, reports, JSON.
 
 The checks themselves are pure functions of the package model/verification/; this module
-only runs the scenario, feeds them numbers and prints.
+only runs the scenario, feeds them numbers and prints (the commands: sim/cli/verify.py).
 """
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,11 +14,10 @@ import numpy as np
 
 from auvswarm.model import swarm
 from auvswarm.model.registry import DEFAULT_VEHICLE
-from auvswarm.model.verification import conditions, lyapunov_bounds, lyapunov_forms, structure
+from auvswarm.model.verification import conditions, lyapunov_bounds, structure
 from auvswarm.model.verification import lyapunov_terms as ly
 from auvswarm.model.verification.common import Check, fmt
 from auvswarm.model.verification.derivations import derivation_checks
-from auvswarm.sim.cli.args import positive_float
 from auvswarm.sim.loop.disturbance import Disturbance
 from auvswarm.sim.loop.runner import leader_parameters, model_parameters, simulate
 from auvswarm.sim.scenario import Scenario, ScenarioError, load_scenario
@@ -130,68 +127,17 @@ def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20)
     return checks
 
 
-# --- command line (wired into sim/cli/main.py's COMMANDS) ---------------------------------
+def design_scenario(name: str, t_final: float | None = None) -> Scenario:
+    """Scenario ``name`` with its ``t_final`` override; its vehicle must be the design model
+    (the checks are of the paper's plant and its controller).
 
-def _error(message: str) -> int:
-    """Print ``auvswarm: error: message`` to stderr; the exit status 2 (bad input)."""
-    print(f"auvswarm: error: {message}", file=sys.stderr)
-    return 2
-
-
-def _scenario(args: argparse.Namespace) -> Scenario:
-    """The scenario named on the command line, with its ``--t-final`` override; its
-    vehicle the design model (the checks are of the paper's plant and its controller)."""
-    sc = load_scenario(args.scenario).with_overrides(t_final=args.t_final)
+    Raises
+    ------
+    ScenarioError
+        On a bad scenario, or a vehicle model other than the design model.
+    """
+    sc = load_scenario(name).with_overrides(t_final=t_final)
     if sc.vehicle.model != DEFAULT_VEHICLE:
         raise ScenarioError("vehicle.model", f"must be {DEFAULT_VEHICLE} (the design model "
                             f"the checks are of), got {sc.vehicle.model}")
     return sc
-
-
-def cmd_verify(args: argparse.Namespace) -> int:
-    """``auvswarm verify``: 0 if no check fails, 1 otherwise (2: bad input)."""
-    checks = run_checks(_scenario(args))
-    print_report(checks)
-    if args.json:
-        write_json(checks, args.json)
-    return 1 if any(c.status == "fail" for c in checks) else 0
-
-
-def add_verify(sub: argparse._SubParsersAction) -> None:
-    """The ``verify`` subparser."""
-    p = sub.add_parser("verify", help="check the model's derivations, gains, structure and "
-                       "Lyapunov terms against the paper")
-    p.add_argument("scenario", nargs="?", default="paper",
-                   help="built-in scenario name or YAML path (default: paper)")
-    p.add_argument("--json", metavar="FILE", help="also write the report as JSON")
-    p.add_argument("--t-final", type=positive_float, metavar="T",
-                   help="horizon override for the simulated checks (s)")
-    p.set_defaults(func=cmd_verify)
-
-
-def cmd_lyapunov(args: argparse.Namespace) -> int:
-    """``auvswarm lyapunov``: print one term (or ``--list`` them)."""
-    if args.list:
-        for term in ly.TERMS:
-            print(f"{term:<20} {ly.EQUATIONS[term]:<12} {ly.DESCRIPTIONS[term]}")
-        return 0
-    if args.term is None:
-        return _error(f"lyapunov: name a term or use --list; terms: {', '.join(ly.TERMS)}")
-    if args.term not in ly.TERMS:
-        return _error(f"unknown Lyapunov term {args.term!r}; terms: {', '.join(ly.TERMS)}")
-    sc = _scenario(args)
-    text = lyapunov_forms.describe(args.term, model_parameters(sc), sc, latex=args.latex)
-    print(text)
-    return 0
-
-
-def add_lyapunov(sub: argparse._SubParsersAction) -> None:
-    """The ``lyapunov`` subparser."""
-    p = sub.add_parser("lyapunov", help="print a Lyapunov function of the paper as the "
-                       "model builds it")
-    p.add_argument("term", nargs="?", help="the term (see --list)")
-    p.add_argument("scenario", nargs="?", default="paper",
-                   help="built-in scenario name or YAML path (default: paper)")
-    p.add_argument("--latex", action="store_true", help="print the expressions as LaTeX")
-    p.add_argument("--list", action="store_true", help="list the terms")
-    p.set_defaults(func=cmd_lyapunov, t_final=None)   # the full horizon, always

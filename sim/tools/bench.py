@@ -26,7 +26,6 @@ scalar (no vectorization, the scalar libm), the time the best scalar code would 
 """
 from __future__ import annotations
 
-import argparse
 import contextlib
 import json
 import os
@@ -49,7 +48,6 @@ from auvswarm.codegen import build, calibrate, swarm_binding, swarm_kernel
 from auvswarm.model import kernels, swarm
 from auvswarm.model.registry import METHODS
 from auvswarm.sim import limits
-from auvswarm.sim.cli.args import UsageError
 from auvswarm.sim.loop.disturbance import Disturbance
 from auvswarm.sim.loop.runner import leader_parameters, model_parameters, simulate
 from auvswarm.sim.scenario import Scenario, load_scenario
@@ -309,28 +307,24 @@ def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 
     return out
 
 
-def check_sizes(sizes: list[int], sim_s: float | None) -> None:
-    """Refuse, before anything runs, a size or a duration past the limits.
-
-    Raises
-    ------
-    UsageError
-        Naming ``--sizes`` or ``--sim-seconds`` and what is allowed.
-    """
+def size_problem(sizes: list[int], sim_s: float | None) -> str | None:
+    """Why a size or a duration is past the limits (None if none is), checked before
+    anything runs: the message names ``--sizes`` or ``--sim-seconds`` and what is allowed."""
     if sim_s is not None and not 0 < sim_s <= MAX_SIM_S:
-        raise UsageError(f"--sim-seconds: must be a number in (0, {MAX_SIM_S:g}] s, got {sim_s}")
+        return f"--sim-seconds: must be a number in (0, {MAX_SIM_S:g}] s, got {sim_s}"
     for n in sizes:
         if not 1 <= n <= MAX_KERNEL_FOLLOWERS:
-            raise UsageError(f"--sizes: must be follower counts in "
-                             f"1..{MAX_KERNEL_FOLLOWERS}, got {n}")
+            return f"--sizes: must be follower counts in 1..{MAX_KERNEL_FOLLOWERS}, got {n}"
         t = sim_s if sim_s is not None else KERNEL_SIM_S.get(n, 0.2)
         need = limits.run_bytes(n, int(t / BENCH_LOG_DT) + 1, 0)
         problem = limits.memory_problem(need, hint="bench fewer followers or fewer --sim-seconds")
         if problem is not None:
-            raise UsageError(f"--sizes {n}: {problem}")
+            return f"--sizes {n}: {problem}"
+    return None
 
 
-def _print(result: dict) -> None:
+def print_result(result: dict) -> None:
+    """The tables of ``run``'s result, and the roofline's and the threads' lines."""
     print(_table(result["kernel"], result["runs"]))
     roof = result.get("roofline")
     if roof:
@@ -358,17 +352,18 @@ def _print(result: dict) -> None:
     print(f"load average during the bench: {result['load_average'][0]:.2f}")
 
 
-def main(args: argparse.Namespace) -> int:
-    """Run the bench, print the tables, write the JSON if asked."""
-    check_sizes(args.sizes, args.sim_seconds)
-    if "c" in args.backends and build.find_compiler() is None:
+def report(sizes: list[int], backends: list[str], sim_s: float | None = None,
+           repeats: int = 5, threads: bool = False, json_path: str | None = None) -> dict:
+    """Run the bench (without C where no compiler is found), print the tables and write
+    the JSON to ``json_path`` if given; returns ``run``'s result."""
+    if "c" in backends and build.find_compiler() is None:
         print("auvswarm bench: no C compiler; timing the other backends only")
-        args.backends = [b for b in args.backends if b != "c"]
-    result = run(args.sizes, args.backends, args.sim_seconds, args.repeats, args.threads)
-    _print(result)
-    if args.json:
-        path = Path(args.json)
+        backends = [b for b in backends if b != "c"]
+    result = run(sizes, backends, sim_s, repeats, threads)
+    print_result(result)
+    if json_path:
+        path = Path(json_path)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result, indent=2))
         print(f"wrote {path}")
-    return 0
+    return result

@@ -18,8 +18,8 @@ Layout of the campaign directory::
     hist-<metric>.png   histograms of the key metrics
     success-<x>-<y>.png the success rate over the first two varied settings
 
-Every file is written atomically (sim/output/results.py). This module holds the command and
-``run_campaign``; the parts are
+Every file is written atomically (sim/output/results.py). This module holds ``make_campaign`` and
+``run_campaign`` (the command: sim/cli/sweep.py); the parts are
 
 - sim/studies/sweep/vary.py: ``--vary`` parsed, typed and checked (``Vary``, ``SweepError``);
 - sim/studies/sweep/campaign.py: ``Campaign`` and the row files (resume);
@@ -29,8 +29,6 @@ Every file is written atomically (sim/output/results.py). This module holds the 
 """
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -38,23 +36,19 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from auvswarm.sim.cli.args import positive_float, positive_int
 from auvswarm.sim.output.atomic import atomic_write_json
 from auvswarm.model.registry import METHODS
-from auvswarm.sim.limits import max_memory
 from auvswarm.sim.loop.runner import BACKENDS, RunError, check_memory
-from auvswarm.sim.scenario import Scenario, ScenarioError, load_scenario
+from auvswarm.sim.scenario import Scenario, load_scenario
 from auvswarm.sim.studies.sweep.campaign import Campaign, pending_runs, write_row
-from auvswarm.sim.studies.sweep.pool import check_scheduler, run_dask, run_local
+from auvswarm.sim.studies.sweep.pool import run_dask, run_local
 from auvswarm.sim.studies.sweep.report import (summarize_campaign, table_rows, write_figures,
     write_table)
 from auvswarm.sim.studies.sweep.vary import (SweepError, Vary, check_cells, check_draws,
     grid_cells, parse_vary, read_varies)
 
-__all__ = ["Campaign", "CampaignResult", "SweepError", "Vary", "add_sweep", "make_campaign",
-           "parse_vary", "run_campaign"]
-
-PROG = "auvswarm sweep"
+__all__ = ["Campaign", "CampaignResult", "SweepError", "Vary", "make_campaign", "parse_vary",
+           "run_campaign"]
 
 
 @dataclass
@@ -118,8 +112,6 @@ def run_campaign(campaign: Campaign, out: str | Path, workers: int = 2, schedule
                           summary["wall_time_s"])
 
 
-# --- Command line. ---
-
 def make_campaign(scenario: str | Scenario, runs: int, vary: Iterable[str] = (), method: str = "M1",
                   backend: str = "c", t_final: float | None = None,
                   seed: int | None = None, max_memory: float | None = None,
@@ -156,57 +148,3 @@ def make_campaign(scenario: str | Scenario, runs: int, vary: Iterable[str] = (),
     check_cells(sc, cells)
     return Campaign(sc, runs * len(cells), varies, method, backend, t_final, seed, max_memory,
                     grid=True, per_cell=runs)
-
-
-def _cmd_sweep(args: argparse.Namespace) -> int:
-    """Run ``auvswarm sweep``: 0 if every run is ok, 1 if some failed, 2 on bad arguments."""
-    try:
-        campaign = make_campaign(args.scenario, args.runs, args.vary, args.method, args.backend,
-                                 args.t_final, args.seed, args.max_memory, args.grid)
-        if args.scheduler is not None:
-            check_scheduler(args.scheduler)
-        out = Path(args.out or f"runs/sweep-{campaign.scenario.name}-{campaign.method}")
-        res = run_campaign(campaign, out, workers=args.workers, scheduler=args.scheduler,
-                           progress=not args.no_progress)
-    except (SweepError, ScenarioError) as err:
-        print(f"auvswarm: error: {err}", file=sys.stderr)
-        return 2
-    s = res.summary
-    print(f"{campaign.scenario.name} {campaign.method}: {s['ok']}/{s['runs']} runs ok, "
-          f"{len(res.computed) + len(res.failed)} computed now, {len(res.skipped)} skipped, "
-          f"{res.wall_time_s:.1f} s")
-    for col, d in s["key_metrics"].items():
-        if d["n"]:
-            print(f"  {col:32} median {d['median']:.4g}  p95 {d['p95']:.4g}  worst {d['worst']:.4g}"
-                  + (f"  ({d['missing']} missing)" if d["missing"] else ""))
-    if res.failed:
-        print(f"{PROG}: {len(res.failed)} runs failed: {res.failed[:10]} (see {out}/rows)", file=sys.stderr)
-    print(f"wrote {out}")
-    return 1 if res.failed else 0
-
-
-def add_sweep(sub: argparse._SubParsersAction) -> None:
-    """The ``sweep`` subcommand (listed in ``auvswarm.sim.cli.main.COMMANDS``)."""
-    p = sub.add_parser("sweep", help="Monte Carlo campaign: R seeded variations of a scenario")
-    p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
-    p.add_argument("--runs", type=positive_int, required=True, metavar="R",
-                   help="number of runs (with --grid: runs per cell)")
-    p.add_argument("--vary", action="append", default=[], metavar="KEY=RANGE",
-                   help="vary a setting per run: KEY=lo:hi (uniform) or KEY=a,b,c (choice); "
-                        "KEY is a dotted scenario path, e.g. gains.kinematic.b_x (repeatable)")
-    p.add_argument("--grid", action="store_true",
-                   help="run every combination of the --vary values (lists a,b,c or integer "
-                        "ranges), R runs per cell on the same R seeds")
-    p.add_argument("--out", metavar="DIR", help="campaign directory (default: runs/sweep-<scenario>-<method>)")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask distributed scheduler address")
-    p.add_argument("--workers", type=positive_int, default=2, metavar="W",
-                   help="local process pool size (default: 2)")
-    p.add_argument("--t-final", type=positive_float, metavar="T", help="horizon override (s)")
-    p.add_argument("--method", default="M1", help="control method (default: M1)")
-    p.add_argument("--backend", default="c", help="dynamics backend (default: c)")
-    p.add_argument("--seed", type=int, metavar="S",
-                   help="seed of the varied settings (default: the scenario's seed)")
-    p.add_argument("--max-memory", type=max_memory, metavar="GB",
-                   help="memory a run may take, in GiB (default: what the machine has available)")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    p.set_defaults(func=_cmd_sweep)

@@ -1,0 +1,95 @@
+"""The ``auvswarm run`` and ``auvswarm scenarios`` subcommands (listed in sim/cli/main.py)."""
+from __future__ import annotations
+
+import argparse
+import gc
+import sys
+
+from auvswarm.sim.cli.args import PROG, max_memory, one_line, positive_float
+
+
+def _fmt(x: float | None, spec: str = ".3g") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def _print_table(summary: dict) -> None:
+    """Per-follower table of the main metrics of a summary."""
+    lo, hi = summary["steady_window"]
+    cols = [
+        ("EP max", summary["EP_steady_max"]),
+        ("EP rms", summary["EP_steady_rms"]),
+        ("t_conv", summary["convergence_time"]),
+        ("Eeta max", summary["Eeta_steady_max"]),
+        ("EV max", summary["EV_steady_max"]),
+        ("ED max", summary["ED_steady_max"]),
+        ("|q| max", summary["max_abs"]["q"]),
+        ("|tau_q| max", summary["max_abs"]["tau_q"]),
+        ("t |q|>qmax", summary["time_outside"]["q"]),
+    ]
+    print(one_line(f"{summary['scenario']} {summary['method']}: "
+                   f"steady window {lo:g}-{hi:g} s"))
+    print(f"{'':4}" + "".join(f"{name:>13}" for name, _ in cols))
+    for i in range(summary["n_followers"]):
+        row = "".join(f"{_fmt(None if v is None else v[i]):>13}" for _, v in cols)
+        print(f"F{i + 1:<3}{row}")
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    # imported here, not at the top: see sim/cli/main.py's commands()
+    from auvswarm.sim import scenario as scenarios
+    from auvswarm.sim.output.figures.worker import worker_for
+
+    scenario = scenarios.load_scenario(args.scenario).with_overrides(
+        t_final=args.t_final, dt=args.dt, seed=args.seed)
+    # the objects of the imports (numpy, pydantic's models, CasADi) out of the collector's
+    # way for the rest of this short-lived command: its collections scanned them again
+    # and again, and once more at exit; before the fork, so the worker's pages stay shared
+    gc.freeze()
+    # forked before the simulation: it imports matplotlib meanwhile (sim/output/figures/worker.py)
+    with worker_for(scenario, not args.no_figures) as worker:
+        from auvswarm.sim import api
+
+        run = api.simulate(scenario, method=args.method, backend=args.backend,
+                           progress=not args.no_progress, max_memory=args.max_memory)
+        check = args.signals.check
+        check()   # a signal the simulation swallowed: write nothing
+        out = run.save(args.out, figures=not args.no_figures, check=check, worker=worker)
+    _print_table(run.summary)
+    print(one_line(f"wrote {out}"))
+    if run.result.divergence is not None:
+        print(one_line(f"{PROG}: diverged: {run.result.divergence.message}"), file=sys.stderr)
+        return 1
+    return 0
+
+
+def add_run(sub: argparse._SubParsersAction) -> None:
+    """``auvswarm run SCENARIO [--method M] [--out DIR] [--t-final T] ...``."""
+    p = sub.add_parser("run", help="simulate a scenario and write a run directory")
+    p.add_argument("scenario", help="built-in scenario name or path to a YAML file")
+    p.add_argument("--method", default="M1", help="control method (default: M1)")
+    p.add_argument("--out", metavar="DIR",
+                   help="run directory (default: runs/<scenario>-<method>-<time>)")
+    p.add_argument("--t-final", type=positive_float, metavar="T", help="horizon override (s)")
+    p.add_argument("--dt", type=positive_float, help="integration step override (s)")
+    p.add_argument("--seed", type=int, help="disturbance seed override")
+    p.add_argument("--backend", default="c", help="dynamics backend: c, casadi or numpy (default: c)")
+    p.add_argument("--max-memory", type=max_memory, metavar="GB",
+                   help="memory the run may take, in GiB (default: what the machine has available)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.add_argument("--no-figures", action="store_true",
+                   help="write timeseries.nc and summary.json only (no PNGs)")
+    p.set_defaults(func=_cmd_run)
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from auvswarm.sim.scenario import list_scenarios
+
+    for name in list_scenarios():
+        print(one_line(name))
+    return 0
+
+
+def add_scenarios(sub: argparse._SubParsersAction) -> None:
+    """``auvswarm scenarios``."""
+    p = sub.add_parser("scenarios", help="list the built-in scenarios")
+    p.set_defaults(func=_cmd_scenarios)
