@@ -51,13 +51,13 @@ bench: setup
 .PHONY: bench-deployed
 BENCH_ARGS ?=
 bench-deployed: setup
-	$(PY) -m auvswarm.sim.tools.bench_deployed --json runs/bench-deployed.json $(BENCH_ARGS)
+	.venv/bin/auvswarm bench-deployed --json runs/bench-deployed.json $(BENCH_ARGS)
 
 # Standalone C examples, no Python (c_example/): one follower's onboard controller, and
 # a swarm of onboard programs exchanging messages through a C array.
 c-example: setup
-	$(PY) -m auvswarm.sim.tools.c_example build/c_example/inputs.h
-	$(PY) -m auvswarm.sim.tools.c_swarm_example build/c_example/swarm_inputs.h
+	.venv/bin/auvswarm c-inputs follower build/c_example/inputs.h
+	.venv/bin/auvswarm c-inputs swarm build/c_example/swarm_inputs.h
 	$(MAKE) -C c_example run OUT=../build/c_example
 
 # The paper's comparison (Methods 1-3, Figs. 4-6) on paper-dy2 and paper (and SCENARIO).
@@ -78,12 +78,12 @@ sweep: setup
 ROBUST_SCENARIO ?= paper-6dof
 ROBUST_RUNS ?= 50
 robustness: setup
-	.venv/bin/python -m auvswarm.sim.studies.robustness $(ROBUST_SCENARIO) $(ROBUST_RUNS) runs/robustness
+	.venv/bin/auvswarm report robustness $(ROBUST_SCENARIO) --runs $(ROBUST_RUNS) --out runs/robustness
 
 # Methods 1-3 on the 6-DOF truth plant beside the 5-DOF design model (sim/studies/sixdof.py)
 .PHONY: sixdof-report
 sixdof-report: setup
-	.venv/bin/python -m auvswarm.sim.studies.sixdof
+	.venv/bin/auvswarm report sixdof
 
 # The underwater channels' campaigns (README "Underwater channels"):
 # make channel-sweeps RUNS=100 SWEEP_ARGS='--workers 2'
@@ -121,7 +121,7 @@ campaigns: setup
 	$(CAMPAIGN_SWEEP) acoustic-100 --grid --runs $(CELL) --out $(CAMPAIGNS)/map-acoustic-100-round \
 	  --vary comms.period=13.0,20.0,30.0,45.0,61.0 --vary comms.drop=0.05,0.3 \
 	  --vary comms.acoustic.preamble=0.0 --vary comms.acoustic.bit_rate=100000.0
-	$(PY) -m auvswarm.sim.studies.sweep.table $(CAMPAIGNS)/range-comms $(CAMPAIGNS)/acoustic-6 \
+	.venv/bin/auvswarm report campaigns $(CAMPAIGNS)/range-comms $(CAMPAIGNS)/acoustic-6 \
 	  $(CAMPAIGNS)/optical-100 $(CAMPAIGNS)/acoustic-100 $(CAMPAIGNS)/map-range-comms \
 	  $(CAMPAIGNS)/map-acoustic-6 $(CAMPAIGNS)/map-optical-100 \
 	  $(CAMPAIGNS)/map-optical-100-period $(CAMPAIGNS)/map-acoustic-100-round \

@@ -2,7 +2,7 @@
  *
  * Links the generated kernel follower_onboard_method1 (generated/) and runs it for
  * EXAMPLE_STEPS controller periods on inputs recorded from a Python run (inputs.h,
- * written by `python -m auvswarm.sim.tools.c_example`). The controller state starts at
+ * written by `auvswarm c-inputs follower`). The controller state starts at
  * the recorded initial state and is advanced with the kernel's c_next, as on a
  * vehicle. Each line: the step, then tau (3), eta_hat (6), eta_hat_dot (6),
  * c_dot (33), c_next (33), in %.17g.

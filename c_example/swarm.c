@@ -2,7 +2,7 @@
  *
  * Links the generated onboard program follower_program_method1 and the generated plant
  * step plant_step_paper_5dof_m2 (generated/), and runs TICKS control ticks of the swarm
- * recorded by `python -m auvswarm.sim.tools.c_swarm_example` (swarm_inputs.h). At each tick,
+ * recorded by `auvswarm c-inputs swarm` (swarm_inputs.h). At each tick,
  * as sim/loop/deployed.py does under an ideal network (every tick, no delay, no loss):
  *   1. every follower's program writes its message from its state and receive buffer;
  *   2. the network: each receive buffer is cleared and every message a follower hears

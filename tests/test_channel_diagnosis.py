@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from auvswarm.sim.cli import main as cli
 from auvswarm.sim.studies import channels as cd
 from auvswarm.sim.loop.metrics import summarize
 from auvswarm.sim.loop.runner import simulate
@@ -27,5 +28,5 @@ def test_diagnosis_of_a_short_range_comms_run(capsys):
     assert len(d["round"]) == 11 and d["round"][-1][0] == pytest.approx(6.0)
     assert all(0.0 <= e < 1.0 for _, e in d["round"])      # started from the plan
     assert d["degree"] == summary["comms"]["mean_degree"]
-    assert cd.main(["range-comms", "--set", "comms.bogus=1"]) == 2
+    assert cli.main(["report", "channels", "range-comms", "--set", "comms.bogus=1"]) == 2
     assert capsys.readouterr().err.startswith("auvswarm: error: comms.bogus")

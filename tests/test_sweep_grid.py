@@ -199,8 +199,8 @@ def test_table_lines_per_campaign_and_per_cell(tmp_path, capsys):
              "convergence_time.max": 20.0 + r, "EP_steady_max.max": [0.1, 0.2, 0.25, 0.4][r],
              "min_distance.min": [1.5, 0.9, 1.2, 1.1][r]} for r in range(4)]
     _write_campaign(tmp_path / "plain", plain, flat)
-    assert table.main([str(tmp_path / "plain"), str(tmp_path / "map"),
-                             "--out", str(tmp_path / "t")]) == 0
+    assert cli.main(["report", "campaigns", str(tmp_path / "plain"), str(tmp_path / "map"),
+                     "--out", str(tmp_path / "t")]) == 0
     lines = table.campaign_lines(tmp_path / "plain")
     assert lines == [{"campaign": "range-comms (plain)", "cell": "all", "runs": 4,
                       "converged": "4/4", "EP median": "0.225", "EP p95": "0.377",
@@ -212,5 +212,5 @@ def test_table_lines_per_campaign_and_per_cell(tmp_path, capsys):
         ("period=1.0, drop=0.9", "0/3")]
     text = (tmp_path / "t" / "campaigns.md").read_text()
     assert text.count("\n") == 2 + 1 + 6 and "| range-comms (plain) | all | 4 | 4/4 |" in text
-    assert table.main([str(tmp_path), "--out", str(tmp_path / "t")]) == 2
+    assert cli.main(["report", "campaigns", str(tmp_path), "--out", str(tmp_path / "t")]) == 2
     assert capsys.readouterr().err.startswith("auvswarm: error: dirs: not a campaign directory")

@@ -1,4 +1,6 @@
-"""The ``auvswarm codegen`` and ``auvswarm bench`` subcommands (listed in sim/cli/main.py)."""
+"""The subcommands of the generated code (listed in sim/cli/main.py): ``codegen``, the
+benchmarks ``bench``, ``bench-deployed`` and ``bench-format``, and ``c-inputs``, the C
+examples' inputs. What they run is in codegen/ and sim/tools/."""
 from __future__ import annotations
 
 import argparse
@@ -6,7 +8,7 @@ from pathlib import Path
 
 from auvswarm.codegen import build
 from auvswarm.model.registry import METHODS
-from auvswarm.sim.cli.args import UsageError
+from auvswarm.sim.cli.args import UsageError, positive_int
 from auvswarm.sim.scenario import load_scenario
 from auvswarm.sim.tools import kernels
 
@@ -69,3 +71,58 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
                    choices=("c", "casadi", "numpy"), help="backends to time")
     p.set_defaults(func=_cmd_bench)
 
+
+def _cmd_bench_deployed(args: argparse.Namespace) -> int:
+    from auvswarm.sim.tools import bench_deployed
+
+    bench_deployed.report(args.repeats, args.large, args.json)
+    return 0
+
+
+def add_bench_deployed(sub: argparse._SubParsersAction) -> None:
+    """``auvswarm bench-deployed [--json FILE] [--repeats R] [--large]``."""
+    p = sub.add_parser("bench-deployed", help="time the swarm as deployed: engines and "
+                       "paths side by side")
+    p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    p.add_argument("--repeats", type=positive_int, default=3, metavar="R",
+                   help="the median of this many interleaved runs (default: 3)")
+    p.add_argument("--large", action="store_true", help="also swarm-1000-comms")
+    p.set_defaults(func=_cmd_bench_deployed)
+
+
+def _cmd_bench_format(args: argparse.Namespace) -> int:
+    from auvswarm.sim.tools import format_bench
+
+    format_bench.report(Path(args.run_dir), args.reps, None if args.out is None else Path(args.out))
+    return 0
+
+
+def add_bench_format(sub: argparse._SubParsersAction) -> None:
+    """``auvswarm bench-format RUN_DIR [--reps R] [--out DIR]``."""
+    p = sub.add_parser("bench-format", help="time a run's log written in the candidate "
+                       "formats (npz, netCDF, zarr where installed)")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="directory written by auvswarm run")
+    p.add_argument("--reps", type=positive_int, default=5, metavar="R",
+                   help="the median of this many writes (default: 5)")
+    p.add_argument("--out", metavar="DIR", help="where to write (default: a temporary folder)")
+    p.set_defaults(func=_cmd_bench_format)
+
+
+def _cmd_c_inputs(args: argparse.Namespace) -> int:
+    if args.example == "follower":
+        from auvswarm.sim.tools import c_example as example
+    else:
+        from auvswarm.sim.tools import c_swarm_example as example
+    print(f"wrote {example.write_inputs(Path(args.out))}")
+    return 0
+
+
+def add_c_inputs(sub: argparse._SubParsersAction) -> None:
+    """``auvswarm c-inputs follower|swarm OUT.h``."""
+    p = sub.add_parser("c-inputs", help="record the inputs of a standalone C example "
+                       "(c_example/) as a C header")
+    p.add_argument("example", choices=("follower", "swarm"),
+                   help="follower: one follower's onboard controller (main.c); swarm: the "
+                        "swarm of onboard programs (swarm.c)")
+    p.add_argument("out", metavar="OUT.h", help="the header to write")
+    p.set_defaults(func=_cmd_c_inputs)

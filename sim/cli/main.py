@@ -76,12 +76,16 @@ COMMANDS = (
     ("scenarios", "auvswarm.sim.cli.run", "add_scenarios"),
     ("codegen", "auvswarm.sim.cli.codegen", "add_codegen"),
     ("bench", "auvswarm.sim.cli.codegen", "add_bench"),
+    ("bench-deployed", "auvswarm.sim.cli.codegen", "add_bench_deployed"),
+    ("bench-format", "auvswarm.sim.cli.codegen", "add_bench_format"),
+    ("c-inputs", "auvswarm.sim.cli.codegen", "add_c_inputs"),
     ("verify", "auvswarm.sim.cli.verify", "add_verify"),
     ("lyapunov", "auvswarm.sim.cli.verify", "add_lyapunov"),
     ("compare", "auvswarm.sim.cli.compare", "add_compare"),
     ("animate", "auvswarm.sim.cli.view", "add_animate"),
     ("view", "auvswarm.sim.cli.view", "add_view"),
     ("sweep", "auvswarm.sim.cli.sweep", "add_sweep"),
+    ("report", "auvswarm.sim.cli.report", "add_report"),
 )
 
 
@@ -119,11 +123,21 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
                                 parser_class=_Parser)
     for add in commands(only):
         add(sub)
-    for p in sub.choices.values():
+    for p in _subparsers(parser):
         # also after the subcommand; SUPPRESS keeps a global --debug from being reset
         p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                        help=argparse.SUPPRESS)
     return parser
+
+
+def _subparsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    """The parsers below ``parser`` at any depth (``report`` has subcommands of its own)."""
+    out = []
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for p in action.choices.values():
+                out += [p, *_subparsers(p)]
+    return out
 
 
 def _bad_input() -> tuple[type[BaseException], ...]:

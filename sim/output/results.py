@@ -134,7 +134,7 @@ def _write_files(result: SimResult, scenario: Scenario, folder: Path, figures: b
     # the worker draws the figures meanwhile, when it takes them (sim/output/figures/worker.py)
     drawn = figures and worker is not None and worker.start(result, scenario, folder)
     # uncompressed: gzip made swarm-1000's log 1.3x smaller for 14x the write time
-    # (python -m auvswarm.sim.tools.format_bench)
+    # (auvswarm bench-format)
     write_timeseries(folder / TIMESERIES, result, scenario)
     summary = metrics.summarize(result, scenario) if summary is None else summary
     atomic_write_json(folder / "summary.json", summary)

@@ -1,4 +1,4 @@
-"""Why a swarm on a channel falls short: ``python -m auvswarm.sim.studies.channels``.
+"""Why a swarm on a channel falls short: ``auvswarm report channels``.
 
 Issue 13's optical-100 and acoustic-100 do not converge. This runs one seed of a
 scenario (with dotted settings, as ``sweep --vary`` names them) and splits the steady
@@ -13,8 +13,6 @@ their tracking does, the way the README's diagnosis reads it:
 """
 from __future__ import annotations
 
-import argparse
-import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -73,30 +71,27 @@ def diagnose(log: dict, summary: dict, period: float) -> dict:
             "degree": comms.get("mean_degree"), "leader_links": comms.get("mean_leader_links")}
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the scenario and print its diagnosis."""
-    from auvswarm.sim.loop.runner import simulate
-    from auvswarm.sim.scenario import ScenarioError, load_scenario
+def report(scenario: str, seed: int = 1, settings: Sequence[str] = ()) -> None:
+    """Run ``scenario`` (a name or a YAML path) with seed ``seed`` and the dotted
+    ``settings`` (``KEY=VALUE``, a YAML value each, as ``sweep --vary`` names them), and
+    print its diagnosis.
 
-    p = argparse.ArgumentParser(prog="python -m auvswarm.sim.studies.channels",
-                                description=__doc__.split("\n")[0])
-    p.add_argument("scenario")
-    p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="a dotted setting (YAML value), as sweep --vary names it")
-    args = p.parse_args(argv)
-    try:
-        over = {k.strip(): yaml.safe_load(v) for k, _, v in (s.partition("=") for s in args.set)}
-        sc = load_scenario(args.scenario).with_settings(over).with_overrides(seed=args.seed)
-    except (ScenarioError, yaml.YAMLError) as err:
-        print(f"auvswarm: error: {' '.join(str(err).split())}", file=sys.stderr)
-        return 2
+    Raises
+    ------
+    ScenarioError, yaml.YAMLError
+        On a bad scenario or setting, before anything runs.
+    """
+    from auvswarm.sim.loop.runner import simulate
+    from auvswarm.sim.scenario import load_scenario
+
+    over = {k.strip(): yaml.safe_load(v) for k, _, v in (s.partition("=") for s in settings)}
+    sc = load_scenario(scenario).with_settings(over).with_overrides(seed=seed)
     res = simulate(sc, progress=False)
     summary = summarize(res, sc)
     summary["comms"] = res.meta.get("comms")
     d = diagnose(res.log, summary, sc.settings().get("comms.period") or 1.0)
     ep = np.asarray(summary["EP_steady_max"], dtype=float)
-    print(f"{sc.name} seed {args.seed}: steady E_P max median {np.median(ep):.3f} m, worst {ep.max():.3f} m; "
+    print(f"{sc.name} seed {seed}: steady E_P max median {np.median(ep):.3f} m, worst {ep.max():.3f} m; "
           f"{sum(c is None for c in summary['convergence_time'])} followers not converged")
     c = d["closest"]
     print(f"closest pair F{c['i']}-F{c['j']}: {c['distance']:.3f} m at t = {c['t']:.2f} s")
@@ -107,8 +102,3 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"E_P max {e_p} m")
     print(f"mean degree {d['degree'] or float('nan'):.1f}, leader links a round {d['leader_links'] or float('nan'):.1f}")
     print("last round, median E_eta: " + ", ".join(f"{tk:.2f} s {e:.3f}" for tk, e in d["round"]))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

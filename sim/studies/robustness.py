@@ -7,11 +7,10 @@ design model, which its ESOs and Eq. (29) read) of +20 %, −20 % and uniform in
 per coefficient and run. The table gives, per cell, the median and 95th percentile over
 the runs of the worst follower's steady E_P max.
 
-``python -m auvswarm.sim.studies.robustness [SCENARIO] [RUNS] [OUT] [WORKERS]``.
+``auvswarm report robustness [SCENARIO] [--runs N] [--out DIR] [--workers W]``.
 """
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from auvswarm.sim.scenario import load_scenario
@@ -50,10 +49,3 @@ def run(scenario: str = "paper-6dof", runs: int = 50, out: Path = Path("runs/rob
         lines.append(f"| {name} | {res.summary['ok']}/{runs} | {d['median']:.3g} | "
                      f"{d['p95']:.3g} | {d['worst']:.3g} |")
     return "\n".join(lines)
-
-
-if __name__ == "__main__":
-    args = sys.argv[1:]
-    print(run(args[0] if args else "paper-6dof", int(args[1]) if len(args) > 1 else 50,
-              Path(args[2]) if len(args) > 2 else Path("runs/robustness"),
-              int(args[3]) if len(args) > 3 else 2))

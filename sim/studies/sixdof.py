@@ -7,11 +7,9 @@ the longest time any actuator of a follower sits at its limit (thrust at T_max, 
 at δ_max, within ``SATURATION_TOL`` of it), on the 5-DOF plant any applied torque at
 τ_max (sim/studies/compare.py's ``t_tau_any_saturated``).
 
-``python -m auvswarm.sim.studies.sixdof [METHODS...]``.
+``auvswarm report sixdof [METHODS ...]``.
 """
 from __future__ import annotations
-
-import sys
 
 import numpy as np
 
@@ -61,7 +59,3 @@ def report(methods: tuple[str, ...] = ("M1", "M2", "M3")) -> str:
                          f"{r['max_q']:.3g} | {r['t_saturated']:.3g} |"
                          + (" diverged |" if r["diverged"] else ""))
     return "\n".join(lines)
-
-
-if __name__ == "__main__":
-    print(report(tuple(sys.argv[1:]) or ("M1", "M2", "M3")))

@@ -10,16 +10,14 @@ engine of sim/loop/engines.py beside the other and the prescribed path beside th
 * ``swarm-100`` (C) and, with ``--large``, ``swarm-1000-comms`` (C) with its comms log
   size and this process's peak memory.
 
-Run ``python -m auvswarm.sim.tools.bench_deployed [--json FILE] [--repeats R] [--large]``.
+Run ``auvswarm bench-deployed [--json FILE] [--repeats R] [--large]``.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import resource
 import statistics
-import sys
 import time
 from pathlib import Path
 
@@ -77,14 +75,10 @@ def run(repeats: int, large: bool) -> dict:
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Print the table; with ``--json FILE`` also write it."""
-    p = argparse.ArgumentParser(prog="bench_deployed", description=__doc__.splitlines()[0])
-    p.add_argument("--json", metavar="FILE")
-    p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--large", action="store_true", help="also swarm-1000-comms")
-    args = p.parse_args(argv)
-    res = run(max(1, args.repeats), args.large)
+def report(repeats: int = 3, large: bool = False, json_path: str | None = None) -> dict:
+    """Run the bench, print the table and, with ``json_path``, also write it; returns
+    ``run``'s result."""
+    res = run(repeats, large)
     print(f"load average {res['load_average'][0]:.2f}; median of {res['repeats']} runs")
     for label, s in res["stepping_s"].items():
         print(f"  {label:28s} {s:8.3f} s of stepping for 100 s "
@@ -92,10 +86,6 @@ def main(argv: list[str] | None = None) -> int:
     for label, r in res["ratios"].items():
         print(f"  {label:52s} {r:6.2f}x")
     print(f"  peak memory of this process {res['peak_rss_mb']:.0f} MB")
-    if args.json:
-        atomic_write_bytes(Path(args.json), json.dumps(res, indent=2).encode())
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    if json_path:
+        atomic_write_bytes(Path(json_path), json.dumps(res, indent=2).encode())
+    return res

@@ -7,12 +7,10 @@ link and the leader's message. The C program (c_example/main.c) starts from the
 follower's initial controller state and advances it with ``c_next`` of the onboard
 kernel, as a vehicle would; ``reference`` does the same in Python.
 
-Run ``python -m auvswarm.sim.tools.c_example OUT.h`` to write the inputs as a C header.
+Run ``auvswarm c-inputs follower OUT.h`` to write the inputs as a C header.
 """
 from __future__ import annotations
 
-import sys
-from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
@@ -87,7 +85,7 @@ def header(data: dict[str, np.ndarray]) -> str:
     """The inputs as a C header (per-step arrays flattened step-major)."""
     steps = len(data["att"])
     out = ["/* Inputs of one follower's onboard controller, recorded by\n"
-           f" * `python -m auvswarm.sim.tools.c_example` from {SCENARIO}"
+           f" * `auvswarm c-inputs follower` from {SCENARIO}"
            f" (follower F{FOLLOWER + 1}, {steps} steps). */\n",
            f"#define EXAMPLE_STEPS {steps}\n"]
     for key in PER_STEP:
@@ -98,20 +96,13 @@ def header(data: dict[str, np.ndarray]) -> str:
     return "".join(out)
 
 
-def write_header(argv: list[str] | None, default: str, text: Callable[[], str]) -> int:
-    """Write ``text()`` to the path in ``argv[0]`` (default ``default``); say where."""
-    argv = sys.argv[1:] if argv is None else argv
-    path = Path(argv[0] if argv else default)
+def write_header(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` (its folder made if missing); returns the path."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text())
-    print(f"wrote {path}")
-    return 0
+    path.write_text(text)
+    return path
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Write the header to the path in ``argv[0]``."""
-    return write_header(argv, "inputs.h", lambda: header(record()))
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+def write_inputs(path: Path) -> Path:
+    """Record the inputs and write them as the C header ``path``; returns the path."""
+    return write_header(path, header(record()))

@@ -9,11 +9,11 @@ tick (generated/plant_step_paper_5dof_m2), with the committed program's predicti
 ``reference`` is the same run by the Python driver (sim/loop/deployed.py, the generated
 blocks), whose states the test compares with the C program's.
 
-Run ``python -m auvswarm.sim.tools.c_swarm_example OUT.h`` to write the inputs as a C header.
+Run ``auvswarm c-inputs swarm OUT.h`` to write the inputs as a C header.
 """
 from __future__ import annotations
 
-import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -65,8 +65,8 @@ def header(data: dict[str, np.ndarray]) -> str:
              "NEDGES": len(data["src"]), "NLEADER": len(data["leader"]),
              "RX_DEG": onboard.rx_offset("deg"), "RX_B": onboard.rx_offset("b"),
              "RX_MSG": onboard.rx_offset("eta"), "RX_LEADER": onboard.rx_offset("p0")}
-    out = [f"/* Inputs of the standalone swarm, written by `python -m "
-           f"auvswarm.sim.tools.c_swarm_example` from {SCENARIO}. */\n"]
+    out = [f"/* Inputs of the standalone swarm, written by `auvswarm c-inputs swarm` "
+           f"from {SCENARIO}. */\n"]
     out += [f"#define {k} {int(v)}\n" for k, v in sizes.items()]
     out.append(c_array("in_T", data["T"]))
     for key in ("prm", "lp", "D_off", "dist", "rec"):      # column-major, as CasADi reads them
@@ -78,10 +78,6 @@ def header(data: dict[str, np.ndarray]) -> str:
     return "".join(out)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Write the header to the path in ``argv[0]``."""
-    return write_header(argv, "swarm_inputs.h", lambda: header(record()))
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+def write_inputs(path: Path) -> Path:
+    """Record the inputs and write them as the C header ``path``; returns the path."""
+    return write_header(path, header(record()))

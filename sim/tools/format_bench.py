@@ -2,12 +2,11 @@
 zlib), netCDF (as ``timeseries.nc`` is written, through xarray, gzip level 1) and zarr,
 interleaved, with the median write time and the size of each.
 
-``python -m auvswarm.sim.tools.format_bench RUN_DIR [--reps R] [--out DIR]`` (the zarr row only
+``auvswarm bench-format RUN_DIR [--reps R] [--out DIR]`` (the zarr row only
 where zarr is installed: it is not a dependency of the project).
 """
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import shutil
 import statistics
@@ -64,18 +63,9 @@ def bench(run_dir: Path, out: Path, reps: int) -> dict[str, tuple[float, int]]:
     return {name: (statistics.median(times[name]), _size(paths[name])) for name in todo}
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Print one line per format."""
-    p = argparse.ArgumentParser(prog="python -m auvswarm.sim.tools.format_bench")
-    p.add_argument("run_dir", type=Path)
-    p.add_argument("--reps", type=int, default=5)
-    p.add_argument("--out", type=Path, help="where to write (default: a temporary folder)")
-    args = p.parse_args(argv)
-    with tempfile.TemporaryDirectory(dir=args.out) as tmp:
-        for name, (t, size) in bench(args.run_dir, Path(tmp), args.reps).items():
+def report(run_dir: Path, reps: int = 5, out: Path | None = None) -> None:
+    """Print one line per format, written in a temporary folder in ``out`` (default: the
+    system's)."""
+    with tempfile.TemporaryDirectory(dir=out) as tmp:
+        for name, (t, size) in bench(run_dir, Path(tmp), reps).items():
             print(f"{name:24} write {t:7.3f} s  size {size / 1e6:7.1f} MB")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

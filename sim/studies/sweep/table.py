@@ -1,4 +1,4 @@
-"""Several campaigns' distributions as one table: ``python -m auvswarm.sim.studies.sweep.table``.
+"""Several campaigns' distributions as one table: ``auvswarm report campaigns``.
 
 Issue 13 asks each campaign (``auvswarm sweep``) for the fraction of runs that converge,
 the median, 95th percentile and worst of the steady E_P max (the worst follower's, per
@@ -14,9 +14,7 @@ the bar is issue 13's: every run converges, p95 of the steady E_P max <= 0.3 m, 
 """
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -97,27 +95,14 @@ def markdown(lines: Sequence[dict]) -> str:
     return head + "".join("| " + " | ".join(str(row[c]) for c in COLUMNS) + " |\n" for row in lines)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Write ``campaigns.md`` and ``campaigns.csv`` of the campaign directories given."""
-    p = argparse.ArgumentParser(prog="python -m auvswarm.sim.studies.sweep.table", description=__doc__.split("\n")[0])
-    p.add_argument("dirs", nargs="+", type=Path, help="campaign directories (auvswarm sweep --out)")
-    p.add_argument("--out", type=Path, required=True, help="folder for campaigns.md and campaigns.csv")
-    args = p.parse_args(argv)
-    missing = [str(d) for d in args.dirs if not (d / "campaign.json").is_file()]
-    if missing:
-        print(f"auvswarm: error: dirs: not a campaign directory (no campaign.json): {missing[0]}",
-              file=sys.stderr)
-        return 2
-    lines = [row for d in args.dirs for row in campaign_lines(d)]
-    args.out.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(args.out / "campaigns.md", markdown(lines).encode())
+def write_tables(dirs: Sequence[Path], out: Path) -> str:
+    """Write ``campaigns.md`` and ``campaigns.csv`` of the campaign directories ``dirs``
+    into ``out`` (made if missing); returns the Markdown table."""
+    lines = [row for d in dirs for row in campaign_lines(d)]
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(out / "campaigns.md", markdown(lines).encode())
     import pandas as pd
 
-    atomic_write_bytes(args.out / "campaigns.csv",
+    atomic_write_bytes(out / "campaigns.csv",
                        pd.DataFrame(lines, columns=list(COLUMNS)).to_csv(index=False).encode())
-    print(markdown(lines), end="")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    return markdown(lines)

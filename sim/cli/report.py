@@ -1,0 +1,102 @@
+"""The ``auvswarm report`` subcommand (listed in sim/cli/main.py) and its own subcommands,
+one a report built from many runs: ``robustness``, ``sixdof``, ``channels`` and
+``campaigns``. What they run is in sim/studies/; each imports its module in its handler."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from auvswarm.sim.cli.args import UsageError, positive_int
+
+
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    from auvswarm.sim.studies import robustness
+
+    print(robustness.run(args.scenario, args.runs, Path(args.out), args.workers))
+    return 0
+
+
+def _add_robustness(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("robustness", help="Method 1 on a truth plant: actuator lag, sensor "
+                       "noise and model errors, a seeded campaign per cell")
+    p.add_argument("scenario", nargs="?", default="paper-6dof",
+                   help="built-in scenario name or YAML path (default: paper-6dof)")
+    p.add_argument("--runs", type=positive_int, default=50, metavar="N",
+                   help="seeded runs per cell (default: 50)")
+    p.add_argument("--out", default="runs/robustness", metavar="DIR",
+                   help="folder of the cells' campaigns, resumable (default: runs/robustness)")
+    p.add_argument("--workers", type=positive_int, default=2, metavar="W",
+                   help="local process pool size (default: 2)")
+    p.set_defaults(func=_cmd_robustness)
+
+
+def _cmd_sixdof(args: argparse.Namespace) -> int:
+    from auvswarm.sim.loop.runner import resolve_method
+    from auvswarm.sim.studies import sixdof
+
+    for method in args.methods:
+        resolve_method(method, "methods")   # an unknown one refused before any run
+    print(sixdof.report(tuple(args.methods)))
+    return 0
+
+
+def _add_sixdof(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("sixdof", help="methods on paper-6dof (the 6-DOF truth plant) beside "
+                       "paper-dy2 (the design model)")
+    p.add_argument("methods", nargs="*", default=["M1", "M2", "M3"], metavar="METHODS",
+                   help="control methods (default: M1 M2 M3)")
+    p.set_defaults(func=_cmd_sixdof)
+
+
+def _cmd_channels(args: argparse.Namespace) -> int:
+    import yaml
+
+    from auvswarm.sim.scenario import ScenarioError
+    from auvswarm.sim.studies import channels
+
+    try:
+        channels.report(args.scenario, args.seed, args.set)
+    except (ScenarioError, yaml.YAMLError) as err:
+        # a YAML error spans several lines
+        raise UsageError(" ".join(str(err).split())) from None
+    return 0
+
+
+def _add_channels(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("channels", help="why a swarm on a channel falls short: one seed's "
+                       "estimates of the leader against its tracking")
+    p.add_argument("scenario", help="built-in scenario name or YAML path")
+    p.add_argument("--seed", type=int, default=1, help="disturbance seed (default: 1)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a dotted setting (YAML value), as sweep --vary names it")
+    p.set_defaults(func=_cmd_channels)
+
+
+def _cmd_campaigns(args: argparse.Namespace) -> int:
+    from auvswarm.sim.studies.sweep import table
+
+    dirs = [Path(d) for d in args.dirs]
+    missing = [str(d) for d in dirs if not (d / "campaign.json").is_file()]
+    if missing:
+        raise UsageError(f"dirs: not a campaign directory (no campaign.json): {missing[0]}")
+    print(table.write_tables(dirs, Path(args.out)), end="")
+    return 0
+
+
+def _add_campaigns(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("campaigns", help="several campaigns' distributions as one table "
+                       "(campaigns.md and campaigns.csv)")
+    p.add_argument("dirs", nargs="+", metavar="DIR",
+                   help="campaign directories (auvswarm sweep --out)")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="folder for campaigns.md and campaigns.csv")
+    p.set_defaults(func=_cmd_campaigns)
+
+
+def add_report(sub: argparse._SubParsersAction) -> None:
+    """``auvswarm report robustness|sixdof|channels|campaigns ...``."""
+    p = sub.add_parser("report", help="reports built from many runs: robustness, sixdof, "
+                       "channels, campaigns")
+    reports = p.add_subparsers(dest="report", required=True, metavar="REPORT")
+    for add in (_add_robustness, _add_sixdof, _add_channels, _add_campaigns):
+        add(reports)
