@@ -32,10 +32,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from auvswarm.sim.errors import RunError, ScenarioError, SweepError
 from auvswarm.sim.output.results import Run, open_run
-from auvswarm.sim.loop.runner import RunError
-from auvswarm.sim.scenario import Scenario, ScenarioError
-from auvswarm.sim.studies.sweep.vary import SweepError
+from auvswarm.sim.scenario import Scenario
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -79,7 +78,7 @@ def load(scenario: str | os.PathLike | Mapping[str, Any] | Scenario) -> Scenario
     >>> aw.load("paper-dy2").replace(t_final=-1.0)
     Traceback (most recent call last):
     ...
-    auvswarm.sim.scenario.errors.ScenarioError: time.t_final: must be a positive number, got -1.0
+    auvswarm.sim.errors.ScenarioError: time.t_final: must be a positive number, got -1.0
     """
     from auvswarm.sim import scenario as scenarios
 

@@ -29,6 +29,9 @@ import argparse
 import os
 from pathlib import Path
 
+# defined with the error it bounds (sim/errors.py imports nothing of sim/), listed here
+from auvswarm.sim.errors import MAX_MESSAGE  # noqa: F401
+
 MAX_FOLLOWERS = 10_000
 MAX_STEPS = 100_000_000
 MAX_LOG_SAMPLES = 1_000_000
@@ -39,7 +42,6 @@ MAX_FILE_BYTES = 8 << 20
 MAX_DEPTH = 64
 MAX_NODES = 1_000_000
 MAX_BASE_CHAIN = 32
-MAX_MESSAGE = 400
 
 #: Logged floats per follower and log sample: position, attitude, velocity, the estimates
 #: and commands of the widest method (sim/loop/recorder.py), rounded up.

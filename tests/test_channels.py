@@ -13,7 +13,8 @@ from auvswarm.sim.cli import main as cli
 from auvswarm.sim.comms.links import LINK_MODELS, Round
 from auvswarm.sim.comms.network import CommsModel, Mode, Network
 from auvswarm.sim.loop.deployed import network_of
-from auvswarm.sim.scenario import ScenarioError, load_scenario
+from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.scenario import load_scenario
 from auvswarm.sim.scenario.schema import Acoustic, Optical
 
 T = 0.01

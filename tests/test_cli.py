@@ -17,6 +17,7 @@ from test_metrics import FakeScenario, fake_result, truncate
 from auvswarm.sim import api, scenario
 from auvswarm.sim.output import atomic
 from auvswarm.sim.cli import main as cli
+from auvswarm.sim.errors import RunError
 from auvswarm.sim.loop import runner
 
 REAL_LOAD = scenario.load_scenario   # before any test replaces it
@@ -31,7 +32,7 @@ def fake_sim(monkeypatch):
         calls.append({"scenario": scenario, "method": method, "backend": backend,
                       "progress": progress, "max_memory": max_memory})
         if method not in ("M1", "M2", "M3"):
-            raise runner.RunError(f"method: unknown '{method}', allowed: M1, M2, M3")
+            raise RunError(f"method: unknown '{method}', allowed: M1, M2, M3")
         return fake_result(method=method)
 
     monkeypatch.setattr(runner, "simulate", simulate)
@@ -173,7 +174,7 @@ def test_debug_prints_the_traceback(capsys, fake_sim, monkeypatch, where):
 
 
 def test_control_characters_are_escaped(capsys, fake_sim, monkeypatch):
-    _fail_with(monkeypatch, runner.RunError("name: 'a\x07b\nc\r\x1b[2J\u2028' is bad"))
+    _fail_with(monkeypatch, RunError("name: 'a\x07b\nc\r\x1b[2J\u2028' is bad"))
     code, _, err = _run(capsys, "run", "fake")
     assert code == 2
     line = _one_error_line(err)
@@ -182,7 +183,7 @@ def test_control_characters_are_escaped(capsys, fake_sim, monkeypatch):
 
 
 def test_huge_message_is_cut(capsys, fake_sim, monkeypatch):
-    _fail_with(monkeypatch, runner.RunError("graph: " + "[1, " * 100_000))
+    _fail_with(monkeypatch, RunError("graph: " + "[1, " * 100_000))
     code, _, err = _run(capsys, "run", "fake")
     line = _one_error_line(err)
     assert code == 2 and len(line) < cli.MAX_MESSAGE + 100 and "more characters" in line

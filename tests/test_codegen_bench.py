@@ -10,7 +10,7 @@ from auvswarm.codegen import build, calibrate, soa, swarm_kernel
 from auvswarm.model.registry import METHODS
 from auvswarm.sim.tools import bench
 from auvswarm.sim.cli import main as cli
-from auvswarm.sim.cli.args import UsageError
+from auvswarm.sim.errors import UsageError
 
 
 def test_bench_writes_rows(tmp_path, capsys):

@@ -10,7 +10,8 @@ import pytest
 
 from auvswarm.sim.scenario import formations
 from auvswarm.sim.loop import metrics
-from auvswarm.sim.scenario import ScenarioError, load_scenario
+from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.scenario import load_scenario
 
 SQ3 = math.sqrt(3.0)
 TABLE_II = np.array([[-1.5 * SQ3, 0, 1.5], [-1.5 * SQ3, 0, -1.5], [-2.5 * SQ3, 0, 2.5],

@@ -16,7 +16,8 @@ from auvswarm.sim.studies import compare
 from auvswarm.sim.scenario import formations
 from auvswarm.sim import limits
 from auvswarm.sim.loop import runner
-from auvswarm.sim.scenario import ScenarioError, load_scenario
+from auvswarm.sim.errors import RunError, ScenarioError
+from auvswarm.sim.scenario import load_scenario
 
 LEADER_LIMIT = ("the path must stay within +-1e+07 m over the run "
                 "(|offset| + |rate| t_final + |cos| + |sin|), got 1.8e+308 m")
@@ -195,7 +196,7 @@ def test_memory_default_is_what_the_machine_has(tmp_path, monkeypatch):
     meminfo.write_text("MemTotal: 1000 kB\nMemAvailable:    2048 kB\n")
     assert limits.available_bytes(meminfo) == 2048 * 1024
     monkeypatch.setattr(limits, "available_bytes", lambda: 1 << 20)
-    with pytest.raises(runner.RunError, match=r"^memory: the run needs about .* more than the "
+    with pytest.raises(RunError, match=r"^memory: the run needs about .* more than the "
                        r"0.000977 GiB the machine has available"):
         runner.simulate(load_scenario("swarm-1000"))
 

@@ -7,7 +7,8 @@ from auvswarm.model import onboard
 from auvswarm.sim.comms.links import Round, range_links
 from auvswarm.sim.comms.network import CommsModel, Mode, Network, assumption2, modes_at
 from auvswarm.sim.loop.runner import simulate
-from auvswarm.sim.scenario import ScenarioError, load_scenario
+from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.scenario import load_scenario
 
 T = 0.01
 DEG, B = onboard.rx_offset("deg"), onboard.rx_offset("b")

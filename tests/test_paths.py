@@ -4,7 +4,8 @@ neither runs."""
 import pytest
 
 import auvswarm as aw
-from auvswarm.sim.loop.runner import RunError, simulate
+from auvswarm.sim.errors import RunError
+from auvswarm.sim.loop.runner import simulate
 
 
 def test_a_method_reading_measured_velocities_is_refused_as_deployed():

@@ -17,7 +17,8 @@ import auvswarm as aw
 from auvswarm.model import leader, method3, onboard, protocol, recovery, sil
 from auvswarm.sim.loop import deployed
 from auvswarm.sim.loop.runner import leader_parameters, model_parameters, plan_parameters
-from auvswarm.sim.scenario import ScenarioError, list_scenarios
+from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.scenario import list_scenarios
 
 from cli_run import run_error
 

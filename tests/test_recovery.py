@@ -21,7 +21,7 @@ from auvswarm.model import eso, leader, onboard, protocol, recovery, swarm
 from auvswarm.model.frames import R_IB
 from auvswarm.sim.comms.network import CommsModel, Mode, Network, Outage
 from auvswarm.sim.loop.runner import leader_parameters, model_parameters
-from auvswarm.sim.scenario import ScenarioError
+from auvswarm.sim.errors import ScenarioError
 
 from cli_run import run_error
 

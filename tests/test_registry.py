@@ -9,7 +9,8 @@ import pytest
 from auvswarm.model import params, registry, swarm, vehicle
 from auvswarm.model.spec import Method, Vehicle
 from auvswarm.sim.studies import compare
-from auvswarm.sim.loop.runner import RunError, simulate
+from auvswarm.sim.errors import RunError
+from auvswarm.sim.loop.runner import simulate
 from auvswarm.sim.scenario import load_scenario
 
 # --- a toy Method 4: centralized, its own state layout (two integrators) ------------
@@ -154,7 +155,7 @@ def test_toy_link_model_plugs_in():
 
 
 def test_unknown_link_model_is_refused(tmp_path):
-    from auvswarm.sim.scenario import ScenarioError
+    from auvswarm.sim.errors import ScenarioError
     f = tmp_path / "s.yaml"
     f.write_text("base: range-comms\ncomms: {model: carrier-pigeon}\n")
     with pytest.raises(ScenarioError, match="comms.model: must be one of range"):

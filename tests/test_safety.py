@@ -9,7 +9,8 @@ from auvswarm.model import onboard, safety
 from auvswarm.sim.cli import main as cli
 from auvswarm.sim.comms.nearest import Nearest
 from auvswarm.sim.loop.runner import simulate
-from auvswarm.sim.scenario import ScenarioError, build_scenario, load_scenario
+from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.scenario import build_scenario, load_scenario
 
 ON = np.array([1.0, 0.5, 1.0, 0.0, 0.0, 100.0])     # on, D, γ, margin, ε, τ_max
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import yaml
 
-from auvswarm.sim.scenario import ScenarioError, list_scenarios, load_scenario
+from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.scenario import list_scenarios, load_scenario
 
 DELETE = object()
 

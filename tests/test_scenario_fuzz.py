@@ -26,8 +26,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from auvswarm.sim.limits import MAX_MESSAGE
-from auvswarm.sim.scenario import Scenario, ScenarioError, load_scenario
-from auvswarm.sim.scenario.errors import bounded
+from auvswarm.sim.errors import ScenarioError, bounded
+from auvswarm.sim.scenario import Scenario, load_scenario
 from auvswarm.sim.scenario.schema import Document
 
 #: Built-ins the documents start from (swarm-1000 is left out: 0.3 s a load).

@@ -15,7 +15,7 @@ import pytest
 import auvswarm as aw
 from auvswarm.model import eso, leader, params, registry, startup, swarm
 from auvswarm.sim.loop.runner import leader_parameters, model_parameters
-from auvswarm.sim.scenario import ScenarioError
+from auvswarm.sim.errors import ScenarioError
 
 CLI = "import sys; from auvswarm.sim.cli.main import main; sys.exit(main())"
 

@@ -14,7 +14,8 @@ import pytest
 from auvswarm.sim.cli import main as cli
 from auvswarm.sim.studies.sweep import (run as sweep, campaign,
     pool as sweep_pool, worker as sweep_worker)
-from auvswarm.sim.studies.sweep.run import Campaign, SweepError, make_campaign, parse_vary, run_campaign
+from auvswarm.sim.errors import SweepError
+from auvswarm.sim.studies.sweep.run import Campaign, make_campaign, parse_vary, run_campaign
 
 T_FINAL = 4.0    # steady window becomes [2.8, 4] s: inside the run
 VARY = ("gains.kinematic.b_x=0.1:0.3", "positioning=global,relative")

@@ -14,8 +14,9 @@ from hypothesis import strategies as st
 from auvswarm.sim.cli import main as cli
 from auvswarm.sim.studies.sweep import report as rep
 from auvswarm.sim.limits import MAX_MESSAGE
-from auvswarm.sim.scenario import ScenarioError, load_scenario
-from auvswarm.sim.studies.sweep.run import SweepError, make_campaign
+from auvswarm.sim.errors import ScenarioError, SweepError
+from auvswarm.sim.scenario import load_scenario
+from auvswarm.sim.studies.sweep.run import make_campaign
 from auvswarm.sim.studies.sweep.vary import MAX_GRID_CELLS, grid_cell, grid_cells, parse_vary
 
 GRID = ("positioning=global,relative", "gains.kinematic.b_x=0.1,0.2,0.3")

@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from auvswarm.sim.scenario import load_scenario
-from auvswarm.sim.comms.topology import ScheduleEntry, SwitchingSchedule, Topology, TopologyError
+from auvswarm.sim.comms.topology import ScheduleEntry, SwitchingSchedule, Topology
+from auvswarm.sim.errors import TopologyError
 
 # setup.md, "Switching topologies": leader links and follower edges (1-based).
 PAPER_GRAPHS = {

@@ -172,7 +172,7 @@ def test_noise_table_is_seeded_and_extends():
 
 def test_a_sensor_faster_than_the_noise_draws_is_one_line_error():
     import pytest
-    from auvswarm.sim.scenario import ScenarioError
+    from auvswarm.sim.errors import ScenarioError
     with pytest.raises(ScenarioError) as err:
         load_scenario("paper-6dof").with_settings({"vehicle.sensors.rate_ahrs": 400.0})
     assert str(err.value).startswith("vehicle.sensors.rate_ahrs: must be at most 100 Hz")
@@ -193,7 +193,7 @@ def test_hostile_plant_settings_are_one_line_errors():
     from hypothesis import strategies as st
 
     from auvswarm.sim.limits import MAX_MESSAGE
-    from auvswarm.sim.scenario import ScenarioError
+    from auvswarm.sim.errors import ScenarioError
     from auvswarm.sim.scenario.plant import Actuators, Sensors, SixDof
     base = load_scenario("paper-6dof")
     keys = [f"vehicle.{sec}.{k}" for sec, cls in (("sixdof", SixDof), ("actuators", Actuators),

@@ -1,15 +1,12 @@
-"""What every subcommand's parser shares: the program name, the usage error and the
-argument types. Subcommand modules import this, never sim/cli/main.py (which imports them)."""
+"""What every subcommand's parser shares: the program name and the argument types (the
+usage error is sim/errors.py's ``UsageError``). Subcommand modules import this, never
+sim/cli/main.py (which imports them)."""
 from __future__ import annotations
 
 import argparse
 import math
 
 PROG = "auvswarm"
-
-
-class UsageError(Exception):
-    """Bad command line; argparse's own error path would exit from inside parse_args."""
 
 
 def positive_float(text: str) -> float:

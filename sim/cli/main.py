@@ -8,8 +8,17 @@ Exit statuses, each failure with one line on stderr:
 
 - 0: success.
 - 1: a diverged run (written up to its last finite sample), ``auvswarm: diverged: ...``.
-- 2: bad input or an environment that refuses (a missing file, a full disk),
-  ``auvswarm: error: <where>: <what is allowed>``.
+- an error of sim/errors.py's hierarchy: its family's ``exit_status``, with
+  ``auvswarm: error: <where>: <what is allowed>``:
+
+  - 2, scenario (``InvalidScenario``): a bad scenario file, field or value;
+  - 2, run (``RunError``): a run that cannot start (method, backend, memory), a run
+    directory that cannot be read;
+  - 2, usage (``UsageError``): a bad command line, ``--vary``, run directory to animate;
+  - 2, environment (``EnvironmentRefusal``): an environment that refuses (a missing
+    file, a full disk, no C compiler, a damaged kernel library): the OSErrors and the
+    codegen errors that ``errors.translate`` maps into the family.
+
 - 3: anything unexpected (a bug), ``auvswarm: error: <command>: <Type>: <message>``;
   ``auvswarm --debug ...`` prints the traceback too.
 - 130 / 143: SIGINT (Ctrl-C) / SIGTERM, ``auvswarm: interrupted by SIGINT``; the
@@ -31,7 +40,9 @@ import traceback
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 
-from auvswarm.sim.cli.args import PROG, UsageError, positive_float
+from auvswarm.sim import errors
+from auvswarm.sim.cli.args import PROG, positive_float
+from auvswarm.sim.errors import UsageError
 from auvswarm.sim.limits import max_memory
 
 #: The longest message printed; the rest is elided (an error must not echo megabytes).
@@ -228,31 +239,6 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
-def _bad_input() -> tuple[type[BaseException], ...]:
-    """The errors that mean bad input or a refusing environment (exit 2)."""
-    from auvswarm.codegen.build import CompilerMissing
-    from auvswarm.sim.loop.runner import RunError
-    from auvswarm.sim.scenario import ScenarioError
-
-    return (UsageError, ScenarioError, RunError, OSError, CompilerMissing)
-
-
-def _text(exc: BaseException) -> str:
-    """``str(exc)``, or a note when even that fails (a broken ``__str__``)."""
-    try:
-        return str(exc)
-    except Exception as err:  # noqa: BLE001 - the report must not fail in turn
-        return f"<message unavailable: {type(err).__name__}>"
-
-
-def _describe_os_error(exc: OSError) -> str:
-    """``<path>: <what happened>`` (``[Errno 28] ...: '<path>'`` buries the path)."""
-    if exc.filename is None or exc.strerror is None:
-        return _text(exc)
-    names = [str(exc.filename)] + ([str(exc.filename2)] if exc.filename2 else [])
-    return f"{' -> '.join(names)}: {exc.strerror}"
-
-
 def _command_of(argv: Sequence[str], args: argparse.Namespace | None) -> str:
     if args is not None and getattr(args, "command", None):
         return args.command
@@ -288,17 +274,13 @@ def _report(exc: BaseException, argv: Sequence[str], args: argparse.Namespace | 
         return 128 + signum
     if isinstance(exc, SystemExit):
         return _exit_code(exc)
-    try:
-        bad_input = isinstance(exc, _bad_input())
-    except Exception:  # noqa: BLE001 - the project does not import: report exc itself
-        bad_input = False
-    if bad_input:
-        text = _describe_os_error(exc) if isinstance(exc, OSError) else _text(exc)
-        print(one_line(f"{PROG}: error: {text}"), file=sys.stderr)
-        return 2
+    known = errors.translate(exc)
+    if known is not None:
+        print(one_line(f"{PROG}: error: {errors.text_of(known)}"), file=sys.stderr)
+        return known.exit_status
     if getattr(args, "debug", False) or "--debug" in argv:
         traceback.print_exception(type(exc), exc, exc.__traceback__)
-    text = _text(exc)
+    text = errors.text_of(exc)
     what = f"{type(exc).__name__}: {text}" if text else type(exc).__name__
     print(one_line(f"{PROG}: error: {_command_of(argv, args)}: {what}"), file=sys.stderr)
     return 3
@@ -357,8 +339,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        0 on success, 1 for a diverged run, 2 for bad input, 3 for an unexpected error,
-        130 / 143 when interrupted by SIGINT / SIGTERM.
+        0 on success, 1 for a diverged run, an error's ``exit_status`` (2: bad input or
+        a refusing environment), 3 for an unexpected error, 130 / 143 when interrupted
+        by SIGINT / SIGTERM.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     signals = Signals()

@@ -13,31 +13,11 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+from auvswarm.sim.errors import TopologyError
+
 #: Absolute tolerance (s) for locating switching instants: accumulated float round-off in
 #: t = k * dt must not move a switch by a step.
 TIME_TOL = 1e-9
-
-
-class FieldError(ValueError):
-    """Bad input, located: the message is ``"<field>: <problem>"``.
-
-    Parameters
-    ----------
-    field : str
-        Where the problem is (a dotted path or a file).
-    problem : str
-        What is wrong and what is allowed.
-    """
-
-    def __init__(self, field: str, problem: str) -> None:
-        super().__init__(f"{field}: {problem}")
-        self.field = field
-        self.problem = problem
-
-
-class TopologyError(FieldError):
-    """An invalid topology or schedule; ``field`` is relative to the graph set, e.g.
-    ``"G2.edges[3]"``."""
 
 
 class Topology:

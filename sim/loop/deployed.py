@@ -25,7 +25,8 @@ from auvswarm.sim.loop import engines
 from auvswarm.sim.loop.disturbance import Disturbance
 from auvswarm.sim.comms.network import CommsModel, Mode, Network, Outage
 from auvswarm.sim.loop.recorder import Divergence, Recorder, first_divergence
-from auvswarm.sim.scenario import Scenario, ScenarioError
+from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.scenario import Scenario
 from auvswarm.sim.scenario.channel_rules import channel_of
 
 #: Series the networked loop records beside the state and outputs.

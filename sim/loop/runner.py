@@ -18,16 +18,12 @@ from auvswarm.model.eso import ESO_ORIGINS
 from auvswarm.model.spec import Method, Vehicle
 from auvswarm.sim.loop import backends, metrics, prescribed
 from auvswarm.sim import limits
+from auvswarm.sim.errors import RunError
 from auvswarm.sim.loop.recorder import Recorder, SimResult, instants, log_rows, step_counts
 from auvswarm.sim.scenario import Scenario, plant
 from auvswarm.sim.scenario.rules import multiple
 
 BACKENDS = backends.NAMES
-
-
-class RunError(RuntimeError):
-    """A run that cannot start: unknown method or backend, or a method the scenario's
-    setting does not allow."""
 
 
 def model_parameters(sc: Scenario, veh: str | Vehicle | None = None) -> np.ndarray:

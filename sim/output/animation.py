@@ -20,8 +20,9 @@ import numpy as np
 from matplotlib import animation
 
 from auvswarm.model.registry import METHODS
-from auvswarm.sim.output.animation_frames import AnimateError, build_animation
-from auvswarm.sim.cli.args import UsageError, positive_float, positive_int
+from auvswarm.sim.cli.args import positive_float, positive_int
+from auvswarm.sim.errors import AnimateError
+from auvswarm.sim.output.animation_frames import build_animation
 from auvswarm.sim.output.atomic import atomic_write_bytes
 from auvswarm.sim.output.results import LEGACY_TIMESERIES, TIMESERIES, read_timeseries
 from auvswarm.sim.scenario import load_scenario
@@ -167,13 +168,10 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None,
 # --- Command line: ``auvswarm animate``. ---
 
 def _cmd_animate(args: argparse.Namespace) -> int:
-    """Run ``auvswarm animate``; a bad run directory or output name is a usage error."""
-    try:
-        scenario = None if args.scenario is None else load_scenario(args.scenario)
-        path = animate(args.run_dir, args.out, fps=args.fps, every=args.every,
-                       scenario=scenario)
-    except AnimateError as exc:
-        raise UsageError(str(exc)) from None
+    """Run ``auvswarm animate``; a bad run directory or output name is a usage error
+    (``AnimateError``)."""
+    scenario = None if args.scenario is None else load_scenario(args.scenario)
+    path = animate(args.run_dir, args.out, fps=args.fps, every=args.every, scenario=scenario)
     print(f"wrote {path}")
     return 0
 

@@ -20,6 +20,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from auvswarm.sim.errors import AnimateError
 from auvswarm.sim.output.figures.drawing import follower_colors, new_figure, outline_order
 from auvswarm.sim.comms import edges
 
@@ -30,10 +31,6 @@ if TYPE_CHECKING:
     from auvswarm.sim.scenario import Scenario
 
 TRAIL_S = 10.0           # seconds of path drawn behind each vehicle
-
-
-class AnimateError(ValueError):
-    """A run directory that cannot be animated, or a bad output name."""
 
 
 def _nan_segments(pairs: list[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:

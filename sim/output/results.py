@@ -26,6 +26,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from auvswarm.sim.errors import RunError
 from auvswarm.sim.output import dataset
 from auvswarm.sim.comms import edges
 from auvswarm.sim.loop import metrics
@@ -249,7 +250,6 @@ class Run:
         """
         from auvswarm.sim.output.figures import plots
         from auvswarm.sim.loop.metrics import tracking_errors
-        from auvswarm.sim.loop.runner import RunError
 
         if which not in plots.RUN_FIGURES:
             raise RunError(f"figure: unknown {which!r}, allowed: {', '.join(plots.RUN_FIGURES)}")
@@ -294,8 +294,6 @@ class Run:
 
     def _scenario(self, what: str) -> Scenario:
         if self.scenario is None:
-            from auvswarm.sim.loop.runner import RunError
-
             raise RunError(f"scenario: {what} needs the run's scenario, which this directory "
                            "does not record: open_run(path, scenario=...)")
         return self.scenario
@@ -321,10 +319,8 @@ def open_run(path: str | os.PathLike, scenario: Scenario | str | None = None) ->
     Raises
     ------
     RunError
-        If the directory, its summary or its log is missing or unreadable.
+        The run family: the directory, its summary or its log is missing or unreadable.
     """
-    from auvswarm.sim.loop.runner import RunError
-
     d = Path(path)
     try:
         summary = json.loads((d / "summary.json").read_text(encoding="utf-8"))

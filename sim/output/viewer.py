@@ -176,7 +176,7 @@ def write_viewer(ds: xr.Dataset, path: str | os.PathLike,
 def _cmd_view(args: argparse.Namespace) -> int:
     import xarray as xr
 
-    from auvswarm.sim.cli.args import UsageError
+    from auvswarm.sim.errors import UsageError
     from auvswarm.sim.output.dataset import FILE_NAME, scenario_raw
     from auvswarm.sim.scenario import build_scenario
 

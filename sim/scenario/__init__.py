@@ -8,8 +8,8 @@ A scenario is a YAML mapping (built-in ones in this package's data folder
   sections the schema imports (the leader's path and its deviation from the plan, the
   links and channels, the truth plant, recovery, the safety filter);
 - ``types.py``: the checked field types the schema is written in;
-- ``errors.py``: ``ScenarioError`` (``<dotted field path>: <what is allowed>``) and the
-  translation of the library's errors into it;
+- ``messages.py``: the translation of the library's errors into ``ScenarioError``
+  (sim/errors.py: ``<dotted field path>: <what is allowed>``);
 - ``files.py``: finding and reading files, ``base:`` merging;
 - ``formations.py``: formation generators and generated communication graphs;
 - ``rules.py``: cross-field rules, generated followers, the switching schedule
@@ -25,9 +25,7 @@ leader}``.
 """
 
 from auvswarm.sim.scenario.build import Scenario, build_scenario, load_scenario
-from auvswarm.sim.scenario.errors import ScenarioError
 from auvswarm.sim.scenario.files import list_scenarios
 from auvswarm.sim.scenario.settings import check_setting_path
 
-__all__ = ["Scenario", "ScenarioError", "build_scenario", "check_setting_path", "list_scenarios",
-           "load_scenario"]
+__all__ = ["Scenario", "build_scenario", "check_setting_path", "list_scenarios", "load_scenario"]

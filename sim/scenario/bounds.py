@@ -13,7 +13,7 @@ import numpy as np
 
 from auvswarm.sim.limits import (MAX_ANGLE, MAX_FOLLOWERS, MAX_LOG_SAMPLES, MAX_MESSAGE_PERIODS,
     MAX_POSITION, MAX_STEPS)
-from auvswarm.sim.scenario.errors import ScenarioError
+from auvswarm.sim.errors import ScenarioError
 from auvswarm.sim.scenario.leader import Axis
 from auvswarm.sim.scenario.schema import Document, GeneratedFollowers
 

@@ -23,7 +23,8 @@ from auvswarm.sim.scenario.plant import check_sensors
 from auvswarm.sim.scenario.rules import (check_gains, check_limits, check_time,
     generated_followers, listed_followers, resolved_comms, switching_schedule)
 from auvswarm.sim.scenario.settings import assign, check_setting_path, leaves, plain
-from auvswarm.sim.scenario.errors import ScenarioError, from_validation
+from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.scenario.messages import from_validation
 from auvswarm.sim.scenario.files import list_scenarios, locate, resolve
 from auvswarm.sim.scenario.schema import (TAGS, Comms, Current, DisturbanceSection, Document,
     Gains, GeneratedFollowers, Leader, Limits, Mode, Vehicle)

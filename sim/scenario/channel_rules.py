@@ -14,7 +14,7 @@ from __future__ import annotations
 from typing import Any
 
 from auvswarm.sim.comms import acoustic, optical
-from auvswarm.sim.scenario.errors import ScenarioError
+from auvswarm.sim.errors import ScenarioError
 from auvswarm.sim.scenario.schema import Acoustic, Comms, Optical
 
 #: The link models with a parameter section of their own, by name (= the section's key).

@@ -20,11 +20,8 @@ import yaml
 from yaml.events import AliasEvent
 
 from auvswarm.sim.limits import MAX_BASE_CHAIN, MAX_DEPTH, MAX_FILE_BYTES, MAX_NODES
-from auvswarm.sim.scenario.errors import ScenarioError, invalid
-
-
-class TooLarge(Exception):
-    """A YAML document past a limit of the loader (its text says which, and where)."""
+from auvswarm.sim.errors import ScenarioError, TooLarge
+from auvswarm.sim.scenario.messages import invalid
 
 
 class BoundedLoader(yaml.SafeLoader):

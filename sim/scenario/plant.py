@@ -12,7 +12,7 @@ sensor- or servo-class numbers.
 from __future__ import annotations
 
 from auvswarm.model.vehicle6dof import OWN_PARAMETERS
-from auvswarm.sim.scenario.errors import ScenarioError
+from auvswarm.sim.errors import ScenarioError
 from auvswarm.sim.scenario.types import NONNEGATIVE, POSITIVE, Section, vector
 
 #: m − X_u̇, m − Y_v̇, m − Z_ẇ, Ixx − K_ṗ, Iyy − M_q̇, Izz − N_ṙ (Prestero: m = W / g =

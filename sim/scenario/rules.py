@@ -15,9 +15,9 @@ import numpy as np
 
 from auvswarm.model.leader import path as leader_path
 from auvswarm.sim.scenario import formations
-from auvswarm.sim.comms.topology import SwitchingSchedule, Topology, TopologyError
+from auvswarm.sim.comms.topology import SwitchingSchedule, Topology
 from auvswarm.sim.scenario.channel_rules import check_channel
-from auvswarm.sim.scenario.errors import ScenarioError
+from auvswarm.sim.errors import ScenarioError, TopologyError
 from auvswarm.sim.scenario.schema import (Comms, Document, Eso, GeneratedFollowers, GeneratedGraph,
     Leader, Limits, TopologySection)
 

@@ -20,7 +20,7 @@ from auvswarm.model.startup import ESTIMATES
 from auvswarm.model.vehicle import PARAMETERS
 from auvswarm.sim.scenario import formations
 from auvswarm.sim.limits import MAX_FOLLOWERS
-from auvswarm.sim.scenario.errors import must_be, problem
+from auvswarm.sim.scenario.messages import must_be, problem
 from auvswarm.sim.scenario.leader import Leader
 from auvswarm.sim.scenario.plant import Actuators, Sensors, SixDof
 from auvswarm.sim.scenario.comms import Acoustic, Comms, Optical

@@ -13,7 +13,8 @@ import re
 from collections.abc import Mapping
 from typing import Any
 
-from auvswarm.sim.scenario.errors import ScenarioError, join
+from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.scenario.messages import join
 
 _TOKEN = re.compile(r"\[(\d+)\]|([^.\[\]]+)")
 

@@ -14,7 +14,7 @@ from typing import Annotated, Any, ClassVar, Literal, Optional
 from pydantic import (BaseModel, ConfigDict, Field, Strict, StrictBool, StrictStr, ValidationError,
                       WrapValidator, model_validator)
 
-from auvswarm.sim.scenario.errors import must_be, problem
+from auvswarm.sim.scenario.messages import must_be, problem
 
 
 def _reworded(allowed: str):

@@ -76,7 +76,8 @@ def diagnose(log: dict, summary: dict, period: float) -> dict:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the scenario and print its diagnosis."""
     from auvswarm.sim.loop.runner import simulate
-    from auvswarm.sim.scenario import ScenarioError, load_scenario
+    from auvswarm.sim.errors import ScenarioError
+    from auvswarm.sim.scenario import load_scenario
 
     p = argparse.ArgumentParser(prog="python -m auvswarm.sim.studies.channels",
                                 description=__doc__.split("\n")[0])

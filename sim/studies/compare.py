@@ -33,7 +33,8 @@ from auvswarm.sim.output.staged import staged
 from auvswarm.model.registry import ABLATION, METHODS
 from auvswarm.model.spec import Method
 from auvswarm.sim.loop.recorder import SimResult
-from auvswarm.sim.loop.runner import RunError, resolve_method, simulate
+from auvswarm.sim.errors import RunError
+from auvswarm.sim.loop.runner import resolve_method, simulate
 
 if TYPE_CHECKING:
     from auvswarm.sim.scenario import Scenario
@@ -74,10 +75,9 @@ def run_methods(scenario: Scenario, methods: Sequence[str | Method] = DEFAULT_ME
                 max_memory: float | None = None) -> dict[str, SimResult]:
     """Simulate ``scenario`` with each method, on its backend (``backend_for``).
 
-    A method the scenario does not allow (``RunError``, e.g. Method 3 under a
-    communication model) raises, unless ``skipped`` is given: then its reason is put
-    there and the others still run. ``RunError`` also if no method could run.
-    Results are keyed by method name; ``max_memory``: see ``simulate``.
+    A method the scenario does not allow (``RunError``, e.g. Method 3 under comms) raises,
+    unless ``skipped`` is given: its reason goes there and the others still run
+    (``RunError`` if none could). Keyed by method name; ``max_memory``: see ``simulate``.
     """
     results = {}
     for m in parse_methods(methods):

@@ -23,7 +23,8 @@ from auvswarm.model.verification.derivations import derivation_checks
 from auvswarm.sim.cli.args import positive_float
 from auvswarm.sim.loop.disturbance import Disturbance
 from auvswarm.sim.loop.runner import leader_parameters, model_parameters, simulate
-from auvswarm.sim.scenario import Scenario, ScenarioError, load_scenario
+from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.scenario import Scenario, load_scenario
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,7 @@ from auvswarm.codegen import build, calibrate, swarm_binding, swarm_kernel
 from auvswarm.model import kernels, swarm
 from auvswarm.model.registry import METHODS
 from auvswarm.sim import limits
-from auvswarm.sim.cli.args import UsageError
+from auvswarm.sim.errors import UsageError
 from auvswarm.sim.loop.disturbance import Disturbance
 from auvswarm.sim.loop.runner import leader_parameters, model_parameters, simulate
 from auvswarm.sim.scenario import Scenario, load_scenario

@@ -10,7 +10,7 @@ import multiprocessing as mp
 import re
 from collections.abc import Callable, Iterator
 
-from auvswarm.sim.studies.sweep.vary import SweepError
+from auvswarm.sim.errors import SweepError
 from auvswarm.sim.studies.sweep.worker import run_one
 
 

@@ -42,17 +42,18 @@ from auvswarm.sim.cli.args import positive_float, positive_int
 from auvswarm.sim.output.atomic import atomic_write_json
 from auvswarm.model.registry import METHODS
 from auvswarm.sim.limits import max_memory
-from auvswarm.sim.loop.runner import BACKENDS, RunError, check_memory
-from auvswarm.sim.scenario import Scenario, ScenarioError, load_scenario
+from auvswarm.sim.errors import RunError, ScenarioError, SweepError
+from auvswarm.sim.loop.runner import BACKENDS, check_memory
+from auvswarm.sim.scenario import Scenario, load_scenario
 from auvswarm.sim.studies.sweep.campaign import Campaign, pending_runs, write_row
 from auvswarm.sim.studies.sweep.pool import check_scheduler, run_dask, run_local
 from auvswarm.sim.studies.sweep.report import (summarize_campaign, table_rows, write_figures,
     write_table)
-from auvswarm.sim.studies.sweep.vary import (SweepError, Vary, check_cells, check_draws,
-    grid_cells, parse_vary, read_varies)
+from auvswarm.sim.studies.sweep.vary import (Vary, check_cells, check_draws, grid_cells,
+    parse_vary, read_varies)
 
-__all__ = ["Campaign", "CampaignResult", "SweepError", "Vary", "add_sweep", "make_campaign",
-           "parse_vary", "run_campaign"]
+__all__ = ["Campaign", "CampaignResult", "Vary", "add_sweep", "make_campaign", "parse_vary",
+           "run_campaign"]
 
 PROG = "auvswarm sweep"
 

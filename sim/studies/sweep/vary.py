@@ -21,11 +21,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from auvswarm.sim.scenario import Scenario, ScenarioError, check_setting_path
-
-
-class SweepError(ValueError):
-    """A bad sweep argument (exit status 2)."""
+from auvswarm.sim.errors import ScenarioError, SweepError
+from auvswarm.sim.scenario import Scenario, check_setting_path
 
 
 #: Most cells of a ``--grid`` (each is validated before any run).

@@ -1,12 +1,12 @@
-"""The scenario's one error type and the translation of pydantic's errors into it.
+"""The translation of pydantic's errors into the scenario's one error type.
 
-Every problem with a scenario is a ``ScenarioError(field, problem)`` whose text is
-``<dotted field path>: <what is allowed>``. The schema (schema.py) raises its problems as
-pydantic custom errors of type ``"scenario"`` (context: ``problem``, optionally ``key``, a
-sub-field to name, ``echo``, whether to append the offending value, and ``got``, that value
-where it is not the error's input); ``from_validation`` turns the first error of a
-``ValidationError`` into a ``ScenarioError``, never echoing more than ``ECHO_MAX``
-characters of a value.
+Every problem with a scenario is a ``ScenarioError(field, problem)`` (sim/errors.py)
+whose text is ``<dotted field path>: <what is allowed>``. The schema (schema.py) raises
+its problems as pydantic custom errors of type ``"scenario"`` (context: ``problem``,
+optionally ``key``, a sub-field to name, ``echo``, whether to append the offending value,
+and ``got``, that value where it is not the error's input); ``from_validation`` turns the
+first error of a ``ValidationError`` into a ``ScenarioError``, never echoing more than
+``ECHO_MAX`` characters of a value.
 """
 
 from __future__ import annotations
@@ -18,8 +18,7 @@ from typing import Any
 from pydantic import ValidationError
 from pydantic_core import PydanticCustomError
 
-from auvswarm.sim.limits import MAX_MESSAGE
-from auvswarm.sim.comms.topology import FieldError
+from auvswarm.sim.errors import ScenarioError
 
 #: Longest echo of an offending value in a message.
 ECHO_MAX = 80
@@ -28,25 +27,6 @@ _REPR = reprlib.Repr()
 _REPR.maxstring = _REPR.maxother = ECHO_MAX
 _REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = 8
 _REPR.maxlevel = 3
-
-
-def bounded(text: str, limit: int) -> str:
-    """``text`` on one line (control characters escaped), at most ``limit`` characters."""
-    flat = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text[:4 * limit])
-    return flat if len(flat) <= limit else flat[:limit - 3] + "..."
-
-
-class ScenarioError(FieldError):
-    """An invalid scenario; ``field`` is the dotted path of the offending field, e.g.
-    ``"gains.eso.kq[1]"`` (or a file path for file-level errors).
-
-    The message is one line of at most ``limits.MAX_MESSAGE`` characters: a path built
-    from user-chosen keys (graph names, unknown keys) or a file name may be anything.
-    """
-
-    def __init__(self, field: str, problem: str) -> None:
-        field = bounded(str(field), MAX_MESSAGE // 3)
-        super().__init__(field, bounded(str(problem), MAX_MESSAGE - len(field) - 2))
 
 
 def echo(value: Any) -> str:
