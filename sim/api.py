@@ -4,9 +4,16 @@ Every function here is the one the command line uses (``auvswarm run`` is
 ``simulate(...).save(...)``) and each result has the same handles: ``summary`` (the
 dict of ``summary.json``), ``data`` or ``frame`` (an ``xarray.Dataset`` or a
 ``pandas.DataFrame``), ``figures()`` and ``save(dir)``. Bad input raises the project's
-one-line errors: ``ScenarioError`` (a scenario field), ``RunError`` (a method, a
-backend, the memory a run needs), ``SweepError`` (a varied setting); ``str(error)`` is
-``<field>: <what is allowed>``.
+one-line errors, the classes of sim/errors.py that the command line reports, each an
+``AuvswarmError`` with the command line's ``exit_status``; ``str(error)`` is
+``<field>: <what is allowed>``. By family:
+
+- scenario, ``InvalidScenario``: ``ScenarioError`` (a scenario field);
+- run, ``RunError``: a method, a backend, the memory a run needs, a run directory;
+- usage, ``UsageError``: ``SweepError`` (a varied setting, a campaign's option);
+- environment, ``EnvironmentRefusal``: raised by the command line only, for the
+  ``OSError`` (a full disk, a folder that cannot be written) that these functions let
+  through.
 
 Importing this module is cheap: CasADi, matplotlib, xarray and the rest are imported
 by the functions that need them.
@@ -32,7 +39,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from auvswarm.sim.errors import RunError, ScenarioError, SweepError
+from auvswarm.sim.errors import (AuvswarmError, EnvironmentRefusal, InvalidScenario, RunError,
+    ScenarioError, SweepError, UsageError)
 from auvswarm.sim.output.results import Run, open_run
 from auvswarm.sim.scenario import Scenario
 
@@ -43,8 +51,9 @@ if TYPE_CHECKING:
     from auvswarm.model.spec import Method
     from auvswarm.sim.studies.sweep.run import CampaignResult
 
-__all__ = ["Comparison", "Run", "RunError", "ScenarioError", "Sweep", "SweepError",
-           "Verification", "compare", "load", "open_run", "simulate", "sweep", "verify"]
+__all__ = ["AuvswarmError", "Comparison", "EnvironmentRefusal", "InvalidScenario", "Run",
+           "RunError", "ScenarioError", "Sweep", "SweepError", "UsageError", "Verification",
+           "compare", "load", "open_run", "simulate", "sweep", "verify"]
 
 
 def load(scenario: str | os.PathLike | Mapping[str, Any] | Scenario) -> Scenario:
@@ -65,7 +74,8 @@ def load(scenario: str | os.PathLike | Mapping[str, Any] | Scenario) -> Scenario
     Raises
     ------
     ScenarioError
-        ``<field>: <what is allowed>``: a missing file, an unknown key, a bad value.
+        The scenario family, ``<field>: <what is allowed>``: a missing file, an unknown
+        key, a bad value.
 
     Examples
     --------
@@ -134,8 +144,11 @@ def simulate(scenario: str | os.PathLike | Mapping[str, Any] | Scenario,
 
     Raises
     ------
-    ScenarioError, RunError
-        One line naming the field and what is allowed.
+    ScenarioError
+        The scenario family: a bad scenario.
+    RunError
+        The run family: a bad method, backend or memory bound, or one the scenario does
+        not allow.
     """
     from auvswarm.sim.loop import metrics, runner
 
@@ -199,8 +212,10 @@ def compare(scenario: str | os.PathLike | Mapping[str, Any] | Scenario,
 
     Raises
     ------
-    ScenarioError, RunError
-        A bad scenario, an unknown or repeated method, or no method able to run.
+    ScenarioError
+        The scenario family: a bad scenario.
+    RunError
+        The run family: an unknown or repeated method, or no method able to run.
 
     Examples
     --------
@@ -284,8 +299,14 @@ def sweep(scenario: str | os.PathLike | Mapping[str, Any] | Scenario, runs: int,
 
     Raises
     ------
-    ScenarioError, SweepError
-        A bad scenario, a bad ``vary``, an unknown method or backend.
+    ScenarioError
+        The scenario family: a bad scenario.
+    SweepError
+        The usage family: a bad ``vary``, an unknown method or backend, more memory
+        than allowed.
+    OSError
+        A campaign directory that cannot be written (the command line reports it in
+        the environment family).
     """
     from auvswarm.sim.studies.sweep import run as campaigns
 
@@ -319,7 +340,13 @@ def verify(scenario: str | os.PathLike | Mapping[str, Any] | Scenario = "paper",
            t_final: float | None = None) -> Verification:
     """The model's derivations, gains, structure and Lyapunov terms checked against the
     paper on ``scenario`` (``auvswarm verify``); ``t_final`` shortens the simulated
-    checks' horizon."""
+    checks' horizon.
+
+    Raises
+    ------
+    ScenarioError
+        The scenario family: a bad scenario, or a vehicle other than the design model.
+    """
     from auvswarm.sim.studies.verify import run_checks
 
     return Verification(run_checks(load(scenario).replace(t_final=t_final)))

@@ -14,8 +14,9 @@ import importlib
 from typing import Any
 
 #: The API's names (sim/api.py ``__all__``).
-__all__ = ["Comparison", "Run", "RunError", "ScenarioError", "Sweep", "SweepError",
-           "Verification", "compare", "load", "open_run", "simulate", "sweep", "verify"]
+__all__ = ["AuvswarmError", "Comparison", "EnvironmentRefusal", "InvalidScenario", "Run",
+           "RunError", "ScenarioError", "Sweep", "SweepError", "UsageError", "Verification",
+           "compare", "load", "open_run", "simulate", "sweep", "verify"]
 
 
 def __getattr__(name: str) -> Any:
