@@ -42,7 +42,6 @@ from collections.abc import Callable, Iterator, Sequence
 
 from auvswarm.sim import errors
 from auvswarm.sim.cli.args import PROG, positive_float
-from auvswarm.sim.errors import UsageError
 from auvswarm.sim.limits import max_memory
 
 #: The longest message printed; the rest is elided (an error must not echo megabytes).
@@ -79,7 +78,7 @@ class Signals:
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
-        raise UsageError(message)
+        raise errors.UsageError(message)
 
 
 def one_line(text: object) -> str:
