@@ -1,5 +1,6 @@
-"""What every subcommand's parser shares: the program name, the usage error, the argument
-types and the one-line form of a message. Subcommand modules import this, never
+"""What every subcommand's parser shares: the program name, the argument types and the
+one-line form of a message (the usage error is sim/errors.py's ``UsageError``).
+Subcommand modules import this, never
 sim/cli/main.py (which imports them)."""
 from __future__ import annotations
 
@@ -10,10 +11,6 @@ PROG = "auvswarm"
 
 #: The longest message printed; the rest is elided (an error must not echo megabytes).
 MAX_MESSAGE = 2000
-
-
-class UsageError(Exception):
-    """Bad command line; argparse's own error path would exit from inside parse_args."""
 
 
 def one_line(text: object) -> str:

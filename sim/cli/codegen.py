@@ -8,7 +8,8 @@ from pathlib import Path
 
 from auvswarm.codegen import build
 from auvswarm.model.registry import METHODS
-from auvswarm.sim.cli.args import UsageError, positive_int
+from auvswarm.sim.cli.args import positive_int
+from auvswarm.sim.errors import UsageError
 from auvswarm.sim.scenario import load_scenario
 from auvswarm.sim.tools import kernels
 

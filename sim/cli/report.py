@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvswarm.sim.cli.args import UsageError, positive_int
+from auvswarm.sim.cli.args import positive_int
+from auvswarm.sim.errors import ScenarioError, UsageError
 
 
 def _cmd_robustness(args: argparse.Namespace) -> int:
@@ -51,7 +52,6 @@ def _add_sixdof(sub: argparse._SubParsersAction) -> None:
 def _cmd_channels(args: argparse.Namespace) -> int:
     import yaml
 
-    from auvswarm.sim.scenario import ScenarioError
     from auvswarm.sim.studies import channels
 
     try:

@@ -14,21 +14,16 @@ SWEEP = f"{PROG} sweep"
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     """Run ``auvswarm sweep``: 0 if every run is ok, 1 if some failed, 2 on bad arguments."""
-    from auvswarm.sim.scenario import ScenarioError
     from auvswarm.sim.studies.sweep.pool import check_scheduler
-    from auvswarm.sim.studies.sweep.run import SweepError, make_campaign, run_campaign
+    from auvswarm.sim.studies.sweep.run import make_campaign, run_campaign
 
-    try:
-        campaign = make_campaign(args.scenario, args.runs, args.vary, args.method, args.backend,
-                                 args.t_final, args.seed, args.max_memory, args.grid)
-        if args.scheduler is not None:
-            check_scheduler(args.scheduler)
-        out = Path(args.out or f"runs/sweep-{campaign.scenario.name}-{campaign.method}")
-        res = run_campaign(campaign, out, workers=args.workers, scheduler=args.scheduler,
-                           progress=not args.no_progress)
-    except (SweepError, ScenarioError) as err:
-        print(f"{PROG}: error: {err}", file=sys.stderr)
-        return 2
+    campaign = make_campaign(args.scenario, args.runs, args.vary, args.method, args.backend,
+                             args.t_final, args.seed, args.max_memory, args.grid)
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
+    out = Path(args.out or f"runs/sweep-{campaign.scenario.name}-{campaign.method}")
+    res = run_campaign(campaign, out, workers=args.workers, scheduler=args.scheduler,
+                       progress=not args.no_progress)
     s = res.summary
     print(f"{campaign.scenario.name} {campaign.method}: {s['ok']}/{s['runs']} runs ok, "
           f"{len(res.computed) + len(res.failed)} computed now, {len(res.skipped)} skipped, "

@@ -6,21 +6,18 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvswarm.sim.cli.args import UsageError, positive_float, positive_int
+from auvswarm.sim.cli.args import positive_float, positive_int
+from auvswarm.sim.errors import UsageError
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
-    """Run ``auvswarm animate``; a bad run directory or output name is a usage error."""
+    """Run ``auvswarm animate``; a bad run directory or output name is a usage error
+    (``AnimateError``)."""
     from auvswarm.sim.output.animation import animate
-    from auvswarm.sim.output.animation_frames import AnimateError
     from auvswarm.sim.scenario import load_scenario
 
-    try:
-        scenario = None if args.scenario is None else load_scenario(args.scenario)
-        path = animate(args.run_dir, args.out, fps=args.fps, every=args.every,
-                       scenario=scenario)
-    except AnimateError as exc:
-        raise UsageError(str(exc)) from None
+    scenario = None if args.scenario is None else load_scenario(args.scenario)
+    path = animate(args.run_dir, args.out, fps=args.fps, every=args.every, scenario=scenario)
     print(f"wrote {path}")
     return 0
 

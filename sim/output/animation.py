@@ -19,7 +19,8 @@ import numpy as np
 from matplotlib import animation
 
 from auvswarm.model.registry import METHODS
-from auvswarm.sim.output.animation_frames import AnimateError, build_animation
+from auvswarm.sim.errors import AnimateError
+from auvswarm.sim.output.animation_frames import build_animation
 from auvswarm.sim.output.atomic import atomic_write_bytes
 from auvswarm.sim.output.results import LEGACY_TIMESERIES, TIMESERIES, read_timeseries
 from auvswarm.sim.scenario import load_scenario

@@ -38,17 +38,17 @@ from tqdm import tqdm
 
 from auvswarm.sim.output.atomic import atomic_write_json
 from auvswarm.model.registry import METHODS
-from auvswarm.sim.loop.runner import BACKENDS, RunError, check_memory
+from auvswarm.sim.errors import RunError, SweepError
+from auvswarm.sim.loop.runner import BACKENDS, check_memory
 from auvswarm.sim.scenario import Scenario, load_scenario
 from auvswarm.sim.studies.sweep.campaign import Campaign, pending_runs, write_row
 from auvswarm.sim.studies.sweep.pool import run_dask, run_local
 from auvswarm.sim.studies.sweep.report import (summarize_campaign, table_rows, write_figures,
     write_table)
-from auvswarm.sim.studies.sweep.vary import (SweepError, Vary, check_cells, check_draws,
-    grid_cells, parse_vary, read_varies)
+from auvswarm.sim.studies.sweep.vary import (Vary, check_cells, check_draws, grid_cells,
+    parse_vary, read_varies)
 
-__all__ = ["Campaign", "CampaignResult", "SweepError", "Vary", "make_campaign", "parse_vary",
-           "run_campaign"]
+__all__ = ["Campaign", "CampaignResult", "Vary", "make_campaign", "parse_vary", "run_campaign"]
 
 
 @dataclass
