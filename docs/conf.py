@@ -8,7 +8,5 @@ napoleon_google_docstring = False
 napoleon_numpy_docstring = True
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
-# The README's own headings are not anchors the documentation links to.
-suppress_warnings = ["myst.header"]
 html_theme = "alabaster"
 html_title = "auvswarm"
