@@ -42,7 +42,7 @@ def _one_vehicle(method: Method, veh: Vehicle):
     sums as inputs, H_σ⁻¹ = 1)."""
     sizes = {"x": swarm.nxf(method, veh), "deg": 1, "nbr_eta": protocol.NETA, "nbr_rel": 3,
              "b": 1, "t": 1, "lp": leader.NLP, "D_off": 3, "dist": veh.n_dist,
-             "prm": vehicle.prm_size(veh)}
+             "prm": swarm.prm_size(method, veh)}
     V = {k: ca.SX.sym(k, sizes[k]) for k in VEHICLE_INPUTS}
     S = {"X": V["x"], "t": V["t"], "lp": V["lp"], "A": ca.SX(1, 1), "b": V["b"],
          "Hinv": ca.SX(ca.DM.eye(1)), "dist": V["dist"], "D_off": V["D_off"],
@@ -96,8 +96,8 @@ def _sample_function(method: Method, veh: Vehicle) -> ca.Function:
     state after the step (t, t + dt] with its sensors sampled where due."""
     x = ca.SX.sym("x", swarm.nxf(method, veh))
     S = {k: ca.SX.sym(k, n) for k, n in (("dist", veh.n_dist), ("t", 1), ("dt", 1),
-                                         ("lp", leader.NLP), ("prm", vehicle.prm_size(veh)))}
-    x_s = swarm.sampled(x, S, 1, veh, S["dt"])
+                                         ("lp", leader.NLP), ("prm", swarm.prm_size(method, veh)))}
+    x_s = swarm.sampled(x, S, 1, method, veh, S["dt"])
     return ca.Function("sample", [x, *S.values()], [ca.densify(x_s)],
                        ["x", *S], ["x_s"])
 
@@ -111,7 +111,8 @@ def vehicle_functions(method: Method = protocol.M1, veh: Vehicle = swarm.PLANT
     ``times``, ``rk4`` of ``_rk4_functions``; for a vehicle with sensors
     (``Vehicle.sample``) also ``sample(x, dist, t, dt, lp, prm) -> x_s``, applied after
     ``rk4``. ``dist`` has ``veh.n_dist`` rows (disturbances, then sensor noise) and
-    ``prm`` ``vehicle.prm_size(veh)`` (``params.LAYOUT``, then the plant's own).
+    ``prm`` ``swarm.prm_size(method, veh)`` (``params.LAYOUT``, the method's own gains,
+    the plant's own parameters).
     Decentralized methods only.
     """
     if method.centralized:
@@ -157,7 +158,8 @@ def onboard_function(method: Method = protocol.M1) -> ca.Function:
     S = {k: ca.SX.sym(k, n) for k, n in (
         ("att", 2), ("c", method.nc), ("nbr_eta", protocol.NETA),
         ("nbr_eta_dot", protocol.NETA), ("nbr_rel", 3), ("deg", 1), ("b", 1), ("rel0", 3),
-        ("s0", 3), ("d", 3), ("prm", params.SIZE), ("dt", 1), ("nu", 5)) if k in names}
+        ("s0", 3), ("d", 3), ("prm", params.size(method.gain_layout)), ("dt", 1), ("nu", 5))
+        if k in names}
     extra = [S["nu"]] if method.reads_velocity else []
     g, c_rest, _tau_cmd, tau, _ref = fol(*[S[k] for k in protocol.FOLLOWER_INPUTS], *extra)
     e0 = method.offset("eta_hat")

@@ -17,7 +17,8 @@ Layers, reusing the model's own functions where they are the same:
    Ŵ̇ = Γ (S(Z) z − σ Ŵ), with Gaussian RBFs S of the scaled velocities Z;
    V = z²/2 + W̃ᵀW̃/(2Γ) gives V̇ = −k z² − σ W̃ᵀŴ + z ε (uniform ultimate bound).
 
-Torques are limited only by the actuators (setup.md).
+Torques are limited only by the actuators (setup.md). Its gains are its own (``GAINS``,
+scenario section ``gains.method3``), after ``params.LAYOUT`` in its ``prm``.
 """
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ import numpy as np
 
 from auvswarm.model import guidance, leader, params, vehicle
 from auvswarm.model.frames import ssa
-from auvswarm.model.spec import Method
+from auvswarm.model.spec import Gain, Method
 
 #: RBF centres in the scaled velocity space: the corners of [−1, 1]⁵ and the origin.
 CENTRES = np.vstack([np.zeros(5), np.array(list(itertools.product((-1.0, 1.0), repeat=5)))])
@@ -40,6 +41,16 @@ CTRL_LAYOUT: tuple[tuple[str, int], ...] = (
 )
 NC: int = sum(n for _, n in CTRL_LAYOUT)
 
+#: Tuned by hand, once (``_notes``); every one positive.
+GAINS: tuple[Gain, ...] = (
+    Gain("T_f", 0.3, doc="dynamic-surface filter time constant (s)"),
+    Gain("k", (1.0, 2.0, 2.0), doc="velocity-error gains, as c_u, c_q, c_r of Table I"),
+    Gain("Gamma", 20.0, doc="RBF weight adaptation rate"),
+    Gain("sigma", 0.05, doc="sigma-modification"),
+    Gain("width", 1.0, doc="RBF width in the scaled velocity space"),
+    Gain("scale", (2.0, 0.5, 0.5, 0.5, 0.5), doc="u, v, w, q, r scaling of the RBF inputs"),
+)
+
 
 def rbf(Z: ca.SX, width: ca.SX) -> ca.SX:
     """Gaussian RBF vector S(Z) = exp(−‖Z − c_k‖² / (2 b²)) over ``CENTRES``."""
@@ -50,11 +61,12 @@ def rbf(Z: ca.SX, width: ca.SX) -> ca.SX:
 
 def method3(att: ca.SX, nu: ca.SX, c: ca.SX, rel0: ca.SX, s0: ca.SX, d: ca.SX,
             P: dict[str, ca.SX]) -> dict[str, ca.SX]:
-    """Method 3 for one follower: the controller state rate and torques."""
+    """Method 3 for one follower: the controller state rate and torques; ``P`` holds
+    ``params.LAYOUT``'s names and those of ``GAINS``."""
     theta, psi = att[0], att[1]
     f, Wu, Wq, Wr = (c[0:5], c[5:5 + NODES], c[5 + NODES:5 + 2 * NODES],
                      c[5 + 2 * NODES:5 + 3 * NODES])
-    Tf = P["m3_T_f"]
+    Tf = P["T_f"]
 
     e_p = leader.formation_error(rel0, ca.SX.zeros(3), d, s0)
     zero = ca.SX.zeros(3)
@@ -71,13 +83,13 @@ def method3(att: ca.SX, nu: ca.SX, c: ca.SX, rel0: ca.SX, s0: ca.SX, d: ca.SX,
     q_f_dot = (q_d - f[3]) / Tf
     r_f_dot = (r_d - f[4]) / Tf
 
-    S = rbf(nu / P["m3_scale"], P["m3_width"])
-    k, m = P["m3_k"], vehicle.inertia(P)
+    S = rbf(nu / P["scale"], P["width"])
+    k, m = P["k"], vehicle.inertia(P)
     z = ca.vertcat(nu[0] - f[2], nu[3] - f[3], nu[4] - f[4])
     ref_dot = ca.vertcat(u_f_dot, q_f_dot, r_f_dot)
     W = [Wu, Wq, Wr]
     tau = ca.vertcat(*[m[j] * (-k[j] * z[j] + ref_dot[j] - ca.dot(W[j], S)) for j in range(3)])
-    W_dot = [P["m3_Gamma"] * (S * z[j] - P["m3_sigma"] * W[j]) for j in range(3)]
+    W_dot = [P["Gamma"] * (S * z[j] - P["sigma"] * W[j]) for j in range(3)]
     c_dot = ca.vertcat(theta_f_dot, psi_f_dot, u_f_dot, q_f_dot, r_f_dot, *W_dot)
     return {"c_dot": c_dot, "tau_cmd": tau, "tau": tau, "ref": ca.vertcat(f[2], q_d, r_d)}
 
@@ -85,9 +97,9 @@ def method3(att: ca.SX, nu: ca.SX, c: ca.SX, rel0: ca.SX, s0: ca.SX, d: ca.SX,
 def follower_function() -> ca.Function:
     """``follower3(att, nu, c, rel0, s0, d, prm) -> (c_dot, tau_cmd, tau, ref)``."""
     names = ("att", "nu", "c", "rel0", "s0", "d", "prm")
-    sizes = (2, 5, NC, 3, 3, 3, params.SIZE)
+    sizes = (2, 5, NC, 3, 3, 3, params.size(M3.gain_layout))
     S = [ca.SX.sym(n, k) for n, k in zip(names, sizes)]
-    out = method3(*S[:-1], params.unpack(S[-1]))
+    out = method3(*S[:-1], params.unpack(S[-1], M3.gain_layout))
     outs = ("c_dot", "tau_cmd", "tau", "ref")
     return ca.Function("follower3", S, [out[k] for k in outs], list(names), list(outs))
 
@@ -118,4 +130,4 @@ M3 = Method(
     law=method3, follower=follower_function, layout=CTRL_LAYOUT,
     initial_state=initial_state, centralized=True,
     measurements=("attitude", "body velocity", "leader state"),
-    backends=("c", "casadi"), notes=_notes)
+    backends=("c", "casadi"), notes=_notes, gains=GAINS)

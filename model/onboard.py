@@ -152,7 +152,8 @@ def program(method: Method = protocol.M1, predict: bool = True, shield: bool = T
     ``msg`` (``NMSG``), and ``tau_cmd``, ``ref`` for the log.
     """
     sizes = {"att": 2, "p": 3, "c": method.nc, "rx": NRX, "t": 1, "d": 3,
-             "prm": params.SIZE, "T": 1, "lp": leader.NLP, "rec": recovery.NREC}
+             "prm": params.size(method.gain_layout), "T": 1, "lp": leader.NLP,
+             "rec": recovery.NREC}
     S = {k: ca.SX.sym(k, sizes[k]) for k in PROGRAM_INPUTS}
     att, c, t, rec = S["att"], S["c"], S["t"], S["rec"]
     age = S["rx"][rx_offset("age")]
@@ -162,7 +163,8 @@ def program(method: Method = protocol.M1, predict: bool = True, shield: bool = T
             S["d"], S["prm"]]
     if shield and shielded(method):   # the safety filter, off while ``safety`` says so
         R = split_blocks(RX_LAYOUT, S["rx"])
-        follower = protocol.follower_function(method.law, method.reads_velocity, shield=True)
+        follower = protocol.follower_function(method.law, method.reads_velocity, shield=True,
+                                              own=method.gain_layout)
         args.append(ca.vertcat(S["p"], t, R["safety"], R["nearest"]))
     else:
         follower = method.follower()
@@ -210,7 +212,7 @@ def central_program(method: Method) -> ca.Function:
     sends no message.
     """
     sizes = {"att": 2, "nu": 5, "c": method.nc, "rel0": 3, "s0": 3, "d": 3,
-             "prm": params.SIZE, "T": 1}
+             "prm": params.size(method.gain_layout), "T": 1}
     S = {k: ca.SX.sym(k, sizes[k]) for k in CENTRAL_INPUTS}
     c_dot, tau_cmd, tau, ref = method.follower()(*[S[k] for k in CENTRAL_INPUTS[:-1]])
     return ca.Function(f"follower_program_{method.law.__name__}",

@@ -1,7 +1,9 @@
 """The parameter vector shared by every follower's functions.
 
 One flat vector keeps the generated C signatures stable: a scenario changes numbers,
-never the shape of a kernel. ``LAYOUT`` fixes the order; ``unpack`` names the slices.
+never the shape of a kernel. ``LAYOUT`` fixes the order; ``unpack`` names the slices. A
+method's own gains (``Method.gains``, model/spec.py) follow ``LAYOUT`` in the vector its
+functions take, so that no method's gains are in another's; nothing here names them.
 """
 from __future__ import annotations
 
@@ -10,7 +12,9 @@ from collections.abc import Mapping
 import casadi as ca
 import numpy as np
 
-LAYOUT: tuple[tuple[str, int], ...] = (
+Layout = tuple[tuple[str, int], ...]
+
+LAYOUT: Layout = (
     # vehicle, Eqs. (1), (36)
     ("m11", 1), ("m22", 1), ("m33", 1), ("m55", 1), ("m66", 1),
     ("d11", 1), ("d22", 1), ("d33", 1), ("d55", 1), ("d66", 1), ("Gh", 1),
@@ -35,30 +39,36 @@ LAYOUT: tuple[tuple[str, int], ...] = (
     ("mag_u", 1), ("mag_theta", 1),
     # dynamic controller and compensators, Eqs. (29)-(31)
     ("c_u", 1), ("c_q", 1), ("c_r", 1), ("w1", 1), ("w2", 1), ("l1", 1), ("l2", 1),
-    # Method 3 (model/method3.py): DSC filter, gains, adaptation, RBF layout
-    ("m3_T_f", 1), ("m3_k", 3), ("m3_Gamma", 1), ("m3_sigma", 1), ("m3_width", 1),
-    ("m3_scale", 5),
 )
 
 SIZE: int = sum(n for _, n in LAYOUT)
+NAMES: frozenset[str] = frozenset(name for name, _ in LAYOUT)
 
 
-def unpack(prm: ca.SX) -> dict[str, ca.SX]:
-    """Name the slices of a symbolic parameter vector."""
+def size(own: Layout = ()) -> int:
+    """Length of ``LAYOUT`` followed by ``own`` (a method's ``gain_layout``)."""
+    return SIZE + sum(n for _, n in own)
+
+
+def unpack(prm: ca.SX, own: Layout = ()) -> dict[str, ca.SX]:
+    """Name the slices of a symbolic parameter vector: ``LAYOUT``'s, then ``own``'s (a
+    method's ``gain_layout``) after them."""
     out, k = {}, 0
-    for name, n in LAYOUT:
+    for name, n in LAYOUT + own:
         out[name] = prm[k] if n == 1 else prm[k:k + n]
         k += n
     return out
 
 
-def pack(values: Mapping[str, float | np.ndarray]) -> np.ndarray:
-    """Numeric parameter vector from named values; every name of ``LAYOUT`` required."""
-    missing = [name for name, _ in LAYOUT if name not in values]
+def pack(values: Mapping[str, float | np.ndarray], own: Layout = ()) -> np.ndarray:
+    """Numeric parameter vector from named values, ``LAYOUT`` then ``own``; every name
+    of both required."""
+    layout = LAYOUT + own
+    missing = [name for name, _ in layout if name not in values]
     if missing:
         raise KeyError(f"missing parameters: {', '.join(missing)}")
     parts = []
-    for name, n in LAYOUT:
+    for name, n in layout:
         v = np.atleast_1d(np.asarray(values[name], dtype=float))
         if v.shape != (n,):
             raise ValueError(f"parameter {name}: expected {n} values, got {v.size}")

@@ -24,7 +24,7 @@ import casadi as ca
 from auvswarm.model import command_filter as cf
 from auvswarm.model import controller, eso, guidance, observer, params, safety, vehicle
 from auvswarm.model.frames import sat
-from auvswarm.model.spec import Layers, Method, block_offset, split_blocks
+from auvswarm.model.spec import Layers, Layout, Method, block_offset, split_blocks
 
 CTRL_LAYOUT: tuple[tuple[str, int], ...] = (
     ("eta_hat", 6),    # [p̂_e, χ̂0, υ̂0, Û0], Eq. (12)
@@ -212,24 +212,26 @@ FOLLOWER_INPUTS = ("att", "c", "nbr_eta", "nbr_rel", "deg", "b", "rel0", "s0", "
 FOLLOWER_OUTPUTS = ("g", "c_dot_rest", "tau_cmd", "tau", "ref")
 
 
-def follower_symbols() -> dict[str, ca.SX]:
-    """Symbols of the follower's inputs, in the order of ``FOLLOWER_INPUTS``."""
+def follower_symbols(own: Layout = ()) -> dict[str, ca.SX]:
+    """Symbols of the follower's inputs, in the order of ``FOLLOWER_INPUTS``; ``prm``
+    ``params.LAYOUT`` then ``own`` (the method's ``gain_layout``)."""
     sizes = {"att": 2, "c": NC, "nbr_eta": NETA, "nbr_rel": 3, "deg": 1, "b": 1,
-             "rel0": 3, "s0": 3, "d": 3, "prm": params.SIZE}
+             "rel0": 3, "s0": 3, "d": 3, "prm": params.size(own)}
     return {name: ca.SX.sym(name, sizes[name]) for name in FOLLOWER_INPUTS}
 
 
 def follower_function(law=method1, reads_velocity: bool = False,
-                      shield: bool = False) -> ca.Function:
+                      shield: bool = False, own: Layout = ()) -> ca.Function:
     """``follower(att, c, nbr_eta, nbr_rel, deg, b, rel0, s0, d, prm[, nu][, safe])``.
 
     Outputs: ``g`` (the observer drive of Eq. (12)), ``c_dot_rest`` (rates of every
     controller state but η̂), ``tau_cmd`` (Eq. (29)), ``tau`` (sent to the actuators),
     ``ref`` ([u_c, q_d, r_d]). With ``reads_velocity`` the law also takes the measured
     ν = [u, v, w, q, r] (input ``nu``). With ``shield`` the guidance's commands pass
-    the safety filter (``safety.shield``), whose inputs are ``safe`` (last).
+    the safety filter (``safety.shield``), whose inputs are ``safe`` (last). ``own``: the
+    method's own gains (``Method.gain_layout``), after ``params.LAYOUT`` in ``prm``.
     """
-    S = follower_symbols()
+    S = follower_symbols(own)
     names = list(FOLLOWER_INPUTS)
     extra = {}
     if reads_velocity:
@@ -240,7 +242,7 @@ def follower_function(law=method1, reads_velocity: bool = False,
         S["safe"] = ca.SX.sym("safe", safety.NSHIELD)
         names.append("safe")
         extra["shield"] = partial(safety.shield, S["safe"])
-    out = law(*[S[n] for n in FOLLOWER_INPUTS[:-1]], params.unpack(S["prm"]), **extra)
+    out = law(*[S[n] for n in FOLLOWER_INPUTS[:-1]], params.unpack(S["prm"], own), **extra)
     return ca.Function("follower", [S[n] for n in names],
                        [out[n] for n in FOLLOWER_OUTPUTS], names, list(FOLLOWER_OUTPUTS))
 

@@ -27,7 +27,7 @@ MESSAGE_INPUTS = ("X", "rx", "t", "D_off", "prm", "T", "plan", "rec")
 def _symbols(n: int, m: int, L: int, method: Method, veh: Vehicle) -> dict[str, ca.MX]:
     sizes = {"X": (swarm.nxf(method, veh), n), "rx": (onboard.NRX, n), "t": (1, L),
              "lp": (leader.NLP, 1), "plan": (leader.NLP, 1), "dist": (len(veh.disturbances), n * m * L),
-             "D_off": (3, n), "prm": (params.SIZE, 1), "T": (1, 1),
+             "D_off": (3, n), "prm": (params.size(method.gain_layout), 1), "T": (1, 1),
              "rec": (recovery.NREC, 1)}
     return {k: ca.MX.sym(k, *sizes[k]) for k in TICK_INPUTS}
 
@@ -89,8 +89,8 @@ def tick_function(n: int, m: int, method: Method = protocol.M1, veh: Vehicle = s
     else:
         tau, c_next, _msg, tau_cmd, ref = onboard.program(method, predict, shield).map(n)(
             att, P, C, S["rx"], t, S["D_off"], S["prm"], T, S["plan"], S["rec"])
-    x_next, D, tau_applied = plant_step_function(veh, m).map(n)(x, tau, S["dist"], t,
-                                                                S["prm"], T)
+    x_next, D, tau_applied = plant_step_function(veh, m).map(n)(
+        x, tau, S["dist"], t, swarm.vehicle_prm(S["prm"], method), T)
     e_p = swarm.formation_error_function().map(n)(P, p0, S["D_off"], s0)
     logs = {"tau_cmd": tau_cmd, "tau": tau_applied, "ref": ref, "D": D, "p0": p0, "s0": s0,
             "e_p": e_p, "eta": ca.vertcat(P - ca.repmat(p0, 1, n), ca.repmat(s0, 1, n))}

@@ -2,8 +2,9 @@
 
 Each is a small immutable description. A new method or vehicle is one file that defines
 its equations and one such description, plus one line in model/registry.py. Everything
-else (the swarm, the generated kernels, the runner, the reports, the NumPy peer) reads
-these descriptions and nothing else: no attributes on functions, no probing.
+else (the swarm, the generated kernels, the runner, the scenario schema, the reports, the
+NumPy peer) reads these descriptions and nothing else: no attributes on functions, no
+probing. A method's own gains (``Gain``) are part of its description.
 """
 from __future__ import annotations
 
@@ -13,7 +14,9 @@ from types import MappingProxyType
 
 import casadi as ca
 
-Layout = tuple[tuple[str, int], ...]
+from auvswarm.model import params
+
+Layout = params.Layout
 
 #: What a method's follower may read (its ``measurements``).
 MEASUREMENTS = ("attitude", "body velocity", "relative positions", "neighbour messages",
@@ -71,6 +74,47 @@ class Layers:
 
 
 @dataclass(frozen=True)
+class Gain:
+    """One of a method's own gains: a key of its scenario section and a name in the
+    ``P`` its law reads.
+
+    Parameters
+    ----------
+    name : str
+        The key in ``gains.<law>`` and in ``P``, e.g. ``"T_f"``.
+    default : float or tuple of float
+        Its value where the scenario leaves it out; a tuple makes it a vector of that
+        length (the scenario then gives a list).
+    lower, upper : float or None
+        Open bounds on every element (None: unbounded on that side).
+    doc : str
+        What it is, with its unit.
+    """
+
+    name: str
+    default: float | tuple[float, ...]
+    lower: float | None = 0.0
+    upper: float | None = None
+    doc: str = ""
+
+    def __post_init__(self) -> None:
+        values = self.default if isinstance(self.default, tuple) else (self.default,)
+        if not all(self.admits(v) for v in values):
+            raise ValueError(f"gain {self.name}: default {self.default} outside "
+                             f"({self.lower}, {self.upper})")
+
+    @property
+    def size(self) -> int:
+        """Its number of elements in the parameter vector."""
+        return len(self.default) if isinstance(self.default, tuple) else 1
+
+    def admits(self, value: float) -> bool:
+        """Whether one element ``value`` lies within the bounds."""
+        return ((self.lower is None or value > self.lower)
+                and (self.upper is None or value < self.upper))
+
+
+@dataclass(frozen=True)
 class Method:
     """One control method of the followers.
 
@@ -84,7 +128,7 @@ class Method:
         One line for reports (``auvswarm compare``).
     law : callable
         The follower law (model functions of one follower); its ``__name__`` names the
-        generated kernels.
+        generated kernels and the scenario section of its own gains, ``gains.<law>``.
     follower : callable
         ``() -> ca.Function``: the follower Function. Decentralized methods have the
         signature of ``protocol.follower_function``; centralized ones
@@ -116,6 +160,10 @@ class Method:
     safety_filter : bool
         Its follower law takes a ``shield`` (the guidance's commands through the safety
         filter, model/safety.py), so its onboard program can hold the filter.
+    gains : tuple of Gain
+        Its own gains, read by its law alone: the scenario sets them in ``gains.<law>``
+        (sim/scenario/schema.py), and they follow ``params.LAYOUT`` in the ``prm`` its
+        functions take (``params.unpack(prm, method.gain_layout)`` names them).
     """
 
     name: str
@@ -134,13 +182,35 @@ class Method:
     notes: Callable[[object], str] | None = None
     reads_velocity: bool = False
     safety_filter: bool = False
+    gains: tuple[Gain, ...] = ()
 
     def __post_init__(self) -> None:
         unknown = [m for m in self.measurements if m not in MEASUREMENTS]
         if unknown:
             raise ValueError(f"method {self.name}: unknown measurements {unknown}; "
                              f"allowed: {', '.join(MEASUREMENTS)}")
+        names = [g.name for g in self.gains]
+        # its law reads them from the same P as params.LAYOUT's
+        taken = sorted({n for n in names if names.count(n) > 1 or n in params.NAMES})
+        if taken:
+            raise ValueError(f"method {self.name}: gain names {taken} repeated or "
+                             "already in params.LAYOUT")
         object.__setattr__(self, "logged", MappingProxyType(dict(self.logged)))
+
+    @property
+    def section(self) -> str:
+        """Its scenario section of own gains, ``gains.<section>``: the law's name."""
+        return self.law.__name__
+
+    @property
+    def gain_layout(self) -> Layout:
+        """Its own gains as (name, size), in their order after ``params.LAYOUT``."""
+        return tuple((g.name, g.size) for g in self.gains)
+
+    @property
+    def n_gains(self) -> int:
+        """Size of its own gains in the parameter vector."""
+        return sum(g.size for g in self.gains)
 
     @property
     def nc(self) -> int:
@@ -194,10 +264,10 @@ class Vehicle:
         the paper's plant; the generated kernels take any vehicle (one per method ×
         vehicle), the interpreter too.
     own_parameters : tuple of (name, size)
-        The plant's own parameter vector, appended after ``params.LAYOUT`` in the ``prm``
-        the swarm functions take (the controllers read only ``params.LAYOUT``): a truth
-        plant's coefficients, separate from what the controller believes. Empty: the
-        plant reads ``params.LAYOUT`` only.
+        The plant's own parameter vector, appended after ``params.LAYOUT`` and the
+        method's own gains (``Method.gains``) in the ``prm`` the swarm functions take
+        (the controllers read only those two): a truth plant's coefficients, separate
+        from what the controller believes. Empty: the plant reads ``params.LAYOUT`` only.
     noise : tuple of str
         Names of the sensor-noise rows (unit normal draws) appended to the disturbance
         rows of ``dist``; read only by ``sample``.

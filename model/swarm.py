@@ -10,9 +10,10 @@ positive definite under Assumption 2), with H_σ⁻¹ an input: the topology is 
 constant, so the driver factors it once per switch instead of once per step.
 
 Every function takes the method and the vehicle (model/spec.py) it closes the loop
-for. A centralized method (Method 3, model/method3.py) has no distributed observer: it
-takes the measured velocities, hears the leader directly and returns its whole
-controller rate; A, b and H_σ⁻¹ are then unused inputs.
+for; their ``prm`` is ``params.LAYOUT``, the method's own gains, then the vehicle's own
+parameters (``prm_size``). A centralized method (Method 3, model/method3.py) has no
+distributed observer: it takes the measured velocities, hears the leader directly and
+returns its whole controller rate; A, b and H_σ⁻¹ are then unused inputs.
 """
 from __future__ import annotations
 
@@ -53,19 +54,34 @@ def rows(X, idx: tuple[int, ...]):
     return X[list(idx), :]
 
 
+def prm_size(method: Method = M1, veh: Vehicle = PLANT) -> int:
+    """Length of the swarm functions' ``prm``: ``params.LAYOUT``, the method's own gains
+    (``Method.gains``), the vehicle's own parameters (``Vehicle.own_parameters``)."""
+    return params.size(method.gain_layout) + veh.n_own
+
+
 def symbols(n: int, method: Method = M1, veh: Vehicle = PLANT) -> dict[str, ca.MX]:
     """The symbols of ``SWARM_INPUTS`` for N = n, shaped as the swarm functions take them."""
     nrows = nxf(method, veh)
     sizes = {"X": (nrows, n), "t": (1, 1), "lp": (leader.NLP, 1), "A": (n, n), "b": (1, n),
              "Hinv": (n, n), "dist": (veh.n_dist, n), "D_off": (3, n),
-             "prm": (vehicle.prm_size(veh), 1)}
+             "prm": (prm_size(method, veh), 1)}
     return {k: ca.MX.sym(k, *sizes[k]) for k in SWARM_INPUTS}
 
 
-def controller_prm(prm, veh: Vehicle):
-    """The part of ``prm`` the controllers read: ``params.LAYOUT`` (a vehicle's own
-    parameters follow it)."""
-    return prm[0:params.SIZE, :] if veh.n_own else prm
+def controller_prm(prm, method: Method, veh: Vehicle):
+    """The part of ``prm`` the controllers read: ``params.LAYOUT`` and the method's own
+    gains (a vehicle's own parameters follow them)."""
+    return prm[0:params.size(method.gain_layout), :] if veh.n_own else prm
+
+
+def vehicle_prm(prm, method: Method):
+    """The part of ``prm`` the vehicle's functions read (``vehicle.prm_size``):
+    ``params.LAYOUT`` and the vehicle's own parameters, without the method's gains
+    between them."""
+    if not method.n_gains:
+        return prm
+    return ca.vertcat(prm[0:params.SIZE, :], prm[params.size(method.gain_layout):, :])
 
 
 def sensed_positions(Xp, P, p0, n: int, veh: Vehicle):
@@ -101,11 +117,12 @@ def closed_loop(S: dict[str, ca.MX], n: int, method: Method, follower: ca.Functi
     P_m = sensed_positions(Xp, P, p0, n, veh)
     rel0 = P_m - ca.repmat(p0, 1, n)
     eta_true = rel0 if P_m is P else P - ca.repmat(p0, 1, n)   # the logged η: the truth
-    prm = controller_prm(S["prm"], veh)
+    prm, prm_v = controller_prm(S["prm"], method, veh), vehicle_prm(S["prm"], method)
     if method.centralized:
         c_dot, tau_cmd, tau, ref = follower.map(n)(att, rows(Xp, veh.velocity), C, rel0,
                                                    s0, S["D_off"], prm)
-        return _with_plant(S, n, plant, veh, P, p0, s0, eta_true, c_dot, tau_cmd, tau, ref)
+        return _with_plant(S, n, plant, veh, prm_v, P, p0, s0, eta_true, c_dot, tau_cmd,
+                           tau, ref)
     e0, e1 = eta_rows(method, veh)
     deg, nbr_eta, nbr_rel = sums or neighbour_sums(X[e0:e1, :], P_m, A, n)
     fm = follower.map(n)
@@ -113,15 +130,15 @@ def closed_loop(S: dict[str, ca.MX], n: int, method: Method, follower: ca.Functi
     g, c_rest, tau_cmd, tau, ref = fm(att, C, nbr_eta, nbr_rel, deg, b, rel0,
                                       ca.repmat(s0, 1, n), S["D_off"], prm, *extra)
     eta_dot = ca.mtimes(g, S["Hinv"])                 # H_σ dη̂ = g, H_σ⁻¹ = H_σ⁻ᵀ
-    return _with_plant(S, n, plant, veh, P, p0, s0, eta_true, ca.vertcat(eta_dot, c_rest),
-                       tau_cmd, tau, ref)
+    return _with_plant(S, n, plant, veh, prm_v, P, p0, s0, eta_true,
+                       ca.vertcat(eta_dot, c_rest), tau_cmd, tau, ref)
 
 
-def _with_plant(S: dict[str, ca.MX], n: int, plant: ca.Function, veh: Vehicle, P, p0, s0,
-                rel0, c_dot, tau_cmd, tau, ref) -> dict[str, ca.MX]:
+def _with_plant(S: dict[str, ca.MX], n: int, plant: ca.Function, veh: Vehicle, prm_v, P,
+                p0, s0, rel0, c_dot, tau_cmd, tau, ref) -> dict[str, ca.MX]:
     vc = vehicle.current(S["t"], params.unpack(S["prm"]))
     dist = S["dist"][0:len(veh.disturbances), :] if veh.noise else S["dist"]
-    x_dot, D, tau_applied = plant.map(n)(S["X"][0:veh.nx, :], tau, dist, S["prm"], vc)
+    x_dot, D, tau_applied = plant.map(n)(S["X"][0:veh.nx, :], tau, dist, prm_v, vc)
     X_dot = ca.vertcat(x_dot, c_dot)
     e_p = formation_error_function().map(n)(P, p0, S["D_off"], s0)
     eta = ca.vertcat(rel0, ca.repmat(s0, 1, n))
@@ -159,7 +176,7 @@ def swarm_functions(n: int, method: Method = M1, veh: Vehicle = PLANT
     rhs = ca.Function("swarm_rhs", args, [out["X_dot"]], list(SWARM_INPUTS), ["X_dot"])
 
     dt = ca.MX.sym("dt")
-    X_next = sampled(rk4(rhs, S["X"], S["t"], args[2:], dt), S, n, veh, dt)
+    X_next = sampled(rk4(rhs, S["X"], S["t"], args[2:], dt), S, n, method, veh, dt)
     step = ca.Function("swarm_step", args + [dt], [X_next], list(SWARM_INPUTS) + ["dt"],
                        ["X_next"])
     outputs = ca.Function("swarm_outputs", args, [out[k] for k in LOG_OUTPUTS],
@@ -180,7 +197,7 @@ def _sample_one(veh: Vehicle) -> ca.Function:
                        [veh.sample(x, noise, flags, p0, P)])
 
 
-def sampled(X_next, S: dict, n: int, veh: Vehicle, dt, force: float = 0.0):
+def sampled(X_next, S: dict, n: int, method: Method, veh: Vehicle, dt, force: float = 0.0):
     """X after a step from ``S["t"]`` by ``dt``, with the vehicle's sensors sampled where
     due (``Vehicle.sample``; the noise rows of ``dist`` held over the step); X itself for
     a vehicle without sensors."""
@@ -190,7 +207,8 @@ def sampled(X_next, S: dict, n: int, veh: Vehicle, dt, force: float = 0.0):
     p0 = leader.leader_function()(t_next, S["lp"])[0]
     Xp = X_next[0:veh.nx, :]
     noise = S["dist"][len(veh.disturbances):, :]
-    Xp = _sample_one(veh).map(n)(Xp, noise, S["t"], t_next, force, p0, S["prm"])
+    Xp = _sample_one(veh).map(n)(Xp, noise, S["t"], t_next, force, p0,
+                                 vehicle_prm(S["prm"], method))
     return ca.vertcat(Xp, X_next[veh.nx:, :])
 
 
@@ -199,7 +217,7 @@ def first_sample(n: int, method: Method = M1, veh: Vehicle = PLANT) -> ca.Functi
     the identity for a vehicle without sensors."""
     S = {k: v for k, v in symbols(n, method, veh).items() if k in ("X", "t", "lp", "dist",
                                                                      "prm")}
-    X = sampled(S["X"], S, n, veh, 0.0, force=1.0)
+    X = sampled(S["X"], S, n, method, veh, 0.0, force=1.0)
     return ca.Function("first_sample", [S[k] for k in ("X", "t", "lp", "dist", "prm")], [X],
                        ["X", "t", "lp", "dist", "prm"], ["X_sampled"])
 
@@ -222,7 +240,7 @@ def state_names(method: Method = M1, veh: Vehicle = PLANT) -> list[str]:
 def prediction_function(method: Method) -> ca.Function:
     """``prediction(att, c, prm)``: η's drift a follower predicts alone (Eq. (12)'s f_i)."""
     att, c, prm = (ca.SX.sym("att", 2), ca.SX.sym("c", method.nc),
-                   ca.SX.sym("prm", params.SIZE))
+                   ca.SX.sym("prm", params.size(method.gain_layout)))
     C = split_blocks(method.layout, c)
     # ν̂ at the physical bounds, as where it shapes the commands: an isolated follower's
     # ESO then reads its own prediction, a loop that must stay bounded

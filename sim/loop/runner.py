@@ -30,10 +30,14 @@ class RunError(RuntimeError):
     setting does not allow."""
 
 
-def model_parameters(sc: Scenario, veh: str | Vehicle | None = None) -> np.ndarray:
-    """The parameter vector of model/params.py from a scenario, followed by the plant's
-    own parameters for a vehicle that has them (default: the scenario's vehicle)."""
+def model_parameters(sc: Scenario, veh: str | Vehicle | None = None,
+                     method: str | Method | None = None) -> np.ndarray:
+    """The parameter vector of model/params.py from a scenario, followed by the method's
+    own gains for a method that has them (``method_gains``), then the plant's own
+    parameters for a vehicle that has them (default: the scenario's vehicle)."""
     veh = registry.resolve_vehicle(veh or sc.vehicle.model)
+    m = resolve_method(method) if method is not None else None
+    own = m.gain_layout if m is not None else ()
     g = sc.gains
     phys, des = sc.limits.physical, sc.limits.designed
     cf = g.command_filter
@@ -49,14 +53,26 @@ def model_parameters(sc: Scenario, veh: str | Vehicle | None = None) -> np.ndarr
         omega_n=cf.omega_n, zeta=cf.zeta, rate_u=cf.rate.u, rate_theta=cf.rate.theta,
         rate_psi=cf.rate.psi, mag_u=cf.magnitude.u, mag_theta=cf.magnitude.theta,
         **g.dynamic.model_dump(),
-        **{f"m3_{k}": v for k, v in g.method3.model_dump().items()},
         vc0=sc.current.V0, vc_amp=sc.current.amplitude, vc_omega=sc.current.omega,
     )
+    if m is not None:
+        values.update(method_gains(sc, m))
     if not veh.n_own:
-        return params.pack(values)
-    own = plant.own_values(sc.vehicle)
-    return np.concatenate([params.pack(values)] + [np.atleast_1d(np.asarray(own[k], float))
-                                                   for k, _ in veh.own_parameters])
+        return params.pack(values, own)
+    truth = plant.own_values(sc.vehicle)
+    return np.concatenate([params.pack(values, own)] + [
+        np.atleast_1d(np.asarray(truth[k], float)) for k, _ in veh.own_parameters])
+
+
+def method_gains(sc: Scenario, m: Method) -> dict[str, object]:
+    """A method's own gains (``Method.gains``) by name: the scenario's section
+    ``gains.<law>``, or the description's defaults where the scenario has none (a
+    method given by description that the scenario was not built with,
+    ``load_scenario(..., methods=...)``)."""
+    sections = sc.gains.model_dump()
+    if m.section in sections:
+        return sections[m.section]
+    return {g.name: g.default for g in m.gains}
 
 
 def leader_parameters(sc: Scenario) -> np.ndarray:
@@ -204,7 +220,7 @@ def simulate(sc: Scenario, method: str | Method = "M1", backend: str = backends.
         raise RunError(err.args[0]) from None
     deployed, backend = _path(sc, m, veh, backend, keep_state, max_memory)
     n = sc.n_followers
-    prm, lp, plan = model_parameters(sc, veh), leader_parameters(sc), plan_parameters(sc)
+    prm, lp, plan = model_parameters(sc, veh, m), leader_parameters(sc), plan_parameters(sc)
     # the launch (model/startup.py): η̂(0) = 0, or the leader's plan and each fix
     init = startup.startup_function(n, m, veh, sc.document.startup.estimates)
     X = np.array(init(np.asarray(sc.initial, dtype=float).T, plan,

@@ -8,7 +8,7 @@ schema.py, e.g. ``sc.gains.eso.kq`` (a tuple of floats) or ``sc.limits.physical.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
+from auvswarm.model.spec import Method
 from auvswarm.sim.comms.topology import SwitchingSchedule
 from auvswarm.sim.scenario.bounds import (check_followers_size, check_leader_path, check_positions,
     check_time_sizes, check_yaw)
@@ -26,7 +27,7 @@ from auvswarm.sim.scenario.settings import assign, check_setting_path, leaves, p
 from auvswarm.sim.scenario.errors import ScenarioError, from_validation
 from auvswarm.sim.scenario.files import list_scenarios, locate, resolve
 from auvswarm.sim.scenario.schema import (TAGS, Comms, Current, DisturbanceSection, Document,
-    Gains, GeneratedFollowers, Leader, Limits, Mode, Vehicle)
+    Gains, GeneratedFollowers, Leader, Limits, Mode, Vehicle, document_model)
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
@@ -73,7 +74,8 @@ class Scenario:
     [x, y, z, theta, psi], ``offsets`` (N, 3) the formation offsets d_i (inertial frame,
     Eq. (2)), both read-only. ``document`` is the whole validated file (defaults filled
     in), ``source`` the resolved file path and ``raw`` a fresh copy of the merged mapping
-    (without ``base``, defaults not filled in).
+    (without ``base``, defaults not filled in). ``methods``: the methods given by
+    description (not registered) whose sections ``gains.<law>`` it holds.
     """
 
     name: str
@@ -99,6 +101,7 @@ class Scenario:
     document: Document
     safety_distance: float
     frozen_raw: Mapping[str, Any]
+    methods: tuple[Method, ...] = ()
 
     @property
     def raw(self) -> dict:
@@ -129,7 +132,7 @@ class Scenario:
         for path, value in changes.items():
             check_setting_path(path, known)
             assign(raw, path, value, known)
-        return _build(raw, self.source)
+        return _build(raw, self.source, self.methods)
 
     def with_overrides(
         self, t_final: float | None = None, dt: float | None = None, seed: int | None = None
@@ -156,7 +159,7 @@ class Scenario:
             time["dt"] = dt
         if seed is not None:
             raw["seed"] = seed
-        return _build(raw, self.source)
+        return _build(raw, self.source, self.methods)
 
     def replace(self, changes: Mapping[str, Any] | None = None, /, *,
                 t_final: float | None = None, dt: float | None = None,
@@ -188,15 +191,15 @@ class Scenario:
         return varied.with_overrides(t_final=t_final, dt=dt, seed=seed)
 
 
-def _validate(raw: dict) -> Document:
+def _validate(raw: dict, methods: tuple[Method, ...]) -> Document:
     try:
-        return Document.model_validate(raw)
+        return document_model(methods).model_validate(raw)
     except ValidationError as err:
         raise from_validation(err, TAGS) from None
 
 
-def _build(raw: dict, source: str) -> Scenario:
-    d = _validate(raw)
+def _build(raw: dict, source: str, methods: tuple[Method, ...] = ()) -> Scenario:
+    d = _validate(raw, methods)
     check_time_sizes(d)       # before check_time divides spans by dt
     check_time(d)
     check_leader_path(d)
@@ -224,11 +227,14 @@ def _build(raw: dict, source: str) -> Scenario:
         disturbance=d.disturbance, current=d.current, comms=resolved_comms(d, offsets.shape[0]),
         decentralization=d.decentralization, gains=d.gains,
         source=source, document=d, safety_distance=d.safety.distance, frozen_raw=_freeze(raw),
+        methods=methods,
     )
 
 
-def build_scenario(raw: Mapping[str, Any], source: str = "<memory>") -> Scenario:
-    """Validate a merged scenario mapping (no ``base``), e.g. another scenario's ``raw``.
+def build_scenario(raw: Mapping[str, Any], source: str = "<memory>",
+                   methods: Sequence[Method] = ()) -> Scenario:
+    """Validate a merged scenario mapping (no ``base``), e.g. another scenario's ``raw``;
+    ``methods`` as ``load_scenario``'s.
 
     Raises
     ------
@@ -237,16 +243,20 @@ def build_scenario(raw: Mapping[str, Any], source: str = "<memory>") -> Scenario
     """
     if "base" in raw:
         raise ScenarioError("base", "build_scenario takes a merged mapping; use load_scenario for files")
-    return _build(plain(raw), source)
+    return _build(plain(raw), source, tuple(methods))
 
 
-def load_scenario(name_or_path: str) -> Scenario:
+def load_scenario(name_or_path: str, methods: Sequence[Method] = ()) -> Scenario:
     """Load and validate a scenario.
 
     Parameters
     ----------
     name_or_path : str
         A built-in scenario name (see ``list_scenarios``) or a path to a YAML file.
+    methods : sequence of Method
+        Methods given by description (not registered, model/registry.py) whose own
+        gains the file may set in their sections ``gains.<law>``; a registered
+        method's section is always known.
 
     Raises
     ------
@@ -258,4 +268,4 @@ def load_scenario(name_or_path: str) -> Scenario:
     if path is None:
         raise ScenarioError(
             name_or_path, f"no such scenario file; built-in scenarios are: {', '.join(list_scenarios())}")
-    return _build(resolve(path), str(path.resolve()))
+    return _build(resolve(path), str(path.resolve()), tuple(methods))

@@ -2,20 +2,25 @@
 
 ``Document`` is a whole (merged) scenario file; each default of a scenario lives here and
 only here (the 0.5 m safety distance included; a formation's parameters take their
-generator's defaults, from sim/scenario/formations.py). The vehicle's keys are ``model`` (a
-registered vehicle) and ``model.vehicle.PARAMETERS``. ``TAGS`` are the union tags
-pydantic puts in an error's location, dropped from the dotted paths of messages.
+generator's defaults, from sim/scenario/formations.py; a method's own gains their
+description's, ``Method.gains``). The vehicle's keys are ``model`` (a registered vehicle)
+and ``model.vehicle.PARAMETERS``. ``gains`` holds the shared sections and one section
+``gains.<law>`` per registered method with gains of its own (``document_model`` adds
+those of methods given by description). ``TAGS`` are the union tags pydantic puts in an
+error's location, dropped from the dotted paths of messages.
 """
 
 from __future__ import annotations
 
 import inspect
+from collections.abc import Iterable
 from typing import Annotated, Any, Optional, Union
 
 from pydantic import BaseModel, BeforeValidator, Discriminator, Tag, create_model
 
 from auvswarm.model.eso import ESO_ORIGINS
-from auvswarm.model.registry import DEFAULT_VEHICLE, VEHICLES
+from auvswarm.model.registry import DEFAULT_VEHICLE, METHODS, VEHICLES
+from auvswarm.model.spec import Gain, Method
 from auvswarm.model.startup import ESTIMATES
 from auvswarm.model.vehicle import PARAMETERS
 from auvswarm.sim.scenario import formations
@@ -27,7 +32,7 @@ from auvswarm.sim.scenario.comms import Acoustic, Comms, Optical
 from auvswarm.sim.scenario.recovery import Recovery
 from auvswarm.sim.scenario.safety import Safety
 from auvswarm.sim.scenario.types import (ANGLE, FLAG, NONNEGATIVE, OPEN_UNIT, POSITIONING,
-    POSITIVE, REAL, TEXT, Section, choice, integer, named, optional, sequence, vector)
+    POSITIVE, REAL, TEXT, Section, choice, integer, named, number, optional, sequence, vector)
 
 
 class Time(Section):
@@ -291,23 +296,60 @@ class Dynamic(Section):
     l2: POSITIVE
 
 
-class Method3(Section):
-    T_f: POSITIVE
-    k: vector(3, POSITIVE)
-    Gamma: POSITIVE
-    sigma: POSITIVE
-    width: POSITIVE
-    scale: vector(5, POSITIVE)
-
-
-class Gains(Section):
+class SharedGains(Section):
+    """The sections of ``params.LAYOUT``'s gains, which any method may read."""
     observer: Observer
     eso: Eso
     guidance: Guidance
     kinematic: Kinematic
     command_filter: CommandFilter
     dynamic: Dynamic
-    method3: Method3
+
+
+def _bounds_text(g: Gain) -> str:
+    """What a gain's elements must be, as ``must be <this>`` says it."""
+    if g.lower == 0 and g.upper is None:
+        return "a positive number"
+    if g.lower is None:
+        return "a real number" if g.upper is None else f"a number < {g.upper:g}"
+    if g.upper is None:
+        return f"a number > {g.lower:g}"
+    return f"a number in ({g.lower:g}, {g.upper:g})"
+
+
+def _gain_type(g: Gain) -> Any:
+    item = number(_bounds_text(g), gt=g.lower, lt=g.upper)
+    return vector(g.size, item) if isinstance(g.default, tuple) else item
+
+
+def own_gains(method: Method) -> type[Section]:
+    """The section ``gains.<law>`` of a method's own gains, each defaulting to its
+    description's."""
+    return create_model(f"Gains_{method.section}", __base__=Section, __module__=__name__,
+                        **{g.name: (_gain_type(g), g.default) for g in method.gains})
+
+
+def gains_model(methods: Iterable[Method]) -> type[Section]:
+    """``gains``: the shared sections and those of ``methods`` with gains of their own.
+
+    Raises
+    ------
+    ValueError
+        Where two methods, or a method and a shared section, name the same section.
+    """
+    own = [m for m in methods if m.gains]
+    names = [m.section for m in own]
+    clash = sorted({n for n in names if names.count(n) > 1 or n in SharedGains.model_fields})
+    if clash:
+        raise ValueError(f"gains sections {clash} named twice (by the law's __name__)")
+    models = {m.section: own_gains(m) for m in own}
+    return create_model("Gains", __base__=SharedGains, __module__=__name__,
+                        **{name: (model, model()) for name, model in models.items()})
+
+
+Gains = gains_model(METHODS.values())
+globals().update({f.annotation.__name__: f.annotation for k, f in Gains.model_fields.items()
+                  if k not in SharedGains.model_fields})   # for pickle
 
 
 class Document(Section):
@@ -332,6 +374,18 @@ class Document(Section):
     recovery: Recovery = Recovery()
     decentralization: sequence(Mode, what="modes") = ()
     gains: Gains
+
+
+def document_model(methods: Iterable[Method] = ()) -> type[Document]:
+    """``Document``, with the sections ``gains.<law>`` of ``methods`` that are not
+    registered (a caller's own descriptions) beside the registered ones'."""
+    registered = [id(m) for m in METHODS.values()]
+    extra = [m for m in methods if m.gains and id(m) not in registered]
+    if not extra:
+        return Document
+    gains = gains_model([*METHODS.values(), *extra])
+    return create_model("Document", __base__=Document, __module__=__name__,
+                        gains=(gains, ...))
 
 
 #: Union tags in pydantic's error locations.

@@ -103,10 +103,5 @@ gains:                  # Table I unless marked
     w2: 50.0
     l1: 5.0
     l2: 5.0
-  method3:              # Method 3 (model/method3.py), the project's stand-in for [20]
-    T_f: 0.3            # dynamic-surface filter time constant (s)
-    k: [1.0, 2.0, 2.0]  # velocity-error gains, as c_u, c_q, c_r of Table I
-    Gamma: 20.0         # RBF weight adaptation rate
-    sigma: 0.05         # sigma-modification
-    width: 1.0          # RBF width in the scaled velocity space
-    scale: [2.0, 0.5, 0.5, 0.5, 0.5]   # u, v, w, q, r scaling of the RBF inputs
+  # a method's own gains: its section gains.<law>, defaults in its description
+  # (Method.gains), e.g. gains.method3 (model/method3.py)
