@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_onboard_method1: generated, do not edit.
- * model content hash: sha256:38a36aecdd4f20e2e31f37b2341a577d49c1f21bf1b8627e466142c858418d3c
+ * model content hash: sha256:227176c60f8553baf5cabc19528a6a12653e7034e50a4b88aefe102976526c38
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1; functions: follower_onboard_method1
  * CasADi 3.8.2
@@ -98,9 +98,9 @@ static const casadi_int casadi_s1[3] = {33, 1, 1};
 static const casadi_int casadi_s2[3] = {6, 1, 1};
 static const casadi_int casadi_s3[3] = {3, 1, 1};
 static const casadi_int casadi_s4[3] = {1, 1, 1};
-static const casadi_int casadi_s5[3] = {83, 1, 1};
+static const casadi_int casadi_s5[3] = {71, 1, 1};
 
-/* follower_onboard_method1:(att[2],c[33],nbr_eta[6],nbr_eta_dot[6],nbr_rel[3],deg,b,rel0[3],s0[3],d[3],prm[83],dt)->(tau[3],eta_hat[6],eta_hat_dot[6],c_dot[33],c_next[33]) */
+/* follower_onboard_method1:(att[2],c[33],nbr_eta[6],nbr_eta_dot[6],nbr_rel[3],deg,b,rel0[3],s0[3],d[3],prm[71],dt)->(tau[3],eta_hat[6],eta_hat_dot[6],c_dot[33],c_next[33]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_onboard_method1: generated, do not edit.
- * model content hash: sha256:38a36aecdd4f20e2e31f37b2341a577d49c1f21bf1b8627e466142c858418d3c
+ * model content hash: sha256:227176c60f8553baf5cabc19528a6a12653e7034e50a4b88aefe102976526c38
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1; functions: follower_onboard_method1
  * CasADi 3.8.2

@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:bd4d16dc7a8bc0861db63fcd51328b6e7f30d47deb4ca9719b64ea1d83617f3e
+ * model content hash: sha256:e51bf82cba56615b2bc3fd8d04ad1525febfc474dc7ef73820cfbfd660a0d249
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2
@@ -111,12 +111,12 @@ static const casadi_int casadi_s1[3] = {3, 1, 1};
 static const casadi_int casadi_s2[3] = {33, 1, 1};
 static const casadi_int casadi_s3[3] = {89, 1, 1};
 static const casadi_int casadi_s4[3] = {1, 1, 1};
-static const casadi_int casadi_s5[3] = {83, 1, 1};
+static const casadi_int casadi_s5[3] = {71, 1, 1};
 static const casadi_int casadi_s6[3] = {13, 1, 1};
 static const casadi_int casadi_s7[3] = {4, 1, 1};
 static const casadi_int casadi_s8[3] = {26, 1, 1};
 
-/* follower_program_method1:(att[2],p[3],c[33],rx[89],t,d[3],prm[83],T,lp[13],rec[4])->(tau[3],c_next[33],msg[26],tau_cmd[3],ref[3]) */
+/* follower_program_method1:(att[2],p[3],c[33],rx[89],t,d[3],prm[71],T,lp[13],rec[4])->(tau[3],c_next[33],msg[26],tau_cmd[3],ref[3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;

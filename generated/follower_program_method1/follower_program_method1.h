@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method1: generated, do not edit.
- * model content hash: sha256:bd4d16dc7a8bc0861db63fcd51328b6e7f30d47deb4ca9719b64ea1d83617f3e
+ * model content hash: sha256:e51bf82cba56615b2bc3fd8d04ad1525febfc474dc7ef73820cfbfd660a0d249
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, predict = True; functions: follower_program_method1
  * CasADi 3.8.2

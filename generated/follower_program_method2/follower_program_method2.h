@@ -1,5 +1,5 @@
 /* auvswarm kernel follower_program_method2: generated, do not edit.
- * model content hash: sha256:1fc0ae1a0e8ded0b0bdea9cc5422ab072e7aa91384628fb5b55810f039c8122f
+ * model content hash: sha256:329cbeb5a9189a4bab285b66a941d8d46229cfb59a67a2dabeb0478278acd8c7
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method2, predict = True; functions: follower_program_method2
  * CasADi 3.8.2

@@ -1,5 +1,5 @@
 /* auvswarm kernel plant_step_paper_5dof_m2: generated, do not edit.
- * model content hash: sha256:1ac575cd01943b6f6d79f844c9a9346fb35f7565b9d7f9070fd8b723e7323e05
+ * model content hash: sha256:c8894e2d53e3eec5ecc4f848bac2bf85634eaeb11ab03744659541a29d31a858
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: vehicle = paper-5dof, m = 2; functions: plant_step_paper_5dof_m2, leader_message
  * CasADi 3.8.2
