@@ -6,22 +6,25 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from auvswarm.model import params, registry, swarm, vehicle
-from auvswarm.model.spec import Method, Vehicle
+from auvswarm.model import params, registry, swarm, vehicle, vehicle6dof
+from auvswarm.model.spec import Gain, Method, Vehicle
 from auvswarm.sim.studies import compare
-from auvswarm.sim.loop.runner import RunError, simulate
-from auvswarm.sim.scenario import load_scenario
+from auvswarm.sim.loop.runner import RunError, model_parameters, simulate
+from auvswarm.sim.scenario import ScenarioError, load_scenario
 
-# --- a toy Method 4: centralized, its own state layout (two integrators) ------------
+# --- a toy Method 4: centralized, its own state layout (two integrators) and gain ---
 
 LAYOUT4 = (("integral", 2), ("spare", 1))
+#: set in the scenario's gains.method4 (the law's name)
+GAINS4 = (Gain("k_u", 1.0, doc="surge-error gain (1/s)"),)
 
 
 def method4(att, nu, c, rel0, s0, d, P):
     """Hold the leader's speed and the leader's heading, with integral action."""
     e_u = nu[0] - s0[2]
     e_psi = att[1] - s0[0]
-    tau = ca.vertcat(-P["m11"] * (e_u + 0.1 * c[0]), -P["m55"] * (2 * att[0] + nu[3]),
+    tau = ca.vertcat(-P["m11"] * (P["k_u"] * e_u + 0.1 * c[0]),
+                     -P["m55"] * (2 * att[0] + nu[3]),
                      -P["m66"] * (2 * e_psi + nu[4] + 0.1 * c[1]))
     c_dot = ca.vertcat(e_u, e_psi, 0)
     return {"c_dot": c_dot, "tau_cmd": tau, "tau": tau, "ref": ca.vertcat(s0[2], 0, 0)}
@@ -29,8 +32,9 @@ def method4(att, nu, c, rel0, s0, d, P):
 
 def follower4() -> ca.Function:
     S = [ca.SX.sym(n, k) for n, k in (("att", 2), ("nu", 5), ("c", 3), ("rel0", 3),
-                                        ("s0", 3), ("d", 3), ("prm", params.SIZE))]
-    out = method4(*S[:-1], params.unpack(S[-1]))
+                                        ("s0", 3), ("d", 3),
+                                        ("prm", params.size(M4.gain_layout)))]
+    out = method4(*S[:-1], params.unpack(S[-1], M4.gain_layout))
     names = ("c_dot", "tau_cmd", "tau", "ref")
     return ca.Function("follower4", S, [out[k] for k in names],
                        ["att", "nu", "c", "rel0", "s0", "d", "prm"], list(names))
@@ -39,7 +43,7 @@ def follower4() -> ca.Function:
 M4 = Method(name="M4", title="Method 4", description="a toy speed-and-heading hold",
             law=method4, follower=follower4, layout=LAYOUT4,
             initial_state=lambda att: ca.SX.zeros(3), centralized=True,
-            measurements=("attitude", "body velocity", "leader state"))
+            measurements=("attitude", "body velocity", "leader state"), gains=GAINS4)
 
 
 @pytest.fixture(scope="module")
@@ -59,6 +63,79 @@ def test_toy_method_runs_through_simulate(short):
     # the integrators integrate what the law says: ∫ (u − U0) dt
     assert np.all(np.isfinite(r.log["X"]))
     assert np.abs(r.log["X"][-1, :, vehicle.NX]).max() > 0
+
+
+def _with_gains(tmp_path, section: str) -> str:
+    f = tmp_path / "s.yaml"
+    f.write_text(f"base: paper-dy2\ntime: {{t_final: 3.0, steady_window: [2.0, 3.0]}}\n"
+                 f"gains: {{method4: {section}}}\n")
+    return str(f)
+
+
+def _surge_error(r) -> float:
+    """Mean |u − U0| over the run's second half."""
+    u = r.log["X"][:, :, 5]
+    U0 = np.asarray(r.log["s0"])[:, 2:3]
+    return float(np.abs(u - U0)[len(u) // 2:].mean())
+
+
+def test_toy_gain_is_set_from_its_own_section(short, tmp_path):
+    sc = load_scenario(_with_gains(tmp_path, "{k_u: 4.0}"), methods=[M4])
+    assert sc.gains.method4.k_u == 4.0
+    assert model_parameters(sc, method=M4)[params.SIZE] == 4.0    # after params.LAYOUT
+    with pytest.warns(UserWarning, match="casadi"):
+        stiff = simulate(sc, method=M4, progress=False, keep_state=True)
+        soft = simulate(sc.replace({"gains.method4.k_u": 0.25}), method=M4, progress=False,
+                        keep_state=True)
+        default = simulate(short, method=M4, progress=False, keep_state=True)
+        one = simulate(sc.replace({"gains.method4.k_u": 1.0}), method=M4, progress=False,
+                       keep_state=True)
+    assert stiff.divergence is None and soft.divergence is None
+    assert not np.allclose(stiff.log["p"], soft.log["p"])
+    assert _surge_error(stiff) < 0.5 * _surge_error(soft)    # the gain acts on e_u
+    # a scenario without the section (or not built with M4) runs the description's default
+    np.testing.assert_array_equal(default.log["X"], one.log["X"])
+
+
+@pytest.mark.parametrize("section, message", [
+    ("{k_u: -1.0}", "gains.method4.k_u: must be a positive number, got -1.0"),
+    ("{k_u: [1.0]}", "gains.method4.k_u: must be a positive number, got [1.0]"),
+    ("{k_v: 1.0}", "gains.method4.k_v: unknown key; allowed here: k_u"),
+    ("2.0", "gains.method4: must be a mapping, got 2.0"),
+])
+def test_bad_toy_gain_is_a_one_line_error(tmp_path, section, message):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(_with_gains(tmp_path, section), methods=[M4])
+    assert str(err.value) == message
+
+
+def test_toy_section_needs_its_method(tmp_path):
+    with pytest.raises(ScenarioError, match=r"^gains.method4: unknown key; allowed here: "
+                                            r"observer, .*, dynamic, method3$"):
+        load_scenario(_with_gains(tmp_path, "{k_u: 4.0}"))
+
+
+def test_method_gains_follow_the_shared_layout_then_the_plant_own(short):
+    m3 = registry.METHODS["M3"]
+    np.testing.assert_array_equal(model_parameters(short, method="M3")[params.SIZE:],
+                                  [0.3, 1.0, 2.0, 2.0, 20.0, 0.05, 1.0, 2.0, 0.5, 0.5, 0.5, 0.5])
+    assert m3.section == "method3" and params.size(m3.gain_layout) == params.SIZE + 12
+    six = model_parameters(short, vehicle6dof.SIXDOF, M4)
+    plain = model_parameters(short, vehicle6dof.SIXDOF)
+    assert six.size == swarm.prm_size(M4, vehicle6dof.SIXDOF) == plain.size + 1
+    np.testing.assert_array_equal(np.delete(six, params.SIZE), plain)
+    assert six[params.SIZE] == 1.0
+
+
+def test_bad_gain_descriptions_are_refused():
+    with pytest.raises(ValueError, match="gain k_u: default -1.0 outside"):
+        Gain("k_u", -1.0)
+    with pytest.raises(ValueError, match="outside"):
+        Gain("k", (1.0, 2.0), upper=1.5)
+    for gains in ((Gain("k_u", 1.0), Gain("k_u", 2.0)), (Gain("b_x", 1.0),)):
+        with pytest.raises(ValueError, match="repeated or already in params.LAYOUT"):
+            Method(name="M5", title="", description="", law=method4, follower=follower4,
+                   layout=LAYOUT4, initial_state=lambda att: ca.SX.zeros(3), gains=gains)
 
 
 def test_toy_method_runs_through_compare(short, tmp_path):

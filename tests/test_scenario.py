@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
+from auvswarm.model import method3
 from auvswarm.sim.scenario import ScenarioError, list_scenarios, load_scenario
 
 DELETE = object()
@@ -109,6 +110,14 @@ def test_optional_keys_take_their_defaults(tmp_path):
     assert s.gains.observer.sign_eps == 0.0
 
 
+def test_a_method_section_left_out_takes_its_description_defaults(tmp_path):
+    assert "method3" not in paper_raw()["gains"]
+    s = load_edited(tmp_path, {"gains.method3": {"Gamma": 5.0}})
+    expected = {g.name: g.default for g in method3.GAINS} | {"Gamma": 5.0}
+    assert s.gains.method3.model_dump() == expected
+    assert load_scenario("paper").gains.method3.Gamma == 20.0
+
+
 def test_relative_positioning_and_explicit_log_dt(tmp_path):
     s = load_edited(tmp_path, {"positioning": "relative", "time.log_dt": 0.05})
     assert s.positioning == "relative" and s.log_dt == 0.05
@@ -163,6 +172,14 @@ def test_relative_positioning_and_explicit_log_dt(tmp_path):
         pytest.param({"gains.eso.Kp3": [1200.0, 30000.0, 1200.0]}, "gains.eso.Kp1[1], Kp2[1], Kp3[1]",
                      ["(60, 400, 30000) is not Hurwitz"], id="hurwitz-Kp"),
         pytest.param({"gains.guidance.gamma_max": 1.0}, "gains.guidance.gamma_max", ["in (0, 1)"], id="gamma-max"),
+        pytest.param({"gains.method3": {"T_f": 0.0}}, "gains.method3.T_f",
+                     ["must be a positive number, got 0.0"], id="method-gain"),
+        pytest.param({"gains.method3": {"k": [1.0, -2.0, 2.0]}}, "gains.method3.k[1]", ["positive"],
+                     id="method-gain-item"),
+        pytest.param({"gains.method3": {"k": [1.0, 2.0]}}, "gains.method3.k", ["exactly 3 numbers, got 2"],
+                     id="method-gain-short"),
+        pytest.param({"gains.method3": {"Tf": 0.3}}, "gains.method3.Tf",
+                     ["unknown key; allowed here: T_f, k, Gamma, sigma, width, scale"], id="method-gain-unknown"),
         pytest.param({"limits.designed.tau": 800.0}, "limits.designed.tau",
                      ["must be below limits.physical.tau = 800, got 800"], id="designed-equal"),
         pytest.param({"limits.designed.u": 5.0}, "limits.designed.u", ["below limits.physical.u = 4"], id="designed-above"),
