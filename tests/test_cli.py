@@ -15,6 +15,7 @@ import xarray as xr
 from test_metrics import FakeScenario, fake_result, truncate
 
 from auvswarm.sim import api, scenario
+from auvswarm.sim.cli import args
 from auvswarm.sim.output import atomic
 from auvswarm.sim.cli import main as cli
 from auvswarm.sim.errors import RunError
@@ -24,8 +25,10 @@ REAL_LOAD = scenario.load_scenario   # before any test replaces it
 
 
 @pytest.fixture
-def fake_sim(monkeypatch):
-    """runner.simulate replaced by the fake run; records its calls."""
+def fake_sim(monkeypatch, tmp_path):
+    """runner.simulate replaced by the fake run; records its calls. The test runs in
+    ``tmp_path``: a run without ``--out`` writes its folder under ``tmp_path/runs``."""
+    monkeypatch.chdir(tmp_path)
     calls = []
 
     def simulate(scenario, method="M1", backend="casadi", progress=True, max_memory=None):
@@ -186,7 +189,7 @@ def test_huge_message_is_cut(capsys, fake_sim, monkeypatch):
     _fail_with(monkeypatch, RunError("graph: " + "[1, " * 100_000))
     code, _, err = _run(capsys, "run", "fake")
     line = _one_error_line(err)
-    assert code == 2 and len(line) < cli.MAX_MESSAGE + 100 and "more characters" in line
+    assert code == 2 and len(line) < args.MAX_LINE + 100 and "more characters" in line
 
 
 def test_full_disk_names_the_file_exit_2(tmp_path, capsys, fake_sim, monkeypatch):
