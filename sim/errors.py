@@ -18,15 +18,14 @@ Every error is one line of text, and the command line (sim/cli/main.py) prints i
   command line translates such errors of the layers below (``translate``), which raise
   their own classes (codegen/ sits below sim/ and cannot import this module).
 
-This module imports only the standard library, so that every layer of sim/ can import it.
+This module imports only sim/limits.py, of its own layer, so that every layer of sim/ can
+import it.
 """
 from __future__ import annotations
 
 from typing import ClassVar
 
-#: The longest message of a ``ScenarioError`` (field path and text); sim/limits.py lists
-#: it with the other limits.
-MAX_MESSAGE = 400
+from auvswarm.sim.limits import MAX_MESSAGE
 
 #: The classes outside the hierarchy that mean a refusing environment, as
 #: ``module.qualname``: matched along an exception's MRO, so that this module imports

@@ -2,8 +2,8 @@
 
 Every limit is checked before anything is allocated, so a request too large for the
 machine is refused with one line naming the field and the allowed range, not found out
-by a ``MemoryError`` half-way through. The numbers (all documented in README.md,
-"Limits and errors"):
+by a ``MemoryError`` half-way through. The numbers (docs/cli.rst lists them with the
+errors):
 
 - ``MAX_FOLLOWERS`` = 10000: the generated C kernel's size (sparse graphs, O(N) set-up;
   the interpreters hold dense (N, N) matrices, which ``run_bytes`` counts for them);
@@ -28,13 +28,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-# defined with the error it bounds (sim/errors.py imports nothing of sim/), listed here
-from auvswarm.sim.errors import MAX_MESSAGE  # noqa: F401
-
 MAX_FOLLOWERS = 10_000
 MAX_STEPS = 100_000_000
 MAX_LOG_SAMPLES = 1_000_000
 MAX_MESSAGE_PERIODS = 10_000_000
+MAX_MESSAGE = 400
 MAX_POSITION = 1.0e7
 MAX_ANGLE = 1.0e3
 MAX_FILE_BYTES = 8 << 20

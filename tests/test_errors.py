@@ -56,11 +56,14 @@ def test_classes_keep_their_builtin_bases():
     assert issubclass(errors.RunError, RuntimeError)
 
 
-def test_errors_imports_only_the_standard_library():
+def test_errors_imports_only_the_standard_library_and_the_limits():
     tree = ast.parse(Path(errors.__file__).read_text())
     names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
     names |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
-    assert {name.split(".")[0] for name in names} <= set(sys.stdlib_module_names) | {"__future__"}
+    ours = {name for name in names if name.startswith("auvswarm")}
+    assert ours == {"auvswarm.sim.limits"}
+    assert {name.split(".")[0] for name in names - ours} <= set(sys.stdlib_module_names) | {
+        "__future__"}
 
 
 def test_environment_names_are_classes():

@@ -10,17 +10,17 @@ import math
 PROG = "auvswarm"
 
 #: The longest message printed; the rest is elided (an error must not echo megabytes).
-MAX_MESSAGE = 2000
+MAX_LINE = 2000
 
 
 def one_line(text: object) -> str:
     """``text`` with newlines and other unprintable characters escaped as ``repr`` does
-    (``\\n``, ``\\x07``, ``\\udcff``), and cut to ``MAX_MESSAGE`` characters."""
+    (``\\n``, ``\\x07``, ``\\udcff``), and cut to ``MAX_LINE`` characters."""
     raw = str(text)
     # cut before escaping: a message may be hundreds of megabytes (an alias bomb echoed)
-    s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in raw[:MAX_MESSAGE])
-    if len(s) > MAX_MESSAGE or len(raw) > MAX_MESSAGE:
-        s = f"{s[:MAX_MESSAGE]}... ({len(raw) - MAX_MESSAGE} more characters)"
+    s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in raw[:MAX_LINE])
+    if len(s) > MAX_LINE or len(raw) > MAX_LINE:
+        s = f"{s[:MAX_LINE]}... ({len(raw) - MAX_LINE} more characters)"
     return s
 
 

@@ -42,7 +42,7 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 
 from auvswarm.sim import errors
-from auvswarm.sim.cli.args import MAX_MESSAGE, PROG, one_line
+from auvswarm.sim.cli.args import PROG, one_line
 
 #: The signals main turns into a clean exit with status 128 + signal number.
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
