@@ -7,7 +7,7 @@ SCENARIO ?= paper
 
 # The package byte-compiled on every setup: Python reads the cached bytecode also where
 # PYTHONDONTWRITEBYTECODE is set (it then never writes any), instead of compiling the
-# ~70 modules a run imports each time (README, "The run path"); a file edited since is
+# modules a run imports each time (docs/outputs.md, "How long a run takes"); a file edited since is
 # compiled again, in memory, as ever.
 setup: .venv/.installed $(CHROMIUM)
 	$(PY) -m compileall -q sim model codegen
@@ -90,16 +90,17 @@ robustness: setup
 sixdof-report: setup
 	.venv/bin/auvswarm report sixdof
 
-# The underwater channels' campaigns (README "Underwater channels"):
+# The underwater channels' campaigns (docs/channels.md, "Campaigns"):
 # make channel-sweeps RUNS=100 SWEEP_ARGS='--workers 2'
 .PHONY: channel-sweeps
 channel-sweeps: setup
 	for s in acoustic-6 range-comms optical-100; do .venv/bin/auvswarm sweep $$s --runs $(RUNS) $(SWEEP_ARGS) || exit $$?; done
 
-# Issue 13's campaigns and where-it-breaks maps, then one table of their distributions
+# The channel campaigns, with the safety filter off and on, and where-it-breaks maps, then
+# one table of their distributions
 # (sim/studies/sweep/table.py): runs/campaigns/table/campaigns.md. SEEDS seeds per campaign,
 # CELL runs per map cell (--grid, the same CELL seeds in every cell). Resumable: a rerun
-# skips the runs already there. Wall time on the shared 2-core machine: README "Campaigns".
+# skips the runs already there. Wall time on the 2-core machine: docs/channels.md, "Campaigns".
 .PHONY: campaigns
 SEEDS ?= 100
 CELL ?= 10

@@ -30,7 +30,7 @@ from pathlib import Path
 
 from auvswarm.codegen.generate import Kernel
 
-#: The issue's flags: the generated code compiles without warnings under them.
+#: The flags of a kernel's library: the generated code compiles without warnings under them.
 CFLAGS = ("-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Wno-unused-parameter")
 LIBS = ("-lm",)
 

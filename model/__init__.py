@@ -1,1 +1,1 @@
-"""The symbolic model: one CasADi definition per equation of the paper (see README, Layout)."""
+"""The symbolic model: one CasADi definition per equation of the paper (README, "Architecture"; docs/model.md)."""

@@ -120,7 +120,7 @@ def course_rate(nbr_course_rate: ca.SX, deg: ca.SX, b: ca.SX, s0_rate: ca.SX) ->
     extrapolated: (b_i ṡ0 + Σ a_ij ŝ'_j) / α_i, one Jacobi step of H_σ ŝ' = B_σ 1 ṡ0
     per message (its solution is ṡ0 at every follower: H_σ 1 = B_σ 1).
 
-    Not in the paper (README, the deployed swarm): a sender forms its transmitted rate
+    Not in the paper (docs/departures.md, Eq. (12) deployed): a sender forms its transmitted rate
     c_i from a buffer one message old; held, the course rows of that buffer lag by
     ṡ0 times the age, which Eq. (12)'s gain turns into a bias of −K_η T ṡ0 in c_i (at
     K_η T = 1 the transmitted rates vanish and the estimate lags 1/K_η·ṡ0 per hop).

@@ -1,6 +1,6 @@
 """Recovery of a follower that hears nothing, and the age of relayed information.
 
-Three extensions of the paper (README, departures), all off by default (``recovery``
+Three extensions of the paper (docs/recovery.md, docs/departures.md), all off by default (``recovery``
 section of a scenario), so the paper's Eq. (12) and every result before them stand:
 dead reckoning on the plan in silence, the age of information, and extrapolation of
 held values along the plan between messages (``plan_frame``).

@@ -74,7 +74,7 @@ within some ε that the scenario's ``speed_error`` must bound; in a start-up tur
 metres off within seconds); an infeasible QP (neighbours on every side, a neighbour
 closing faster than the surge bound allows, or a formation whose own spacing is
 inside the barriers) or a v* that ``command`` clips.
-Not in the paper (README, departures).
+Not in the paper (docs/safety.md, docs/departures.md).
 """
 from __future__ import annotations
 

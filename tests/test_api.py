@@ -142,7 +142,7 @@ def test_replace_hostile_input(changes, t_final):
 
 
 def test_verify_reports_the_paper_gains_theorem1_condition():
-    """The one condition Table I's gains miss (README): beta_eta > gamma_M of Theorem 1."""
+    """The one condition Table I's gains miss (docs/verification.md): beta_eta > gamma_M of Theorem 1."""
     v = aw.verify("paper", t_final=5.0)
     frame = v.frame
     assert not v.ok and frame["id"].is_unique and len(frame) == len(v.checks) > 30
@@ -179,7 +179,7 @@ def test_simulate_hostile_arguments(method, backend, max_memory):
 
 
 def test_format_bench_writes_every_format(short, tmp_path):
-    """The benchmark behind the format (README's table): every format written, the two
+    """The benchmark behind the format (docs/outputs.md's table): every format written, the two
     netCDF writers' files within 5 % of each other and of the plain npz."""
     from auvswarm.sim.tools import format_bench
 

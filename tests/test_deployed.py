@@ -66,7 +66,7 @@ def test_ideal_network_at_100_hz(prescribed_dy2):
     """The scenario as it is (100 Hz): E_P, E_V, E_D within 10 %; E_η within 2x, not
     10 %: (K_η + β_η/ε) T = 2 puts the onboard Euler step of Eq. (12) at its stability
     limit inside the sign's boundary layer, and η̂ alternates tick by tick at the ε
-    scale (README). Before the course rates (model/onboard.py ``course_rate``) E_η
+    scale (docs/results.md). Before the course rates (model/onboard.py ``course_rate``) E_η
     was 24x the prescribed run's."""
     ref, dep = prescribed_dy2, _deployed_dy2(100.0)
     for key in STEADY:

@@ -38,7 +38,7 @@ PAGES = {
 
 #: What a guide must not carry: clock times, machine loads, work-tracker and session words.
 DIARY = re.compile(r"\bUTC\b|\bload averages?\b|\bunder a load\b|\bat load\b|\bload \d"
-                   r"|\bissues? #?\d+|\bthis stop\b|\bthe stop before\b|\bnext stop\b"
+                   r"|\bissues?\s#?\d+|\bthis\sstop\b|\bthe\sstop\sbefore\b|\bnext\sstop\b"
                    r"|\bsuperseded\b|\bsession\b", re.I)
 
 
@@ -75,6 +75,6 @@ def test_no_measurement_diary():
 
 def test_diary_pattern_finds_diary_words():
     for line in ("measured 12:39-12:41 UTC", "under a load of 4", "load average 0.3",
-                 "issue 13's campaigns", "at the stop's end, this stop", "superseded below"):
+                 "Issue\t#13's campaigns", "at the stop's end, this\tstop", "superseded below"):
         assert DIARY.search(line), line
     assert not DIARY.search("the recorder loads each block; a busy loop on the other core")

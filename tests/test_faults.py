@@ -74,7 +74,7 @@ def _assert_interrupted(proc: subprocess.Popen, signum: int, out: Path) -> None:
 def test_signal_during_a_run(tmp_path, signum):
     out = tmp_path / "run"
     proc = _start(tmp_path, out)
-    time.sleep(2.0)     # the simulation takes ~10 s: it is running now
+    time.sleep(2.0)     # 100 s of paper-dy2 on the interpreter: it is still running now
     assert proc.poll() is None, proc.communicate()
     proc.send_signal(signum)
     _assert_interrupted(proc, signum, out)

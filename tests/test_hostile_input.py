@@ -1,4 +1,4 @@
-"""Issue 10, items 1-5 and 9 and compare: each hostile input gives its exact one line and
+"""Hostile input to run, sweep and compare: each gives its exact one line and
 exit 2, checked before anything is allocated or written."""
 from __future__ import annotations
 

@@ -73,8 +73,8 @@ def method_gains(sc: Scenario, m: Method) -> dict[str, object]:
 
 def leader_parameters(sc: Scenario) -> np.ndarray:
     """The leader vector of model/leader.py ([ω, then offset, rate, cos, sin per axis])
-    of the path the leader FLIES: its plan plus ``leader.deviation`` (issue 13; equal to
-    the plan by default).
+    of the path the leader FLIES: its plan plus ``leader.deviation`` (equal to the plan
+    by default).
 
     Which of the two each use of ``lp`` is. The truth, this flown path: the leader's
     motion, the message it transmits (``onboard.leader_message``), the positions the

@@ -134,8 +134,8 @@ def _write_files(result: SimResult, scenario: Scenario, folder: Path, figures: b
                  summary: dict | None, worker: FigureWorker | None = None) -> dict:
     # the worker draws the figures meanwhile, when it takes them (sim/output/figures/worker.py)
     drawn = figures and worker is not None and worker.start(result, scenario, folder)
-    # uncompressed: gzip made swarm-1000's log 1.3x smaller for 14x the write time
-    # (auvswarm bench-format)
+    # uncompressed: gzip made the log a little smaller for many times the write time
+    # (auvswarm bench-format measures it)
     write_timeseries(folder / TIMESERIES, result, scenario)
     summary = metrics.summarize(result, scenario) if summary is None else summary
     atomic_write_json(folder / "summary.json", summary)

@@ -1,9 +1,9 @@
 """Why a swarm on a channel falls short: ``auvswarm report channels``.
 
-Issue 13's optical-100 and acoustic-100 do not converge. This runs one seed of a
-scenario (with dotted settings, as ``sweep --vary`` names them) and splits the steady
-formation error into what the followers' estimates of the leader contribute and what
-their tracking does, the way the README's diagnosis reads it:
+This runs one seed of a scenario (with dotted settings, as ``sweep --vary`` names them)
+and splits the steady formation error into what the followers' estimates of the leader
+contribute and what their tracking does, the way docs/channels.md ("Why the 100-vehicle
+channels needed two changes") reads it:
 
 * the closest pair of vehicles, and when (at t = 0: the launch put them there);
 * the steady E_η (the error of η̂'s position rows, Eq. (11)) of the followers that hear

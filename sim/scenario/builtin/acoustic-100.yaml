@@ -48,7 +48,7 @@ followers:
 # leader's plan (recovery.extrapolate: plan) and dead-reckon on it when they hear nothing
 # (model/recovery.py). With lines instead, the error of a held value grows with the
 # square of the round: steady E_P max 6.2 m, no run converges (seed 1). A leader off its
-# plan (leader.deviation) is followed to within 0.5 m up to about 0.05 m/s (README).
+# plan (leader.deviation) is followed to within 0.5 m up to about 0.05 m/s (docs/recovery.md).
 recovery:
   extrapolate: plan
   dead_reckoning: plan

@@ -1,7 +1,7 @@
 # paper-dy2 in a steady 0.2 m/s cross-current (beyond the paper: model/vehicle.py's
 # current): the hydrodynamics act on the velocity through the water, so the followers
-# fly with real sideslip, the case the improved LOS terms (delta, f-hat) exist for. The
-# README's "paper-dy2 + 0.2 m/s cross-current" row and the ablation's second table.
+# fly with real sideslip, the case the improved LOS terms (delta, f-hat) exist for: the
+# "paper-dy2-current" row of docs/results.md and the ablation's second table.
 base: paper-dy2
 name: paper-dy2-current
 description: >-

@@ -21,7 +21,7 @@ topology:
 comms:
   # Assumed short-range links. With 1 Hz messages and 12-40 m links the estimates,
   # starting 50-100 m off, converge like a Jacobi iteration whose leader weight is
-  # 1/degree per message, and the swarm splits before they do (see the README).
+  # 1/degree per message, and the swarm splits before they do (docs/channels.md).
   range: 6.0            # m between followers: a few neighbours each
   leader_range: 100.0   # m: the leader's modem reaches the whole wedge
   drop: 0.05

@@ -1,6 +1,6 @@
 """Several campaigns' distributions as one table: ``auvswarm report campaigns``.
 
-Issue 13 asks each campaign (``auvswarm sweep``) for the fraction of runs that converge,
+For each campaign (``auvswarm sweep``): the fraction of runs that converge,
 the median, 95th percentile and worst of the steady E_P max (the worst follower's, per
 run), the 95th percentile of the convergence time and the closest approach of two
 vehicles, with the worst run. This reads each campaign directory's row files (through
@@ -9,8 +9,8 @@ its ``campaign.json``) and writes them as ``campaigns.md`` (a Markdown table) an
 
 A run *converges* when it is ok, did not diverge and every follower's E_P stays below
 the convergence threshold (0.5 m, sim/loop/metrics.py) from some time on (``succeeded``);
-the bar is issue 13's: every run converges, p95 of the steady E_P max <= 0.3 m, worst
-<= 0.5 m.
+a campaign meets the bar when every run converges, p95 of the steady E_P max <= 0.3 m and
+the worst <= 0.5 m.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ import numpy as np
 from auvswarm.sim.output.atomic import atomic_write_bytes
 from auvswarm.sim.studies.sweep.report import succeeded, table_frame
 
-#: The bar of issue 13 on the steady E_P max (m): p95 and worst.
+#: The bar on the steady E_P max (m): p95 and worst.
 BAR_P95, BAR_WORST = 0.3, 0.5
 COLUMNS = ("campaign", "cell", "runs", "converged", "EP median", "EP p95", "EP worst",
            "t_conv p95", "min dist median", "min dist worst", "worst run", "meets bar")
