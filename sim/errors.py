@@ -19,20 +19,13 @@ Every error is one line of text, and the command line (sim/cli/main.py) prints i
   their own classes (codegen/ sits below sim/ and cannot import this module).
 
 This module imports only sim/limits.py, of its own layer, so that every layer of sim/ can
-import it.
+import it; codegen's classes are imported when an error is translated.
 """
 from __future__ import annotations
 
 from typing import ClassVar
 
 from auvswarm.sim.limits import MAX_MESSAGE
-
-#: The classes outside the hierarchy that mean a refusing environment, as
-#: ``module.qualname``: matched along an exception's MRO, so that this module imports
-#: none of them (codegen's classes stay in codegen/; its ``DamagedLibrary`` is an
-#: OSError).
-ENVIRONMENT = frozenset({"builtins.OSError", "auvswarm.codegen.build.CompilerMissing"})
-
 
 class AuvswarmError(Exception):
     """An error the project explains in one line: the base of every family.
@@ -148,10 +141,22 @@ def _describe(exc: BaseException) -> str:
 
 def translate(exc: BaseException) -> AuvswarmError | None:
     """``exc`` as an error of the hierarchy: itself if it is one, an
-    ``EnvironmentRefusal`` for a class of ``ENVIRONMENT``, else None (unexpected)."""
+    ``EnvironmentRefusal`` for one of ``environment_classes()``, else None (unexpected)."""
     if isinstance(exc, AuvswarmError):
         return exc
-    names = {f"{k.__module__}.{k.__qualname__}" for k in type(exc).__mro__}
-    if names & ENVIRONMENT:
+    if isinstance(exc, environment_classes()):
         return EnvironmentRefusal(_describe(exc))
     return None
+
+
+def environment_classes() -> tuple[type[BaseException], ...]:
+    """The classes outside the hierarchy that mean a refusing environment: OSError (a
+    missing file, a full disk; codegen's ``DamagedLibrary`` is one) and codegen's
+    ``CompilerMissing``."""
+    # imported here, not at the top: codegen/ loads CasADi, which a command that fails
+    # early (or succeeds without a kernel) never needs
+    try:
+        from auvswarm.codegen.build import CompilerMissing
+    except ImportError:   # a broken installation: its own error is reported as it is
+        return (OSError,)
+    return (OSError, CompilerMissing)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import ast
 import contextlib
-import importlib
 import io
 import sys
 from pathlib import Path
@@ -57,20 +56,23 @@ def test_classes_keep_their_builtin_bases():
 
 
 def test_errors_imports_only_the_standard_library_and_the_limits():
+    """At the top, the standard library and sim/limits.py; codegen's classes only when an
+    error is translated (codegen loads CasADi)."""
     tree = ast.parse(Path(errors.__file__).read_text())
-    names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-    names |= {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
-    ours = {name for name in names if name.startswith("auvswarm")}
+    top = {a.name for n in tree.body if isinstance(n, ast.Import) for a in n.names}
+    top |= {n.module for n in tree.body if isinstance(n, ast.ImportFrom)}
+    ours = {name for name in top if name.startswith("auvswarm")}
     assert ours == {"auvswarm.sim.limits"}
-    assert {name.split(".")[0] for name in names - ours} <= set(sys.stdlib_module_names) | {
+    assert {name.split(".")[0] for name in top - ours} <= set(sys.stdlib_module_names) | {
         "__future__"}
+    inner = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)} - top
+    assert inner == {"auvswarm.codegen.build"}
 
 
-def test_environment_names_are_classes():
-    for name in errors.ENVIRONMENT:
-        module, _, qualname = name.rpartition(".")
-        assert issubclass(getattr(importlib.import_module(module), qualname), BaseException)
+def test_environment_classes():
+    assert errors.environment_classes() == (OSError, build.CompilerMissing)
     assert issubclass(build.DamagedLibrary, OSError)   # mapped as an OSError
+    assert errors.translate(build.BuildError("cc failed")) is None   # a bug: exit 3
 
 
 @pytest.mark.parametrize("exc, line", [

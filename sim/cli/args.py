@@ -24,12 +24,18 @@ def one_line(text: object) -> str:
     return s
 
 
+def _number(text: str, kind: type[int] | type[float]) -> int | float:
+    """``text`` as an int or a float, or the argparse error that says which it must be."""
+    try:
+        return kind(text)
+    except ValueError:
+        what = "an integer" if kind is int else "a number"
+        raise argparse.ArgumentTypeError(f"not {what}: {text!r}") from None
+
+
 def positive_float(text: str) -> float:
     """argparse type: a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    value = _number(text, float)
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
     return value
@@ -37,10 +43,7 @@ def positive_float(text: str) -> float:
 
 def positive_int(text: str) -> int:
     """argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    value = _number(text, int)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
@@ -48,10 +51,7 @@ def positive_int(text: str) -> int:
 
 def max_memory(text: str) -> float:
     """argparse type of ``--max-memory``: a finite number of GiB > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    value = _number(text, float)
     if not 0 < value < 1e9:
         raise argparse.ArgumentTypeError(f"must be a number of GiB in (0, 1e9), got {text}")
     return value
