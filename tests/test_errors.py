@@ -162,6 +162,14 @@ def test_missing_compiler_is_a_refusing_environment(tmp_path, monkeypatch):
     assert err == "auvswarm: error: no C compiler found (set $CC or install cc)\n"
 
 
+def test_missing_dask_is_a_refusing_environment(monkeypatch):
+    from auvswarm.sim.studies.sweep import pool
+
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)   # import fails
+    with pytest.raises(errors.EnvironmentRefusal, match="--scheduler needs dask.distributed"):
+        next(pool.run_dask([], "tcp://127.0.0.1:8786"))
+
+
 def _instance(cls: type[errors.AuvswarmError], text: str) -> errors.AuvswarmError:
     return cls(text, text) if issubclass(cls, errors.FieldError) else cls(text)
 

@@ -36,6 +36,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
@@ -357,7 +358,7 @@ def report(sizes: list[int], backends: list[str], sim_s: float | None = None,
     """Run the bench (without C where no compiler is found), print the tables and write
     the JSON to ``json_path`` if given; returns ``run``'s result."""
     if "c" in backends and build.find_compiler() is None:
-        print("auvswarm bench: no C compiler; timing the other backends only")
+        warnings.warn("bench: no C compiler; timing the other backends only", stacklevel=2)
         backends = [b for b in backends if b != "c"]
     result = run(sizes, backends, sim_s, repeats, threads)
     print_result(result)

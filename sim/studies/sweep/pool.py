@@ -10,7 +10,7 @@ import multiprocessing as mp
 import re
 from collections.abc import Callable, Iterator
 
-from auvswarm.sim.errors import SweepError
+from auvswarm.sim.errors import EnvironmentRefusal, SweepError
 from auvswarm.sim.studies.sweep.worker import run_one
 
 
@@ -77,18 +77,19 @@ def run_dask(tasks: list[dict], address: str) -> Iterator[dict]:
 
     Raises
     ------
-    SweepError
+    EnvironmentRefusal
         If dask.distributed is missing or the scheduler at ``address`` cannot be reached.
     """
     try:
         # Imported here: a local campaign needs no Dask, and importing it takes seconds.
         from dask.distributed import Client, as_completed
     except ImportError:
-        raise SweepError("--scheduler needs dask.distributed: pip install 'dask[distributed]'") from None
+        raise EnvironmentRefusal("--scheduler needs dask.distributed: "
+                                 "pip install 'dask[distributed]'") from None
     try:
         client = Client(address, timeout="10s")
     except (OSError, TimeoutError, ValueError) as err:
-        raise SweepError(f"--scheduler {address}: cannot connect: {err}") from None
+        raise EnvironmentRefusal(f"--scheduler {address}: cannot connect: {err}") from None
     try:
         # pure=False: two runs with equal tasks are still two runs.
         futures = {client.submit(run_one, t, pure=False): t for t in tasks}
