@@ -4,7 +4,7 @@
   (``generated/follower_program_<law>``, committed; independent of N).
 * ``plant_kernel(vehicle, m)``: one vehicle over a tick and the leader's message, for
   the standalone swarm of c_example/ (committed).
-* ``sil_kernel(n, m, lengths, method, vehicle)``: the blocks of L control ticks for each
+* ``deployed_kernel(n, m, lengths, method, vehicle)``: the blocks of L control ticks for each
   L of ``lengths`` (the stretches between the scenario's network events) and the
   followers' messages, built on demand into the cache.
 
@@ -61,9 +61,9 @@ def block_lengths(spans: list[int]) -> tuple[int, ...]:
     return tuple(sorted(set(spans) | set(tens), reverse=True))
 
 
-def sil_functions(n: int, m: int, lengths: tuple[int, ...], method: Method,
-                  veh: Vehicle, predict: bool, shield: bool = False
-                  ) -> tuple[ca.Function, ...]:
+def deployed_functions(n: int, m: int, lengths: tuple[int, ...], method: Method,
+                       veh: Vehicle, predict: bool, shield: bool = False
+                       ) -> tuple[ca.Function, ...]:
     """The blocks for each L of ``lengths``, the single tick and the message function,
     sharing one tick Function (the code generator writes it once)."""
     tick = deployed_swarm.tick_function(n, m, method, veh, predict, shield)
@@ -74,9 +74,9 @@ def sil_functions(n: int, m: int, lengths: tuple[int, ...], method: Method,
     return (*blocks, tick, deployed_swarm.message_function(n, method, veh, predict))
 
 
-def sil_kernel(n: int, m: int, lengths: tuple[int, ...], method: Method = protocol.M1,
-               veh: Vehicle = swarm.PLANT, predict: bool = True, shield: bool = False
-               ) -> Kernel:
+def deployed_kernel(n: int, m: int, lengths: tuple[int, ...], method: Method = protocol.M1,
+                    veh: Vehicle = swarm.PLANT, predict: bool = True, shield: bool = False
+                    ) -> Kernel:
     """``sil_<law>_n{n}_m{m}_b<hash>``: the deployed swarm's kernel for N = n, m RK4
     steps of the plant per tick, blocks of ``lengths`` ticks (hash of the lengths,
     the vehicle, ``predict`` and ``shield``, the safety filter)."""
@@ -86,4 +86,4 @@ def sil_kernel(n: int, m: int, lengths: tuple[int, ...], method: Method = protoc
     params = {"law": law, "vehicle": veh.name, "N": n, "m": m, "L": list(lengths),
               "predict": predict, "shield": shield}
     return casadi_kernel(f"sil_{law}_n{n}_m{m}_b{tag}",
-                sil_functions(n, m, lengths, method, veh, predict, shield), params)
+                deployed_functions(n, m, lengths, method, veh, predict, shield), params)

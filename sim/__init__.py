@@ -14,6 +14,7 @@ The packages, bottom layer first; a package imports only from the layers below i
 - ``studies/``: what is built from many runs: comparison, ablation, verification,
   campaigns (``sweep/``), reports;
 - ``tools/``: benchmarks and the C examples' inputs;
-- ``api``: the Python API, ``import auvswarm as aw``;
+- ``api``: the Python API, ``import auvswarm as aw`` (``toplevel/`` is that ``auvswarm``
+  package, which loads the API's names on first use);
 - ``cli/``: the ``auvswarm`` command, every subcommand, and nothing else parses arguments.
 """

@@ -7,7 +7,7 @@ errors):
 
 - ``MAX_FOLLOWERS`` = 10000: the generated C kernel's size (sparse graphs, O(N) set-up;
   the interpreters hold dense (N, N) matrices, which ``run_bytes`` counts for them);
-- ``MAX_STEPS`` = 1e8 integration steps (about a day of wall time at N = 1);
+- ``MAX_STEPS`` = 1e8 integration steps;
 - ``MAX_LOG_SAMPLES`` = 1e6 logged instants;
 - ``MAX_MESSAGE_PERIODS`` = 1e7 message periods of the comms model;
 - ``MAX_POSITION`` = 1e7 m, the largest coordinate a position (the leader's path, a

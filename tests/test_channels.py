@@ -15,7 +15,7 @@ from auvswarm.sim.comms.network import CommsModel, Mode, Network
 from auvswarm.sim.loop.deployed import network_of
 from auvswarm.sim.errors import ScenarioError
 from auvswarm.sim.scenario import load_scenario
-from auvswarm.sim.scenario.schema import Acoustic, Optical
+from auvswarm.sim.scenario.comms import Acoustic, Optical
 
 T = 0.01
 DEG, B = onboard.rx_offset("deg"), onboard.rx_offset("b")

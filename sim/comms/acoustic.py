@@ -90,7 +90,7 @@ def link_delay(d: np.ndarray | float, ch: Any) -> np.ndarray:
 
 def loss_probability(d: np.ndarray | float, reach: float, drop: float, ch: Any) -> np.ndarray:
     """p(d) = drop + (1 − drop) σ((d / reach − loss_half) / loss_width)."""
-    from scipy.special import expit   # here: scipy costs a run without it ~0.15 s
+    from scipy.special import expit   # here: a run without it never imports scipy
 
     x = (np.asarray(d, dtype=float) / reach - ch.loss_half) / ch.loss_width
     return drop + (1.0 - drop) * expit(x)
@@ -144,7 +144,7 @@ def heard(P: np.ndarray, senders: np.ndarray, reach: float
           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(src, dst, distance) of every follower within ``reach`` of a sender, self excluded,
     sorted by (src, dst): a fixed order for the loss draw. Sparse (k-d trees)."""
-    from scipy.spatial import cKDTree   # here: scipy costs a run without it ~0.15 s
+    from scipy.spatial import cKDTree   # here: a run without it never imports scipy
 
     senders = np.asarray(senders, dtype=int)
     if not senders.size:

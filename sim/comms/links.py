@@ -92,7 +92,7 @@ def range_links(params: Any, rnd: Round) -> Links:
     """Links within ``range`` (``leader_range`` to the leader), each lost with
     probability ``drop``, independently per undirected link and round; every link
     delivers ``delay`` after the send (all followers send at once)."""
-    from scipy.spatial import cKDTree   # here: scipy costs a run without it ~0.15 s
+    from scipy.spatial import cKDTree   # here: a run without it never imports scipy
 
     n = rnd.P.shape[1]
     pairs = cKDTree(rnd.P.T).query_pairs(params.range, output_type="ndarray")
@@ -108,7 +108,7 @@ def range_links(params: Any, rnd: Round) -> Links:
 def schedule_links(params: Any, rnd: Round) -> Links:
     """The prescribed schedule's graph σ(t) at the send time, no loss, ``delay`` after
     the send: the ideal network of the paper's setting (Sec. III), as messages."""
-    import scipy.sparse as sps   # here: scipy costs a run without it ~0.15 s
+    import scipy.sparse as sps   # here: a run without it never imports scipy
 
     A, b = rnd.graph(rnd.t)
     # A is sparse (Topology.adjacency, O(N + edges)); undirected, so every pair is

@@ -58,7 +58,7 @@ def margin_db(d: np.ndarray | float, ch: Any) -> np.ndarray:
 
 def loss_probability(d: np.ndarray | float, drop: float, ch: Any) -> np.ndarray:
     """p(d) = drop + (1 − drop) σ(−M(d) / fade_db)."""
-    from scipy.special import expit   # here: scipy costs a run without it ~0.15 s
+    from scipy.special import expit   # here: a run without it never imports scipy
 
     return drop + (1.0 - drop) * expit(-margin_db(d, ch) / ch.fade_db)
 
@@ -70,7 +70,7 @@ def nominal_range(ch: Any) -> float:
     hi = 2.0
     while margin_db(hi, ch) > 0:   # M falls monotonically: bracket the root
         hi *= 2.0
-    from scipy.optimize import brentq   # here: scipy costs a run without it ~0.15 s
+    from scipy.optimize import brentq   # here: a run without it never imports scipy
 
     return float(brentq(lambda d: float(margin_db(d, ch)), 1.0, hi, xtol=1e-9))
 
@@ -88,7 +88,7 @@ def optical_links(params: Any, rnd: Any) -> tuple[np.ndarray, ...]:
     ``rnd`` a ``links.Round``; returns the fields of a ``links.Links`` (links.py wraps
     them: this file imports nothing from there, so that links.py can register it).
     """
-    from scipy.spatial import cKDTree   # here: scipy costs a run without it ~0.15 s
+    from scipy.spatial import cKDTree   # here: a run without it never imports scipy
 
     ch = params.channel
     pairs = cKDTree(rnd.P.T).query_pairs(params.range, output_type="ndarray").reshape(-1, 2)

@@ -5,7 +5,7 @@
 ``Draws``: the same numbers (each generator's stream does not depend on how it is cut),
 made in time order as the blocks need them into one buffer that is used again, channels
 first, (rows, N) per draw, the layout the C kernel reads (codegen/swarm_driver.c), so a
-block passes its draws without a copy. At N = 10,000 over 20 s the whole table was
+block passes its draws without a copy. At N = 10,000 over 20 s the whole table would be
 800 MB, made before the first step; a block's window is a few tens of MB.
 """
 from __future__ import annotations

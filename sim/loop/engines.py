@@ -107,8 +107,8 @@ class CEngine:
 
     def __init__(self, setup: Setup, cc: str) -> None:
         self.setup = s = setup
-        kernel = deployed_kernels.sil_kernel(s.n, s.m, s.lengths, s.method, s.vehicle, s.predict,
-                                        s.shield)
+        kernel = deployed_kernels.deployed_kernel(s.n, s.m, s.lengths, s.method, s.vehicle,
+                                                  s.predict, s.shield)
         fns = binding.load(build.build(kernel, cc=cc).library, kernel.functions)
         self._msg = next((f for name, f in fns.items() if name.startswith("sil_message")),
                          None)   # a centralized method sends none

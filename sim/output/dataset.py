@@ -203,7 +203,7 @@ Variable = tuple[tuple[str, ...], Any, dict[str, Any]]
 class Layout:
     """A run's dataset before any library holds it: what ``to_dataset`` gives xarray and
     ``write_netcdf`` writes (so that writing a run does not import xarray and pandas,
-    a second of the command line's time)."""
+    much of the command line's start)."""
 
     coords: dict[str, Variable]
     data: dict[str, Variable]

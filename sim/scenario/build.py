@@ -27,8 +27,10 @@ from auvswarm.sim.scenario.settings import assign, check_setting_path, leaves, p
 from auvswarm.sim.errors import ScenarioError
 from auvswarm.sim.scenario.messages import from_validation
 from auvswarm.sim.scenario.files import list_scenarios, locate, resolve
-from auvswarm.sim.scenario.schema import (TAGS, Comms, Current, DisturbanceSection, Document,
-    Gains, GeneratedFollowers, Leader, Limits, Mode, Vehicle, document_model)
+from auvswarm.sim.scenario.comms import Comms
+from auvswarm.sim.scenario.leader import Leader
+from auvswarm.sim.scenario.schema import (TAGS, Current, DisturbanceSection, Document, Gains,
+    GeneratedFollowers, Limits, Mode, Vehicle, document_model)
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:

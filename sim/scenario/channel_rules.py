@@ -15,7 +15,7 @@ from typing import Any
 
 from auvswarm.sim.comms import acoustic, optical
 from auvswarm.sim.errors import ScenarioError
-from auvswarm.sim.scenario.schema import Acoustic, Comms, Optical
+from auvswarm.sim.scenario.comms import Acoustic, Comms, Optical
 
 #: The link models with a parameter section of their own, by name (= the section's key).
 SECTIONS = {"acoustic": Acoustic, "optical": Optical}

@@ -204,8 +204,8 @@ def nearest_edges(offsets: np.ndarray, k: int) -> list[tuple[int, int]]:
         raise ValueError(f"k must be in 1..N-1 = {n - 1}, got {k}")
     # A k-d tree, not the dense (N, N) distance matrix (8.9 GiB at N = 20000): the k-th
     # neighbour's distance bounds a ball whose members are ranked by (distance, index),
-    # so ties go to the lower index as they always have.
-    # imported here: scipy.spatial costs every command's start ~0.1 s, and only the
+    # so ties go to the lower index.
+    # imported here: scipy.spatial would slow every command's start, and only the
     # generated 'nearest' graphs need it
     from scipy.spatial import cKDTree
 

@@ -18,8 +18,10 @@ from auvswarm.sim.scenario import formations
 from auvswarm.sim.comms.topology import SwitchingSchedule, Topology
 from auvswarm.sim.scenario.channel_rules import check_channel
 from auvswarm.sim.errors import ScenarioError, TopologyError
-from auvswarm.sim.scenario.schema import (Comms, Document, Eso, GeneratedFollowers, GeneratedGraph,
-    Leader, Limits, TopologySection)
+from auvswarm.sim.scenario.comms import Comms
+from auvswarm.sim.scenario.leader import Leader
+from auvswarm.sim.scenario.schema import (Document, Eso, GeneratedFollowers, GeneratedGraph, Limits,
+    TopologySection)
 
 #: Relative tolerance for "dt divides a span": spans are decimal numbers that are rarely
 #: exact binary multiples of dt.

@@ -28,11 +28,11 @@ from auvswarm.sim.limits import MAX_FOLLOWERS
 from auvswarm.sim.scenario.messages import must_be, problem
 from auvswarm.sim.scenario.leader import Leader
 from auvswarm.sim.scenario.plant import Actuators, Sensors, SixDof
-from auvswarm.sim.scenario.comms import Acoustic, Comms, Optical
+from auvswarm.sim.scenario.comms import Comms
 from auvswarm.sim.scenario.recovery import Recovery
 from auvswarm.sim.scenario.safety import Safety
 from auvswarm.sim.scenario.types import (ANGLE, FLAG, NONNEGATIVE, OPEN_UNIT, POSITIONING,
-    POSITIVE, REAL, TEXT, Section, choice, integer, named, number, optional, sequence, vector)
+    POSITIVE, TEXT, Section, choice, integer, named, number, optional, sequence, vector)
 
 
 class Time(Section):

@@ -24,7 +24,7 @@ from auvswarm.sim.loop.metrics import errors_of, tracking_errors
 from auvswarm.sim.output.atomic import atomic_savefig
 
 if TYPE_CHECKING:
-    from auvswarm.sim.loop.runner import SimResult
+    from auvswarm.sim.loop.recorder import SimResult
     from auvswarm.sim.scenario import Scenario
     from auvswarm.sim.scenario.schema import Limits
 

@@ -2,7 +2,7 @@
 # ideal network (sim/comms/links.py `schedule`: the prescribed graphs sigma(t), every tick, no
 # delay, no loss). At 200 Hz (control.rate 200, comms.period 0.005: the prescribed run's
 # step) it reproduces the prescribed-sigma run within 7.2 % on every steady metric
-# (tests/test_sil.py); at 100 Hz E_P, E_V, E_D within 3 % but E_eta 3.0e-4 against 1.9e-4:
+# (tests/test_deployed.py); at 100 Hz E_P, E_V, E_D within 3 % but E_eta 3.0e-4 against 1.9e-4:
 # (K_eta + beta_eta/eps) T = 2 is the explicit Euler step's stability limit inside the
 # sign's boundary layer, and eta-hat alternates tick by tick at the eps scale (docs/results.md).
 base: paper-dy2
