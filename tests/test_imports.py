@@ -1,8 +1,8 @@
 """The architecture, read from the source with ast (imports inside functions count):
 no import cycle between any two modules of the package; the folders import in one
 direction only: sim/ -> codegen/ -> model/, with model/ at the bottom; within sim/, a
-module imports only from its own layer or below (``LAYERS``); and only sim/cli/ parses
-arguments."""
+module imports only from its own layer or below (``LAYERS``); only sim/cli/ parses
+arguments; and every import is absolute."""
 from __future__ import annotations
 
 import ast
@@ -144,6 +144,20 @@ def test_only_the_command_line_parses_arguments():
     assert parses_arguments(_modules()["auvswarm.sim.cli.args"].read_text()) == ["argparse"]
 
 
+def relative_imports(source: str) -> list[int]:
+    """The lines of ``source``'s relative imports (``from . import x``): the package imports
+    itself absolutely, one style everywhere."""
+    return [n.lineno for n in ast.walk(ast.parse(source))
+            if isinstance(n, ast.ImportFrom) and n.level]
+
+
+def test_one_import_style():
+    tests = Path(__file__).parent.glob("*.py")
+    bad = {str(p): lines for p in [*_modules().values(), *tests]
+           for lines in [relative_imports(p.read_text())] if lines}
+    assert bad == {}
+
+
 def test_the_checks_can_fail():
     assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": {"b"}, "b": set()}) is None
@@ -162,3 +176,4 @@ def test_the_checks_can_fail():
     assert parses_arguments("def f():\n    from argparse import ArgumentParser") == ["argparse"]
     assert parses_arguments('if __name__ == "__main__":\n    pass') == ["__main__"]
     assert parses_arguments("import argparser\nname = '__main__'") == []
+    assert relative_imports("from . import a\nfrom .b import c\nfrom d import e") == [1, 2]
