@@ -323,3 +323,17 @@ def test_verify_bad_scenario(capsys):
     code = cli.main(["verify", "no-such-scenario"])
     _, err = capsys.readouterr()
     assert code == 2 and "auvswarm: error:" in err and "Traceback" not in err
+
+
+def test_verify_refuses_a_vehicle_other_than_the_design_model(capsys):
+    """The API and the command line refuse paper-6dof with the same ScenarioError line,
+    before any check runs (the checks are of the design model)."""
+    import auvswarm as aw
+
+    with pytest.raises(aw.ScenarioError, match=r"^vehicle.model: must be paper-5dof") as api_err:
+        aw.verify("paper-6dof")
+    with pytest.raises(aw.ScenarioError):
+        verify.run_checks(load_scenario("paper-6dof"))
+    code = cli.main(["verify", "paper-6dof"])
+    out, err = capsys.readouterr()
+    assert (code, out, err) == (2, "", f"auvswarm: error: {api_err.value}\n")

@@ -89,7 +89,14 @@ def lyapunov_series(traj: Trajectory, terms: Iterable[str] | None = None) -> dic
 
 
 def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20) -> list[Check]:
-    """Every check of ``auvswarm verify`` on scenario ``sc``, in report order."""
+    """Every check of ``auvswarm verify`` on scenario ``sc``, in report order.
+
+    Raises
+    ------
+    ScenarioError
+        For a vehicle model other than the design model (``check_design``).
+    """
+    check_design(sc)
     prm, lp = model_parameters(sc), leader_parameters(sc)
     checks = derivation_checks(prm, lp)
     traj = record(sc, every_s)
@@ -138,7 +145,19 @@ def design_scenario(name: str, t_final: float | None = None) -> Scenario:
         On a bad scenario, or a vehicle model other than the design model.
     """
     sc = load_scenario(name).with_overrides(t_final=t_final)
+    check_design(sc)
+    return sc
+
+
+def check_design(sc: Scenario) -> None:
+    """Refuse a scenario whose vehicle is not the design model: the checks are of the
+    paper's plant and its controller, and another plant's parameters do not fit them.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``vehicle.model`` and the design model.
+    """
     if sc.vehicle.model != DEFAULT_VEHICLE:
         raise ScenarioError("vehicle.model", f"must be {DEFAULT_VEHICLE} (the design model "
                             f"the checks are of), got {sc.vehicle.model}")
-    return sc
