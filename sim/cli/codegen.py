@@ -8,7 +8,7 @@ from pathlib import Path
 
 from auvswarm.codegen import build
 from auvswarm.model.registry import METHODS
-from auvswarm.sim.cli.args import positive_int
+from auvswarm.sim.cli.args import positive_float, positive_int
 from auvswarm.sim.errors import UsageError
 from auvswarm.sim.scenario import load_scenario
 from auvswarm.sim.tools import kernels
@@ -58,12 +58,12 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
     """``auvswarm bench [--json FILE] [--sizes N ...] [--sim-seconds T]``."""
     p = sub.add_parser("bench", help="time the kernel and the backends side by side")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
-    p.add_argument("--sizes", type=int, nargs="+", default=[6, 60, 600, 6000, 10000],
+    p.add_argument("--sizes", type=positive_int, nargs="+", default=[6, 60, 600, 6000, 10000],
                    metavar="N", help="numbers of followers (default: 6 60 600 6000 10000; "
                    "the backends' runs up to 600)")
-    p.add_argument("--sim-seconds", type=float, default=None, metavar="T",
+    p.add_argument("--sim-seconds", type=positive_float, default=None, metavar="T",
                    help="simulated seconds per point (default: shorter for larger N)")
-    p.add_argument("--repeats", type=int, default=5,
+    p.add_argument("--repeats", type=positive_int, default=5,
                    help="the median of this many timed kernel blocks (default: 5)")
     p.add_argument("--threads", action="store_true",
                    help="also time the kernel on two threads and the adaptive choice of "
