@@ -148,6 +148,15 @@ def test_run_directory_to_animate_is_a_usage_error(tmp_path, monkeypatch):
     assert err == f"auvswarm: error: {direct.value}\n"
 
 
+@pytest.mark.parametrize("argv, where", [(["lyapunov"], "lyapunov: name a term"),
+                                         (["lyapunov", "no\nterm"], "unknown Lyapunov term")])
+def test_lyapunov_bad_term_is_a_usage_error_main_prints(argv, where, monkeypatch):
+    """main prints the line (escaped, as every line): the command raises, prints nothing."""
+    code, err, seen = _main(argv, monkeypatch)
+    assert (code, seen) == (2, [errors.UsageError])
+    assert err.startswith(f"auvswarm: error: {where}") and err.count("\n") == 1
+
+
 def test_command_line_usage_error(monkeypatch):
     code, err, seen = _main(["run"], monkeypatch)
     assert (code, seen) == (2, [errors.UsageError])

@@ -3,23 +3,17 @@ what they run is sim/studies/verify.py."""
 from __future__ import annotations
 
 import argparse
-import sys
 
-from auvswarm.model.verification import lyapunov_forms
-from auvswarm.model.verification import lyapunov_terms as ly
-from auvswarm.sim.cli.args import PROG, positive_float
-from auvswarm.sim.loop.runner import model_parameters
-from auvswarm.sim.studies.verify import design_scenario, print_report, run_checks, write_json
-
-
-def _error(message: str) -> int:
-    """Print ``auvswarm: error: message`` to stderr; the exit status 2 (bad input)."""
-    print(f"{PROG}: error: {message}", file=sys.stderr)
-    return 2
+from auvswarm.sim.cli.args import positive_float
+from auvswarm.sim.errors import UsageError
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
     """``auvswarm verify``: 0 if no check fails, 1 otherwise (2: bad input)."""
+    # imported in the handlers, not at the top: the checks load CasADi, which building
+    # the parser (--help, a bad command line) never needs (sim/cli/main.py's ``commands``)
+    from auvswarm.sim.studies.verify import design_scenario, print_report, run_checks, write_json
+
     checks = run_checks(design_scenario(args.scenario, args.t_final))
     print_report(checks)
     if args.json:
@@ -41,17 +35,17 @@ def add_verify(sub: argparse._SubParsersAction) -> None:
 
 def _cmd_lyapunov(args: argparse.Namespace) -> int:
     """``auvswarm lyapunov``: print one term (or ``--list`` them)."""
+    from auvswarm.model.verification import lyapunov_terms as ly
+
     if args.list:
         for term in ly.TERMS:
             print(f"{term:<20} {ly.EQUATIONS[term]:<12} {ly.DESCRIPTIONS[term]}")
         return 0
     if args.term is None:
-        return _error(f"lyapunov: name a term or use --list; terms: {', '.join(ly.TERMS)}")
-    if args.term not in ly.TERMS:
-        return _error(f"unknown Lyapunov term {args.term!r}; terms: {', '.join(ly.TERMS)}")
-    # the full horizon, always
-    sc = design_scenario(args.scenario)
-    print(lyapunov_forms.describe(args.term, model_parameters(sc), sc, latex=args.latex))
+        raise UsageError(f"lyapunov: name a term or use --list; terms: {', '.join(ly.TERMS)}")
+    from auvswarm.sim.studies import verify
+
+    print(verify.lyapunov(args.term, args.scenario, latex=args.latex))
     return 0
 
 

@@ -14,13 +14,13 @@ import numpy as np
 
 from auvswarm.model import swarm
 from auvswarm.model.registry import DEFAULT_VEHICLE
-from auvswarm.model.verification import conditions, lyapunov_bounds, structure
+from auvswarm.model.verification import conditions, lyapunov_bounds, lyapunov_forms, structure
 from auvswarm.model.verification import lyapunov_terms as ly
 from auvswarm.model.verification.common import Check, fmt
 from auvswarm.model.verification.derivations import derivation_checks
 from auvswarm.sim.loop.disturbance import Disturbance
 from auvswarm.sim.loop.runner import leader_parameters, model_parameters, simulate
-from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.errors import ScenarioError, UsageError
 from auvswarm.sim.scenario import Scenario, load_scenario
 
 
@@ -133,6 +133,26 @@ def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20)
     for term, (tf, s) in series.items():
         checks.append(lyapunov_bounds.lyapunov_check(term, s, traj.t, prm, steady, tf))
     return checks
+
+
+def lyapunov(term: str, scenario: str = "paper", latex: bool = False) -> str:
+    """The text of ``auvswarm lyapunov TERM SCENARIO``: one Lyapunov function of the
+    paper as the model builds it on ``scenario``'s parameters (its full horizon), with
+    its derivative, matrices and conditions (``lyapunov_forms.describe``).
+
+    Raises
+    ------
+    UsageError
+        For a term that is not one of ``lyapunov_terms.TERMS`` (checked first).
+    ScenarioError
+        On a bad scenario, or a vehicle model other than the design model.
+    """
+    try:
+        ly.check_term(term)
+    except ly.TermError as err:
+        raise UsageError(str(err)) from None
+    sc = design_scenario(scenario)
+    return lyapunov_forms.describe(term, model_parameters(sc), sc, latex=latex)
 
 
 def design_scenario(name: str, t_final: float | None = None) -> Scenario:
