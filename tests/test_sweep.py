@@ -14,7 +14,7 @@ import pytest
 from auvswarm.sim.cli import main as cli
 from auvswarm.sim.studies.sweep import (run as sweep, campaign,
     pool as sweep_pool, worker as sweep_worker)
-from auvswarm.sim.errors import SweepError
+from auvswarm.sim.errors import RunError, SweepError
 from auvswarm.sim.studies.sweep.run import Campaign, make_campaign, parse_vary, run_campaign
 
 T_FINAL = 4.0    # steady window becomes [2.8, 4] s: inside the run
@@ -100,6 +100,29 @@ def test_cli_bad_arguments_exit_2(argv, match, capsys, tmp_path):
     err = capsys.readouterr().err
     assert err.startswith("auvswarm: error:") and match in err
     assert not (tmp_path / "c" / "rows").exists()         # nothing ran
+
+
+@pytest.mark.parametrize("option, line", [
+    (["--method", "M9"], "method: unknown 'M9', allowed: M1, M2, M3, M1-delta, M1-fhat, M1-phi, "
+                         "M1-phitau, M1-filter, M1-eso"),
+    (["--backend", "foo"], "backend: unknown 'foo', allowed: c, casadi, numpy"),
+    (["--max-memory", "0.000001"], "memory: the run needs about 0.0573 GiB, more than the "
+     "1e-06 GiB --max-memory allows (lower followers, time.t_final or raise time.log_dt, "
+     "or pass --max-memory GB)"),
+])
+def test_method_backend_and_memory_are_the_runners_refusals(option, line, capsys, tmp_path):
+    """One fault, one family and one line: a sweep refuses a method, a backend or a memory
+    bound with the RunError ``auvswarm run`` gives, before anything runs."""
+    assert cli.main(["sweep", "paper", "--runs", "2", "--out", str(tmp_path / "c"),
+                     *option]) == 2
+    assert capsys.readouterr().err == f"auvswarm: error: {line}\n"
+    assert cli.main(["run", "paper", "--out", str(tmp_path / "r"), *option]) == 2
+    assert capsys.readouterr().err == f"auvswarm: error: {line}\n"
+    assert not (tmp_path / "c").exists() and not (tmp_path / "r").exists()
+    with pytest.raises(RunError, match=f"^{line.split(':')[0]}: "):
+        make_campaign("paper", 2, method=option[1] if option[0] == "--method" else "M1",
+                      backend=option[1] if option[0] == "--backend" else "c",
+                      max_memory=float(option[1]) if option[0] == "--max-memory" else None)
 
 
 # --- Determinism of the varied settings. ---

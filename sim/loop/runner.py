@@ -108,11 +108,22 @@ def resolve_method(method: str | Method, field: str = "method") -> Method:
         raise RunError(err.args[0]) from None
 
 
+def check_backend(backend: str) -> None:
+    """Refuse a backend that is not one of ``BACKENDS``.
+
+    Raises
+    ------
+    RunError
+        Naming ``backend``, the unknown one and the allowed ones.
+    """
+    if backend not in BACKENDS:
+        raise RunError(f"backend: unknown '{backend}', allowed: {', '.join(BACKENDS)}")
+
+
 def _backend_for(m: Method, veh: Vehicle, backend: str, deployed: bool = False) -> str:
     """The backend that runs ``m`` on ``veh``; ``deployed``: the swarm as deployed,
     whose kernels are built from any vehicle's description (model/deployed_swarm.py)."""
-    if backend not in BACKENDS:
-        raise RunError(f"backend: unknown '{backend}', allowed: {', '.join(BACKENDS)}")
+    check_backend(backend)
     able_veh = BACKENDS if deployed else veh.backends
     for what, able in ((f"vehicle {veh.name}", able_veh), (f"method {m.name}", m.backends)):
         if backend not in able:

@@ -37,9 +37,8 @@ from pathlib import Path
 from tqdm import tqdm
 
 from auvswarm.sim.output.atomic import atomic_write_json
-from auvswarm.model.registry import METHODS
 from auvswarm.sim.errors import RunError, SweepError
-from auvswarm.sim.loop.runner import BACKENDS, check_memory
+from auvswarm.sim.loop.runner import check_backend, check_memory, resolve_method
 from auvswarm.sim.scenario import Scenario, load_scenario
 from auvswarm.sim.studies.sweep.campaign import Campaign, pending_runs, write_row
 from auvswarm.sim.studies.sweep.pool import run_dask, run_local
@@ -120,23 +119,26 @@ def make_campaign(scenario: str | Scenario, runs: int, vary: Iterable[str] = (),
 
     Raises
     ------
-    SweepError, ScenarioError
-        On a bad ``--vary`` (any value a run would draw, any cell of a grid), a negative
-        seed, an unknown method or backend, a bad scenario or a run needing more than
-        ``max_memory`` GiB.
+    RunError
+        An unknown method or backend (the runner's own refusal, as ``simulate`` gives
+        it), a run needing more than ``max_memory`` GiB.
+    SweepError
+        A bad ``--vary`` (any value a run would draw, any cell of a grid), a negative
+        seed.
+    ScenarioError
+        A bad scenario.
     """
-    if method not in METHODS:
-        raise SweepError(f"--method: unknown {method!r}, allowed: {', '.join(METHODS)}")
-    if backend not in BACKENDS:
-        raise SweepError(f"--backend: unknown {backend!r}, allowed: {', '.join(BACKENDS)}")
+    if not isinstance(method, str):
+        # the campaign's rows and its workers name the method: a description has no name
+        # a worker on another machine could resolve
+        raise RunError(f"method: a registered name, got {type(method).__name__}")
+    resolve_method(method)
+    check_backend(backend)
     if seed is not None and seed < 0:
         raise SweepError(f"--seed: must be an integer >= 0, got {seed}")
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     horizon = sc.with_overrides(t_final=t_final)   # validates the horizon before any run
-    try:
-        check_memory(horizon, max_memory=max_memory)
-    except RunError as err:
-        raise SweepError(str(err)) from None
+    check_memory(horizon, max_memory=max_memory)
     varies = read_varies(sc, vary, grid)
     if not grid:
         campaign = Campaign(sc, runs, varies, method, backend, t_final, seed, max_memory)
