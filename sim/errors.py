@@ -11,8 +11,8 @@ Every error is one line of text, and the command line (sim/cli/main.py) prints i
   past a limit of the loader;
 - run (``RunError``, 2): a run that cannot start, or a run directory that cannot be read;
 - usage (``UsageError``, 2): a bad command line or a bad argument of a command:
-  ``SweepError`` (a varied setting, a campaign's options) and ``AnimateError`` (a run
-  directory that cannot be animated, an output name);
+  ``SweepError`` (a varied setting, a campaign's options) and ``AnimateError`` (an
+  animation's output name, a scenario that does not match the run);
 - environment (``EnvironmentRefusal``, 2): an environment that refuses (a missing file,
   a full disk, no C compiler, a damaged kernel library). Nothing here raises it: the
   command line translates such errors of the layers below (``translate``), which raise
@@ -110,7 +110,8 @@ class SweepError(UsageError, ValueError):
 
 
 class AnimateError(UsageError, ValueError):
-    """A run directory that cannot be animated, or a bad output name."""
+    """A bad argument of an animation: its output name, or a scenario that does not
+    match the run (a run directory that cannot be read is a ``RunError``)."""
 
 
 class EnvironmentRefusal(AuvswarmError):

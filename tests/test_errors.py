@@ -140,12 +140,23 @@ def test_bad_method_same_class_and_line_in_cli_and_api(tmp_path, monkeypatch):
     assert not (tmp_path / "r").exists()
 
 
-def test_run_directory_to_animate_is_a_usage_error(tmp_path, monkeypatch):
-    with pytest.raises(errors.AnimateError) as direct:
+def test_run_directory_that_cannot_be_read_is_a_run_error(tmp_path, monkeypatch):
+    """One family for one fault: animate, view and open_run refuse a directory that is
+    no run with a RunError (animate's AnimateError is for its output name)."""
+    with pytest.raises(errors.RunError) as direct:
         animation.animate(tmp_path / "none")
     code, err, seen = _main(["animate", str(tmp_path / "none")], monkeypatch)
-    assert (code, seen) == (2, [errors.AnimateError])
+    assert (code, seen) == (2, [errors.RunError])
     assert err == f"auvswarm: error: {direct.value}\n"
+    code, err, seen = _main(["view", str(tmp_path / "none")], monkeypatch)
+    assert (code, seen) == (2, [errors.RunError])
+    with pytest.raises(errors.RunError):
+        aw.open_run(tmp_path / "none")
+
+
+def test_animation_output_name_is_an_animate_error(tmp_path, monkeypatch):
+    with pytest.raises(errors.AnimateError, match=r"\.gif \(or \.mp4"):
+        animation.output_path(tmp_path, tmp_path / "a.png")
 
 
 @pytest.mark.parametrize("argv, where", [(["lyapunov"], "lyapunov: name a term"),

@@ -16,7 +16,7 @@ Exit statuses, each failure with one line on stderr:
   - 2, scenario (``InvalidScenario``): a bad scenario file, field or value;
   - 2, run (``RunError``): a run that cannot start (method, backend, memory), a run
     directory that cannot be read;
-  - 2, usage (``UsageError``): a bad command line, ``--vary``, run directory to animate;
+  - 2, usage (``UsageError``): a bad command line, ``--vary``, animation output name;
   - 2, environment (``EnvironmentRefusal``): an environment that refuses (a missing
     file, a full disk, no C compiler, a damaged kernel library): the OSErrors and the
     codegen errors that ``errors.translate`` maps into the family.

@@ -4,15 +4,13 @@ module in its own functions: ``view`` never loads matplotlib."""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from auvswarm.sim.cli.args import positive_float, positive_int
-from auvswarm.sim.errors import UsageError
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
-    """Run ``auvswarm animate``; a bad run directory or output name is a usage error
-    (``AnimateError``)."""
+    """Run ``auvswarm animate``; a run directory that cannot be read is a ``RunError``,
+    a bad output name an ``AnimateError``."""
     from auvswarm.sim.output.animation import animate
     from auvswarm.sim.scenario import load_scenario
 
@@ -40,23 +38,9 @@ def add_animate(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    import xarray as xr
+    from auvswarm.sim.output.viewer import view_run
 
-    from auvswarm.sim.output.dataset import FILE_NAME, scenario_raw
-    from auvswarm.sim.output.viewer import write_viewer
-    from auvswarm.sim.scenario import build_scenario
-
-    path = Path(args.run_dir) / FILE_NAME
-    if not path.is_file():
-        raise UsageError(f"{path}: missing (not a run directory written by auvswarm run)")
-    out = Path(args.out) if args.out else Path(args.run_dir) / "viewer.html"
-    try:
-        ds = xr.open_dataset(path, engine="netcdf4")
-    except (OSError, ValueError) as exc:
-        raise UsageError(f"{path}: unreadable ({exc})") from None
-    with ds:
-        raw = scenario_raw(ds)
-        print(write_viewer(ds, out, None if raw is None else build_scenario(raw).offsets))
+    print(view_run(args.run_dir, args.out))
     return 0
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from matplotlib import animation
 
 from auvswarm.model.registry import METHODS
-from auvswarm.sim.errors import AnimateError
+from auvswarm.sim.errors import AnimateError, RunError
 from auvswarm.sim.output.animation_frames import build_animation
 from auvswarm.sim.output.atomic import atomic_write_bytes
 from auvswarm.sim.output.results import LEGACY_TIMESERIES, TIMESERIES, read_timeseries
@@ -43,30 +43,30 @@ def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
 
     Raises
     ------
-    AnimateError
-        If the directory, either file or a needed array is missing or unreadable, or
-        the arrays' shapes do not agree.
+    RunError
+        A run directory that cannot be read: the directory, either file or a needed
+        array is missing or unreadable, or the arrays' shapes do not agree.
     """
     d = Path(run_dir)
     if not d.is_dir():
-        raise AnimateError(f"{d}: no such run directory")
+        raise RunError(f"{d}: no such run directory")
     data, js = d / TIMESERIES, d / "summary.json"
     if not data.is_file() and (d / LEGACY_TIMESERIES).is_file():
         data = d / LEGACY_TIMESERIES
     if not data.is_file() and (d / "comparison.json").is_file():
         methods = sorted(x.name for x in d.iterdir() if (x / TIMESERIES).is_file())
-        raise AnimateError(f"{d} is a comparison directory: animate one of its runs "
-                           f"({', '.join(str(d / m) for m in methods) or 'none found'})")
+        raise RunError(f"{d} is a comparison directory: animate one of its runs "
+                       f"({', '.join(str(d / m) for m in methods) or 'none found'})")
     for f in (data, js):
         if not f.is_file():
-            raise AnimateError(f"{f}: missing (not a run directory written by auvswarm run)")
+            raise RunError(f"{f}: missing (not a run directory written by auvswarm run)")
     try:
         everything = read_timeseries(d)[0]
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as exc:
-        raise AnimateError(f"{data}: unreadable ({exc})") from None
+        raise RunError(f"{data}: unreadable ({exc})") from None
     missing = [k for k in _KEYS if k not in everything]
     if missing:
-        raise AnimateError(f"{data}: no array {', '.join(missing)}")
+        raise RunError(f"{data}: no array {', '.join(missing)}")
     log = {k: everything[k] for k in _KEYS}
     if all(k in everything for k in _COMMS_KEYS):
         log |= {k: everything[k] for k in _COMMS_KEYS}
@@ -75,13 +75,13 @@ def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
         if not isinstance(summary, dict) or not isinstance(summary.get("scenario"), str):
             raise ValueError("no scenario name")
     except (OSError, ValueError) as exc:
-        raise AnimateError(f"{js}: unreadable ({exc})") from None
+        raise RunError(f"{js}: unreadable ({exc})") from None
     t, p, p0, sigma = log["t"], log["p"], log["p0"], log["sigma"]
     T = t.shape[0] if t.ndim == 1 else -1
     if (T < 1 or p.ndim != 3 or p.shape[0] != T or p.shape[2] != 3 or p0.shape != (T, 3)
             or sigma.shape != (T,)):
-        raise AnimateError(f"{data}: inconsistent shapes t {t.shape}, p {p.shape}, "
-                           f"p0 {p0.shape}, sigma {sigma.shape}")
+        raise RunError(f"{data}: inconsistent shapes t {t.shape}, p {p.shape}, "
+                       f"p0 {p0.shape}, sigma {sigma.shape}")
     return log, summary
 
 
@@ -132,8 +132,10 @@ def animate(run_dir: str | os.PathLike, out: str | os.PathLike | None = None,
 
     Raises
     ------
+    RunError
+        A missing or corrupt run directory (``load_run``).
     AnimateError
-        Missing or corrupt run, bad output name, scenario not matching the run.
+        A bad output name, a scenario not matching the run.
     ScenarioError
         If the scenario named by the run cannot be loaded.
     """

@@ -6,7 +6,8 @@ of up to ``MAX_FRAMES`` instants, with a time slider and a play button. Everythi
 page needs (plotly.js included) is in the file: it opens offline, from a file://
 address, and reads only the run's ``timeseries.nc`` (sim/output/dataset.py).
 
-``auvswarm view RUN_DIR [--out FILE]`` (sim/cli/view.py) writes ``RUN_DIR/viewer.html``.
+``auvswarm view RUN_DIR [--out FILE]`` (sim/cli/view.py) writes ``RUN_DIR/viewer.html``
+(``view_run``).
 """
 from __future__ import annotations
 
@@ -16,8 +17,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from auvswarm.sim.errors import RunError
 from auvswarm.sim.output.atomic import atomic_write_bytes
-from auvswarm.sim.output.dataset import FOLLOWER_ENTRIES
+from auvswarm.sim.output.dataset import FILE_NAME, FOLLOWER_ENTRIES, scenario_raw
 from auvswarm.sim.comms.edges import (COMMS_KEYS, GRAPH_KEYS, NONE, Edges, last_round, of_graph,
     of_round)
 
@@ -168,3 +170,39 @@ def write_viewer(ds: xr.Dataset, path: str | os.PathLike,
                                               auto_play=False, div_id="viewer")
     atomic_write_bytes(path, html.encode())
     return Path(path)
+
+
+def view_run(run_dir: str | os.PathLike, out: str | os.PathLike | None = None) -> Path:
+    """Write the viewer of a run directory from its ``timeseries.nc`` alone (the formation
+    drawn from the scenario it records, if any); returns the page's path.
+
+    Parameters
+    ----------
+    run_dir : str or path
+        A directory written by ``auvswarm run`` (or one method's of ``compare``).
+    out : str or path, optional
+        The HTML file; default ``RUN_DIR/viewer.html``.
+
+    Raises
+    ------
+    RunError
+        A run directory that cannot be read: no ``timeseries.nc``, or one that is not
+        netCDF.
+    ScenarioError
+        A recorded scenario that no longer validates.
+    """
+    import xarray as xr
+
+    from auvswarm.sim.scenario import build_scenario
+
+    path = Path(run_dir) / FILE_NAME
+    if not path.is_file():
+        raise RunError(f"{path}: missing (not a run directory written by auvswarm run)")
+    page = Path(out) if out else Path(run_dir) / "viewer.html"
+    try:
+        ds = xr.open_dataset(path, engine="netcdf4")
+    except (OSError, ValueError) as exc:
+        raise RunError(f"{path}: unreadable ({exc})") from None
+    with ds:
+        raw = scenario_raw(ds)
+        return write_viewer(ds, page, None if raw is None else build_scenario(raw).offsets)
