@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from auvswarm.sim.cli import main as cli
+from auvswarm.sim.errors import ScenarioError
 from auvswarm.sim.studies import channels as cd
 from auvswarm.sim.loop.metrics import summarize
 from auvswarm.sim.loop.runner import simulate
@@ -30,3 +31,18 @@ def test_diagnosis_of_a_short_range_comms_run(capsys):
     assert d["degree"] == summary["comms"]["mean_degree"]
     assert cli.main(["report", "channels", "range-comms", "--set", "comms.bogus=1"]) == 2
     assert capsys.readouterr().err.startswith("auvswarm: error: comms.bogus")
+
+
+@pytest.mark.parametrize("setting, line", [
+    ("gains.kinematic.b_x=[1", "gains.kinematic.b_x: cannot read the value '[1' as YAML: "
+                               "expected ',' or ']', but got '<stream end>'"),
+    ("gains.kinematic.b_x=-1", "gains.kinematic.b_x: must be a positive number, got -1"),
+])
+def test_a_bad_setting_is_a_scenario_error_before_any_run(setting, line, capsys):
+    """The report refuses a bad --set itself, with the scenario family's one line; the
+    command line prints it as it is."""
+    with pytest.raises(ScenarioError) as err:
+        cd.report("paper-dy2", 1, [setting])
+    assert str(err.value) == line
+    assert cli.main(["report", "channels", "paper-dy2", "--set", setting]) == 2
+    assert capsys.readouterr() == ("", f"auvswarm: error: {line}\n")

@@ -50,15 +50,9 @@ def _add_sixdof(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd_channels(args: argparse.Namespace) -> int:
-    import yaml
-
     from auvswarm.sim.studies import channels
 
-    try:
-        channels.report(args.scenario, args.seed, args.set)
-    except (ScenarioError, yaml.YAMLError) as err:
-        # a YAML error spans several lines
-        raise UsageError(" ".join(str(err).split())) from None
+    channels.report(args.scenario, args.seed, args.set)
     return 0
 
 

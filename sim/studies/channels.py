@@ -18,6 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 import yaml
 
+from auvswarm.sim.errors import ScenarioError
 from auvswarm.sim.loop.metrics import summarize
 
 
@@ -71,6 +72,28 @@ def diagnose(log: dict, summary: dict, period: float) -> dict:
             "degree": comms.get("mean_degree"), "leader_links": comms.get("mean_leader_links")}
 
 
+def parse_settings(settings: Sequence[str]) -> dict:
+    """``KEY=VALUE`` texts as {dotted setting: value}, each value read as YAML (checked
+    against the scenario by ``Scenario.with_settings``).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the setting whose value is not YAML.
+    """
+    over = {}
+    for text in settings:
+        key, _, value = text.partition("=")
+        try:
+            over[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError as err:
+            # a YAML error spans several lines: its problem alone says what is wrong
+            problem = getattr(err, "problem", None) or " ".join(str(err).split())
+            raise ScenarioError(key.strip(), f"cannot read the value {value!r} as YAML: "
+                                f"{problem}") from None
+    return over
+
+
 def report(scenario: str, seed: int = 1, settings: Sequence[str] = ()) -> None:
     """Run ``scenario`` (a name or a YAML path) with seed ``seed`` and the dotted
     ``settings`` (``KEY=VALUE``, a YAML value each, as ``sweep --vary`` names them), and
@@ -78,13 +101,13 @@ def report(scenario: str, seed: int = 1, settings: Sequence[str] = ()) -> None:
 
     Raises
     ------
-    ScenarioError, yaml.YAMLError
+    ScenarioError
         On a bad scenario or setting, before anything runs.
     """
     from auvswarm.sim.loop.runner import simulate
     from auvswarm.sim.scenario import load_scenario
 
-    over = {k.strip(): yaml.safe_load(v) for k, _, v in (s.partition("=") for s in settings)}
+    over = parse_settings(settings)
     sc = load_scenario(scenario).with_settings(over).with_overrides(seed=seed)
     res = simulate(sc, progress=False)
     summary = summarize(res, sc)
