@@ -36,6 +36,7 @@ import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -168,12 +169,13 @@ class Comparison:
     #: Methods the scenario does not allow, with the reason (e.g. M3 under comms).
     skipped: dict[str, str] = field(default_factory=dict)
 
-    @property
+    @cached_property
     def summary(self) -> dict[str, dict]:
         """``comparison.json``: each method's summary with its ``constraints`` block."""
         from auvswarm.sim.studies import compare as cmp
 
-        return cmp.comparison(self._results(), self.scenario)
+        return cmp.comparison(self._results(), self.scenario,
+                              {m: r.summary for m, r in self.runs.items()})
 
     def table(self) -> str:
         """``comparison.md``: the per-follower and per-method tables and the findings."""
@@ -195,7 +197,7 @@ class Comparison:
         from auvswarm.sim.output.results import run_dir
 
         path = run_dir(out, self.scenario, "compare")
-        cmp.write_comparison(self._results(), self.scenario, path, self.skipped)
+        cmp.write_comparison(self._results(), self.scenario, path, self.skipped, self.summary)
         return path
 
     def _results(self) -> dict:
@@ -278,7 +280,8 @@ def sweep(scenario: str | os.PathLike | Mapping[str, Any] | Scenario, runs: int,
           vary: Iterable[str] = (), *, out: str | os.PathLike | None = None,
           method: str = "M1", backend: str = "c", workers: int = 2,
           t_final: float | None = None, seed: int | None = None,
-          progress: bool = False, grid: bool = False) -> Sweep:
+          progress: bool = False, grid: bool = False, max_memory: float | None = None,
+          scheduler: str | None = None) -> Sweep:
     """A Monte Carlo campaign (``auvswarm sweep``): ``runs`` seeded variations.
 
     Parameters
@@ -294,6 +297,11 @@ def sweep(scenario: str | os.PathLike | Mapping[str, Any] | Scenario, runs: int,
         Every combination of the listed values instead of draws (``sweep --grid``).
     out : str or path, optional
         Campaign directory (resumable); default ``runs/sweep-<scenario>-<method>``.
+    max_memory : float, optional
+        GiB one run may take (default: what the worker's machine has available).
+    scheduler : str, optional
+        Address of a Dask distributed scheduler, e.g. ``tcp://10.0.0.5:8786``, instead
+        of the local pool of ``workers`` processes.
     method, backend, workers, t_final, seed, progress
         As the command line's options.
 
@@ -301,9 +309,14 @@ def sweep(scenario: str | os.PathLike | Mapping[str, Any] | Scenario, runs: int,
     ------
     ScenarioError
         The scenario family: a bad scenario.
+    RunError
+        The run family: an unknown method or backend, a run needing more memory than
+        allowed.
     SweepError
-        The usage family: a bad ``vary``, an unknown method or backend, more memory
-        than allowed.
+        The usage family: a bad ``vary``, a negative ``seed``, a ``scheduler`` that is no
+        address.
+    EnvironmentRefusal
+        The environment family: no dask.distributed, or a scheduler that cannot be reached.
     OSError
         A campaign directory that cannot be written (the command line reports it in
         the environment family).
@@ -311,9 +324,11 @@ def sweep(scenario: str | os.PathLike | Mapping[str, Any] | Scenario, runs: int,
     from auvswarm.sim.studies.sweep import run as campaigns
 
     sc = load(scenario)
-    campaign = campaigns.make_campaign(sc, runs, vary, method, backend, t_final, seed, grid=grid)
-    where = Path(out) if out is not None else Path(f"runs/sweep-{sc.name}-{method}")
-    return Sweep(campaigns.run_campaign(campaign, where, workers=workers, progress=progress))
+    _checked(method, max_memory)
+    campaign = campaigns.make_campaign(sc, runs, vary, method, backend, t_final, seed,
+                                       max_memory, grid)
+    return Sweep(campaigns.run_campaign(campaign, out, workers=workers, scheduler=scheduler,
+                                        progress=progress))
 
 
 @dataclass(frozen=True)

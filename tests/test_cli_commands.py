@@ -87,3 +87,15 @@ def test_view_and_report_import_no_matplotlib():
         assert "auvswarm.sim.cli.main" in mods, name          # the probe ran
         assert not {"matplotlib", "casadi", "auvswarm.sim.output.animation"} & mods, name
         assert not {m for m in mods if m.startswith("auvswarm.sim.studies")}, name
+
+
+def test_the_studies_check_their_own_arguments(tmp_path):
+    """What the commands pass is checked by the functions they call, for the API too."""
+    from auvswarm.sim.errors import RunError, UsageError
+    from auvswarm.sim.studies.sweep import table
+
+    with pytest.raises(RunError, match=r"^methods: unknown 'M9'"):
+        sixdof.report(("M1", "M9"))
+    with pytest.raises(UsageError, match=r"^dirs: not a campaign directory \(no campaign.json\): "):
+        table.write_tables([tmp_path], tmp_path / "t")
+    assert not (tmp_path / "t").exists()

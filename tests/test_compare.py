@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from test_metrics import SUMMARY_KEYS, FakeScenario, fake_result
 
+from auvswarm.sim import api
 from auvswarm.sim.cli import main as cli
 from auvswarm.sim.studies import compare
 from auvswarm.sim.output.figures import plots
@@ -217,7 +218,8 @@ def test_method_the_scenario_refuses_is_skipped(tmp_path, monkeypatch, capsys):
         return _fake_run(method)
 
     monkeypatch.setattr(compare, "simulate", simulate)
-    monkeypatch.setattr("auvswarm.sim.scenario.load_scenario", lambda name: FakeScenario())
+    # the command runs aw.compare, which loads the scenario it is handed again
+    monkeypatch.setattr(api, "load", lambda sc: sc if isinstance(sc, FakeScenario) else FakeScenario())
     code = cli.main(["compare", "fake", "--out", str(tmp_path / "c"), "--no-progress"])
     _, err = capsys.readouterr()
     assert code == 0 and "M3 not run: method: M3 hears the leader directly" in err

@@ -125,6 +125,12 @@ def test_method_backend_and_memory_are_the_runners_refusals(option, line, capsys
                       max_memory=float(option[1]) if option[0] == "--max-memory" else None)
 
 
+def test_run_campaign_checks_the_scheduler_before_the_directory(tmp_path):
+    with pytest.raises(SweepError, match=r"^--scheduler: must be an address"):
+        run_campaign(make_campaign("paper", 2), tmp_path / "c", scheduler="not a url")
+    assert not (tmp_path / "c").exists()
+
+
 # --- Determinism of the varied settings. ---
 
 def test_varied_values_are_deterministic_and_independent_of_r_and_order():

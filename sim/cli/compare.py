@@ -4,34 +4,30 @@ from __future__ import annotations
 
 import argparse
 import sys
-import warnings
 
 from auvswarm.sim.cli.args import PROG, max_memory, positive_float
-from auvswarm.sim.studies.compare import DEFAULT_METHODS
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    # imported here, not at the top: the comparison loads CasADi and matplotlib, which
+    # building the parser (--help, a bad command line) never needs
     from auvswarm.model.registry import ABLATION
-    from auvswarm.sim.output.results import run_dir
-    from auvswarm.sim.scenario import load_scenario
-    from auvswarm.sim.studies import ablation, compare
+    from auvswarm.sim import api
+    from auvswarm.sim.studies import ablation
+    from auvswarm.sim.studies.compare import DEFAULT_METHODS
 
-    methods = compare.parse_methods(ABLATION if args.ablation else args.methods)
-    scenario = load_scenario(args.scenario).with_overrides(t_final=args.t_final, seed=args.seed)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)   # each method is on its own backend
-        skipped: dict[str, str] = {}
-        results = compare.run_methods(scenario, methods, progress=not args.no_progress,
-                                      skipped=skipped, max_memory=args.max_memory)
-    out = run_dir(args.out, scenario, "compare")   # runs/<scenario>-compare-<time>
-    comp = compare.write_comparison(results, scenario, out, skipped)
-    tables = [compare.table_markdown(comp, scenario, skipped,
-                                     [r.method for r in results.values()])]
-    print("\n\n".join(tables + ([ablation.table_markdown(comp)] if args.ablation else [])))
+    methods = args.methods if args.methods is not None else DEFAULT_METHODS
+    scenario = api.load(args.scenario).with_overrides(t_final=args.t_final, seed=args.seed)
+    cmp = api.compare(scenario, ABLATION if args.ablation else methods,
+                      progress=not args.no_progress, max_memory=args.max_memory)
+    out = cmp.save(args.out)   # default runs/<scenario>-compare-<time>
+    tables = [cmp.table()] + ([ablation.table_markdown(cmp.summary)] if args.ablation else [])
+    print("\n\n".join(tables))
     print(f"wrote {out}")
-    for m, why in skipped.items():
+    for m, why in cmp.skipped.items():
         print(f"{PROG}: {m} not run: {why}", file=sys.stderr)
-    diverged = [(m, r.divergence) for m, r in results.items() if r.divergence is not None]
+    diverged = [(m, r.result.divergence) for m, r in cmp.runs.items()
+                if r.result.divergence is not None]
     for m, div in diverged:
         print(f"{PROG}: {m} diverged: {div.message}", file=sys.stderr)
     return 1 if diverged else 0
@@ -45,7 +41,7 @@ def add_compare(sub: argparse._SubParsersAction) -> None:
                    help="output directory (default: runs/<scenario>-compare-<time>)")
     p.add_argument("--t-final", type=positive_float, metavar="T", help="horizon override (s)")
     p.add_argument("--seed", type=int, help="disturbance seed override")
-    p.add_argument("--methods", default=",".join(DEFAULT_METHODS), metavar="M1,M2,M3",
+    p.add_argument("--methods", metavar="M1,M2,M3",
                    help="comma-separated methods, in panel order (default: M1,M2,M3)")
     p.add_argument("--ablation", action="store_true", help="M1, M1 less one layer at a time "
                    "(model/ablation.py), M2, M3, and the ablation table; replaces --methods")

@@ -7,7 +7,6 @@ import argparse
 from pathlib import Path
 
 from auvswarm.sim.cli.args import positive_int
-from auvswarm.sim.errors import ScenarioError, UsageError
 
 
 def _cmd_robustness(args: argparse.Namespace) -> int:
@@ -32,11 +31,8 @@ def _add_robustness(sub: argparse._SubParsersAction) -> None:
 
 
 def _cmd_sixdof(args: argparse.Namespace) -> int:
-    from auvswarm.sim.loop.runner import resolve_method
     from auvswarm.sim.studies import sixdof
 
-    for method in args.methods:
-        resolve_method(method, "methods")   # an unknown one refused before any run
     print(sixdof.report(tuple(args.methods)))
     return 0
 
@@ -69,11 +65,7 @@ def _add_channels(sub: argparse._SubParsersAction) -> None:
 def _cmd_campaigns(args: argparse.Namespace) -> int:
     from auvswarm.sim.studies.sweep import table
 
-    dirs = [Path(d) for d in args.dirs]
-    missing = [str(d) for d in dirs if not (d / "campaign.json").is_file()]
-    if missing:
-        raise UsageError(f"dirs: not a campaign directory (no campaign.json): {missing[0]}")
-    print(table.write_tables(dirs, Path(args.out)), end="")
+    print(table.write_tables([Path(d) for d in args.dirs], Path(args.out)), end="")
     return 0
 
 

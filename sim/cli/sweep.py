@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from auvswarm.sim.cli.args import PROG, max_memory, positive_float, positive_int
 
@@ -14,18 +13,14 @@ SWEEP = f"{PROG} sweep"
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     """Run ``auvswarm sweep``: 0 if every run is ok, 1 if some failed, 2 on bad arguments."""
-    from auvswarm.sim.studies.sweep.pool import check_scheduler
-    from auvswarm.sim.studies.sweep.run import make_campaign, run_campaign
+    from auvswarm.sim import api
 
-    campaign = make_campaign(args.scenario, args.runs, args.vary, args.method, args.backend,
-                             args.t_final, args.seed, args.max_memory, args.grid)
-    if args.scheduler is not None:
-        check_scheduler(args.scheduler)
-    out = Path(args.out or f"runs/sweep-{campaign.scenario.name}-{campaign.method}")
-    res = run_campaign(campaign, out, workers=args.workers, scheduler=args.scheduler,
-                       progress=not args.no_progress)
-    s = res.summary
-    print(f"{campaign.scenario.name} {campaign.method}: {s['ok']}/{s['runs']} runs ok, "
+    sw = api.sweep(args.scenario, args.runs, args.vary, out=args.out or None,
+                   method=args.method, backend=args.backend, workers=args.workers,
+                   t_final=args.t_final, seed=args.seed, progress=not args.no_progress,
+                   grid=args.grid, max_memory=args.max_memory, scheduler=args.scheduler)
+    res, s = sw.result, sw.summary
+    print(f"{s['campaign']['scenario']} {s['campaign']['method']}: {s['ok']}/{s['runs']} runs ok, "
           f"{len(res.computed) + len(res.failed)} computed now, {len(res.skipped)} skipped, "
           f"{res.wall_time_s:.1f} s")
     for col, d in s["key_metrics"].items():
@@ -33,9 +28,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             print(f"  {col:32} median {d['median']:.4g}  p95 {d['p95']:.4g}  worst {d['worst']:.4g}"
                   + (f"  ({d['missing']} missing)" if d["missing"] else ""))
     if res.failed:
-        print(f"{SWEEP}: {len(res.failed)} runs failed: {res.failed[:10]} (see {out}/rows)",
+        print(f"{SWEEP}: {len(res.failed)} runs failed: {res.failed[:10]} (see {sw.out}/rows)",
               file=sys.stderr)
-    print(f"wrote {out}")
+    print(f"wrote {sw.out}")
     return 1 if res.failed else 0
 
 

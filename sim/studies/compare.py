@@ -130,11 +130,13 @@ def constraints(result: SimResult, scenario: Scenario) -> dict[str, Any]:
     }
 
 
-def comparison(results: dict[str, SimResult], scenario: Scenario) -> dict[str, dict]:
-    """The content of ``comparison.json``: summaries keyed by method, with ``constraints``."""
+def comparison(results: dict[str, SimResult], scenario: Scenario,
+               summaries: dict[str, dict] | None = None) -> dict[str, dict]:
+    """The content of ``comparison.json``: summaries keyed by method, with ``constraints``.
+    ``summaries``: the runs' summaries (``summarize``), if already computed; copied."""
     out = {}
     for m, r in results.items():
-        s = summarize(r, scenario)
+        s = dict(summaries[m]) if summaries is not None else summarize(r, scenario)
         s["backend"] = r.meta.get("backend")
         s["constraints"] = constraints(r, scenario)
         out[m] = s
@@ -303,17 +305,18 @@ def table_markdown(comp: dict[str, dict], scenario: Scenario | None = None,
 # --- Everything. ---
 
 def write_comparison(results: dict[str, SimResult], scenario: Scenario,
-                     out_dir: str | os.PathLike,
-                     skipped: dict[str, str] | None = None) -> dict[str, dict]:
+                     out_dir: str | os.PathLike, skipped: dict[str, str] | None = None,
+                     comp: dict[str, dict] | None = None) -> dict[str, dict]:
     """Write the runs, ``comparison.json``, ``comparison.md`` and Figs. 4-6 into ``out_dir``,
     whole or not at all (sim/output/staged.py: ``comparison.json`` appears last).
+    ``comp``: the content of ``comparison.json`` (``comparison``), if already computed.
 
     Returns
     -------
     dict
         The content of ``comparison.json``.
     """
-    comp = comparison(results, scenario)
+    comp = comparison(results, scenario) if comp is None else comp
     with staged(out_dir, last=("summary.json", "comparison.json")) as out:
         for m, r in results.items():
             (out / m).mkdir()

@@ -16,7 +16,7 @@ import numpy as np
 from auvswarm.model import actuators, registry, swarm
 from auvswarm.sim.studies.compare import constraints
 from auvswarm.sim.loop.metrics import summarize
-from auvswarm.sim.loop.runner import simulate
+from auvswarm.sim.loop.runner import resolve_method, simulate
 from auvswarm.sim.scenario import Scenario, load_scenario
 
 #: A lagged actuator approaches its clipped command only asymptotically: "at its limit"
@@ -49,7 +49,15 @@ def row(sc: Scenario, method: str) -> dict[str, float]:
 
 
 def report(methods: tuple[str, ...] = ("M1", "M2", "M3")) -> str:
-    """The table, markdown: each method on paper-6dof and paper-dy2."""
+    """The table, markdown: each method on paper-6dof and paper-dy2.
+
+    Raises
+    ------
+    RunError
+        Naming ``methods`` and an unknown one, before any run.
+    """
+    for m in methods:
+        resolve_method(m, "methods")
     lines = ["| method | plant | E_P steady max (m) | max abs phi (rad) | max abs q (rad/s) | "
              "t at saturation (s) |", "|---|---|---:|---:|---:|---:|"]
     for m in methods:

@@ -41,13 +41,14 @@ from auvswarm.sim.errors import RunError, SweepError
 from auvswarm.sim.loop.runner import check_backend, check_memory, resolve_method
 from auvswarm.sim.scenario import Scenario, load_scenario
 from auvswarm.sim.studies.sweep.campaign import Campaign, pending_runs, write_row
-from auvswarm.sim.studies.sweep.pool import run_dask, run_local
+from auvswarm.sim.studies.sweep.pool import check_scheduler, run_dask, run_local
 from auvswarm.sim.studies.sweep.report import (summarize_campaign, table_rows, write_figures,
     write_table)
 from auvswarm.sim.studies.sweep.vary import (Vary, check_cells, check_draws, grid_cells,
     parse_vary, read_varies)
 
-__all__ = ["Campaign", "CampaignResult", "Vary", "make_campaign", "parse_vary", "run_campaign"]
+__all__ = ["Campaign", "CampaignResult", "Vary", "default_out", "make_campaign", "parse_vary",
+           "run_campaign"]
 
 
 @dataclass
@@ -63,16 +64,22 @@ class CampaignResult:
     wall_time_s: float
 
 
-def run_campaign(campaign: Campaign, out: str | Path, workers: int = 2, scheduler: str | None = None,
-                 progress: bool = True) -> CampaignResult:
+def default_out(campaign: Campaign) -> Path:
+    """The campaign directory when none is given: ``runs/sweep-<scenario>-<method>``."""
+    return Path(f"runs/sweep-{campaign.scenario.name}-{campaign.method}")
+
+
+def run_campaign(campaign: Campaign, out: str | Path | None = None, workers: int = 2,
+                 scheduler: str | None = None, progress: bool = True) -> CampaignResult:
     """Run the pending runs of ``campaign`` into ``out`` and assemble its table and summary.
 
     Parameters
     ----------
     campaign : Campaign
         What to run.
-    out : str or path
-        Campaign directory; rows already there with the same settings are kept.
+    out : str or path, optional
+        Campaign directory (default ``default_out``); rows already there with the same
+        settings are kept.
     workers : int
         Local process pool size (ignored with ``scheduler``).
     scheduler : str, optional
@@ -83,9 +90,17 @@ def run_campaign(campaign: Campaign, out: str | Path, workers: int = 2, schedule
     Returns
     -------
     CampaignResult
+
+    Raises
+    ------
+    SweepError
+        A ``scheduler`` that is no address (``pool.check_scheduler``), before the
+        directory is made.
     """
+    if scheduler is not None:
+        check_scheduler(scheduler)
     t0 = time.perf_counter()
-    out = Path(out)
+    out = default_out(campaign) if out is None else Path(out)
     (out / "rows").mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "campaign.json", campaign.describe())
     todo = pending_runs(campaign, out)

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from auvswarm.sim.errors import UsageError
 from auvswarm.sim.output.atomic import atomic_write_bytes
 from auvswarm.sim.studies.sweep.report import succeeded, table_frame
 
@@ -97,7 +98,17 @@ def markdown(lines: Sequence[dict]) -> str:
 
 def write_tables(dirs: Sequence[Path], out: Path) -> str:
     """Write ``campaigns.md`` and ``campaigns.csv`` of the campaign directories ``dirs``
-    into ``out`` (made if missing); returns the Markdown table."""
+    into ``out`` (made if missing); returns the Markdown table.
+
+    Raises
+    ------
+    UsageError
+        Naming the first of ``dirs`` without a ``campaign.json``, before anything is read
+        or written.
+    """
+    missing = [str(d) for d in dirs if not (Path(d) / "campaign.json").is_file()]
+    if missing:
+        raise UsageError(f"dirs: not a campaign directory (no campaign.json): {missing[0]}")
     lines = [row for d in dirs for row in campaign_lines(d)]
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(out / "campaigns.md", markdown(lines).encode())
