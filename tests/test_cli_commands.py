@@ -76,17 +76,19 @@ def test_sixdof_methods_and_default(capsys, monkeypatch):
     assert calls == [("M1", "M2", "M3"), ("M2", "M1-eso")]
 
 
-def test_view_and_report_import_no_matplotlib():
-    """``view`` shares its module with ``animate``, ``report`` with four studies: each
-    imports what it runs in its handler."""
-    for name in ("view", "report"):
-        probe = (f"import sys; from auvswarm.sim.cli import main; main.build_parser({name!r}); "
-                 "print(' '.join(sys.modules))")
-        mods = set(subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                                  check=True).stdout.split())
-        assert "auvswarm.sim.cli.main" in mods, name          # the probe ran
-        assert not {"matplotlib", "casadi", "auvswarm.sim.output.animation"} & mods, name
-        assert not {m for m in mods if m.startswith("auvswarm.sim.studies")}, name
+@pytest.mark.parametrize("name", ["view", "report", "bench-format", "c-inputs", "bench",
+                                  "lyapunov", "verify", "compare"])
+def test_a_command_imports_what_it_runs_in_its_handler(name):
+    """``view`` shares its module with ``animate``, ``report`` with four studies, the
+    benchmarks and ``c-inputs`` with ``codegen``, ``lyapunov`` with ``verify``: building a
+    command's parser imports none of the numerical stack, its handler what it runs."""
+    probe = (f"import sys; from auvswarm.sim.cli import main; main.build_parser({name!r}); "
+             "print(' '.join(sys.modules))")
+    mods = set(subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                              check=True).stdout.split())
+    assert "auvswarm.sim.cli.main" in mods, name          # the probe ran
+    assert not {"matplotlib", "casadi", "auvswarm.sim.output.animation"} & mods, name
+    assert not {m for m in mods if m.startswith("auvswarm.sim.studies")}, name
 
 
 def test_the_studies_check_their_own_arguments(tmp_path):

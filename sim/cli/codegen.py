@@ -6,15 +6,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvswarm.codegen import build
-from auvswarm.model.registry import METHODS
 from auvswarm.sim.cli.args import positive_float, positive_int
 from auvswarm.sim.errors import UsageError
-from auvswarm.sim.scenario import load_scenario
-from auvswarm.sim.tools import kernels
 
 
 def _cmd_codegen(args: argparse.Namespace) -> int:
+    # imported in the handlers, not at the top: codegen/ and the scenarios load CasADi,
+    # which the other commands of this module (bench-format, c-inputs) never need
+    from auvswarm.codegen import build
+    from auvswarm.sim.scenario import load_scenario
+    from auvswarm.sim.tools import kernels
+
     sc = load_scenario(args.scenario)
     needed = kernels.scenario_kernels(sc, args.method)
     for k, folder in zip(needed, kernels.write_kernels(needed, Path(args.out))):
@@ -29,6 +31,11 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
 
 def add_codegen(sub: argparse._SubParsersAction) -> None:
     """``auvswarm codegen [SCENARIO] [--method M] [--out DIR] [--build]``."""
+    # its choices and default are the registry's and the kernels' (CasADi): imported
+    # only when this command's parser is built
+    from auvswarm.model.registry import METHODS
+    from auvswarm.sim.tools import kernels
+
     p = sub.add_parser("codegen", help="write the generated C kernels of a scenario")
     p.add_argument("scenario", nargs="?", default=kernels.DEFAULT_SCENARIO,
                    help=f"scenario whose N and log step fix the swarm kernel "
