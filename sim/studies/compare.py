@@ -28,9 +28,9 @@ from auvswarm.sim.loop import backends
 from auvswarm.sim.output.figures import plots
 from auvswarm.sim.loop.metrics import floats, time_outside, summarize, tracking_errors
 from auvswarm.sim.output.atomic import atomic_savefig, atomic_write_bytes, atomic_write_json
-from auvswarm.sim.output.results import TIMESERIES, run_dir, write_timeseries
+from auvswarm.sim.output.results import TIMESERIES, write_timeseries
 from auvswarm.sim.output.staged import staged
-from auvswarm.model.registry import ABLATION, METHODS
+from auvswarm.model.registry import METHODS
 from auvswarm.model.spec import Method
 from auvswarm.sim.loop.recorder import SimResult
 from auvswarm.sim.errors import RunError

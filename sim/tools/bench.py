@@ -46,7 +46,7 @@ import scipy.sparse as sp
 import yaml
 
 from auvswarm.codegen import build, calibrate, swarm_binding, swarm_kernel
-from auvswarm.model import kernels, swarm
+from auvswarm.model import swarm
 from auvswarm.model.registry import METHODS
 from auvswarm.sim import limits
 from auvswarm.sim.loop.disturbance import Disturbance
