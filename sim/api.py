@@ -11,9 +11,10 @@ one-line errors, the classes of sim/errors.py that the command line reports, eac
 - scenario, ``InvalidScenario``: ``ScenarioError`` (a scenario field);
 - run, ``RunError``: a method, a backend, the memory a run needs, a run directory;
 - usage, ``UsageError``: ``SweepError`` (a varied setting, a campaign's option);
-- environment, ``EnvironmentRefusal``: raised by the command line only, for the
-  ``OSError`` (a full disk, a folder that cannot be written) that these functions let
-  through.
+- environment, ``EnvironmentRefusal``: a sweep's missing dask.distributed or
+  unreachable scheduler; the ``OSError`` (a full disk, a folder that cannot be
+  written) that these functions let through is reported in this family by the
+  command line.
 
 Importing this module is cheap: CasADi, matplotlib, xarray and the rest are imported
 by the functions that need them.

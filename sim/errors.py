@@ -14,9 +14,11 @@ Every error is one line of text, and the command line (sim/cli/main.py) prints i
   ``SweepError`` (a varied setting, a campaign's options) and ``AnimateError`` (an
   animation's output name, a scenario that does not match the run);
 - environment (``EnvironmentRefusal``, 2): an environment that refuses (a missing file,
-  a full disk, no C compiler, a damaged kernel library). Nothing here raises it: the
-  command line translates such errors of the layers below (``translate``), which raise
-  their own classes (codegen/ sits below sim/ and cannot import this module).
+  a full disk, no C compiler, a damaged kernel library, a sweep's missing
+  dask.distributed or unreachable scheduler). sim/studies/sweep/pool.py raises it for
+  the sweep's; the rest are raised by the layers below as their own classes (an
+  ``OSError``; codegen/ sits below sim/ and cannot import this module), which the
+  command line translates (``translate``).
 
 This module imports only sim/limits.py, of its own layer, so that every layer of sim/ can
 import it; codegen's classes are imported when an error is translated.
