@@ -12,9 +12,10 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     """``auvswarm verify``: 0 if no check fails, 1 otherwise (2: bad input)."""
     # imported in the handlers, not at the top: the checks load CasADi, which building
     # the parser (--help, a bad command line) never needs (sim/cli/main.py's ``commands``)
-    from auvswarm.sim.studies.verify import design_scenario, print_report, run_checks, write_json
+    from auvswarm.sim import api
+    from auvswarm.sim.studies.verify import print_report, write_json
 
-    checks = run_checks(design_scenario(args.scenario, args.t_final))
+    checks = api.verify(args.scenario, args.t_final).checks
     print_report(checks)
     if args.json:
         write_json(checks, args.json)
