@@ -160,6 +160,21 @@ def test_sweep_frame_and_figures(tmp_path):
         aw.sweep("paper-dy2", 2, ["nonsense"], out=tmp_path / "d")
 
 
+def test_sweep_takes_the_command_lines_options(tmp_path):
+    """What ``auvswarm sweep`` passes, aw.sweep takes and checks before any directory."""
+    from auvswarm.sim.studies.sweep.run import default_out, make_campaign
+
+    with pytest.raises(aw.RunError, match="^memory: "):
+        aw.sweep("paper-dy2", 2, out=tmp_path / "m", max_memory=1e-6)
+    with pytest.raises(aw.SweepError, match="^--scheduler: must be an address"):
+        aw.sweep("paper-dy2", 2, out=tmp_path / "s", scheduler="not a url")
+    with pytest.raises(aw.RunError, match="^method: unknown 'M9'"):
+        aw.sweep("paper-dy2", 2, out=tmp_path / "u", method="M9")
+    assert not any(tmp_path.iterdir())
+    assert default_out(make_campaign("paper-dy2", 2, method="M2")) == Path(
+        "runs/sweep-paper-dy2-M2")
+
+
 _ANY = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.floats(), st.text(max_size=6),
                  st.lists(st.text(max_size=3), max_size=2), st.sampled_from(["M1", "c", "numpy"]))
 

@@ -11,6 +11,7 @@ import pytest
 
 import auvswarm as aw
 from auvswarm.sim.cli import main as cli
+from auvswarm.sim.errors import RunError
 from auvswarm.sim.output import viewer
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -47,6 +48,13 @@ def test_view_command_errors(tmp_path, capsys):
     (tmp_path / "timeseries.nc").write_bytes(b"not hdf5")
     assert cli.main(["view", str(tmp_path)]) == 2
     assert "timeseries.nc: unreadable (" in capsys.readouterr().err
+
+
+def test_view_run_is_what_the_command_writes(run_dir, tmp_path):
+    page = viewer.view_run(run_dir, tmp_path / "p.html")
+    assert page == tmp_path / "p.html" and page.read_text().count("Plotly.newPlot") == 1
+    with pytest.raises(RunError, match="timeseries.nc: missing"):
+        viewer.view_run(tmp_path)
 
 
 def test_frames_follow_the_log(run_dir):
