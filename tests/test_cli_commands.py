@@ -24,8 +24,8 @@ def _error(capsys, *argv: str) -> tuple[int, str]:
 @pytest.mark.parametrize("argv, message", [
     (["bench-deployed", "--repeats", "0"], "argument --repeats: must be >= 1, got 0"),
     (["bench", "--repeats", "0"], "argument --repeats: must be >= 1, got 0"),
-    (["bench", "--sizes", "6", "-1"], "argument --sizes: must be >= 1, got -1"),
-    (["bench", "--sim-seconds", "0"], "argument --sim-seconds: must be a positive number, got 0"),
+    (["bench", "--sizes", "6", "-1"], "--sizes: must be follower counts in 1..10000, got -1"),
+    (["bench", "--sizes", "x"], "argument --sizes: invalid int value: 'x'"),
     (["bench-format", "x", "--reps", "two"], "argument --reps: not an integer: 'two'"),
     (["bench-format"], "the following arguments are required: RUN_DIR"),
     (["c-inputs", "boat", "x.h"],

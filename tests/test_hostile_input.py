@@ -207,8 +207,8 @@ def test_memory_estimate_counts_log_state_and_graphs():
 
 @pytest.mark.parametrize("argv, message", [
     (["--sizes", "100000"], "--sizes: must be follower counts in 1..10000, got 100000"),
-    (["--sizes", "0"], "argument --sizes: must be >= 1, got 0"),
-    (["--sizes", "6", "--sim-seconds", "inf"], "argument --sim-seconds: must be a positive number, got inf"),
+    (["--sizes", "0"], "--sizes: must be follower counts in 1..10000, got 0"),
+    (["--sizes", "6", "--sim-seconds", "inf"], "--sim-seconds: must be a number in (0, 100] s, got inf"),
     (["--sizes", "6", "--sim-seconds", "101"], "--sim-seconds: must be a number in (0, 100] s, got 101.0"),
     (["--repeats", "0"], "argument --repeats: must be >= 1, got 0"),
     (["--repeats", "-2"], "argument --repeats: must be >= 1, got -2"),

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from auvswarm.sim.cli.args import positive_float, positive_int
+from auvswarm.sim.cli.args import positive_int
 from auvswarm.sim.errors import UsageError
 
 
@@ -65,10 +65,12 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
     """``auvswarm bench [--json FILE] [--sizes N ...] [--sim-seconds T]``."""
     p = sub.add_parser("bench", help="time the kernel and the backends side by side")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
-    p.add_argument("--sizes", type=positive_int, nargs="+", default=[6, 60, 600, 6000, 10000],
+    # --sizes and --sim-seconds are range-checked by bench.size_problem, the one message
+    # for the command and the function; --repeats has no other check
+    p.add_argument("--sizes", type=int, nargs="+", default=[6, 60, 600, 6000, 10000],
                    metavar="N", help="numbers of followers (default: 6 60 600 6000 10000; "
                    "the backends' runs up to 600)")
-    p.add_argument("--sim-seconds", type=positive_float, default=None, metavar="T",
+    p.add_argument("--sim-seconds", type=float, default=None, metavar="T",
                    help="simulated seconds per point (default: shorter for larger N)")
     p.add_argument("--repeats", type=positive_int, default=5,
                    help="the median of this many timed kernel blocks (default: 5)")
