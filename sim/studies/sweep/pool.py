@@ -14,8 +14,11 @@ from auvswarm.sim.errors import EnvironmentRefusal, SweepError
 from auvswarm.sim.studies.sweep.worker import run_one
 
 
-#: A Dask scheduler address: ``[protocol://]host:port``.
-_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ucx|ws|wss)://)?(?:[A-Za-z0-9._-]+|\[[0-9A-Fa-f:.]+\]):\d{1,5}$")
+#: A Dask scheduler address: ``[protocol://]host:port``, or the ``inproc://host/pid/n`` of
+#: a cluster in this process (``LocalCluster(processes=False)``), which a Python caller
+#: of ``run_campaign`` may hand on.
+_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ucx|ws|wss)://)?(?:[A-Za-z0-9._-]+|\[[0-9A-Fa-f:.]+\]):\d{1,5}$"
+                      r"|^inproc://[A-Za-z0-9._-]+/\d+/\d+$")
 
 
 def check_scheduler(address: str) -> None:
