@@ -23,6 +23,9 @@ def _error(capsys, *argv: str) -> tuple[int, str]:
 
 @pytest.mark.parametrize("argv, message", [
     (["bench-deployed", "--repeats", "0"], "argument --repeats: must be >= 1, got 0"),
+    (["bench", "--repeats", "0"], "argument --repeats: must be >= 1, got 0"),
+    (["bench", "--sizes", "6", "-1"], "--sizes: must be follower counts in 1..10000, got -1"),
+    (["bench", "--sizes", "x"], "argument --sizes: invalid int value: 'x'"),
     (["bench-format", "x", "--reps", "two"], "argument --reps: not an integer: 'two'"),
     (["bench-format"], "the following arguments are required: RUN_DIR"),
     (["c-inputs", "boat", "x.h"],
@@ -73,14 +76,28 @@ def test_sixdof_methods_and_default(capsys, monkeypatch):
     assert calls == [("M1", "M2", "M3"), ("M2", "M1-eso")]
 
 
-def test_view_and_report_import_no_matplotlib():
-    """``view`` shares its module with ``animate``, ``report`` with four studies: each
-    imports what it runs in its handler."""
-    for name in ("view", "report"):
-        probe = (f"import sys; from auvswarm.sim.cli import main; main.build_parser({name!r}); "
-                 "print(' '.join(sys.modules))")
-        mods = set(subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                                  check=True).stdout.split())
-        assert "auvswarm.sim.cli.main" in mods, name          # the probe ran
-        assert not {"matplotlib", "casadi", "auvswarm.sim.output.animation"} & mods, name
-        assert not {m for m in mods if m.startswith("auvswarm.sim.studies")}, name
+@pytest.mark.parametrize("name", ["view", "report", "bench-format", "c-inputs", "bench",
+                                  "lyapunov", "verify", "compare"])
+def test_a_command_imports_what_it_runs_in_its_handler(name):
+    """``view`` shares its module with ``animate``, ``report`` with four studies, the
+    benchmarks and ``c-inputs`` with ``codegen``, ``lyapunov`` with ``verify``: building a
+    command's parser imports none of the numerical stack, its handler what it runs."""
+    probe = (f"import sys; from auvswarm.sim.cli import main; main.build_parser({name!r}); "
+             "print(' '.join(sys.modules))")
+    mods = set(subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                              check=True).stdout.split())
+    assert "auvswarm.sim.cli.main" in mods, name          # the probe ran
+    assert not {"matplotlib", "casadi", "auvswarm.sim.output.animation"} & mods, name
+    assert not {m for m in mods if m.startswith("auvswarm.sim.studies")}, name
+
+
+def test_the_studies_check_their_own_arguments(tmp_path):
+    """What the commands pass is checked by the functions they call, for the API too."""
+    from auvswarm.sim.errors import RunError, UsageError
+    from auvswarm.sim.studies.sweep import table
+
+    with pytest.raises(RunError, match=r"^methods: unknown 'M9'"):
+        sixdof.report(("M1", "M9"))
+    with pytest.raises(UsageError, match=r"^dirs: not a campaign directory \(no campaign.json\): "):
+        table.write_tables([tmp_path], tmp_path / "t")
+    assert not (tmp_path / "t").exists()

@@ -14,13 +14,13 @@ import numpy as np
 
 from auvswarm.model import swarm
 from auvswarm.model.registry import DEFAULT_VEHICLE
-from auvswarm.model.verification import conditions, lyapunov_bounds, structure
+from auvswarm.model.verification import conditions, lyapunov_bounds, lyapunov_forms, structure
 from auvswarm.model.verification import lyapunov_terms as ly
 from auvswarm.model.verification.common import Check, fmt
 from auvswarm.model.verification.derivations import derivation_checks
 from auvswarm.sim.loop.disturbance import Disturbance
 from auvswarm.sim.loop.runner import leader_parameters, model_parameters, simulate
-from auvswarm.sim.errors import ScenarioError
+from auvswarm.sim.errors import ScenarioError, UsageError
 from auvswarm.sim.scenario import Scenario, load_scenario
 
 
@@ -89,7 +89,14 @@ def lyapunov_series(traj: Trajectory, terms: Iterable[str] | None = None) -> dic
 
 
 def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20) -> list[Check]:
-    """Every check of ``auvswarm verify`` on scenario ``sc``, in report order."""
+    """Every check of ``auvswarm verify`` on scenario ``sc``, in report order.
+
+    Raises
+    ------
+    ScenarioError
+        For a vehicle model other than the design model (``check_design``).
+    """
+    check_design(sc)
     prm, lp = model_parameters(sc), leader_parameters(sc)
     checks = derivation_checks(prm, lp)
     traj = record(sc, every_s)
@@ -128,6 +135,26 @@ def run_checks(sc: Scenario, every_s: float = 0.05, structure_samples: int = 20)
     return checks
 
 
+def lyapunov(term: str, scenario: str = "paper", latex: bool = False) -> str:
+    """The text of ``auvswarm lyapunov TERM SCENARIO``: one Lyapunov function of the
+    paper as the model builds it on ``scenario``'s parameters (its full horizon), with
+    its derivative, matrices and conditions (``lyapunov_forms.describe``).
+
+    Raises
+    ------
+    UsageError
+        For a term that is not one of ``lyapunov_terms.TERMS`` (checked first).
+    ScenarioError
+        On a bad scenario, or a vehicle model other than the design model.
+    """
+    try:
+        ly.check_term(term)
+    except ly.TermError as err:
+        raise UsageError(str(err)) from None
+    sc = design_scenario(scenario)
+    return lyapunov_forms.describe(term, model_parameters(sc), sc, latex=latex)
+
+
 def design_scenario(name: str, t_final: float | None = None) -> Scenario:
     """Scenario ``name`` with its ``t_final`` override; its vehicle must be the design model
     (the checks are of the paper's plant and its controller).
@@ -138,7 +165,19 @@ def design_scenario(name: str, t_final: float | None = None) -> Scenario:
         On a bad scenario, or a vehicle model other than the design model.
     """
     sc = load_scenario(name).with_overrides(t_final=t_final)
+    check_design(sc)
+    return sc
+
+
+def check_design(sc: Scenario) -> None:
+    """Refuse a scenario whose vehicle is not the design model: the checks are of the
+    paper's plant and its controller, and another plant's parameters do not fit them.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``vehicle.model`` and the design model.
+    """
     if sc.vehicle.model != DEFAULT_VEHICLE:
         raise ScenarioError("vehicle.model", f"must be {DEFAULT_VEHICLE} (the design model "
                             f"the checks are of), got {sc.vehicle.model}")
-    return sc
