@@ -64,9 +64,15 @@ class FieldError(InvalidScenario):
         self.problem = problem
 
 
+def escaped(text: str) -> str:
+    """``text`` with newlines and other unprintable characters escaped as ``repr`` does
+    (``\\n``, ``\\x07``, ``\\udcff``): one line."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def bounded(text: str, limit: int) -> str:
     """``text`` on one line (control characters escaped), at most ``limit`` characters."""
-    flat = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text[:4 * limit])
+    flat = escaped(text[:4 * limit])
     return flat if len(flat) <= limit else flat[:limit - 3] + "..."
 
 

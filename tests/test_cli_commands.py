@@ -1,6 +1,6 @@
-"""The subcommands that were ``python -m`` entry points (``bench-deployed``,
-``bench-format``, ``c-inputs``, ``report ...``): their bad arguments are one line and
-exit 2, and their arguments reach the functions they call. Nothing is run."""
+"""The report and benchmark subcommands (``bench-deployed``, ``bench-format``,
+``c-inputs``, ``report ...``): their bad arguments are one line and exit 2, and their
+arguments reach the functions they call. Nothing is run."""
 from __future__ import annotations
 
 import subprocess

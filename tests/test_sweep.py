@@ -1,4 +1,4 @@
-"""Monte Carlo campaigns (sim/sweep*.py): arguments, determinism, pool vs Dask, resume."""
+"""Monte Carlo campaigns (sim/studies/sweep/): arguments, determinism, pool vs Dask, resume."""
 from __future__ import annotations
 
 import csv
@@ -13,7 +13,7 @@ import pytest
 
 from auvswarm.sim.cli import main as cli
 from auvswarm.sim.studies.sweep import (run as sweep, campaign,
-    pool as sweep_pool, worker as sweep_worker)
+    pool, worker)
 from auvswarm.sim.errors import RunError, SweepError
 from auvswarm.sim.studies.sweep.run import Campaign, make_campaign, parse_vary, run_campaign
 
@@ -237,7 +237,7 @@ def test_failed_run_records_a_failed_row_and_is_retried(tmp_path):
     c = _campaign(2)
     task = c.task(0)
     task["settings"] = {**task["settings"], "vary": {"gains.kinematic.b_x": -1.0}}
-    row = sweep_worker.run_one(task)
+    row = worker.run_one(task)
     assert row["status"] == "failed" and "gains.kinematic.b_x" in row["error"] and row["metrics"] == {}
     # A failed row on disk does not count as finished.
     out = tmp_path / "c"
@@ -255,7 +255,7 @@ def crash_on_run_1(task: dict) -> dict:
 
 def test_a_killed_worker_loses_only_its_run():
     tasks = [{"run": r, "settings": {"seed": r}} for r in range(4)]
-    rows = {row["run"]: row for row in sweep_pool.run_local(tasks, 2, fn=crash_on_run_1)}
+    rows = {row["run"]: row for row in pool.run_local(tasks, 2, fn=crash_on_run_1)}
     assert sorted(rows) == [0, 1, 2, 3]
     assert rows[1]["status"] == "failed" and "worker process died" in rows[1]["error"]
     assert all(rows[r]["status"] == "ok" for r in (0, 2, 3))
@@ -264,12 +264,12 @@ def test_a_killed_worker_loses_only_its_run():
 def test_flatten():
     s = {"seed": 3, "n_followers": 2, "steady_window": [1.0, 2.0], "EP": [0.5, 0.25],
          "conv": [1.0, None], "max_abs": {"q": [0.1, 0.3]}, "diverged": None, "encounters": 2}
-    flat = sweep_worker.flatten(s)
+    flat = worker.flatten(s)
     assert flat == {"n_followers": 2, "steady_window[0]": 1.0, "steady_window[1]": 2.0,
                     "EP.F1": 0.5, "EP.F2": 0.25, "EP.max": 0.5, "EP.min": 0.25, "EP.mean": 0.375,
                     "conv.F1": 1.0, "conv.F2": None, "conv.max": None, "conv.min": None,
                     "conv.mean": None, "max_abs.q.F1": 0.1, "max_abs.q.F2": 0.3,
                     "max_abs.q.max": 0.3, "max_abs.q.min": 0.1, "max_abs.q.mean": 0.2,
                     "diverged": False, "encounters": 2}
-    div = sweep_worker.flatten({**s, "diverged": {"t": 1.5, "follower": 2, "quantity": "nu"}})
+    div = worker.flatten({**s, "diverged": {"t": 1.5, "follower": 2, "quantity": "nu"}})
     assert div["diverged"] is True and div["diverged.t"] == 1.5

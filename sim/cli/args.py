@@ -1,11 +1,12 @@
 """What every subcommand's parser shares: the program name, the argument types and the
 one-line form of a message (the usage error is sim/errors.py's ``UsageError``).
-Subcommand modules import this, never
-sim/cli/main.py (which imports them)."""
+Subcommand modules import this, never sim/cli/main.py (which imports them)."""
 from __future__ import annotations
 
 import argparse
 import math
+
+from auvswarm.sim.errors import escaped
 
 PROG = "auvswarm"
 
@@ -14,11 +15,11 @@ MAX_LINE = 2000
 
 
 def one_line(text: object) -> str:
-    """``text`` with newlines and other unprintable characters escaped as ``repr`` does
-    (``\\n``, ``\\x07``, ``\\udcff``), and cut to ``MAX_LINE`` characters."""
+    """``text`` escaped onto one line (``errors.escaped``) and cut to ``MAX_LINE``
+    characters."""
     raw = str(text)
     # cut before escaping: a message may be hundreds of megabytes (an alias bomb echoed)
-    s = "".join(c if c.isprintable() else repr(c)[1:-1] for c in raw[:MAX_LINE])
+    s = escaped(raw[:MAX_LINE])
     if len(s) > MAX_LINE or len(raw) > MAX_LINE:
         s = f"{s[:MAX_LINE]}... ({len(raw) - MAX_LINE} more characters)"
     return s

@@ -104,7 +104,7 @@ def commands(only: str | None = None
     """Each subcommand's ``add_<name>(subparsers)``, in the order of ``--help``.
 
     The subcommand modules are imported here, not at the top of this module: importing
-    them (CasADi, matplotlib, dask) takes most of a second, so ``auvswarm run`` imports
+    them (CasADi, matplotlib, dask) is slow, so ``auvswarm run`` imports
     none of the others; and main installs its signal handlers first, so that a Ctrl-C
     during the imports ends as cleanly as one later.
 

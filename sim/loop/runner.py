@@ -237,7 +237,7 @@ def simulate(sc: Scenario, method: str | Method = "M1", backend: str = backends.
             "dt": sc.dt, "t_final": sc.t_final, "n_followers": n}
     if deployed:
         # imported here: the deployed swarm (scipy's k-d tree and graph routines, the
-        # engines) costs a prescribed run's start ~0.1 s
+        # engines) would slow a prescribed run's start
         from auvswarm.sim.loop import deployed
         _check_control_rate(sc)
         rec = Recorder(rows, deployed.EXTRA if sc.comms is not None else ())
