@@ -22,6 +22,7 @@ from auvswarm.model.registry import METHODS
 from auvswarm.sim.errors import AnimateError, RunError
 from auvswarm.sim.output.animation_frames import build_animation
 from auvswarm.sim.output.atomic import atomic_write_bytes
+from auvswarm.sim.output.dataset import run_file
 from auvswarm.sim.output.results import LEGACY_TIMESERIES, TIMESERIES, read_timeseries
 from auvswarm.sim.scenario import load_scenario
 
@@ -58,8 +59,7 @@ def load_run(run_dir: str | os.PathLike) -> tuple[dict[str, np.ndarray], dict]:
         raise RunError(f"{d} is a comparison directory: animate one of its runs "
                        f"({', '.join(str(d / m) for m in methods) or 'none found'})")
     for f in (data, js):
-        if not f.is_file():
-            raise RunError(f"{f}: missing (not a run directory written by auvswarm run)")
+        run_file(d, f.name)
     try:
         everything = read_timeseries(d)[0]
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as exc:

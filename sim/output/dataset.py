@@ -23,11 +23,13 @@ import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from auvswarm.sim.comms.edges import graph_log
+from auvswarm.sim.errors import RunError
 
 if TYPE_CHECKING:
     import netCDF4
@@ -44,6 +46,20 @@ SCENARIO_ATTR = "scenario_raw"
 ROOM_ERRNOS = (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
 #: Dataset attributes holding ``meta`` entries that are not plain scalars (JSON).
 JSON_PREFIX = "json_"
+
+
+def run_file(run_dir: str | os.PathLike, name: str = FILE_NAME) -> Path:
+    """The file ``name`` of a run directory, which must exist.
+
+    Raises
+    ------
+    RunError
+        One line naming the missing file: not a run directory written by ``auvswarm run``.
+    """
+    path = Path(run_dir) / name
+    if not path.is_file():
+        raise RunError(f"{path}: missing (not a run directory written by auvswarm run)")
+    return path
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ import numpy as np
 
 from auvswarm.sim.errors import RunError
 from auvswarm.sim.output.atomic import atomic_write_bytes
-from auvswarm.sim.output.dataset import FILE_NAME, FOLLOWER_ENTRIES, scenario_raw
+from auvswarm.sim.output.dataset import FOLLOWER_ENTRIES, run_file, scenario_raw
 from auvswarm.sim.comms.edges import (COMMS_KEYS, GRAPH_KEYS, NONE, Edges, last_round, of_graph,
     of_round)
 
@@ -195,9 +195,7 @@ def view_run(run_dir: str | os.PathLike, out: str | os.PathLike | None = None) -
 
     from auvswarm.sim.scenario import build_scenario
 
-    path = Path(run_dir) / FILE_NAME
-    if not path.is_file():
-        raise RunError(f"{path}: missing (not a run directory written by auvswarm run)")
+    path = run_file(run_dir)
     page = Path(out) if out else Path(run_dir) / "viewer.html"
     try:
         ds = xr.open_dataset(path, engine="netcdf4")
