@@ -8,10 +8,12 @@
   (model/receive.py), per link and over a batch of links (``generated/receive_check``,
   committed; what sim/comms/faults.py's ``Guard`` runs).
 * ``deployed_kernel(n, m, lengths, method, vehicle)``: the blocks of L control ticks for each
-  L of ``lengths`` (the stretches between the scenario's network events) and the
-  followers' messages, built on demand into the cache; with ``threads`` > 1 each over
-  that many groups of n followers (``deployed_swarm.grouped_function``), one group a
-  thread (codegen/openmp.py), the same numbers bit for bit.
+  L of ``lengths`` (the stretches between the scenario's network events), the single
+  tick and the followers' messages, built on demand into the cache: one follower's tick
+  as a vectorized loop over the followers (codegen/deployed_soa.py); with ``threads`` >
+  1 over that many groups of n followers, one group a thread, the same numbers bit for
+  bit. ``deployed_functions`` are the symbolic functions it computes (the interpreter's
+  and the tests' reference).
 
 A run finds its deployed kernel without building it: ``deployed_library`` keys it by
 its structure (n, m, the block lengths, the method, the vehicle, its flags, its
@@ -22,10 +24,8 @@ library is never reached; ``deployed_names`` names its functions and the library
 describes their inputs and outputs itself (``binding.Signature``). The receivers' checks
 are found the same way (``receive_library``, ``receive_names``).
 
-Both are CasADi's standard code generation of the model's functions (``map`` over the
-followers, ``mapaccum`` over the ticks); ``casadi_kernel`` is the one place that turns
-the functions into a ``generate.Kernel``, so another emitter (a ``Kernel.emit``, as the
-SoA swarm kernel of codegen/swarm_kernel.py has) replaces one call.
+The committed kernels are CasADi's standard code generation of the model's functions;
+``casadi_kernel`` is the one place that turns functions into such a ``generate.Kernel``.
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ from pathlib import Path
 
 from auvswarm.model import deployed_swarm, onboard, protocol, receive, swarm
 from auvswarm.model.spec import Method, Vehicle
-from auvswarm.codegen import build, openmp, recipe
+from auvswarm.codegen import build, deployed_soa, recipe
 from auvswarm.codegen.generate import Kernel
 
 #: Largest number of ticks in one block call (10 s at 100 Hz).
@@ -107,32 +107,27 @@ def block_lengths(spans: list[int]) -> tuple[int, ...]:
 
 
 def deployed_functions(n: int, m: int, lengths: tuple[int, ...], method: Method,
-                       veh: Vehicle, predict: bool, shield: bool = False, nav: bool = False,
-                       threads: int = 1) -> tuple[ca.Function, ...]:
-    """The blocks for each L of ``lengths``, the single tick and the message function,
-    sharing one tick Function (the code generator writes it once); ``nav``: the
-    programs with the navigation filter (model/deployed_swarm.py); ``threads`` > 1:
-    each of n followers over ``threads`` groups, one a thread
-    (``deployed_swarm.grouped_function``)."""
+                       veh: Vehicle, predict: bool, shield: bool = False, nav: bool = False
+                       ) -> tuple[ca.Function, ...]:
+    """What ``deployed_kernel`` computes, as symbolic functions: the blocks for each L of
+    ``lengths``, the single tick and the message function, sharing one tick Function;
+    ``nav``: the programs with the navigation filter (model/deployed_swarm.py)."""
     tick = deployed_swarm.tick_function(n, m, method, veh, predict, shield, nav)
     blocks = tuple(deployed_swarm.block_function(tick, n, m, L, method, veh)
                    for L in lengths if L > 1)
-    fns = (*blocks, tick) + (() if method.centralized    # no messages
-                             else (deployed_swarm.message_function(n, method, veh, predict,
-                                                                   nav),))
-    if threads == 1:
-        return fns
-    return tuple(deployed_swarm.grouped_function(f, threads) for f in fns)
+    return (*blocks, tick) + (() if method.centralized    # no messages
+                              else (deployed_swarm.message_function(n, method, veh, predict,
+                                                                    nav),))
 
 
 def deployed_kernel(n: int, m: int, lengths: tuple[int, ...], method: Method = protocol.M1,
                     veh: Vehicle = swarm.PLANT, predict: bool = True, shield: bool = False,
                     nav: bool = False, threads: int = 1) -> Kernel:
     """``sil_<law>_n{n}_m{m}_b<hash>``: the deployed swarm's kernel for N = n (with
-    ``threads`` > 1, n a group: ``threads`` groups of n, one a thread, codegen/openmp.py),
-    m RK4 steps of the plant per tick, blocks of ``lengths`` ticks (hash of the lengths,
-    the vehicle, ``predict``, ``shield``, the safety filter, ``nav``, the navigation
-    filter, and ``threads`` > 1)."""
+    ``threads`` > 1, n a group: ``threads`` groups of n, one a thread), m RK4 steps of
+    the plant per tick, blocks of ``lengths`` ticks (hash of the lengths, the vehicle,
+    ``predict``, ``shield``, the safety filter, ``nav``, the navigation filter, and
+    ``threads`` > 1), emitted by codegen/deployed_soa.py."""
     law = method.law.__name__
     key = (f"{lengths}:{veh.name}:{predict}" + (":shield" if shield else "")
            + (":nav" if nav else "") + (f":threads{threads}" if threads > 1 else ""))
@@ -140,11 +135,8 @@ def deployed_kernel(n: int, m: int, lengths: tuple[int, ...], method: Method = p
     params = {"law": law, "vehicle": veh.name, "N": n, "m": m, "L": list(lengths),
               "predict": predict, "shield": shield, **({"nav": True} if nav else {}),
               **({"threads": threads} if threads > 1 else {})}
-    name = f"sil_{law}_n{n}_m{m}_b{tag}"
-    functions = deployed_functions(n, m, lengths, method, veh, predict, shield, nav, threads)
-    if threads > 1:
-        return openmp.kernel(name, functions, params, threads)
-    return casadi_kernel(name, functions, params)
+    return deployed_soa.kernel(f"sil_{law}_n{n}_m{m}_b{tag}", n, m, lengths, params, method,
+                               veh, predict, shield, nav, threads)
 
 
 def deployed_names(n: int, m: int, lengths: tuple[int, ...], method: Method,

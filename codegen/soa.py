@@ -52,7 +52,7 @@ PREAMBLE = ("#include <math.h>\n#include <string.h>\n\n"
             + "#endif\n\n")
 
 _UNARY = {"OP_NEG": "(-{0})", "OP_SQ": "({0}*{0})", "OP_TWICE": "(2.*{0})",
-          "OP_INV": "(1./{0})", "OP_FABS": "fabs({0})", "OP_NOT": "(double)(!{0})",
+          "OP_INV": "(1./{0})", "OP_FABS": "fabs({0})", "OP_NOT": "({0}==0 ? 1. : 0.)",
           "OP_SIGN": "({0}<0 ? -1. : ({0}>0 ? 1. : {0}))", "OP_FLOOR": "floor({0})",
           "OP_CEIL": "ceil({0})", "OP_ERF": "erf({0})", "OP_LOG1P": "log1p({0})",
           "OP_EXPM1": "expm1({0})", "OP_ASINH": "asinh({0})", "OP_ACOSH": "acosh({0})",
@@ -60,12 +60,15 @@ _UNARY = {"OP_NEG": "(-{0})", "OP_SQ": "({0}*{0})", "OP_TWICE": "(2.*{0})",
 _UNARY.update({f"OP_{fn.upper()}": fn + "({0})" for fn in _SIMD_MATH})
 _BINARY = {"OP_ADD": "({0}+{1})", "OP_SUB": "({0}-{1})", "OP_MUL": "({0}*{1})",
            "OP_DIV": "({0}/{1})", "OP_POW": "pow({0},{1})", "OP_CONSTPOW": "pow({0},{1})",
-           "OP_ATAN2": "atan2({0},{1})", "OP_LT": "(double)({0}<{1})",
-           "OP_LE": "(double)({0}<={1})", "OP_EQ": "(double)({0}=={1})",
-           "OP_NE": "(double)({0}!={1})", "OP_AND": "(double)({0}&&{1})",
-           "OP_OR": "(double)({0}||{1})", "OP_IF_ELSE_ZERO": "({0}==0 ? 0. : {1})",
+           "OP_ATAN2": "atan2({0},{1})", "OP_LT": "(({0}<{1}) ? 1. : 0.)",
+           "OP_LE": "(({0}<={1}) ? 1. : 0.)", "OP_EQ": "(({0}=={1}) ? 1. : 0.)",
+           "OP_NE": "(({0}!={1}) ? 1. : 0.)", "OP_AND": "(({0}&&{1}) ? 1. : 0.)",
+           "OP_OR": "(({0}||{1}) ? 1. : 0.)", "OP_IF_ELSE_ZERO": "({0}==0 ? 0. : {1})",
            "OP_COPYSIGN": "copysign({0},{1})", "OP_FMOD": "fmod({0},{1})",
            "OP_HYPOT": "hypot({0},{1})",
+           # comparisons and logic as selections of 1 and 0, the values of C's int
+           # results: gcc vectorizes a long loop of selections where a mix of int-to-double
+           # conversions can leave it without a vector type
            # fmin/fmax as selections (NaN operand: the other one, as fmin/fmax), which
            # gcc vectorizes without -ffinite-math-only
            "OP_FMIN": "(({0}<={1} || {1}!={1}) ? {0} : {1})",

@@ -27,12 +27,12 @@ the programs (and the messages) read the filter's offset r̂ instead of the held
 fixes, and its attitude (model/attitude.py: the held AHRS angles while its attitude
 filter is off); the functions then take the filter's parameters as the input ``nav``.
 
-The followers of a block are independent (the network couples them only between
-blocks), so a block of k·n followers is k blocks of n side by side: ``grouped_function``
-maps a block (or the message function) over k groups of followers, with ``"openmp"``
-parallelization a loop whose iterations, one group's whole block each, the generated C
-shares among threads (codegen/openmp.py): one parallel section a block, not one a
-follower map of each tick, and the same numbers bit for bit as one group's.
+The swarm's tick is one follower's (``follower_tick_function``) over the followers, the
+message function likewise (``follower_message_function``): what codegen/deployed_soa.py
+emits as one loop over the followers. The followers of a block are independent (the
+network couples them only between blocks), so a block of k·n followers is k blocks of n
+side by side (``grouped_name``), one a thread, the same numbers bit for bit as one
+group's.
 """
 from __future__ import annotations
 
@@ -51,9 +51,11 @@ NAV_INPUT = "nav"
 #: the plant step's.
 FAULT_INPUT = "fault"
 TICK_OUTPUTS = ("X_next", *swarm.LOG_OUTPUTS)
+#: The logged outputs of one follower (``follower_tick_function``): all but the leader's.
+FOLLOWER_LOGS = tuple(k for k in swarm.LOG_OUTPUTS if k not in swarm.LEADER_OUTPUTS)
 MESSAGE_INPUTS = ("X", "rx", "t", "D_off", "prm", "T", "plan", "rec")
-#: The inputs with a column (block) per follower, side by side over the groups of
-#: ``grouped_function``; the others are the same for every follower.
+#: The inputs with a column (block) per follower (side by side over the groups of a
+#: threaded kernel); the others are the same for every follower.
 PER_FOLLOWER = ("X", "rx", "dist", "D_off", FAULT_INPUT)
 
 
@@ -70,13 +72,20 @@ def tick_inputs(nav: bool = False, veh: Vehicle | None = None) -> tuple[str, ...
             + ((FAULT_INPUT,) if veh is not None and veh.n_fault else ()))
 
 
+def shapes(n: int, m: int, L: int, method: Method, veh: Vehicle, nav: bool = False
+           ) -> dict[str, tuple[int, int]]:
+    """The shape of each input of a block of L ticks of n followers (the tick's: L = 1;
+    one follower's: n = L = 1), by name."""
+    return {"X": (nx_deployed(method, veh, nav), n), "rx": (onboard.NRX, n), "t": (1, L),
+            "lp": (leader.NLP, 1), "plan": (leader.NLP, 1), "dist": (veh.n_dist, n * m * L),
+            "D_off": (3, n), "prm": (swarm.prm_size(method, veh), 1), "T": (1, 1),
+            "rec": (recovery.NREC, 1), NAV_INPUT: (navigation.NPRM, 1),
+            FAULT_INPUT: (veh.n_fault, n)}
+
+
 def _symbols(n: int, m: int, L: int, method: Method, veh: Vehicle, nav: bool = False
              ) -> dict[str, ca.MX]:
-    sizes = {"X": (nx_deployed(method, veh, nav), n), "rx": (onboard.NRX, n), "t": (1, L),
-             "lp": (leader.NLP, 1), "plan": (leader.NLP, 1), "dist": (veh.n_dist, n * m * L),
-             "D_off": (3, n), "prm": (swarm.prm_size(method, veh), 1), "T": (1, 1),
-             "rec": (recovery.NREC, 1), NAV_INPUT: (navigation.NPRM, 1),
-             FAULT_INPUT: (veh.n_fault, n)}
+    sizes = shapes(n, m, L, method, veh, nav)
     return {k: ca.MX.sym(k, *sizes[k]) for k in tick_inputs(nav, veh)}
 
 
@@ -234,10 +243,81 @@ def plant_step_function(veh: Vehicle = swarm.PLANT, m: int = 2) -> ca.Function:
                        [xk, D, tau_applied], names, ["x_next", "D", "tau_applied"])
 
 
+def _follower_parts(S: dict, m: int, method: Method, veh: Vehicle, predict: bool,
+                    shield: bool) -> tuple[dict, ca.MX]:
+    """(logs, X_next) of one follower's tick from its symbols ``S`` (``_symbols``
+    with n = 1): the programs' reading of the held sensors or the filter, the onboard
+    program, the plant over the tick (``plant_step_function``), the formation error."""
+    X, t, T = S["X"], S["t"], S["T"]
+    x, C = X[0:veh.nx, :], X[veh.nx:swarm.nxf(method, veh), :]
+    p0, _, s0, _ = leader.leader_function()(t, S["lp"])
+    P = swarm.rows(x, veh.position)
+    att, P_m = measured(x, P, p0, 1, veh)
+    att, P_m, nav_next = _navigated(S, x, att, P_m, p0, 1, method, veh)
+    prm = swarm.controller_prm(S["prm"], method, veh)
+    if method.centralized:   # the leader heard by every follower at every tick
+        tau, c_next, tau_cmd, ref = onboard.central_program(method)(
+            att, swarm.rows(x, veh.velocity), C, P_m - p0, s0, S["D_off"], prm, T)
+    else:
+        tau, c_next, _msg, tau_cmd, ref = onboard.program(method, predict, shield)(
+            att, P_m, C, S["rx"], t, S["D_off"], prm, T, S["plan"], S["rec"])
+    sensed = ([S["lp"]] if veh.sample is not None else []) + (
+        [S[FAULT_INPUT]] if veh.n_fault else [])
+    x_next, D, tau_applied = plant_step_function(veh, m)(
+        x, tau, S["dist"], t, swarm.vehicle_prm(S["prm"], method), T, *sensed)
+    logs = {"tau_cmd": tau_cmd, "tau": tau_applied, "ref": ref, "D": D,
+            "e_p": swarm.formation_error_function()(P, p0, S["D_off"], s0),
+            "eta": ca.vertcat(P - p0, s0)}
+    X_next = ca.vertcat(x_next, c_next, *([] if nav_next is None else [nav_next]))
+    return logs, X_next
+
+
+def follower_tick_function(m: int, method: Method = protocol.M1, veh: Vehicle = swarm.PLANT,
+                           predict: bool = True, shield: bool = False, nav: bool = False
+                           ) -> ca.Function:
+    """``sil_follower_<law>_m{m}``: one follower's control tick, the tick's inputs
+    (``tick_inputs``) with one column of the per-follower ones (``PER_FOLLOWER``;
+    ``dist`` its m RK4 steps), outputs ``X_next`` and its logged outputs at ``t``
+    (``FOLLOWER_LOGS``). The swarm's tick is its map over the followers
+    (``tick_function``); a vectorizing emitter reads it as one follower's loop body."""
+    S = _symbols(1, m, 1, method, veh, nav)
+    logs, X_next = _follower_parts(S, m, method, veh, predict, shield)
+    names = tick_inputs(nav, veh)
+    return ca.Function(f"sil_follower_{method.law.__name__}_m{m}", [S[k] for k in names],
+                       [X_next] + [logs[k] for k in FOLLOWER_LOGS], list(names),
+                       ["X_next", *FOLLOWER_LOGS])
+
+
+def follower_message_function(method: Method = protocol.M1, veh: Vehicle = swarm.PLANT,
+                              predict: bool = True, nav: bool = False) -> ca.Function:
+    """``sil_follower_message_<law>``: one follower's message (``onboard.NMSG``) at
+    (x, rx, t), the message function's inputs (``message_inputs``) of one follower."""
+    S = _symbols(1, 1, 1, method, veh, nav)
+    names = message_inputs(veh, nav)
+    x, C = S["X"][0:veh.nx, :], S["X"][veh.nx:swarm.nxf(method, veh), :]
+    p0 = leader.leader_function()(S["t"], S["lp"])[0] if "lp" in names else None
+    att, P_m = measured(x, swarm.rows(x, veh.position), p0, 1, veh)
+    att, P_m, _ = _navigated(S, x, att, P_m, p0, 1, method, veh)
+    out = onboard.program(method, predict)(
+        att, P_m, C, S["rx"], S["t"], S["D_off"], swarm.controller_prm(S["prm"], method, veh),
+        S["T"], S["plan"], S["rec"])
+    return ca.Function(f"sil_follower_message_{method.law.__name__}", [S[k] for k in names],
+                       [out[2]], list(names), ["msg"])
+
+
+def _mapped(f: ca.Function, n: int, S: dict) -> list:
+    """``f`` (one follower's) over n followers on the swarm's symbols ``S``: the inputs of
+    ``PER_FOLLOWER`` one column (block) a follower, the others shared."""
+    shared = [i for i, k in enumerate(f.name_in()) if k not in PER_FOLLOWER]
+    return f.map(f"{f.name()}_n{n}", "serial", n, shared, []).call(
+        [S[k] for k in f.name_in()])
+
+
 def tick_function(n: int, m: int, method: Method = protocol.M1, veh: Vehicle = swarm.PLANT,
                   predict: bool = True, shield: bool = False, nav: bool = False
                   ) -> ca.Function:
-    """``sil_tick_<law>_n{n}_m{m}``: one control tick of the swarm.
+    """``sil_tick_<law>_n{n}_m{m}``: one control tick of the swarm, one follower's
+    (``follower_tick_function``) over the followers.
 
     A centralized method (Method 3) reads its measured velocities and the leader's
     true p0, s0 (its centralized link) instead of a receive buffer; ``shield``: the
@@ -251,31 +331,12 @@ def tick_function(n: int, m: int, method: Method = protocol.M1, veh: Vehicle = s
     outputs at ``t``.
     """
     S = _symbols(n, m, 1, method, veh, nav)
-    X, t, T = S["X"], S["t"], S["T"]
-    x, C = X[0:veh.nx, :], X[veh.nx:swarm.nxf(method, veh), :]
-    p0, _, s0, _ = leader.leader_function()(t, S["lp"])
-    P = swarm.rows(x, veh.position)
-    att, P_m = measured(x, P, p0, n, veh)
-    att, P_m, nav_next = _navigated(S, x, att, P_m, p0, n, method, veh)
-    prm = swarm.controller_prm(S["prm"], method, veh)
-    if method.centralized:   # the leader heard by every follower at every tick
-        tau, c_next, tau_cmd, ref = onboard.central_program(method).map(n)(
-            att, swarm.rows(x, veh.velocity), C, P_m - ca.repmat(p0, 1, n), s0, S["D_off"],
-            prm, T)
-    else:
-        tau, c_next, _msg, tau_cmd, ref = onboard.program(method, predict, shield).map(n)(
-            att, P_m, C, S["rx"], t, S["D_off"], prm, T, S["plan"], S["rec"])
-    sensed = ([S["lp"]] if veh.sample is not None else []) + (
-        [S[FAULT_INPUT]] if veh.n_fault else [])
-    x_next, D, tau_applied = plant_step_function(veh, m).map(n)(
-        x, tau, S["dist"], t, swarm.vehicle_prm(S["prm"], method), T, *sensed)
-    e_p = swarm.formation_error_function().map(n)(P, p0, S["D_off"], s0)
-    logs = {"tau_cmd": tau_cmd, "tau": tau_applied, "ref": ref, "D": D, "p0": p0, "s0": s0,
-            "e_p": e_p, "eta": ca.vertcat(P - ca.repmat(p0, 1, n), ca.repmat(s0, 1, n))}
-    X_next = ca.vertcat(x_next, c_next, *([] if nav_next is None else [nav_next]))
+    outs = _mapped(follower_tick_function(m, method, veh, predict, shield, nav), n, S)
+    p0, _, s0, _ = leader.leader_function()(S["t"], S["lp"])
+    logs = {"p0": p0, "s0": s0, **dict(zip(FOLLOWER_LOGS, outs[1:]))}
     names = tick_inputs(nav, veh)
     return ca.Function(tick_name(n, m, method), [S[k] for k in names],
-                       [X_next] + [logs[k] for k in swarm.LOG_OUTPUTS],
+                       [outs[0]] + [logs[k] for k in swarm.LOG_OUTPUTS],
                        list(names), list(TICK_OUTPUTS))
 
 
@@ -302,40 +363,17 @@ def message_function(n: int, method: Method = protocol.M1, veh: Vehicle = swarm.
                      predict: bool = True, nav: bool = False) -> ca.Function:
     """``sil_message_<law>_n{n}``: the followers' messages (``onboard.NMSG`` × N) at
     (X, rx, t): what the network samples at a send instant (with ``nav``, from the
-    filter's r̂ of that tick, as the tick's program reads it)."""
+    filter's r̂ of that tick, as the tick's program reads it); one follower's
+    (``follower_message_function``) over the followers."""
     S = _symbols(n, 1, 1, method, veh, nav)
-    x, C = S["X"][0:veh.nx, :], S["X"][veh.nx:swarm.nxf(method, veh), :]
-    names = message_inputs(veh, nav)
-    p0 = leader.leader_function()(S["t"], S["lp"])[0] if "lp" in names else None
-    att, P_m = measured(x, swarm.rows(x, veh.position), p0, n, veh)
-    att, P_m, _ = _navigated(S, x, att, P_m, p0, n, method, veh)
-    prog = onboard.program(method, predict).map(n)
-    out = prog(att, P_m, C, S["rx"], S["t"], S["D_off"],
-               swarm.controller_prm(S["prm"], method, veh), S["T"], S["plan"], S["rec"])
-    return ca.Function(message_name(n, method),
-                       [S[k] for k in names], [out[2]], list(names), ["msg"])
+    f = follower_message_function(method, veh, predict, nav)
+    return ca.Function(message_name(n, method), [S[k] for k in f.name_in()],
+                       _mapped(f, n, S), f.name_in(), ["msg"])
 
 
 def grouped_name(f_name: str, k: int) -> str:
-    """``<f>_g{k}``: the name of ``f`` over k groups (``grouped_function``)."""
+    """``<f>_g{k}``: the name of ``f`` over k groups of followers side by side (the
+    inputs of ``PER_FOLLOWER`` and the outputs one group's block after another, ``dist``
+    each group's whole block, tick-major within it; the leader's outputs, the same in
+    every group, once)."""
     return f"{f_name}_g{k}"
-
-
-def grouped_function(f: ca.Function, k: int, parallel: str = "openmp") -> ca.Function:
-    """``<f>_g{k}``: a block, the tick or the message function ``f`` of n followers
-    over k groups of n side by side (``f.map(k, parallel)``).
-
-    The inputs of ``PER_FOLLOWER`` hold the groups' side by side (group g's columns
-    after the g groups before it: followers g·n to g·n + n − 1, and for ``dist`` the
-    group's whole block, tick-major within it); the others are ``f``'s, shared by the
-    groups. The outputs are the groups' side by side (group g's block of ``f``'s
-    columns), but the leader's (``swarm.LEADER_OUTPUTS``), the same in every group:
-    the first group's.
-    """
-    ins = [ca.MX.sym(name, f.size1_in(i),
-                     f.size2_in(i) * (k if name in PER_FOLLOWER else 1))
-           for i, name in enumerate(f.name_in())]
-    outs = f.map(k, parallel).call(ins)
-    outs = [o[:, :o.size2() // k] if name in swarm.LEADER_OUTPUTS else o
-            for name, o in zip(f.name_out(), outs)]
-    return ca.Function(grouped_name(f.name(), k), ins, outs, f.name_in(), f.name_out())

@@ -1,11 +1,11 @@
 """The deployed kernel on threads: the followers in groups, one a thread
-(model/deployed_swarm.py ``grouped_function``, codegen/openmp.py, sim/loop/groups.py),
+(codegen/deployed_soa.py, codegen/sil_driver.c, sim/loop/groups.py),
 the same results bit for bit as on one thread; a bad thread count is one line."""
 import numpy as np
 import pytest
 
-from auvswarm.codegen import build, deployed_kernels, openmp
-from auvswarm.model import deployed_swarm, protocol, swarm
+from auvswarm.codegen import build, deployed_kernels
+from auvswarm.model import protocol, swarm
 from auvswarm.sim.cli import main as cli
 from auvswarm.sim.errors import RunError
 from auvswarm.sim.loop.groups import Groups
@@ -105,20 +105,20 @@ def test_the_threads_change_the_key_and_the_names():
     assert len(keys) == 3
     assert deployed_kernels.deployed_key(*args) == deployed_kernels.deployed_key(*args,
                                                                                  threads=1)
-    fns = deployed_kernels.deployed_functions(2, 1, (10, 1), protocol.M1, swarm.PLANT, True,
-                                              threads=2)
-    assert deployed_kernels.deployed_names(2, 1, (10, 1), protocol.M1, 2) == tuple(
-        f.name() for f in fns)
-    assert all(f.name().endswith("_g2") for f in fns)
+    names = deployed_kernels.deployed_names(2, 1, (10, 1), protocol.M1, 2)
+    kernel = deployed_kernels.deployed_kernel(2, 1, (10, 1), threads=2)
+    src = kernel.sources()[f"{kernel.name}.c"].decode()
+    assert all(name.endswith("_g2") and f"int {name}(const double** arg" in src
+               for name in names)
 
 
-def test_every_openmp_loop_gets_the_thread_count():
-    tick = deployed_swarm.tick_function(2, 1)
-    src = openmp.sources("t", (deployed_swarm.grouped_function(tick, 3),), 3)["t.c"]
-    assert src.count(b"#pragma omp parallel for num_threads(3) ") == 1
-    assert src.count(openmp.PRAGMA) == 1
-    with pytest.raises(ValueError, match="no OpenMP map"):
-        openmp.sources("t", (tick,), 3)
+def test_a_threaded_kernel_shares_its_groups_among_its_threads():
+    one, three = (deployed_kernels.deployed_kernel(2, 1, (10, 1), threads=k) for k in (1, 3))
+    src = {k: kern.sources()[f"{kern.name}.c"].decode() for k, kern in ((1, one), (3, three))}
+    assert "#define SIL_K 3\n" in src[3] and "#define SIL_K 1\n" in src[1]
+    # one parallel loop, over the groups, with the kernel's thread count
+    assert src[3].count("#pragma omp parallel for num_threads(SIL_K)") == 1
+    assert "-fopenmp" in three.cflags and "-fopenmp" not in one.cflags
 
 
 def test_bench_deployed_passes_its_threads(monkeypatch):

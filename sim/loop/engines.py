@@ -7,7 +7,9 @@ sees the same messages from either:
 * ``c``: the generated kernel (codegen/deployed_kernels.py) compiled into the cache, one call per
   block of L ticks (``lengths``) with preallocated buffers; with ``Setup.threads`` > 1
   the followers in that many groups, one a thread (sim/loop/groups.py), the same
-  numbers whatever their count;
+  numbers whatever their count; a vehicle or method with an operation the kernel's
+  emitter has no C for (``soa.UnsupportedOperation``) runs on the interpreter, with a
+  warning;
 * ``casadi``: the CasADi interpreter on the (expanded) tick, tick by tick: the check
   (on one thread, whatever ``Setup.threads``).
 """
@@ -18,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from auvswarm.codegen import binding, build
+from auvswarm.codegen import binding, build, soa
 from auvswarm.codegen import deployed_kernels
 from auvswarm.model import deployed_swarm, recovery, swarm
 from auvswarm.model.spec import Method, Vehicle
@@ -56,7 +58,7 @@ class Setup:
     #: the plant fault input (``Vehicle.fault_layout`` × N: the stuck actuators and
     #: silent sensors of sim/loop/faults.py; None: none)
     fault: np.ndarray | None = None
-    #: threads the C engine's kernel shares the followers among (codegen/openmp.py)
+    #: threads the C engine's kernel shares the followers among (codegen/deployed_soa.py)
     threads: int = 1
 
     @property
@@ -186,9 +188,14 @@ def make(name: str, setup: Setup) -> CasadiEngine | CEngine:
                          f"allowed: {', '.join(NAMES)}")
     if name == "c":
         cc = build.find_compiler()
-        if cc is not None:
+        if cc is None:
+            warnings.warn("backend 'c': no C compiler found (set $CC or install cc); using "
+                          "the CasADi interpreter instead", BackendUnavailable, stacklevel=3)
+            return CasadiEngine(setup)
+        try:
             return CEngine(setup, cc)
-        warnings.warn("backend 'c': no C compiler found (set $CC or install cc); using "
-                      "the CasADi interpreter instead", BackendUnavailable, stacklevel=3)
+        except soa.UnsupportedOperation as exc:
+            warnings.warn(f"backend 'c': {exc}; using the CasADi interpreter instead",
+                          BackendUnavailable, stacklevel=3)
     return CasadiEngine(setup)
 
