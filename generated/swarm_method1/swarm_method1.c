@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:934781059280bebd960f39521475003af9971849030eead80c3a31850181a6a1
+ * model content hash: sha256:004cf065eca6d1e53cecfd1f8c8ee108a37332469eed46d0e3212bdad92fb333
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -105,7 +105,7 @@ static void k_rhs(casadi_int s, casadi_int count, const double* const* arg, doub
   const double w88 = i9[84];
   const double w89 = (w88-w81);
   const double w90 = 0.0;
-  const double w91 = (double)(w90<w84);
+  const double w91 = ((w90<w84) ? 1. : 0.);
   const double w92 = i9[88];
   const double w93 = (w73-w92);
   const double w97 = i9[87];
@@ -114,7 +114,7 @@ static void k_rhs(casadi_int s, casadi_int count, const double* const* arg, doub
   const double w107 = i9[22];
   const double w108 = i9[18];
   const double w109 = (w107/w108);
-  const double w112 = (double)(!w71);
+  const double w112 = (w71==0 ? 1. : 0.);
   const double w113 = (w112==0 ? 0. : w107);
   const double w118 = (-w108);
   const double w122 = i9[1];
@@ -242,10 +242,10 @@ static void k_rhs(casadi_int s, casadi_int count, const double* const* arg, doub
   const double w632 = (w627+w631);
   const double w637 = i9[32];
   const double w638 = i9[33];
-  const double w639 = (double)(w90<w638);
+  const double w639 = ((w90<w638) ? 1. : 0.);
   const double w640 = 1e-300;
   const double w641 = ((w638>=w640 || w640!=w640) ? w638 : w640);
-  const double w645 = (double)(!w639);
+  const double w645 = (w639==0 ? 1. : 0.);
   const double w653 = i9[27];
   const double w660 = i6[5];
   const double w661 = i6[6];
@@ -318,7 +318,7 @@ static void k_rhs(casadi_int s, casadi_int count, const double* const* arg, doub
   const double w798 = (w796+w797);
   const double w799 = sqrt(w798);
   const double w813 = i9[34];
-  const double w820 = (double)(!w71);
+  const double w820 = (w71==0 ? 1. : 0.);
   const double w821 = (w820==0 ? 0. : w108);
   const double w827 = i9[35];
   const double w832 = i9[36];
@@ -682,9 +682,9 @@ static void k_rhs(casadi_int s, casadi_int count, const double* const* arg, doub
     const double w426 = (w419+w425);
     const double w427 = (w418+w426);
     const double w428 = (w233*w427);
-    const double w446 = (double)(w42<w90);
+    const double w446 = ((w42<w90) ? 1. : 0.);
     const double w447 = (w446==0 ? 0. : w379);
-    const double w448 = (double)(!w446);
+    const double w448 = (w446==0 ? 1. : 0.);
     const double w449 = (w448==0 ? 0. : w73);
     const double w450 = (w447+w449);
     const double w451 = (w42*w42);
@@ -1209,7 +1209,7 @@ static void k_rate1(casadi_int s, casadi_int count, const double* const* arg, do
   const double w88 = i11[84];
   const double w89 = (w88-w81);
   const double w90 = 0.0;
-  const double w91 = (double)(w90<w84);
+  const double w91 = ((w90<w84) ? 1. : 0.);
   const double w92 = i11[88];
   const double w93 = (w73-w92);
   const double w97 = i11[87];
@@ -1218,7 +1218,7 @@ static void k_rate1(casadi_int s, casadi_int count, const double* const* arg, do
   const double w107 = i11[22];
   const double w108 = i11[18];
   const double w109 = (w107/w108);
-  const double w112 = (double)(!w71);
+  const double w112 = (w71==0 ? 1. : 0.);
   const double w113 = (w112==0 ? 0. : w107);
   const double w118 = (-w108);
   const double w122 = i11[1];
@@ -1346,10 +1346,10 @@ static void k_rate1(casadi_int s, casadi_int count, const double* const* arg, do
   const double w632 = (w627+w631);
   const double w637 = i11[32];
   const double w638 = i11[33];
-  const double w639 = (double)(w90<w638);
+  const double w639 = ((w90<w638) ? 1. : 0.);
   const double w640 = 1e-300;
   const double w641 = ((w638>=w640 || w640!=w640) ? w638 : w640);
-  const double w645 = (double)(!w639);
+  const double w645 = (w639==0 ? 1. : 0.);
   const double w653 = i11[27];
   const double w660 = i8[5];
   const double w661 = i8[6];
@@ -1422,7 +1422,7 @@ static void k_rate1(casadi_int s, casadi_int count, const double* const* arg, do
   const double w798 = (w796+w797);
   const double w799 = sqrt(w798);
   const double w813 = i11[34];
-  const double w820 = (double)(!w71);
+  const double w820 = (w71==0 ? 1. : 0.);
   const double w821 = (w820==0 ? 0. : w108);
   const double w827 = i11[35];
   const double w832 = i11[36];
@@ -2001,9 +2001,9 @@ static void k_rate1(casadi_int s, casadi_int count, const double* const* arg, do
     const double w426 = (w419+w425);
     const double w427 = (w418+w426);
     const double w428 = (w233*w427);
-    const double w446 = (double)(w42<w90);
+    const double w446 = ((w42<w90) ? 1. : 0.);
     const double w447 = (w446==0 ? 0. : w379);
-    const double w448 = (double)(!w446);
+    const double w448 = (w446==0 ? 1. : 0.);
     const double w449 = (w448==0 ? 0. : w73);
     const double w450 = (w447+w449);
     const double w451 = (w42*w42);
@@ -2588,7 +2588,7 @@ static void k_rate2(casadi_int s, casadi_int count, const double* const* arg, do
   const double w88 = i12[84];
   const double w89 = (w88-w81);
   const double w90 = 0.0;
-  const double w91 = (double)(w90<w84);
+  const double w91 = ((w90<w84) ? 1. : 0.);
   const double w92 = i12[88];
   const double w93 = (w73-w92);
   const double w97 = i12[87];
@@ -2597,7 +2597,7 @@ static void k_rate2(casadi_int s, casadi_int count, const double* const* arg, do
   const double w107 = i12[22];
   const double w108 = i12[18];
   const double w109 = (w107/w108);
-  const double w112 = (double)(!w71);
+  const double w112 = (w71==0 ? 1. : 0.);
   const double w113 = (w112==0 ? 0. : w107);
   const double w118 = (-w108);
   const double w122 = i12[1];
@@ -2725,10 +2725,10 @@ static void k_rate2(casadi_int s, casadi_int count, const double* const* arg, do
   const double w632 = (w627+w631);
   const double w637 = i12[32];
   const double w638 = i12[33];
-  const double w639 = (double)(w90<w638);
+  const double w639 = ((w90<w638) ? 1. : 0.);
   const double w640 = 1e-300;
   const double w641 = ((w638>=w640 || w640!=w640) ? w638 : w640);
-  const double w645 = (double)(!w639);
+  const double w645 = (w639==0 ? 1. : 0.);
   const double w653 = i12[27];
   const double w660 = i9[5];
   const double w661 = i9[6];
@@ -2801,7 +2801,7 @@ static void k_rate2(casadi_int s, casadi_int count, const double* const* arg, do
   const double w798 = (w796+w797);
   const double w799 = sqrt(w798);
   const double w813 = i12[34];
-  const double w820 = (double)(!w71);
+  const double w820 = (w71==0 ? 1. : 0.);
   const double w821 = (w820==0 ? 0. : w108);
   const double w827 = i12[35];
   const double w832 = i12[36];
@@ -3380,9 +3380,9 @@ static void k_rate2(casadi_int s, casadi_int count, const double* const* arg, do
     const double w426 = (w419+w425);
     const double w427 = (w418+w426);
     const double w428 = (w233*w427);
-    const double w446 = (double)(w42<w90);
+    const double w446 = ((w42<w90) ? 1. : 0.);
     const double w447 = (w446==0 ? 0. : w379);
-    const double w448 = (double)(!w446);
+    const double w448 = (w446==0 ? 1. : 0.);
     const double w449 = (w448==0 ? 0. : w73);
     const double w450 = (w447+w449);
     const double w451 = (w42*w42);
@@ -3968,7 +3968,7 @@ static void k_rate3(casadi_int s, casadi_int count, const double* const* arg, do
   const double w88 = i13[84];
   const double w89 = (w88-w81);
   const double w90 = 0.0;
-  const double w91 = (double)(w90<w84);
+  const double w91 = ((w90<w84) ? 1. : 0.);
   const double w92 = i13[88];
   const double w93 = (w73-w92);
   const double w97 = i13[87];
@@ -3977,7 +3977,7 @@ static void k_rate3(casadi_int s, casadi_int count, const double* const* arg, do
   const double w107 = i13[22];
   const double w108 = i13[18];
   const double w109 = (w107/w108);
-  const double w112 = (double)(!w71);
+  const double w112 = (w71==0 ? 1. : 0.);
   const double w113 = (w112==0 ? 0. : w107);
   const double w118 = (-w108);
   const double w122 = i13[1];
@@ -4105,10 +4105,10 @@ static void k_rate3(casadi_int s, casadi_int count, const double* const* arg, do
   const double w632 = (w627+w631);
   const double w637 = i13[32];
   const double w638 = i13[33];
-  const double w639 = (double)(w90<w638);
+  const double w639 = ((w90<w638) ? 1. : 0.);
   const double w640 = 1e-300;
   const double w641 = ((w638>=w640 || w640!=w640) ? w638 : w640);
-  const double w645 = (double)(!w639);
+  const double w645 = (w639==0 ? 1. : 0.);
   const double w653 = i13[27];
   const double w660 = i10[5];
   const double w661 = i10[6];
@@ -4181,7 +4181,7 @@ static void k_rate3(casadi_int s, casadi_int count, const double* const* arg, do
   const double w798 = (w796+w797);
   const double w799 = sqrt(w798);
   const double w813 = i13[34];
-  const double w820 = (double)(!w71);
+  const double w820 = (w71==0 ? 1. : 0.);
   const double w821 = (w820==0 ? 0. : w108);
   const double w827 = i13[35];
   const double w832 = i13[36];
@@ -4763,9 +4763,9 @@ static void k_rate3(casadi_int s, casadi_int count, const double* const* arg, do
     const double w426 = (w419+w425);
     const double w427 = (w418+w426);
     const double w428 = (w233*w427);
-    const double w446 = (double)(w42<w90);
+    const double w446 = ((w42<w90) ? 1. : 0.);
     const double w447 = (w446==0 ? 0. : w379);
-    const double w448 = (double)(!w446);
+    const double w448 = (w446==0 ? 1. : 0.);
     const double w449 = (w448==0 ? 0. : w73);
     const double w450 = (w447+w449);
     const double w451 = (w42*w42);
@@ -5971,7 +5971,7 @@ static void k_outputs(casadi_int s, casadi_int count, const double* const* arg, 
   const double w342 = i9[84];
   const double w343 = (w342-w335);
   const double w344 = 0.0;
-  const double w345 = (double)(w344<w338);
+  const double w345 = ((w344<w338) ? 1. : 0.);
   const double w346 = i9[88];
   const double w347 = (w112-w346);
   const double w351 = i9[87];
@@ -5980,7 +5980,7 @@ static void k_outputs(casadi_int s, casadi_int count, const double* const* arg, 
   const double w361 = i9[22];
   const double w362 = i9[18];
   const double w363 = (w361/w362);
-  const double w366 = (double)(!w326);
+  const double w366 = (w326==0 ? 1. : 0.);
   const double w367 = (w366==0 ? 0. : w361);
   const double w372 = (-w362);
   const double w376 = 0.5;
@@ -6434,9 +6434,9 @@ static void k_outputs(casadi_int s, casadi_int count, const double* const* arg, 
     const double w373 = ((w371>=w372 || w372!=w372) ? w371 : w372);
     const double w374 = ((w373<=w362 || w362!=w362) ? w373 : w362);
     o1[0*s+v] = w374;
-    const double w392 = (double)(w7<w344);
+    const double w392 = ((w7<w344) ? 1. : 0.);
     const double w393 = (w392==0 ? 0. : w186);
-    const double w394 = (double)(!w392);
+    const double w394 = (w392==0 ? 1. : 0.);
     const double w395 = (w394==0 ? 0. : w112);
     const double w396 = (w393+w395);
     const double w397 = (w7*w7);

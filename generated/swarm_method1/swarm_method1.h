@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:934781059280bebd960f39521475003af9971849030eead80c3a31850181a6a1
+ * model content hash: sha256:004cf065eca6d1e53cecfd1f8c8ee108a37332469eed46d0e3212bdad92fb333
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
