@@ -14,7 +14,9 @@ prescribed path beside the deployed one:
   {model: 6dof}`` (and ``remus-acoustic-6`` where that scenario exists) against
   ``acoustic-6`` and the prescribed 5-DOF kernel (``paper-dy2``), as vehicle-steps
   per second (followers × plant steps over seconds of stepping) and the ratio to real
-  time, on one core (the prescribed kernel's threads held to one);
+  time, on one core (the prescribed kernel's threads held to one); and the seconds
+  inside the generated kernel per vehicle-step beside the 5-DOF kernel's
+  (sim/tools/bench_truth.py);
 * the set-up share of a run, its wall time less its stepping over its wall time, for
   ``range-comms``, ``paper-dy2 --method M3`` and ``remus-acoustic-6`` (the deployed
   kernels and the receivers' checks found in the cache by their recipe, their symbolic
@@ -48,7 +50,7 @@ from pathlib import Path
 from auvswarm.sim.output.atomic import atomic_write_bytes
 from auvswarm.sim.loop.runner import simulate
 from auvswarm.sim.scenario import list_scenarios, load_scenario
-from auvswarm.sim.tools import bench_threads
+from auvswarm.sim.tools import bench_threads, bench_truth
 from auvswarm.sim.tools.bench_threads import cores
 
 #: (label, scenario, method, backend, vehicle or None: the scenario's), in the order
@@ -177,6 +179,7 @@ def report(repeats: int = 3, large: bool = False, json_path: str | None = None,
     ``run``'s result (with ``sweep``'s under ``sweep`` for ``sweep_runs`` > 0, and
     ``bench_threads.run``'s under ``threads`` for ``threads`` > 1)."""
     res = run(repeats, large, only)
+    res["kernel"] = bench_truth.run(stepping_s, {c[0]: c[1:] for c in _cases(large, only)})
     if sweep_runs:
         res["sweep"] = sweep(sweep_runs, res["setup_share"].get(SWEEP[2]))
     if threads > 1:
@@ -193,6 +196,7 @@ def report(repeats: int = 3, large: bool = False, json_path: str | None = None,
         print(f"  {label:28s} {v:12.0f} vehicle-steps/s, "
               f"{res['real_time_ratio'][label]:8.1f}x real time "
               f"({res['real_time_ratio_cpu'][label]:.1f}x on CPU seconds, set-up included)")
+    print("\n".join(bench_truth.lines(res["kernel"])))
     for label, v in res["setup_share"].items():
         print(f"  {label:28s} set-up {100 * v:5.1f} % of the run's wall time")
     for label, v in res["stepping_per_simulated_s"].items():
