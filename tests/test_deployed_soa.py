@@ -11,7 +11,7 @@ from auvswarm.model import deployed_swarm, protocol, swarm
 from auvswarm.model.vehicle6dof import SIXDOF
 
 CC = build.find_compiler()
-pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler")
+needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler")
 
 #: (n, m, lengths, vehicle, nav): the paper's plant, and the truth plant with its
 #: sensors, navigation filter and fault input; n not a whole number of vectors.
@@ -32,6 +32,7 @@ def _inputs(shapes: list[tuple[str, tuple[int, int]]], rng: np.random.Generator
     return out
 
 
+@needs_cc
 @pytest.mark.parametrize("n, m, lengths, veh, nav", CASES)
 def test_the_loops_compute_the_symbolic_blocks_and_messages(n, m, lengths, veh, nav):
     lib = deployed_kernels.deployed_library(n, m, lengths, protocol.M1, veh, True, False, CC,
@@ -49,6 +50,7 @@ def test_the_loops_compute_the_symbolic_blocks_and_messages(n, m, lengths, veh, 
             assert np.abs(g - w).max() <= 1e-11 * scale, (f.name(), f.name_out(k))
 
 
+@needs_cc
 def test_groups_give_one_groups_numbers_bit_for_bit():
     n, m, lengths = 3, 2, (4, 1)
     one = binding.load(deployed_kernels.deployed_library(
@@ -73,6 +75,7 @@ def test_groups_give_one_groups_numbers_bit_for_bit():
         assert np.array_equal(x, y), name
 
 
+@needs_cc
 @pytest.mark.parametrize("veh, nav", [(swarm.PLANT, False), (SIXDOF, True)])
 def test_the_loop_over_the_followers_is_vectorized(veh, nav, tmp_path):
     """gcc reports the loop of one follower's tick vectorized under the kernel's flags
@@ -89,3 +92,17 @@ def test_the_loop_over_the_followers_is_vectorized(veh, nav, tmp_path):
                             capture_output=True, text=True, check=True).stderr
     assert any(f"k.c:{loop + 1}:" in s and "loop vectorized" in s
                for s in report.splitlines()), report[:2000]
+
+
+def test_the_kernel_bench_divides_by_the_5dof_kernel(monkeypatch):
+    from auvswarm.sim.tools import bench_truth
+    seconds = {"a": (1.0, 2.0, 1000), "b": (3.0, 30.0, 1000)}    # kernel, stepping, steps
+    monkeypatch.setattr(bench_truth, "kernel_seconds", lambda run, case: seconds[case])
+    monkeypatch.setattr(bench_truth, "CASES", ("base", "truth"))
+    out = bench_truth.run(None, {"base": "a", "truth": "b"})
+    assert out["base"]["kernel_vs_5dof"] == 1.0
+    assert out["truth"]["kernel_ns_per_vehicle_step"] == pytest.approx(3e6)
+    assert out["truth"]["kernel_vs_5dof"] == pytest.approx(3.0)
+    assert out["truth"]["stepping_vs_5dof"] == pytest.approx(15.0)
+    assert out["truth"]["kernel_share"] == pytest.approx(0.1)
+    assert "3.00x the 5-DOF kernel's" in bench_truth.lines(out)[1]

@@ -1,7 +1,7 @@
 """A run's followers over the groups of a threaded deployed kernel.
 
 A kernel built for ``threads`` > 1 (codegen/deployed_kernels.py) steps k groups of the
-same size side by side, one a thread (model/deployed_swarm.py ``grouped_function``). A
+same size side by side, one a thread (codegen/sil_driver.c, ``deployed_swarm.grouped_name``). A
 run of n followers takes groups of ⌈n / threads⌉, as many as it fills (k ≤ threads,
 none of them padding only); the last group's places past the n-th follower are padding, filled with the last follower's inputs
 (finite numbers, so that no padding can look like a divergence) and never read back.

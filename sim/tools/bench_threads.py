@@ -42,7 +42,7 @@ KERNEL = ("codegen/binding.py", "__call__")
 @contextlib.contextmanager
 def cores(k: int):
     """The process (and the threads it starts meanwhile: the prescribed kernel's
-    helpers, codegen/swarm_pool.c, a threaded deployed kernel's, codegen/openmp.py) held
+    helpers, codegen/swarm_pool.c, a threaded deployed kernel's, codegen/sil_driver.c) held
     to k of its cores (all where it has fewer), where the system allows."""
     if not hasattr(os, "sched_setaffinity"):
         yield
