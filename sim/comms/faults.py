@@ -204,20 +204,30 @@ class _Links:
     """
 
     def __init__(self, fn: binding.CFunction | ca.Function) -> None:
-        if isinstance(fn, binding.CFunction):
-            self._names, self._eval = tuple(fn.inputs), fn.evaluate
-        else:
-            self._names, self._eval = tuple(fn.name_in()), fn
+        self._fn = fn
+        self._names = tuple(fn.inputs if isinstance(fn, binding.CFunction) else fn.name_in())
+
+    def _batch(self, given: dict[str, np.ndarray], a: int, w: int) -> list[np.ndarray]:
+        """The outputs of links a to a + w − 1 (w ≤ ``receive.BATCH``), the batch's
+        other columns zero: written into the binding's buffers (or, for CasADi's
+        function, padded copies)."""
+        fn = self._fn
+        if not isinstance(fn, binding.CFunction):
+            cols = [np.pad(given[k][:, a:a + w], ((0, 0), (0, receive.BATCH - w)))
+                    for k in self._names]
+            return [np.asarray(o)[:, :w] for o in fn(*cols)]
+        for k in self._names:
+            buf = fn.inputs[k]
+            buf[:, :w] = given[k][:, a:a + w]
+            buf[:, w:] = 0.0
+        fn()
+        return [o[:, :w].copy() for o in fn.outputs.values()]
 
     def __call__(self, given: dict[str, np.ndarray]) -> list[np.ndarray]:
         """The outputs (add, code, state_next), one column per link of ``given``'s."""
         e, b = given["t"].shape[1], receive.BATCH
-        parts = []
-        for a in range(0, e, b):
-            cols = [np.pad(given[k][:, a:a + b], ((0, 0), (0, max(0, a + b - e))))
-                    for k in self._names]
-            parts.append([np.asarray(o)[:, :e - a] for o in self._eval(*cols)])
-        return [np.hstack(col) for col in zip(*parts)]
+        parts = [self._batch(given, a, min(b, e - a)) for a in range(0, e, b)]
+        return parts[0] if len(parts) == 1 else [np.hstack(col) for col in zip(*parts)]
 
 
 def _receive_checks() -> tuple[_Links, _Links]:
