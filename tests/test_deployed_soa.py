@@ -96,10 +96,10 @@ def test_the_loop_over_the_followers_is_vectorized(veh, nav, tmp_path):
 
 def test_the_kernel_bench_divides_by_the_5dof_kernel(monkeypatch):
     from auvswarm.sim.tools import bench_truth
-    seconds = {"a": (1.0, 2.0, 1000), "b": (3.0, 30.0, 1000)}    # kernel, stepping, steps
+    seconds = {"a": (1.0, 9.0, 1000), "b": (3.0, 99.0, 1000)}   # kernel, profiled, steps
     monkeypatch.setattr(bench_truth, "kernel_seconds", lambda run, case: seconds[case])
     monkeypatch.setattr(bench_truth, "CASES", ("base", "truth"))
-    out = bench_truth.run(None, {"base": "a", "truth": "b"})
+    out = bench_truth.run(None, {"base": "a", "truth": "b"}, {"base": 2.0, "truth": 30.0})
     assert out["base"]["kernel_vs_5dof"] == 1.0
     assert out["truth"]["kernel_ns_per_vehicle_step"] == pytest.approx(3e6)
     assert out["truth"]["kernel_vs_5dof"] == pytest.approx(3.0)

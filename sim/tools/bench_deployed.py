@@ -179,7 +179,8 @@ def report(repeats: int = 3, large: bool = False, json_path: str | None = None,
     ``run``'s result (with ``sweep``'s under ``sweep`` for ``sweep_runs`` > 0, and
     ``bench_threads.run``'s under ``threads`` for ``threads`` > 1)."""
     res = run(repeats, large, only)
-    res["kernel"] = bench_truth.run(stepping_s, {c[0]: c[1:] for c in _cases(large, only)})
+    res["kernel"] = bench_truth.run(stepping_s, {c[0]: c[1:] for c in _cases(large, only)},
+                                    res["stepping_s"])
     if sweep_runs:
         res["sweep"] = sweep(sweep_runs, res["setup_share"].get(SWEEP[2]))
     if threads > 1:

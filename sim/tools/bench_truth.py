@@ -7,8 +7,10 @@ onboard programs), one run each profiled with ``cProfile``, held to one core: th
 seconds inside the generated kernel (the deployed kernel's calls through
 codegen/binding.py, the prescribed one's ``SwarmKernel.run`` and ``outputs``), over the
 run's vehicle-steps (followers × plant RK4 steps), and each over the prescribed
-kernel's. A kernel call is one C call, so the profiler adds nothing inside it; the
-Python around the kernel (the network, the recorder) is what the stepping adds to it.
+kernel's; and the seconds of stepping per vehicle-step of the same runs unprofiled (the
+bench's medians), each over the 5-DOF run's. A kernel call is one C call, so the
+profiler adds nothing inside it; the Python around the kernel (the network, the
+recorder) is what the stepping adds to it.
 """
 from __future__ import annotations
 
@@ -34,7 +36,7 @@ def _seconds(stats: pstats.Stats, suffix: str, name: str, own: bool) -> float:
 
 def kernel_seconds(stepping_s: Callable[..., tuple[float, dict]], case: tuple
                    ) -> tuple[float, float, int]:
-    """(seconds in the kernel, seconds of stepping, vehicle-steps) of one profiled run
+    """(seconds in the kernel, seconds of stepping (profiled), vehicle-steps) of one run
     of ``case`` by ``stepping_s`` (``bench_deployed.stepping_s`` and a case of its
     ``CASES`` less the label)."""
     prof = cProfile.Profile()
@@ -48,18 +50,20 @@ def kernel_seconds(stepping_s: Callable[..., tuple[float, dict]], case: tuple
     return kernel, stepping, info["vehicle_steps"]
 
 
-def run(stepping_s: Callable[..., tuple[float, dict]], cases: dict[str, tuple]) -> dict:
+def run(stepping_s: Callable[..., tuple[float, dict]], cases: dict[str, tuple],
+        stepping: dict[str, float]) -> dict:
     """For each of ``CASES`` in ``cases`` (label -> case, run by ``stepping_s``): the
-    kernel's ns per vehicle-step, its share of the stepping and its cost over the 5-DOF
-    kernel's."""
+    kernel's ns per vehicle-step (a profiled run), its share of the stepping (the
+    unprofiled seconds ``stepping`` by label: the profiler slows the Python around
+    the kernel) and both over the 5-DOF kernel's."""
     out = {}
     for label in CASES:
-        if label not in cases:
+        if label not in cases or label not in stepping:
             continue
-        kernel, stepping, steps = kernel_seconds(stepping_s, cases[label])
+        kernel, _, steps = kernel_seconds(stepping_s, cases[label])
         out[label] = {"kernel_ns_per_vehicle_step": 1e9 * kernel / steps,
-                      "stepping_ns_per_vehicle_step": 1e9 * stepping / steps,
-                      "kernel_share": kernel / stepping}
+                      "stepping_ns_per_vehicle_step": 1e9 * stepping[label] / steps,
+                      "kernel_share": kernel / stepping[label]}
     base = out.get(CASES[0])
     for v in out.values():
         if base is not None:
