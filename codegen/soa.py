@@ -32,6 +32,8 @@ from collections.abc import Iterable
 
 import casadi as ca
 
+from auvswarm.codegen import schedule
+
 #: Flags under which the loops vectorize, values unchanged: no errno, no traps, and sin
 #: and cos not fused into one complex sincos (gcc does not vectorize complex values).
 SIMD_FLAGS = ("-fopenmp-simd", "-fno-math-errno", "-fno-trapping-math",
@@ -161,7 +163,8 @@ def _pointers(n_in: int, n_out: int, statements: list[str]) -> list[str]:
 
 
 def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
-                rows: Iterable[int] | None = None, lanes: int = 1) -> str:
+                rows: Iterable[int] | None = None, lanes: int = 1,
+                group_calls: bool = False) -> str:
     """C of ``name(s, count, arg, res)``: ``f`` for vehicles v = 0..count−1 (SoA with row
     stride s, see the module).
 
@@ -182,6 +185,11 @@ def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
         swarm driver's whole vectors). With ``lanes`` > 1 the loop tells the compiler so,
         and gcc emits no remainder loops (half the code of a loop); calling it with
         another ``count`` is then undefined behaviour.
+    group_calls : bool
+        Order the loop body's statements by ``schedule.by_calls`` (the math library's
+        calls of a level together, the other statements just before their readers):
+        fewer values live across the calls, the same values bit for bit; default the
+        SX algorithm's order.
 
     Raises
     ------
@@ -199,12 +207,12 @@ def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
     head = (f"/* {f.name()}: {', '.join(f.name_in())} -> {', '.join(f.name_out())}; shared: "
             f"{', '.join(shared) or 'none'} */")
     return _loop(head, name, _pointers(f.n_in(), f.n_out(), hoisted + body), hoisted, body,
-                 lanes)
+                 lanes, group_calls)
 
 
 def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterable[str] = (),
                after: tuple[ca.Function, str, list[int], list[int]] | None = None,
-               lanes: int = 1) -> str:
+               lanes: int = 1, group_calls: bool = False) -> str:
     """C of ``name(s, count, arg, res)``: ``then(first(a)[0], b)`` in one loop over the
     vehicles, ``first``'s output held in locals (never stored): each statement is one of
     ``vector_loop(first)`` or ``vector_loop(then)``, so the values are theirs bit for bit.
@@ -214,8 +222,8 @@ def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterabl
     ``after = (g, feed, rows, g_rows)``: also ``g`` in the same loop, its input named
     ``feed`` being ``then``'s first output (held in locals), its other inputs the loop's
     inputs of the same names; then only ``rows`` of ``then``'s first output are stored
-    (result 0) and ``g_rows`` of ``g``'s first output (result 1). ``lanes``: as
-    ``vector_loop``'s.
+    (result 0) and ``g_rows`` of ``g``'s first output (result 1). ``lanes``,
+    ``group_calls``: as ``vector_loop``'s.
     """
     _check_columns(first)
     _check_columns(then)
@@ -245,11 +253,11 @@ def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterabl
     head = (f"/* {then.name()}({first.name()}(...)): {', '.join(names)} -> "
             f"{', '.join(then.name_out())}; shared: {', '.join(shared) or 'none'} */")
     return _loop(head, name, _pointers(len(names), n_out, hoisted + body), hoisted, body,
-                 lanes)
+                 lanes, group_calls)
 
 
 def _loop(head: str, name: str, pointers: list[str], hoisted: list[str], body: list[str],
-          lanes: int = 1) -> str:
+          lanes: int = 1, group_calls: bool = False) -> str:
     # the trip count's promise lets gcc drop the vector and scalar remainder loops (gcc 12
     # does with this order of the two tests, not with count <= 0 first)
     promise = ([f"  if (count % {lanes} != 0 || count <= 0) __builtin_unreachable();"]
@@ -260,7 +268,8 @@ def _loop(head: str, name: str, pointers: list[str], hoisted: list[str], body: l
          "double* const* res) {",
          *pointers, *("  " + s for s in hoisted), *promise,
          "  #pragma omp simd", "  for (casadi_int v = 0; v < count; ++v) {",
-         *("    " + s for s in body), "  }", "}", ""])
+         *("    " + s for s in (schedule.by_calls(body) if group_calls else body)),
+         "  }", "}", ""])
 
 
 def scalar_function(f: ca.Function, name: str) -> str:

@@ -123,13 +123,17 @@ def _stage_loops(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> lis
     stages = sorted(k for k in F if k.startswith("stage"))
     rows = _edge_rows(F["edge"])
     eta, other = _rk4_rows(F, *swarm.eta_rows(method, veh))
-    loops = [soa.vector_loop(F["rhs"], "k_rhs", kernels.SHARED_INPUTS, lanes=LANES)]
+    # every loop: whole vectors of LANES, the math library's calls grouped
+    # (codegen/schedule.py: fewer values spilled around the calls)
+    loops = [soa.vector_loop(F["rhs"], "k_rhs", kernels.SHARED_INPUTS, lanes=LANES,
+                             group_calls=True)]
     for k in stages:
         j = k[len("stage"):]
         # the last stage also runs rk4's rows that need no solved rate (other)
         after = (F["rk4"], f"k{len(stages) + 1}", eta, other) if k == stages[-1] else None
         loops.append(soa.fused_loop(F[k], F["rhs"], f"k_rate{j}",
-                                    ("dt", *kernels.SHARED_INPUTS), after=after, lanes=LANES))
+                                    ("dt", *kernels.SHARED_INPUTS), after=after,
+                                    lanes=LANES, group_calls=True))
         loops.append(soa.vector_loop(F[k], f"k_proj{j}", ("dt",), rows=rows, lanes=LANES))
     loops.append(soa.vector_loop(F["rk4"], "k_rk4_eta", ("dt",), rows=eta, lanes=LANES))
     loops.append("static const auvswarm_loop AUVSWARM_RATE[] = {k_rhs, "
@@ -142,7 +146,8 @@ def _stage_loops(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> lis
 def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
             ) -> dict[str, bytes]:
     """``{name}.c`` and ``{name}.h`` of the swarm kernel of ``method`` on ``veh``."""
-    loops = [soa.vector_loop(F["outputs"], "k_outputs", kernels.SHARED_INPUTS, lanes=LANES),
+    loops = [soa.vector_loop(F["outputs"], "k_outputs", kernels.SHARED_INPUTS, lanes=LANES,
+                             group_calls=True),
              soa.scalar_function(F["leader"], "k_leader"),
              soa.scalar_function(F["times"], "k_times"),
              soa.edge_sum(F["edge"], "k_edge")]
@@ -150,7 +155,7 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
                      for f in ("swarm_pool.c", "swarm_driver.c"))
     if "sample" in F:
         loops.append(soa.vector_loop(F["sample"], "k_sample", ("t", "dt", "lp", "prm"),
-                                     lanes=LANES))
+                                     lanes=LANES, group_calls=True))
     typedef = ("typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, "
                "double* const*);\n")
     body = driver.replace(typedef, "")

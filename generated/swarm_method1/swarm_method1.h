@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:934781059280bebd960f39521475003af9971849030eead80c3a31850181a6a1
+ * model content hash: sha256:0c89a0517de12863c0253086412c76fd498c6fe43a575603605b7ca7e246c28d
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
