@@ -59,18 +59,29 @@ static casadi_int auvswarm_count(casadi_int n, casadi_int t0) {
   return rest < AUVSWARM_TILE ? rest : AUVSWARM_TILE;
 }
 
-/* plain (rows x n) -> tiled, the lanes past n as follower n - 1 */
+/* plain (rows x n) -> tiled, the lanes past n as follower n - 1: a tile's row is one
+ * contiguous copy (the index arithmetic of AUVSWARM_AT element by element cost more
+ * than the copy) */
 static void auvswarm_pack(const double* src, casadi_int rows, casadi_int n, double* dst) {
-  casadi_int r, v, end = auvswarm_count(n, (n - 1) / AUVSWARM_TILE * AUVSWARM_TILE)
-                         + (n - 1) / AUVSWARM_TILE * AUVSWARM_TILE;
-  for (r = 0; r < rows; ++r)
-    for (v = 0; v < end; ++v) dst[AUVSWARM_AT(rows, r, v)] = src[r * n + (v < n ? v : n - 1)];
+  casadi_int t0, r, v, w, end;
+  for (t0 = 0; t0 < n; t0 += AUVSWARM_TILE) {
+    w = n - t0 < AUVSWARM_TILE ? n - t0 : AUVSWARM_TILE;
+    end = auvswarm_count(n, t0);
+    for (r = 0; r < rows; ++r) {
+      double* d = dst + t0 * rows + r * AUVSWARM_TILE;
+      memcpy(d, src + r * n + t0, (size_t)w * sizeof(double));
+      for (v = w; v < end; ++v) d[v] = d[w - 1];
+    }
+  }
 }
 
 static void auvswarm_unpack(const double* src, casadi_int rows, casadi_int n, double* dst) {
-  casadi_int r, v;
-  for (r = 0; r < rows; ++r)
-    for (v = 0; v < n; ++v) dst[r * n + v] = src[AUVSWARM_AT(rows, r, v)];
+  casadi_int t0, r, w;
+  for (t0 = 0; t0 < n; t0 += AUVSWARM_TILE) {
+    w = n - t0 < AUVSWARM_TILE ? n - t0 : AUVSWARM_TILE;
+    for (r = 0; r < rows; ++r)
+      memcpy(dst + r * n + t0, src + t0 * rows + r * AUVSWARM_TILE, (size_t)w * sizeof(double));
+  }
 }
 
 static casadi_int auvswarm_ntiles(const auvswarm_swarm* s) {
@@ -226,13 +237,17 @@ static void auvswarm_inputs(const auvswarm_swarm* s, const double* x, const doub
  * (k_rate_j: the stage combination and the rate in one loop, from X and K_0..K_(j-1)),
  * then the coupling solve; K holds the NSTAGE rates, rows of NX * padded(n) each. The
  * last stage's loop also writes into Xs the rows of rk4 that need no solved rate (and of
- * its rate only the eta rows, all the solve and k_rk4_eta read). */
+ * its rate only the eta rows, all the solve and k_rk4_eta read). With O (stage 0 of a
+ * logged step) the loop is k_rhs_out, which also writes the logged outputs at X into the
+ * tiled O (NOUT rows): the log's loop and sums ran the same arithmetic on the same
+ * inputs a second time. */
 static void auvswarm_rate(const auvswarm_swarm* s, int j, const double* X, double* K,
-                          double dt, double t, double* Xs) {
+                          double dt, double t, double* Xs, double* O) {
   casadi_int rows[AUVSWARM_MAXIN], vrows[AUVSWARM_NSUMIN + 7], zrows[1] = {AUVSWARM_NX};
-  casadi_int krows[2] = {AUVSWARM_NX, AUVSWARM_NX}, na = 0, i, np = auvswarm_padded(s->n);
+  casadi_int krows[AUVSWARM_MAXOUT] = {AUVSWARM_NX, AUVSWARM_NX}, na = 0, i, at = 0;
+  casadi_int np = auvswarm_padded(s->n), nres = j + 1 < AUVSWARM_NSTAGE ? 1 : 2;
   const double *arg[AUVSWARM_MAXIN], *varg[AUVSWARM_NSUMIN + 7];
-  double *Z = auvswarm_w(s, W_Z), *res[2] = {K + j * AUVSWARM_NX * np, Xs};
+  double *Z = auvswarm_w(s, W_Z), *res[AUVSWARM_MAXOUT] = {K + j * AUVSWARM_NX * np, Xs};
   arg[na] = X; rows[na++] = AUVSWARM_NX;          /* stage j's inputs: x, k1..kj, dt */
   for (i = 0; i < j; ++i) { arg[na] = K + i * AUVSWARM_NX * np; rows[na++] = AUVSWARM_NX; }
   if (j > 0) {
@@ -242,8 +257,14 @@ static void auvswarm_rate(const auvswarm_swarm* s, int j, const double* X, doubl
   auvswarm_sums(s, j > 0 ? Z : X, auvswarm_w(s, W_Y));
   auvswarm_inputs(s, X, &t, varg, vrows);
   for (i = 1; i < AUVSWARM_NSUMIN + 7; ++i) { arg[na] = varg[i]; rows[na++] = vrows[i]; }
-  auvswarm_tiles(s, AUVSWARM_RATE[j], (int)na, arg, rows, j + 1 < AUVSWARM_NSTAGE ? 1 : 2, res,
-                 krows);
+  if (O && j == 0) {
+    for (nres = 1; nres <= AUVSWARM_NOUTIN; ++nres) {
+      res[nres] = O + at * AUVSWARM_TILE; krows[nres] = AUVSWARM_NOUT;
+      at += AUVSWARM_OUTROWS[nres - 1];
+    }
+  }
+  auvswarm_tiles(s, O && j == 0 ? k_rhs_out : AUVSWARM_RATE[j], (int)na, arg, rows, (int)nres,
+                 res, krows);
   auvswarm_solve(s, res[0]);
 }
 
@@ -263,9 +284,10 @@ static void auvswarm_sample(const auvswarm_swarm* s, const double* Xs, double t,
 #endif
 
 /* one RK4 step of dt from t of the tiled state X: the buffer that holds the new state
- * (Xs, the other buffer; X itself for a vehicle with sensors) */
+ * (Xs, the other buffer; X itself for a vehicle with sensors); O: NULL, or the tiled
+ * buffer of the logged outputs at (X, t) (auvswarm_rate) */
 static double* auvswarm_step(const auvswarm_swarm* s, double* X, double* Xs, double t,
-                             double dt) {
+                             double dt, double* O) {
   casadi_int j, np = auvswarm_padded(s->n), rows[AUVSWARM_NSTAGE + 2], xrows[1] = {AUVSWARM_NX};
   double* K = auvswarm_w(s, W_K);
   double ts[AUVSWARM_NSTAGE];
@@ -274,7 +296,7 @@ static double* auvswarm_step(const auvswarm_swarm* s, double* X, double* Xs, dou
   const double* arg[AUVSWARM_NSTAGE + 2];   /* rk4's: x, k1..kNSTAGE, dt */
   double* res[1] = {Xs};
   k_times(targ, tres);
-  for (j = 0; j < AUVSWARM_NSTAGE; ++j) auvswarm_rate(s, (int)j, X, K, dt, ts[j], Xs);
+  for (j = 0; j < AUVSWARM_NSTAGE; ++j) auvswarm_rate(s, (int)j, X, K, dt, ts[j], Xs, O);
   arg[0] = X; rows[0] = AUVSWARM_NX;
   for (j = 0; j < AUVSWARM_NSTAGE; ++j) {
     arg[1 + j] = K + j * AUVSWARM_NX * np; rows[1 + j] = AUVSWARM_NX;
@@ -289,23 +311,31 @@ static double* auvswarm_step(const auvswarm_swarm* s, double* X, double* Xs, dou
 #endif
 }
 
-/* the logged outputs at the tiled state X and t into the caller's out (NOUT x n), lead */
+/* the tiled outputs O into the caller's out (NOUT x n), the leader's at t into lead */
+static void auvswarm_logged(const auvswarm_swarm* s, const double* O, double t, double* out,
+                            double* lead) {
+  casadi_int r, at = 0;
+  const double* larg[2] = {&t, s->lp};
+  double* lres[AUVSWARM_NLEADIN];
+  auvswarm_unpack(O, AUVSWARM_NOUT, s->n, out);
+  for (r = 0; r < AUVSWARM_NLEADIN; ++r) { lres[r] = lead + at; at += AUVSWARM_LEADROWS[r]; }
+  k_leader(larg, lres);
+}
+
+/* the logged outputs at the tiled state X and t into the caller's out (NOUT x n), lead,
+ * without a step (a step's own log: auvswarm_step's O) */
 static void auvswarm_log(const auvswarm_swarm* s, const double* X, double t, double* out,
                          double* lead) {
   casadi_int r, at = 0, rows[AUVSWARM_NSUMIN + 7], orows[AUVSWARM_NOUTIN];
   const double* arg[AUVSWARM_NSUMIN + 7];
   double *res[AUVSWARM_NOUTIN], *O = auvswarm_w(s, W_OUT);
-  const double* larg[2] = {&t, s->lp};
-  double* lres[AUVSWARM_NLEADIN];
   auvswarm_sums(s, X, auvswarm_w(s, W_Y));
   auvswarm_inputs(s, X, &t, arg, rows);
   for (r = 0; r < AUVSWARM_NOUTIN; ++r) {
     res[r] = O + at * AUVSWARM_TILE; orows[r] = AUVSWARM_NOUT; at += AUVSWARM_OUTROWS[r];
   }
   auvswarm_tiles(s, k_outputs, AUVSWARM_NSUMIN + 7, arg, rows, AUVSWARM_NOUTIN, res, orows);
-  auvswarm_unpack(O, AUVSWARM_NOUT, s->n, out);
-  for (r = 0, at = 0; r < AUVSWARM_NLEADIN; ++r) { lres[r] = lead + at; at += AUVSWARM_LEADROWS[r]; }
-  k_leader(larg, lres);
+  auvswarm_logged(s, O, t, out, lead);
 }
 
 static void auvswarm_begin(const auvswarm_swarm* s, const double* X) {
@@ -369,34 +399,33 @@ static void auvswarm_timed(const auvswarm_swarm* s, casadi_int threads, int prob
   }
 }
 
-/* L logged intervals of m steps from X (in place): at the start of interval l the state
- * goes to X_log + l NX n (unless X_log is NULL: no log), the outputs to out + l NOUT n
- * and lead + l NLEAD; step q of the block is at t[q] with the draw dist + row[q] NDIST n
+/* L logged intervals of m >= 1 steps from X (in place): at the start of interval l the
+ * state goes to X_log + l NX n (unless X_log is NULL: no log), the outputs to
+ * out + l NOUT n and lead + l NLEAD (computed by the interval's first step, which reads
+ * the same state); step q of the block is at t[q] with the draw dist + row[q] NDIST n
  * (dist: draws of NDIST x n each, held over several steps, so a block passes each
  * once and a held draw is packed once, not once a step). */
 int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const double* dist,
                  const casadi_int* row, casadi_int L, casadi_int m, double dt, double* X_log,
                  double* out, double* lead) {
   casadi_int n = s->n, l, q, nd = AUVSWARM_NDIST * s->n, packed = -1;
-  double *Xt = auvswarm_w(s, W_XT), *Xn = auvswarm_w(s, W_XS), *next, t0;
+  double *Xt = auvswarm_w(s, W_XT), *Xn = auvswarm_w(s, W_XS), *O = auvswarm_w(s, W_OUT);
+  double *next, t0;
   auvswarm_swarm now = *s;   /* s with the threads of this step */
   int probe;
   auvswarm_begin(s, X);
   for (l = 0; l < L; ++l) {
-    if (X_log) {
-      auvswarm_unpack(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
-      if (row[l * m] != packed)
-        auvswarm_pack(dist + (packed = row[l * m]) * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
-      auvswarm_log(&now, Xt, t[l * m], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
-    }
+    if (X_log) auvswarm_unpack(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
     for (q = l * m; q < (l + 1) * m; ++q) {
       now.threads = auvswarm_choose(s, &probe);
       t0 = s->tune ? auvswarm_clock() : 0.0;
       if (row[q] != packed)
         auvswarm_pack(dist + (packed = row[q]) * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
-      next = auvswarm_step(&now, Xt, Xn, t[q], dt);
+      next = auvswarm_step(&now, Xt, Xn, t[q], dt, X_log && q == l * m ? O : NULL);
       if (next != Xt) { Xn = Xt; Xt = next; }
       if (s->tune) auvswarm_timed(s, now.threads, probe, auvswarm_clock() - t0);
+      if (X_log && q == l * m)
+        auvswarm_logged(&now, O, t[q], out + l * AUVSWARM_NOUT * n, lead + l * AUVSWARM_NLEAD);
     }
   }
   auvswarm_unpack(Xt, AUVSWARM_NX, n, X);

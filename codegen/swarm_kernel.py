@@ -97,7 +97,8 @@ def _macros(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> str:
             "AUVSWARM_MAXIN": max([f.n_in() for f in F.values()]   # k_rate{j}: two in one
                                   + [F["rhs"].n_in() + f.n_in() - 1 for k, f in F.items()
                                      if k.startswith("stage")]),
-            "AUVSWARM_MAXOUT": max(f.n_out() for f in F.values())}
+            "AUVSWARM_MAXOUT": max([f.n_out() for f in F.values()]   # k_rhs_out: both
+                                   + [F["rhs"].n_out() + F["outputs"].n_out()])}
     lines = [f"#define {k} {v}" for k, v in defs.items()]
     if "sample" in F:   # the driver's sample-and-hold after each step (swarm_driver.c)
         lines.append("#define AUVSWARM_SAMPLED 1")
@@ -109,6 +110,16 @@ def _macros(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> str:
               "#define AUVSWARM_AT(rows, r, v) (((v) / AUVSWARM_TILE) * (rows) * AUVSWARM_TILE "
               "+ (r) * AUVSWARM_TILE + (v) % AUVSWARM_TILE)"]
     return "\n".join(lines) + "\n"
+
+
+def _with_outputs(rhs: ca.Function, outputs: ca.Function) -> ca.Function:
+    """``rhs`` and ``outputs`` (the same inputs) as one function: its outputs rhs's,
+    then outputs'; each one's expression as it is (no operation changed)."""
+    if rhs.name_in() != outputs.name_in():
+        raise ValueError(f"{rhs.name()} and {outputs.name()}: not the same inputs")
+    ins = [ca.SX.sym(rhs.name_in(i), rhs.sparsity_in(i)) for i in range(rhs.n_in())]
+    return ca.Function("rhs_outputs", ins, [*rhs.call(ins), *outputs.call(ins)],
+                       rhs.name_in(), [*rhs.name_out(), *outputs.name_out()])
 
 
 def _stage_loops(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> list[str]:
@@ -126,7 +137,10 @@ def _stage_loops(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> lis
     # every loop: whole vectors of LANES, the math library's calls grouped
     # (codegen/schedule.py: fewer values spilled around the calls)
     loops = [soa.vector_loop(F["rhs"], "k_rhs", kernels.SHARED_INPUTS, lanes=LANES,
-                             group_calls=True)]
+                             group_calls=True),
+             # a logged step's first rate with the log's outputs (swarm_driver.c)
+             soa.vector_loop(_with_outputs(F["rhs"], F["outputs"]), "k_rhs_out",
+                             kernels.SHARED_INPUTS, lanes=LANES, group_calls=True)]
     for k in stages:
         j = k[len("stage"):]
         # the last stage also runs rk4's rows that need no solved rate (other)

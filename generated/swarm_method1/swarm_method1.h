@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:0c89a0517de12863c0253086412c76fd498c6fe43a575603605b7ca7e246c28d
+ * model content hash: sha256:7dd91b982d6170dc1430cccb5ef041535b8f74b3fc55395272243ee709f54557
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2

@@ -20,15 +20,17 @@ from auvswarm.model.registry import METHODS
 
 def _weighted_loops(m: int, degree: float) -> list[tuple[str, str, float]]:
     """(name, C text, runs per vehicle-step) of each of the kernel's emitted loops: the
-    rates and projections once a step, the log's loop once every ``m`` steps, the edge
-    term ``degree`` times a sum and a sum for each rate (k_leader, k_times: once a step
-    for the whole swarm, weight 0)."""
+    rates, projections and the last rows of rk4 once a step, the first rate of a logged
+    step with the log's outputs in one loop (k_rhs_out) once every ``m`` steps and k_rhs
+    in the other steps, the edge term ``degree`` times a sum and a sum for each rate but
+    the log's (k_outputs: only for the outputs without a step; k_leader, k_times: once a
+    step for the whole swarm; weight 0)."""
     src = swarm_kernel.swarm_kernel(METHODS["M1"]).sources()["swarm_method1.c"].decode()
     loops = {m_.group(1): part.split("\n}\n", 1)[0]
              for part in re.split(r"\n(?=static (?:inline )?void k_)", src)
              if (m_ := re.match(r"static (?:inline )?void k_(\w+)", part))}
     stages = 1 + sum(k.startswith("rate") for k in loops)   # k_rhs, then k_rate1..
-    weights = {"rhs": 1.0, "rk4": 1.0, "sample": 1.0, "outputs": 1.0 / m,
+    weights = {"rhs": 1.0 - 1.0 / m, "rhs_out": 1.0 / m, "rk4_eta": 1.0, "sample": 1.0,
                "edge": stages * degree}
     return [(key, text, weights.get(key, 1.0 if key.startswith(("rate", "proj")) else 0.0))
             for key, text in loops.items()]
