@@ -7,13 +7,19 @@ the same expression (as gcc's common-subexpression elimination at best would, op
 of + and * in either order), by class: arithmetic, division, square root, each
 transcendental function; loads, stores and copies are not counted. ``costs(work)`` emits
 one loop per class holding ``WIDTH`` independent operations of that class per vehicle
-(arithmetic: ``DEPTH`` multiplications each, so that it is bound by the arithmetic units,
-not by loads and stores), compiles it twice (``BUILDS``: scalar code with the scalar
-libm, and the swarm kernel's flags with libmvec) and times it over ``N`` vehicles,
-the best of several: seconds per operation and element, the memory class (a copy)
-subtracted from the others. Counts priced at those costs are a lower bound on a loop's
-time (each counted operation is at least one instruction, at its best throughput; no
-memory traffic): the compute roofline of sim/tools/bench.py.
+(arithmetic, division and square root: ``DEPTH`` of them in a chain each, so that it is
+bound by the arithmetic units, not by loads and stores), compiles it twice (``BUILDS``:
+scalar code with the scalar libm, and the swarm kernel's flags with libmvec) and times
+it over ``N`` vehicles, the best of several: seconds per operation and element, less
+the time of a move of the same inputs and output (a copy for one input, a sum for two:
+at least the probe's own loads and stores). The rows are ``STRIDE`` doubles apart, not
+a multiple of 4 KiB: ``WIDTH`` rows at such a distance share the L1 cache's sets, and a
+copy ran 9x slower, which priced the memory above some probes and those at zero.
+A probe's time is at most its operations' time plus its memory traffic, and the move's
+at least that traffic, so the difference, over the operations, is at most an
+operation's time at its best throughput: counts priced at those costs are a lower bound
+on a loop's time (each counted operation is at least one instruction; no memory
+traffic): the compute roofline of sim/tools/bench.py.
 
 The memory term: ``loop_bytes(c_text)``, the bytes one vehicle's elements of the loop's
 arrays occupy (each element read or written counted once, write-allocate reads and
@@ -28,6 +34,7 @@ import ctypes
 import re
 import time
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 
 import casadi as ca
@@ -41,8 +48,14 @@ _CLASSES = {"OP_DIV": "div", "OP_INV": "div", "OP_SQRT": "sqrt", "OP_INPUT": "me
             **{f"OP_{fn.upper()}": fn for fn in _TRANSCENDENTAL}}
 _OPS = {getattr(ca, k): k for k in dir(ca) if k.startswith("OP_")}
 #: Independent operations per vehicle in a calibration loop, vehicles per call, and the
-#: multiplications in a row of the arithmetic probe.
+#: operations in a chain of the arithmetic, division and square-root probes.
 WIDTH, N, DEPTH = 16, 4096, 64
+#: The distance of a probe's rows, in doubles: N and a few cache lines (see the module).
+STRIDE = N + 40
+#: The probes of a chain of DEPTH operations; the probes of two inputs (their move is a
+#: sum, ``"move2"``).
+_CHAINED = {"arith", "div", "sqrt"}
+_TWO_INPUTS = {"arith", "div", "atan2", "pow"}
 _CALLS = {"sin", "cos", "tan", "asin", "acos", "atan", "tanh", "sinh", "cosh", "exp", "log",
           "sqrt", "atan2", "pow"}
 #: The two builds: (flags, libraries).
@@ -65,11 +78,11 @@ def op_counts(f: ca.Function) -> Counter:
     return c
 
 
-def _chains(x: ca.SX, y: ca.SX) -> ca.SX:
-    """WIDTH chains of DEPTH multiplications, interleaved (step d of every chain, then step
+def _chains(x: ca.SX, y: ca.SX, op: Callable[[ca.SX, ca.SX], ca.SX]) -> ca.SX:
+    """WIDTH chains of DEPTH operations ``op``, interleaved (step d of every chain, then step
     d + 1): independent operations follow one another, so throughput, not latency, bounds."""
     for _ in range(DEPTH):
-        x = x * y
+        x = op(x, y)
     return x
 
 
@@ -149,11 +162,13 @@ def bandwidth(work: Path, sizes: list[int], repeats: int = 9) -> dict[int, float
 
 def _probe(cls: str) -> ca.Function:
     x, y = ca.SX.sym("x", WIDTH), ca.SX.sym("y", WIDTH)
-    if cls == "arith":
-        return ca.Function("probe_arith", [x, y], [_chains(x, y)])
-    ops = {"memory": lambda a, b: a, "div": lambda a, b: a / b,
-           "sqrt": lambda a, b: ca.sqrt(a), "atan2": ca.atan2, "pow": lambda a, b: a ** b}
+    # y in (0.1, 0.9): a chain of products or quotients stays normal over DEPTH steps
+    ops = {"memory": lambda a, b: a, "move2": lambda a, b: a + b, "arith": lambda a, b: a * b,
+           "div": lambda a, b: a / b, "sqrt": lambda a, b: ca.sqrt(a), "atan2": ca.atan2,
+           "pow": lambda a, b: a ** b}
     op = ops.get(cls, lambda a, b: getattr(ca, cls)(a))
+    if cls in _CHAINED:
+        return ca.Function(f"probe_{cls}", [x, y], [_chains(x, y, op)])
     return ca.Function(f"probe_{cls}", [x, y], [ca.vertcat(*(op(x[i], y[i]) for i in range(WIDTH)))])
 
 
@@ -161,7 +176,8 @@ def _library(work: Path, name: str, classes: list[str]) -> ctypes.CDLL:
     flags, libs = BUILDS[name]
     src = soa.PREAMBLE + "".join(
         soa.vector_loop(_probe(c), f"k_{c}") + f"void probe_{c}(casadi_int n, const double* "
-        f"const* arg, double* const* res) {{ k_{c}(n, n, arg, res); }}\n" for c in classes)
+        f"const* arg, double* const* res) {{ k_{c}({STRIDE}, n, arg, res); }}\n"
+        for c in classes)
     built = build.build_sources(f"calibrate_{name}", {f"calibrate_{name}.c": src.encode()},
                                 work, build.find_compiler(), build.CFLAGS + flags, libs)
     return ctypes.CDLL(str(built.library))
@@ -181,17 +197,18 @@ def _seconds(fn, arg, res, repeats: int = 30) -> float:
 
 def costs(work: Path) -> dict[str, dict[str, float]]:
     """Seconds per operation per vehicle of each class, per build of ``BUILDS``."""
-    classes = ["memory", "arith", "div", "sqrt", *_TRANSCENDENTAL]
+    classes = ["memory", "move2", "arith", "div", "sqrt", *_TRANSCENDENTAL]
     rng = np.random.default_rng(0)
-    bufs = [rng.uniform(0.1, 0.9, (WIDTH, N)) for _ in range(2)] + [np.zeros((WIDTH, N))]
+    bufs = ([rng.uniform(0.1, 0.9, (WIDTH, STRIDE)) for _ in range(2)]
+            + [np.zeros((WIDTH, STRIDE))])
     arg = (ctypes.c_void_p * 2)(bufs[0].ctypes.data, bufs[1].ctypes.data)
     res = (ctypes.c_void_p * 1)(bufs[2].ctypes.data)
     out = {}
     for name in BUILDS:
         lib = _library(work, name, classes)
         per = {c: _seconds(getattr(lib, f"probe_{c}"), arg, res) / (N * WIDTH) for c in classes}
-        move = per["memory"]   # one input and one output an element, as every probe
-        out[name] = {c: move / 2 if c == "memory" else
-                     max(v - move, 0.0) / (DEPTH if c == "arith" else 1)
-                     for c, v in per.items()}
+        out[name] = {c: per["memory"] / 2 if c == "memory" else
+                     max(v - per["move2" if c in _TWO_INPUTS else "memory"], 0.0)
+                     / (DEPTH if c in _CHAINED else 1)
+                     for c, v in per.items() if c != "move2"}
     return out
