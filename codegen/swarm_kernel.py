@@ -107,8 +107,9 @@ def _macros(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> str:
     lines += [f"static const casadi_int {k}[] = {{{', '.join(map(str, v))}}};"
               for k, v in arrays.items()]
     lines += [f"#define AUVSWARM_TILE {TILE}", f"#define AUVSWARM_LANES {LANES}",
-              "#define AUVSWARM_AT(rows, r, v) (((v) / AUVSWARM_TILE) * (rows) * AUVSWARM_TILE "
-              "+ (r) * AUVSWARM_TILE + (v) % AUVSWARM_TILE)"]
+              # v >= 0: unsigned, so / and % are a shift and a mask (signed: a fix-up each)
+              "#define AUVSWARM_AT(rows, r, v) ((size_t)(v) / AUVSWARM_TILE * (rows) * "
+              "AUVSWARM_TILE + (r) * AUVSWARM_TILE + (size_t)(v) % AUVSWARM_TILE)"]
     return "\n".join(lines) + "\n"
 
 

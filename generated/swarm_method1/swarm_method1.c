@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:7dd91b982d6170dc1430cccb5ef041535b8f74b3fc55395272243ee709f54557
+ * model content hash: sha256:2024ade40b1e6e1959fa2c377c25482c62b3c2fa126007c9b931c6cb00141d8b
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -60,7 +60,7 @@ static const casadi_int AUVSWARM_OUTROWS[] = {3, 3, 3, 5, 3, 6};
 static const casadi_int AUVSWARM_LEADROWS[] = {3, 3};
 #define AUVSWARM_TILE 64
 #define AUVSWARM_LANES 8
-#define AUVSWARM_AT(rows, r, v) (((v) / AUVSWARM_TILE) * (rows) * AUVSWARM_TILE + (r) * AUVSWARM_TILE + (v) % AUVSWARM_TILE)
+#define AUVSWARM_AT(rows, r, v) ((size_t)(v) / AUVSWARM_TILE * (rows) * AUVSWARM_TILE + (r) * AUVSWARM_TILE + (size_t)(v) % AUVSWARM_TILE)
 
 /* rhs: x, deg, nbr_eta, nbr_rel, b, t, lp, D_off, dist, prm -> x_dot; shared: t, lp, prm */
 static void k_rhs(casadi_int s, casadi_int count, const double* const* arg, double* const* res) {

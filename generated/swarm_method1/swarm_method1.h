@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:7dd91b982d6170dc1430cccb5ef041535b8f74b3fc55395272243ee709f54557
+ * model content hash: sha256:2024ade40b1e6e1959fa2c377c25482c62b3c2fa126007c9b931c6cb00141d8b
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
