@@ -115,3 +115,20 @@ def test_scenario_points_time_the_run_idle_and_busy():
     for r in rows:
         assert r["n_followers"] == 6 and r["sim_s"] == 0.05 and r["loop_s"] > 0
         assert r["real_time_factor"] == 0.05 / r["loop_s"]
+
+
+def test_each_probe_is_priced_against_the_move_of_its_own_inputs():
+    """A probe's price is its time less a move of the same inputs (a copy, or a sum of
+    two): so the probes that read y are the two-input ones; the chained ones hold DEPTH
+    operations an element; the rows are not a multiple of 4 KiB apart (512 doubles)."""
+    for cls in ["arith", "div", "sqrt", *calibrate._TRANSCENDENTAL]:
+        f = calibrate._probe(cls)
+        x, y = (ca.SX.sym(k, calibrate.WIDTH) for k in "xy")
+        out = f(x, y)
+        assert ca.depends_on(out, y) == (cls in calibrate._TWO_INPUTS), cls
+        ops = calibrate.op_counts(f)
+        assert ops["memory"] == 2 * calibrate.WIDTH + (calibrate.WIDTH if ca.depends_on(out, y)
+                                                       else 0), cls
+        depth = calibrate.DEPTH if cls in calibrate._CHAINED else 1
+        assert ops[cls] == depth * calibrate.WIDTH, cls
+    assert calibrate.STRIDE >= calibrate.N and calibrate.STRIDE % 512 != 0
