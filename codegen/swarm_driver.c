@@ -59,9 +59,17 @@ static casadi_int auvswarm_count(casadi_int n, casadi_int t0) {
   return rest < AUVSWARM_TILE ? rest : AUVSWARM_TILE;
 }
 
-/* plain (rows x n) -> tiled, the lanes past n as follower n - 1: a tile's row is one
- * contiguous copy (the index arithmetic of AUVSWARM_AT element by element cost more
- * than the copy) */
+/* a tile's row: w contiguous doubles (an inline vector copy: at N = 6 a library memcpy
+ * a row, 66 rows a log, cost more than the copies) */
+static inline void auvswarm_row_copy(double* restrict dst, const double* restrict src,
+                                     casadi_int w) {
+  casadi_int v;
+  #pragma omp simd
+  for (v = 0; v < w; ++v) dst[v] = src[v];
+}
+
+/* plain (rows x n) -> tiled, the lanes past n as follower n - 1, a tile's row at a time
+ * (AUVSWARM_AT element by element cost more than the copy) */
 static void auvswarm_pack(const double* src, casadi_int rows, casadi_int n, double* dst) {
   casadi_int t0, r, v, w, end;
   for (t0 = 0; t0 < n; t0 += AUVSWARM_TILE) {
@@ -69,7 +77,7 @@ static void auvswarm_pack(const double* src, casadi_int rows, casadi_int n, doub
     end = auvswarm_count(n, t0);
     for (r = 0; r < rows; ++r) {
       double* d = dst + t0 * rows + r * AUVSWARM_TILE;
-      memcpy(d, src + r * n + t0, (size_t)w * sizeof(double));
+      auvswarm_row_copy(d, src + r * n + t0, w);
       for (v = w; v < end; ++v) d[v] = d[w - 1];
     }
   }
@@ -80,7 +88,7 @@ static void auvswarm_unpack(const double* src, casadi_int rows, casadi_int n, do
   for (t0 = 0; t0 < n; t0 += AUVSWARM_TILE) {
     w = n - t0 < AUVSWARM_TILE ? n - t0 : AUVSWARM_TILE;
     for (r = 0; r < rows; ++r)
-      memcpy(dst + r * n + t0, src + t0 * rows + r * AUVSWARM_TILE, (size_t)w * sizeof(double));
+      auvswarm_row_copy(dst + r * n + t0, src + t0 * rows + r * AUVSWARM_TILE, w);
   }
 }
 

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:2024ade40b1e6e1959fa2c377c25482c62b3c2fa126007c9b931c6cb00141d8b
+ * model content hash: sha256:5362b8fdaecb6f863cd850e0d0b91e5a86656ac20c564618067669ccd96b6e32
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -8659,9 +8659,17 @@ static casadi_int auvswarm_count(casadi_int n, casadi_int t0) {
   return rest < AUVSWARM_TILE ? rest : AUVSWARM_TILE;
 }
 
-/* plain (rows x n) -> tiled, the lanes past n as follower n - 1: a tile's row is one
- * contiguous copy (the index arithmetic of AUVSWARM_AT element by element cost more
- * than the copy) */
+/* a tile's row: w contiguous doubles (an inline vector copy: at N = 6 a library memcpy
+ * a row, 66 rows a log, cost more than the copies) */
+static inline void auvswarm_row_copy(double* restrict dst, const double* restrict src,
+                                     casadi_int w) {
+  casadi_int v;
+  #pragma omp simd
+  for (v = 0; v < w; ++v) dst[v] = src[v];
+}
+
+/* plain (rows x n) -> tiled, the lanes past n as follower n - 1, a tile's row at a time
+ * (AUVSWARM_AT element by element cost more than the copy) */
 static void auvswarm_pack(const double* src, casadi_int rows, casadi_int n, double* dst) {
   casadi_int t0, r, v, w, end;
   for (t0 = 0; t0 < n; t0 += AUVSWARM_TILE) {
@@ -8669,7 +8677,7 @@ static void auvswarm_pack(const double* src, casadi_int rows, casadi_int n, doub
     end = auvswarm_count(n, t0);
     for (r = 0; r < rows; ++r) {
       double* d = dst + t0 * rows + r * AUVSWARM_TILE;
-      memcpy(d, src + r * n + t0, (size_t)w * sizeof(double));
+      auvswarm_row_copy(d, src + r * n + t0, w);
       for (v = w; v < end; ++v) d[v] = d[w - 1];
     }
   }
@@ -8680,7 +8688,7 @@ static void auvswarm_unpack(const double* src, casadi_int rows, casadi_int n, do
   for (t0 = 0; t0 < n; t0 += AUVSWARM_TILE) {
     w = n - t0 < AUVSWARM_TILE ? n - t0 : AUVSWARM_TILE;
     for (r = 0; r < rows; ++r)
-      memcpy(dst + r * n + t0, src + t0 * rows + r * AUVSWARM_TILE, (size_t)w * sizeof(double));
+      auvswarm_row_copy(dst + r * n + t0, src + t0 * rows + r * AUVSWARM_TILE, w);
   }
 }
 

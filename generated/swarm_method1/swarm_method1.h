@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:2024ade40b1e6e1959fa2c377c25482c62b3c2fa126007c9b931c6cb00141d8b
+ * model content hash: sha256:5362b8fdaecb6f863cd850e0d0b91e5a86656ac20c564618067669ccd96b6e32
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
