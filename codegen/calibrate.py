@@ -119,20 +119,28 @@ def loop_bytes(c_text: str) -> int:
     return 8 * (len(loads) + len(stores))
 
 
-#: The read probe (``bandwidth``): ``reads`` vectorized sums of a buffer, each in 8
-#: independent sums (``omp simd reduction`` lets the compiler split it across the lanes);
-#: the repeats in C, so that a small buffer's time is not the call's.
-_READ_PROBE = """
-double probe_read(long long n, const double* x, long long reads) {
+#: The read probe (``bandwidth``): ``reads`` vectorized sums of a buffer, into
+#: ``READ_SUMS`` independent partial sums (the elements i of a block of READ_SUMS into
+#: sum i: 8 AVX2 or 4 AVX-512 accumulators), so that the additions' latency does not
+#: bound the rate (one accumulator, 4 or 8 lanes, one addition each 3 or 4 cycles, read
+#: at a third of the L2 cache's rate on an AVX2 CPU); the repeats in C, so that a small
+#: buffer's time is not the call's.
+READ_SUMS = 32
+_READ_PROBE = f"""
+double probe_read(long long n, const double* x, long long reads) {{
   double total = 0.0;
-  for (long long k = 0; k < reads; ++k) {
-    double acc = 0.0;
-    #pragma omp simd reduction(+:acc)
-    for (long long i = 0; i < n; ++i) acc += x[i];
-    total += acc;
-  }
+  for (long long k = 0; k < reads; ++k) {{
+    double acc[{READ_SUMS}] = {{0.0}};
+    long long i = 0;
+    for (; i + {READ_SUMS} <= n; i += {READ_SUMS}) {{
+      #pragma omp simd
+      for (int j = 0; j < {READ_SUMS}; ++j) acc[j] += x[i + j];
+    }}
+    for (; i < n; ++i) acc[0] += x[i];
+    for (int j = 0; j < {READ_SUMS}; ++j) total += acc[j];
+  }}
   return total;
-}
+}}
 """
 
 
