@@ -191,16 +191,30 @@ def _library(work: Path, name: str, classes: list[str]) -> ctypes.CDLL:
     return ctypes.CDLL(str(built.library))
 
 
-def _seconds(fn, arg, res, repeats: int = 30) -> float:
-    """The best of ``repeats`` short timings (a shared machine's other work only adds)."""
-    fn.argtypes = [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p]
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(4):
-            fn(N, arg, res)
-        best = min(best, (time.perf_counter() - t0) / 4)
+def _seconds(fns: dict[str, ctypes._CFuncPtr], arg, res, rounds: int = 3,
+             repeats: int = 10) -> dict[str, float]:
+    """Each probe's best of ``rounds`` × ``repeats`` short timings: ``repeats`` in a row a
+    probe (in turn with the others, sin and cos ran 1.5x slower), the probes taking turns
+    round by round, so that a spell of the shared machine's other work, which only adds,
+    falls on some of each probe's timings rather than on all of one probe's."""
+    best = dict.fromkeys(fns, float("inf"))
+    for fn in fns.values():
+        fn.argtypes = [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p]
+    for _ in range(rounds):
+        for c, fn in fns.items():
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                for _ in range(4):
+                    fn(N, arg, res)
+                best[c] = min(best[c], (time.perf_counter() - t0) / 4)
     return best
+
+
+def lowest(*measured: dict[str, dict[str, float]]) -> dict[str, dict[str, float]]:
+    """Each build's and class's lowest price of several ``costs`` (each one a lower bound,
+    so their minimum is too, and the nearest the machine came to its best)."""
+    return {b: {c: min(m[b][c] for m in measured) for c in measured[0][b]}
+            for b in measured[0]}
 
 
 def costs(work: Path) -> dict[str, dict[str, float]]:
@@ -214,7 +228,8 @@ def costs(work: Path) -> dict[str, dict[str, float]]:
     out = {}
     for name in BUILDS:
         lib = _library(work, name, classes)
-        per = {c: _seconds(getattr(lib, f"probe_{c}"), arg, res) / (N * WIDTH) for c in classes}
+        timed = _seconds({c: getattr(lib, f"probe_{c}") for c in classes}, arg, res)
+        per = {c: v / (N * WIDTH) for c, v in timed.items()}
         out[name] = {c: per["memory"] / 2 if c == "memory" else
                      max(v - per["move2" if c in _TWO_INPUTS else "memory"], 0.0)
                      / (DEPTH if c in _CHAINED else 1)

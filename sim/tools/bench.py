@@ -263,10 +263,11 @@ def run(sizes: list[int], names: list[str], sim_s: float | None, repeats: int = 
             t0 = time.perf_counter()
             library = build.build(swarm_kernel.swarm_kernel(METHODS["M1"])).library
             out["kernel_build_s"] = time.perf_counter() - t0
+            before = calibrate.costs(work)   # and after: the machine's best of the two
             out["kernel"] = [kernel_point(n, library, sim_s or KERNEL_SIM_S.get(n, 0.2),
                                           repeats) for n in sizes]
             counts = roofline.operations_per_vehicle_step(2)
-            costs = calibrate.costs(work)
+            costs = calibrate.lowest(before, calibrate.costs(work))
             roof = roofline.bound(counts, costs)
             moved = roofline.bytes_per_vehicle_step(2)
             rates = calibrate.bandwidth(work, sorted({r["work_bytes"] for r in out["kernel"]}))
