@@ -3,6 +3,7 @@
 - ``generate.py``: a kernel's C sources, deterministic and stamped with their content hash;
 - ``soa.py``, ``swarm_kernel.py``: per-vehicle loops over the swarm and the kernel they make,
   with the hand-written driver ``swarm_driver.c`` and its threads ``swarm_pool.c``;
+  ``schedule.py``: a loop body's statements ordered by their math calls (fewer spills);
 - ``deployed_kernels.py``: the kernels of the swarm as deployed (onboard programs, plant steps);
   ``openmp.py``: a kernel whose groups of followers share their loop among threads;
 - ``build.py``: compiling into a cache keyed by content; ``recipe.py``: finding a cached
