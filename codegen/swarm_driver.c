@@ -247,8 +247,8 @@ static void auvswarm_inputs(const auvswarm_swarm* s, const double* x, const doub
  * last stage's loop also writes into Xs the rows of rk4 that need no solved rate (and of
  * its rate only the eta rows, all the solve and k_rk4_eta read). With O (stage 0 of a
  * logged step) the loop is k_rhs_out, which also writes the logged outputs at X into the
- * tiled O (NOUT rows): the log's loop and sums ran the same arithmetic on the same
- * inputs a second time. */
+ * tiled O (NOUT rows): a log loop of its own, with its own sums, would compute the same
+ * on the same inputs a second time. */
 static void auvswarm_rate(const auvswarm_swarm* s, int j, const double* X, double* K,
                           double dt, double t, double* Xs, double* O) {
   casadi_int rows[AUVSWARM_MAXIN], vrows[AUVSWARM_NSUMIN + 7], zrows[1] = {AUVSWARM_NX};

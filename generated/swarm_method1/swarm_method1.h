@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:5362b8fdaecb6f863cd850e0d0b91e5a86656ac20c564618067669ccd96b6e32
+ * model content hash: sha256:05bda16aabf4a93e7025c77ac46e5b1fa95c3bfc1d2422f6b978559d8f662d1b
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
