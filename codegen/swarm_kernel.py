@@ -97,7 +97,8 @@ def _macros(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> str:
             "AUVSWARM_MAXIN": max([f.n_in() for f in F.values()]   # k_rate{j}: two in one
                                   + [F["rhs"].n_in() + f.n_in() - 1 for k, f in F.items()
                                      if k.startswith("stage")]),
-            "AUVSWARM_MAXOUT": max(f.n_out() for f in F.values())}
+            "AUVSWARM_MAXOUT": max([f.n_out() for f in F.values()]   # k_rhs_out: both
+                                   + [F["rhs"].n_out() + F["outputs"].n_out()])}
     lines = [f"#define {k} {v}" for k, v in defs.items()]
     if "sample" in F:   # the driver's sample-and-hold after each step (swarm_driver.c)
         lines.append("#define AUVSWARM_SAMPLED 1")
@@ -106,9 +107,20 @@ def _macros(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> str:
     lines += [f"static const casadi_int {k}[] = {{{', '.join(map(str, v))}}};"
               for k, v in arrays.items()]
     lines += [f"#define AUVSWARM_TILE {TILE}", f"#define AUVSWARM_LANES {LANES}",
-              "#define AUVSWARM_AT(rows, r, v) (((v) / AUVSWARM_TILE) * (rows) * AUVSWARM_TILE "
-              "+ (r) * AUVSWARM_TILE + (v) % AUVSWARM_TILE)"]
+              # v >= 0: unsigned, so / and % are a shift and a mask (signed: a fix-up each)
+              "#define AUVSWARM_AT(rows, r, v) ((size_t)(v) / AUVSWARM_TILE * (rows) * "
+              "AUVSWARM_TILE + (r) * AUVSWARM_TILE + (size_t)(v) % AUVSWARM_TILE)"]
     return "\n".join(lines) + "\n"
+
+
+def _with_outputs(rhs: ca.Function, outputs: ca.Function) -> ca.Function:
+    """``rhs`` and ``outputs`` (the same inputs) as one function: its outputs rhs's,
+    then outputs'; each one's expression as it is (no operation changed)."""
+    if rhs.name_in() != outputs.name_in():
+        raise ValueError(f"{rhs.name()} and {outputs.name()}: not the same inputs")
+    ins = [ca.SX.sym(rhs.name_in(i), rhs.sparsity_in(i)) for i in range(rhs.n_in())]
+    return ca.Function("rhs_outputs", ins, [*rhs.call(ins), *outputs.call(ins)],
+                       rhs.name_in(), [*rhs.name_out(), *outputs.name_out()])
 
 
 def _stage_loops(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> list[str]:
@@ -123,13 +135,20 @@ def _stage_loops(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> lis
     stages = sorted(k for k in F if k.startswith("stage"))
     rows = _edge_rows(F["edge"])
     eta, other = _rk4_rows(F, *swarm.eta_rows(method, veh))
-    loops = [soa.vector_loop(F["rhs"], "k_rhs", kernels.SHARED_INPUTS, lanes=LANES)]
+    # every loop: whole vectors of LANES, the math library's calls grouped
+    # (codegen/schedule.py: fewer values spilled around the calls)
+    loops = [soa.vector_loop(F["rhs"], "k_rhs", kernels.SHARED_INPUTS, lanes=LANES,
+                             group_calls=True),
+             # a logged step's first rate with the log's outputs (swarm_driver.c)
+             soa.vector_loop(_with_outputs(F["rhs"], F["outputs"]), "k_rhs_out",
+                             kernels.SHARED_INPUTS, lanes=LANES, group_calls=True)]
     for k in stages:
         j = k[len("stage"):]
         # the last stage also runs rk4's rows that need no solved rate (other)
         after = (F["rk4"], f"k{len(stages) + 1}", eta, other) if k == stages[-1] else None
         loops.append(soa.fused_loop(F[k], F["rhs"], f"k_rate{j}",
-                                    ("dt", *kernels.SHARED_INPUTS), after=after, lanes=LANES))
+                                    ("dt", *kernels.SHARED_INPUTS), after=after,
+                                    lanes=LANES, group_calls=True))
         loops.append(soa.vector_loop(F[k], f"k_proj{j}", ("dt",), rows=rows, lanes=LANES))
     loops.append(soa.vector_loop(F["rk4"], "k_rk4_eta", ("dt",), rows=eta, lanes=LANES))
     loops.append("static const auvswarm_loop AUVSWARM_RATE[] = {k_rhs, "
@@ -142,7 +161,8 @@ def _stage_loops(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> lis
 def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
             ) -> dict[str, bytes]:
     """``{name}.c`` and ``{name}.h`` of the swarm kernel of ``method`` on ``veh``."""
-    loops = [soa.vector_loop(F["outputs"], "k_outputs", kernels.SHARED_INPUTS, lanes=LANES),
+    loops = [soa.vector_loop(F["outputs"], "k_outputs", kernels.SHARED_INPUTS, lanes=LANES,
+                             group_calls=True),
              soa.scalar_function(F["leader"], "k_leader"),
              soa.scalar_function(F["times"], "k_times"),
              soa.edge_sum(F["edge"], "k_edge")]
@@ -150,7 +170,7 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
                      for f in ("swarm_pool.c", "swarm_driver.c"))
     if "sample" in F:
         loops.append(soa.vector_loop(F["sample"], "k_sample", ("t", "dt", "lp", "prm"),
-                                     lanes=LANES))
+                                     lanes=LANES, group_calls=True))
     typedef = ("typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, "
                "double* const*);\n")
     body = driver.replace(typedef, "")
