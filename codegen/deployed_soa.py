@@ -7,8 +7,10 @@ the same names, arguments and results (CasADi's calling convention and metadata:
 codegen/binding.py binds either alike. Inside, one follower's tick
 (``deployed_swarm.follower_tick_function``, expanded) is one loop over the followers in
 a structure-of-arrays layout (``soa.vector_loop``: gcc vectorizes it across followers
-and calls libmvec for the transcendental functions), driven tick by tick by the generic
-``sil_driver.c``; the leader's logged outputs are ``soa.scalar_function``'s.
+and calls libmvec for the transcendental functions; its statements ordered by their
+math calls, ``group_calls``, so that fewer values are live across a call), driven tick
+by tick by the generic ``sil_driver.c``; the leader's logged outputs are
+``soa.scalar_function``'s.
 
 The arithmetic of a follower is its expanded tick's, operation for operation (no
 reassociation, no contraction: ``swarm_kernel.CFLAGS``); the vector math library
@@ -144,10 +146,12 @@ def sources(name: str, n: int, m: int, lengths: tuple[int, ...], method: Method,
     k, N = threads, threads * n
     macros, group = _macros(tick, msg, n, k)
     parts = [soa.PREAMBLE, macros,
-             soa.vector_loop(_columns(tick), "k_follower", _shared(tick), lanes=LANES),
+             soa.vector_loop(_columns(tick), "k_follower", _shared(tick), lanes=LANES,
+                             group_calls=True),
              soa.scalar_function(_leader_log(), "k_leader")]
     if msg is not None:
-        parts.append(soa.vector_loop(_columns(msg), "k_message", _shared(msg), lanes=LANES))
+        parts.append(soa.vector_loop(_columns(msg), "k_message", _shared(msg), lanes=LANES,
+                                     group_calls=True))
     parts.append(resources.files(__package__).joinpath("sil_driver.c").read_text())
     names = list(tick.name_in())
     for L in sorted({*lengths, 1}, reverse=True):
