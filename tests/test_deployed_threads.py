@@ -83,7 +83,9 @@ def test_the_groups_layout_round_trips():
         for j in range(L):
             lo = (grp * L + j) * g.size
             v[:, lo:lo + g.size] = full[:, j, grp * g.size:(grp + 1) * g.size]
-    assert np.array_equal(g.ticks(v, L), full[:, :, :n])
+    want = full[:, :, :n].transpose(1, 2, 0)               # (tick, follower, row)
+    for at in (slice(None), slice(1, L, 2), slice(L - 1, L), slice(L, L)):
+        assert np.array_equal(g.picked(v, L, at), want[at])
 
 
 def test_one_group_keeps_the_kernels_layout():
@@ -94,7 +96,10 @@ def test_one_group_keeps_the_kernels_layout():
     g.dist(ds, L, m, out)
     assert np.array_equal(out, ds)
     v = np.asfortranarray(rng.standard_normal((rows, L * n)))
-    assert np.array_equal(g.ticks(v, L), v.reshape(rows, L, n))
+    assert np.array_equal(g.picked(v, L, slice(None)), v.T.reshape(L, n, rows))
+    into = np.full((2, n, rows), np.nan)
+    g.picked(v, L, slice(0, L, 3), into)
+    assert np.array_equal(into, v.reshape(rows, L, n)[:, ::3].transpose(1, 2, 0))
 
 
 def test_the_threads_change_the_key_and_the_names():

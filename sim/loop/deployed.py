@@ -107,6 +107,12 @@ class _Loop:
     lp: np.ndarray             # the flown path: the leader's messages and position
     faults: faults.Vehicles | None = None   # dies, joins (sim/loop/faults.py)
 
+    @property
+    def instants(self) -> int:
+        """The instants a whole run logs: the ticks on the log's period before the last,
+        and the last (``run``)."""
+        return -(-self.n_ticks // self.log_every) + 1
+
     def disturbances(self, k: int, L: int) -> np.ndarray:
         """Ticks k..k+L−1: (rows, L·N·m), column (j·N + i)·m + s = tick j, follower i,
         plant step s (model/deployed_swarm.py)."""
@@ -219,9 +225,10 @@ def run(prep: Prepared, X: np.ndarray, rec: Recorder, progress: bool
             if net.sends_at(k) is not None:   # the links drawn on the true positions
                 net.send(k, eng.message(X, rx, t), X[loop.position], msg0, p0)
             net.deliver(k, rx, _sensed_positions(loop, X, p0), p0)
-        if k == n_ticks:
-            _record(loop, rec, X, rx, k, *eng.block(X, rx, np.array([t]), loop.disturbances(k, 1)),
-                    final=True)
+        if k == n_ticks:    # the last instant logged whatever the log's period
+            at = slice(0, 1)
+            _record(loop, rec, rx, k, at, eng.block(X, rx, np.array([t]),
+                                                    loop.disturbances(k, 1), at))
             break
         k_next = min(net.next_event(k + 1) if net is not None else n_ticks, n_ticks,
                      loop.faults.next_tick(k + 1) if loop.faults is not None else n_ticks)
@@ -298,41 +305,36 @@ def _advance(loop: _Loop, rec: Recorder, X: np.ndarray, rx: np.ndarray, k: int,
     while k < k_end:
         L = next(L for L in loop.eng.lengths if L <= k_end - k)
         ts = (k + np.arange(L)) * loop.T
-        X_ticks, logs = loop.eng.block(X, rx, ts, loop.disturbances(k, L))
+        # the ticks k + j on the log's instants, j ≡ −k (mod log_every)
+        at = slice(-k % loop.log_every, L, loop.log_every)
+        blk = loop.eng.block(X, rx, ts, loop.disturbances(k, L), at)
         if loop.faults is not None:
-            X_ticks = loop.faults.hold(X_ticks)
-        if not np.isfinite(X_ticks).all():
-            j = int(np.argmax(~np.isfinite(X_ticks).all(axis=(0, 2))))
-            _record(loop, rec, X, rx, k, X_ticks[:, :j + 1], logs, upto=j + 1)
-            return X, first_divergence(X_ticks[:, j, :], ts[j] + loop.T, loop.names)
-        _record(loop, rec, X, rx, k, X_ticks, logs)
-        X, k = X_ticks[:, -1, :].copy(), k + L
+            for states in (blk.starts, blk.last.T, blk.ticks):
+                if states is not None:
+                    loop.faults.hold(states)
+        if blk.ticks is not None and not np.isfinite(blk.ticks).all():
+            j = int(np.argmax(~np.isfinite(blk.ticks).all(axis=(1, 2))))
+            _record(loop, rec, rx, k, at, blk, upto=j + 1)
+            return X, first_divergence(blk.ticks[j].T, ts[j] + loop.T, loop.names)
+        _record(loop, rec, rx, k, at, blk)
+        X, k = blk.last, k + L
     return X, None
 
 
-def _record(loop: _Loop, rec: Recorder, X: np.ndarray, rx: np.ndarray, k: int,
-            X_ticks: np.ndarray, logs: dict, upto: int | None = None,
-            final: bool = False) -> None:
-    """Record the ticks of a block that fall on log instants (their starting states)."""
-    L = logs["p0"].shape[1] if upto is None else upto
-    # the ticks k + j on the log's instants, j ≡ −k (mod log_every): a slice, so that
-    # the recorder copies views of the block's arrays
-    first, step = (0, 1) if final else (-k % loop.log_every, loop.log_every)
-    j = np.arange(first, L, step)
+def _record(loop: _Loop, rec: Recorder, rx: np.ndarray, k: int, at: slice,
+            blk: engines.Block, upto: int | None = None) -> None:
+    """Record a block's ticks k + j, j in ``at`` (those the engine copied; before
+    ``upto`` where given): their starting states and outputs."""
+    j = np.arange(at.start, at.stop if upto is None else upto, at.step)
     if not j.size:
         return
-    # the starting states of those ticks: X, then the state after the tick before
-    starts = (np.concatenate([X[:, None, :], X_ticks[:, step - 1:L - 1:step, :]], axis=1)
-              if first == 0 else X_ticks[:, first - 1:L - 1:step, :])
-    at = slice(first, L, step)
-    outs = {key: v[:, at].T if key in swarm.LEADER_OUTPUTS else v[:, at, :].transpose(1, 2, 0)
-            for key, v in logs.items()}
+    outs = {key: v[:j.size] for key, v in blk.logs.items()}
     t = (k + j) * loop.T
     if loop.net is None:   # centralized: the prescribed graph index, as the prescribed loop
         sigma = np.array([loop.sc.schedule.index_at(ti) for ti in t])
-        rec.add_block(t, sigma, starts.transpose(1, 2, 0), outs)
+        rec.add_block(t, sigma, blk.starts[:j.size], outs)
         return
     deg = np.repeat(rx[onboard.rx_offset("deg")][None], j.size, axis=0)
     b = np.repeat(rx[onboard.rx_offset("b")][None], j.size, axis=0)
-    rec.add_block(t, np.zeros(j.size, dtype=int), starts.transpose(1, 2, 0), outs, deg=deg,
+    rec.add_block(t, np.zeros(j.size, dtype=int), blk.starts[:j.size], outs, deg=deg,
                   b_link=b)

@@ -27,11 +27,6 @@ from auvswarm.sim.loop.groups import Groups
 
 NAMES = ("c", "casadi")
 
-#: (X after each tick (NXF, L, N), the logged outputs of each tick's start: per
-#: follower (rows, L, N), the leader's (3, L)).
-Block = tuple[np.ndarray, dict[str, np.ndarray]]
-
-
 @dataclass(frozen=True)
 class Setup:
     """What an engine is built for and holds fixed over a run."""
@@ -65,13 +60,38 @@ class Setup:
         return self.lp if self.plan is None else self.plan
 
 
-def _split(groups: Groups, outs: list, L: int) -> Block:
-    """The outputs of L ticks as a ``Block``, each copied once (the C engine's outputs
-    are its buffers, overwritten by the next call; ``Groups.ticks``)."""
-    X_ticks = groups.ticks(outs[0], L)
-    logs = {k: np.array(v) if k in swarm.LEADER_OUTPUTS else groups.ticks(v, L)
+@dataclass(frozen=True)
+class Block:
+    """What the loop reads of a block of L ticks, copied out of the engine's outputs (the
+    C engine's are its buffers, overwritten by its next call): the ticks ``at`` (a slice
+    of range(L): those on the log's instants) and the state after the last tick, not
+    every tick's (ten a logged instant at swarm sizes)."""
+
+    starts: np.ndarray              # (J, N, NXF): the state at the start of each tick ``at``
+    logs: dict[str, np.ndarray]     # their logged outputs: (J, N, rows), the leader's (J, rows)
+    last: np.ndarray                # (NXF, N): the state after the last tick
+    #: (L, N, NXF) the state after every tick where the states hold a NaN or an Inf (the
+    #: loop finds where it diverged), else None: not copied
+    ticks: np.ndarray | None = None
+
+
+def _pick(groups: Groups, outs: list, X: np.ndarray, L: int, at: slice) -> Block:
+    """The ``Block`` of L ticks from X, ``outs`` the outputs (X after each tick, then
+    ``swarm.LOG_OUTPUTS``), each part copied once."""
+    x, j = outs[0], range(L)[at]
+    starts = np.empty((len(j), groups.n, x.shape[0]))
+    if len(j) and j.start == 0:    # the first tick's start is X, the others' the state before
+        starts[0] = X.T
+        groups.picked(x, L, slice(j.step - 1, L - 1, j.step), starts[1:])
+    else:
+        groups.picked(x, L, slice(j.start - 1, L - 1, j.step), starts)
+    logs = {k: v[:, at].T.copy() if k in swarm.LEADER_OUTPUTS else groups.picked(v, L, at)
             for k, v in zip(swarm.LOG_OUTPUTS, outs[1:])}
-    return X_ticks, logs
+    last = np.ascontiguousarray(groups.picked(x, L, slice(L - 1, L))[0].T)
+    # a sum is finite only where every term is: one pass, no copy (a finite sum's
+    # overflow to Inf only costs the full copy)
+    ticks = None if np.isfinite(x.sum()) else groups.picked(x, L, slice(None))
+    return Block(starts, logs, last, ticks)
 
 
 def _fault_argument(setup: Setup) -> list[np.ndarray]:
@@ -104,17 +124,21 @@ class CasadiEngine:
             self._tick = self._tick.expand()
             self._msg = self._msg and self._msg.expand()
 
-    def block(self, X: np.ndarray, rx: np.ndarray, ts: np.ndarray, ds: np.ndarray) -> Block:
-        """len(ts) ticks from X with ``rx`` held, disturbances ``ds`` (rows, N·m·L)."""
+    def block(self, X: np.ndarray, rx: np.ndarray, ts: np.ndarray, ds: np.ndarray,
+              at: slice) -> Block:
+        """len(ts) ticks from X with ``rx`` held, disturbances ``ds`` (rows, N·m·L); the
+        ticks ``at`` read (``Block``)."""
         s, w = self.setup, self.setup.n * self.setup.m
         extra = ([] if s.nav is None else [s.nav]) + _fault_argument(s)
         parts: list[list] = []
+        X0 = X
         for j, t in enumerate(ts):
             out = self._tick(X, rx, t, s.lp, s.held, ds[:, j * w:(j + 1) * w], s.D_off,
                              s.prm, s.T, s.rec, *extra)
             X = np.array(out[0])
             parts.append([np.array(o) for o in out])
-        return _split(Groups.of(s.n, 1), [np.hstack(col) for col in zip(*parts)], len(ts))
+        return _pick(Groups.of(s.n, 1), [np.hstack(col) for col in zip(*parts)], X0, len(ts),
+                     at)
 
     def message(self, X: np.ndarray, rx: np.ndarray, t: float) -> np.ndarray:
         """The followers' messages (NMSG, N) at (X, rx, t)."""
@@ -159,15 +183,16 @@ class CEngine:
                 if deployed_swarm.FAULT_INPUT in f.inputs:   # not the message's
                     g.pad(value, f.inputs[deployed_swarm.FAULT_INPUT])
 
-    def block(self, X: np.ndarray, rx: np.ndarray, ts: np.ndarray, ds: np.ndarray) -> Block:
-        """len(ts) ticks (a length of ``lengths``) in one call."""
+    def block(self, X: np.ndarray, rx: np.ndarray, ts: np.ndarray, ds: np.ndarray,
+              at: slice) -> Block:
+        """len(ts) ticks (a length of ``lengths``) in one call; the ticks ``at`` read."""
         f, g, L = self._blocks[len(ts)], self.groups, len(ts)
         g.pad(X, f.inputs["X"])
         g.pad(rx, f.inputs["rx"])
         f.inputs["t"][0, :] = ts
         g.dist(ds, L, self.setup.m, f.inputs["dist"])
         f()
-        return _split(g, list(f.outputs.values()), L)
+        return _pick(g, list(f.outputs.values()), X, L, at)
 
     def message(self, X: np.ndarray, rx: np.ndarray, t: float) -> np.ndarray:
         f = self._msg

@@ -178,11 +178,12 @@ class Vehicles:
             X[:, i] = col
         return X
 
-    def hold(self, X_ticks: np.ndarray) -> np.ndarray:
-        """A block's states (rows × L × N) with the held columns held."""
+    def hold(self, states: np.ndarray) -> np.ndarray:
+        """States (..., N, rows: a block's ticks, each follower's state a row) with the
+        held followers' held, in place."""
         for i, col in self.held.items():
-            X_ticks[:, :, i] = col[:, None]
-        return X_ticks
+            states[..., i, :] = col
+        return states
 
 
 def present(sc: Scenario, t: np.ndarray) -> np.ndarray:

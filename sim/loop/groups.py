@@ -54,16 +54,20 @@ class Groups:
         out.T.reshape(self.k, L, self.size, m, rows)[...] = (
             src.reshape(rows, L, self.k, self.size, m).transpose(2, 1, 3, 4, 0))
 
-    def ticks(self, v: np.ndarray, L: int) -> np.ndarray:
-        """An output of L ticks, (rows, k·L·size; column (g·L + j)·size + i tick j of
-        group g's follower i), as (rows, L, n) in one copy, the padding left out."""
+    def picked(self, v: np.ndarray, L: int, at: slice, out: np.ndarray | None = None
+               ) -> np.ndarray:
+        """The ticks ``at`` (a slice of range(L)) of an output of L ticks, (rows, k·L·size;
+        column (g·L + j)·size + i tick j of group g's follower i), as (ticks, n, rows) in
+        one copy, the padding left out: the buffer's own order, each tick's columns one
+        contiguous run, so the copy moves whole runs rather than transposing; into
+        ``out`` where given."""
         rows = v.shape[0]
         # v.T is C-ordered (columns, rows): a view of the buffer by group, tick, follower
-        w = v.T.reshape(self.k, L, self.size, rows).transpose(3, 1, 0, 2)
-        out = np.empty((rows, L, self.n))
+        w = v.T.reshape(self.k, L, self.size, rows)[:, at]
+        out = np.empty((w.shape[1], self.n, rows)) if out is None else out
         for g in range(self.k):
             lo, hi = g * self.size, min((g + 1) * self.size, self.n)
-            out[:, :, lo:hi] = w[:, :, g, :hi - lo]
+            out[:, lo:hi] = w[g, :, :hi - lo]
         return out
 
     def followers(self, v: np.ndarray) -> np.ndarray:

@@ -266,9 +266,9 @@ def simulate(sc: Scenario, method: str | Method = "M1", backend: str = backends.
         # engines) would slow a prescribed run's start
         from auvswarm.sim.loop import deployed
         _check_control_rate(sc)
-        rec = Recorder(rows, deployed.EXTRA if sc.comms is not None else ())
         prep = deployed.prepare(sc, m, veh, prm, lp, _deployed_backend(backend), plan,
                                 threads)
+        rec = Recorder(rows, deployed.EXTRA if sc.comms else (), prep.loop.instants)
         setup_s = time.perf_counter() - t_wall
         comms, div = deployed.run(prep, X, rec, progress)
         log = rec.log()
