@@ -67,16 +67,16 @@ def test_the_groups_layout_round_trips():
     the padding the last follower's; an output in it read back in the run's."""
     rng = np.random.default_rng(1)
     n, L, m, rows, g = 7, 3, 2, 4, Groups.of(7, 3)      # 3 groups of 3, 2 places padded
-    ds = rng.standard_normal((rows, L * n * m))
+    ds = rng.standard_normal((L, m, n, rows))              # tick j, step s, follower i
     out = np.zeros((rows, g.padded * L * m), order="F")
-    g.dist(ds, L, m, out)
+    g.dist(ds, out)
     for grp in range(g.k):
         for j in range(L):
             for i in range(g.size):
                 who = min(grp * g.size + i, n - 1)
                 for s in range(m):
                     col = ((grp * L + j) * g.size + i) * m + s
-                    assert np.array_equal(out[:, col], ds[:, (j * n + who) * m + s])
+                    assert np.array_equal(out[:, col], ds[j, s, who])
     full = rng.standard_normal((rows, L, g.padded))       # tick j, follower i
     v = np.zeros((rows, g.padded * L), order="F")
     for grp in range(g.k):
@@ -91,10 +91,10 @@ def test_the_groups_layout_round_trips():
 def test_one_group_keeps_the_kernels_layout():
     rng = np.random.default_rng(2)
     n, L, m, rows, g = 5, 4, 2, 3, Groups.of(5, 1)
-    ds = rng.standard_normal((rows, L * n * m))
-    out = np.zeros(ds.shape, order="F")
-    g.dist(ds, L, m, out)
-    assert np.array_equal(out, ds)
+    ds = rng.standard_normal((L, m, n, rows))
+    out = np.zeros((rows, L * n * m), order="F")
+    g.dist(ds, out)            # column (j·n + i)·m + s: tick j, follower i, step s
+    assert np.array_equal(out, ds.transpose(3, 0, 2, 1).reshape(rows, -1))
     v = np.asfortranarray(rng.standard_normal((rows, L * n)))
     assert np.array_equal(g.picked(v, L, slice(None)), v.T.reshape(L, n, rows))
     into = np.full((2, n, rows), np.nan)

@@ -122,28 +122,25 @@ def assumption2(A, b: np.ndarray) -> bool:
 
 def assumption2_rounds(log: dict[str, np.ndarray], n: int) -> np.ndarray:
     """Whether each message round of a sparse comms log (``CommsLog.arrays``) met
-    Assumption 2 on the links it carried; (R,) bool."""
+    Assumption 2 on the links it carried; (R,) bool.
+
+    Every round at once: one graph of R·n nodes, round r's follower i the node r·n + i,
+    whose components each lie within one round, so a round's follower graph is
+    connected where it holds one component (one search instead of one a round, 500 for
+    100 s at 5 Hz)."""
     import scipy.sparse as sps
+    from scipy.sparse.csgraph import connected_components   # here: the figures' import
 
     R = len(log["comms_t"])
-    src, dst = (np.asarray(log[k]).astype(np.int64) for k in ("comms_src", "comms_dst"))
-    lead_round = np.asarray(log["comms_leader_round"])
-    lead = np.asarray(log["comms_leader"]).astype(np.int64)
-    lead = lead[np.lexsort((lead, lead_round))]     # each round's leader links sorted
-    # each round's run of the logs (written in order: ``_select`` for every round at once)
-    f = np.searchsorted(np.asarray(log["comms_round"]), np.arange(R + 1))
-    g = np.searchsorted(lead_round, np.arange(R + 1))
-    # a round's links as bytes of the whole lists: a graph met again (a fixed schedule)
-    # is tested once
-    s, d, b = src.tobytes(), dst.tobytes(), lead.tobytes()
-    ok = np.zeros(R, dtype=bool)
-    seen: dict[tuple[bytes, bytes, bytes], bool] = {}
-    for r in range(R):
-        i, j, k, m = 8 * f[r], 8 * f[r + 1], 8 * g[r], 8 * g[r + 1]
-        key = (s[i:j], d[i:j], b[k:m])
-        if key not in seen:
-            e = slice(f[r], f[r + 1])
-            A = sps.csr_matrix((np.ones(len(src[e])), (src[e], dst[e])), shape=(n, n))
-            seen[key] = assumption2(A, np.bincount(lead[g[r]:g[r + 1]], minlength=n))
-        ok[r] = seen[key]
-    return ok
+    if R == 0:
+        return np.zeros(0, dtype=bool)
+    base = np.asarray(log["comms_round"]).astype(np.int64) * n
+    src, dst = (base + np.asarray(log[k]).astype(np.int64) for k in ("comms_src", "comms_dst"))
+    A = sps.csr_matrix((np.ones(len(src)), (src, dst)), shape=(R * n, R * n))
+    count, label = connected_components(A, directed=False)
+    round_of = np.empty(count, dtype=np.int64)
+    round_of[label] = np.arange(R * n) // n        # a component's nodes: all of one round
+    components = np.bincount(round_of, minlength=R)
+    heard = np.zeros(R, dtype=bool)     # at least one follower hears the leader
+    heard[np.asarray(log["comms_leader_round"]).astype(np.int64)] = True
+    return (components == 1) & heard

@@ -125,10 +125,10 @@ class CommsLog:
 
 
 def _gather(values: np.ndarray, dst: np.ndarray, n: int) -> np.ndarray:
-    """Column sums of ``values`` (k, E) by receiver ``dst`` (E,): (k, N), in edge order."""
-    out = np.zeros((n, values.shape[0]))
-    np.add.at(out, dst, values.T)
-    return out.T
+    """Column sums of ``values`` (k, E) by receiver ``dst`` (E,): (k, N), in edge order
+    (``bincount`` adds its weights one by one as they come: the sums ``np.add.at``
+    makes, several times faster)."""
+    return np.stack([np.bincount(dst, v, minlength=n) for v in values])
 
 
 def _clear(rx: np.ndarray, cols) -> None:
@@ -356,7 +356,10 @@ class Network:
 
     def _apply(self, batch: _Batch, rx: np.ndarray, P: np.ndarray, p0: np.ndarray) -> None:
         r, n = batch.round, self.n
-        to = np.union1d(batch.dst, batch.leader)
+        heard = np.zeros(n, dtype=bool)     # the receivers, sorted, without a sort
+        heard[batch.dst] = True
+        heard[batch.leader] = True
+        to = np.flatnonzero(heard)
         new = to[self._heard[to] < r]
         _clear(rx, new)
         self._heard[new] = r

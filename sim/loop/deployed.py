@@ -113,13 +113,17 @@ class _Loop:
         and the last (``run``)."""
         return -(-self.n_ticks // self.log_every) + 1
 
+    def draws(self, k: int, L: int) -> np.ndarray:
+        """Ticks k..k+L−1's draws: (L, m, N, rows), tick j's plant step s of follower i,
+        one gather of the table (the engine lays them out, sim/loop/groups.py)."""
+        d = self.table[self.draw[k * self.m:(k + L) * self.m]]    # (L·m, N, rows)
+        return d.reshape(L, self.m, *d.shape[1:])
+
     def disturbances(self, k: int, L: int) -> np.ndarray:
         """Ticks k..k+L−1: (rows, L·N·m), column (j·N + i)·m + s = tick j, follower i,
         plant step s (model/deployed_swarm.py)."""
-        d = self.table[self.draw[k * self.m:(k + L) * self.m]]    # (L·m, N, rows)
-        n, rows = d.shape[1], d.shape[2]
-        d = d.reshape(L, self.m, n, rows)
-        return np.transpose(d, (3, 0, 2, 1)).reshape(rows, -1)
+        d = self.draws(k, L)
+        return np.transpose(d, (3, 0, 2, 1)).reshape(d.shape[3], -1)
 
 
 def navigation_parameters(sc: Scenario, method: Method, veh: Vehicle) -> np.ndarray | None:
@@ -228,7 +232,7 @@ def run(prep: Prepared, X: np.ndarray, rec: Recorder, progress: bool
         if k == n_ticks:    # the last instant logged whatever the log's period
             at = slice(0, 1)
             _record(loop, rec, rx, k, at, eng.block(X, rx, np.array([t]),
-                                                    loop.disturbances(k, 1), at))
+                                                    loop.draws(k, 1), at))
             break
         k_next = min(net.next_event(k + 1) if net is not None else n_ticks, n_ticks,
                      loop.faults.next_tick(k + 1) if loop.faults is not None else n_ticks)
@@ -307,7 +311,7 @@ def _advance(loop: _Loop, rec: Recorder, X: np.ndarray, rx: np.ndarray, k: int,
         ts = (k + np.arange(L)) * loop.T
         # the ticks k + j on the log's instants, j ≡ −k (mod log_every)
         at = slice(-k % loop.log_every, L, loop.log_every)
-        blk = loop.eng.block(X, rx, ts, loop.disturbances(k, L), at)
+        blk = loop.eng.block(X, rx, ts, loop.draws(k, L), at)
         if loop.faults is not None:
             for states in (blk.starts, blk.last.T, blk.ticks):
                 if states is not None:

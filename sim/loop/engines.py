@@ -88,9 +88,7 @@ def _pick(groups: Groups, outs: list, X: np.ndarray, L: int, at: slice) -> Block
     logs = {k: v[:, at].T.copy() if k in swarm.LEADER_OUTPUTS else groups.picked(v, L, at)
             for k, v in zip(swarm.LOG_OUTPUTS, outs[1:])}
     last = np.ascontiguousarray(groups.picked(x, L, slice(L - 1, L))[0].T)
-    # a sum is finite only where every term is: one pass, no copy (a finite sum's
-    # overflow to Inf only costs the full copy)
-    ticks = None if np.isfinite(x.sum()) else groups.picked(x, L, slice(None))
+    ticks = None if np.isfinite(x).all() else groups.picked(x, L, slice(None))
     return Block(starts, logs, last, ticks)
 
 
@@ -126,19 +124,19 @@ class CasadiEngine:
 
     def block(self, X: np.ndarray, rx: np.ndarray, ts: np.ndarray, ds: np.ndarray,
               at: slice) -> Block:
-        """len(ts) ticks from X with ``rx`` held, disturbances ``ds`` (rows, N·m·L); the
+        """len(ts) ticks from X with ``rx`` held, the draws ``ds`` (L, m, N, rows); the
         ticks ``at`` read (``Block``)."""
-        s, w = self.setup, self.setup.n * self.setup.m
+        s = self.setup
         extra = ([] if s.nav is None else [s.nav]) + _fault_argument(s)
         parts: list[list] = []
-        X0 = X
+        x = X
         for j, t in enumerate(ts):
-            out = self._tick(X, rx, t, s.lp, s.held, ds[:, j * w:(j + 1) * w], s.D_off,
-                             s.prm, s.T, s.rec, *extra)
-            X = np.array(out[0])
+            # the tick's draws (rows, N·m), column i·m + s: follower i, plant step s
+            d = ds[j].transpose(2, 1, 0).reshape(ds.shape[3], -1)
+            out = self._tick(x, rx, t, s.lp, s.held, d, s.D_off, s.prm, s.T, s.rec, *extra)
+            x = np.array(out[0])
             parts.append([np.array(o) for o in out])
-        return _pick(Groups.of(s.n, 1), [np.hstack(col) for col in zip(*parts)], X0, len(ts),
-                     at)
+        return _pick(Groups.of(s.n, 1), [np.hstack(col) for col in zip(*parts)], X, len(ts), at)
 
     def message(self, X: np.ndarray, rx: np.ndarray, t: float) -> np.ndarray:
         """The followers' messages (NMSG, N) at (X, rx, t)."""
@@ -185,12 +183,13 @@ class CEngine:
 
     def block(self, X: np.ndarray, rx: np.ndarray, ts: np.ndarray, ds: np.ndarray,
               at: slice) -> Block:
-        """len(ts) ticks (a length of ``lengths``) in one call; the ticks ``at`` read."""
+        """len(ts) ticks (a length of ``lengths``) in one call, the draws ``ds`` (L, m,
+        N, rows); the ticks ``at`` read."""
         f, g, L = self._blocks[len(ts)], self.groups, len(ts)
         g.pad(X, f.inputs["X"])
         g.pad(rx, f.inputs["rx"])
         f.inputs["t"][0, :] = ts
-        g.dist(ds, L, self.setup.m, f.inputs["dist"])
+        g.dist(ds, f.inputs["dist"])
         f()
         return _pick(g, list(f.outputs.values()), X, L, at)
 

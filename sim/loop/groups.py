@@ -41,18 +41,19 @@ class Groups:
         out[:, :self.n] = a
         out[:, self.n:] = a[:, -1:]
 
-    def dist(self, ds: np.ndarray, L: int, m: int, out: np.ndarray) -> None:
-        """Write the disturbances of L ticks, ``ds`` (rows, L·n·m; column (j·n + i)·m + s
-        tick j, follower i, plant step s), into ``out`` (rows, k·L·size·m): group g's
-        block of its L ticks after the groups before it, tick-major within it."""
-        rows = ds.shape[0]
-        src = ds.reshape(rows, L, self.n, m)
-        if self.padded > self.n:
-            src = np.concatenate([src, np.repeat(src[:, :, -1:], self.padded - self.n,
-                                                 axis=2)], axis=2)
+    def dist(self, d: np.ndarray, out: np.ndarray) -> None:
+        """Write the draws of L ticks, ``d`` (L, m, n, rows: tick j's plant step s of
+        follower i), into ``out`` (rows, k·L·size·m): group g's block of its L ticks
+        after the groups before it, tick-major within it (column ((g·L + j)·size + i)·m
+        + s), in one copy."""
+        L, m, _, rows = d.shape
         # out.T is C-ordered (columns, rows): this reshape is a view of out's buffer
-        out.T.reshape(self.k, L, self.size, m, rows)[...] = (
-            src.reshape(rows, L, self.k, self.size, m).transpose(2, 1, 3, 4, 0))
+        o = out.T.reshape(self.k, L, self.size, m, rows)
+        by_follower = d.transpose(0, 2, 1, 3)                  # (L, n, m, rows), a view
+        for g in range(self.k):
+            lo, hi = g * self.size, min((g + 1) * self.size, self.n)
+            o[g, :, :hi - lo] = by_follower[:, lo:hi]
+            o[g, :, hi - lo:] = by_follower[:, -1:]            # the padding, if any
 
     def picked(self, v: np.ndarray, L: int, at: slice, out: np.ndarray | None = None
                ) -> np.ndarray:
