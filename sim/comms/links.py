@@ -96,7 +96,9 @@ def range_links(params: Any, rnd: Round) -> Links:
 
     n = rnd.P.shape[1]
     pairs = cKDTree(rnd.P.T).query_pairs(params.range, output_type="ndarray")
-    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]   # a fixed order for the draw
+    # a fixed order for the draw: by i, then j (i < j < n), as one sorted key
+    key = np.sort(pairs[:, 0].astype(np.int64) * n + pairs[:, 1])
+    pairs = np.stack([key // n, key % n], axis=1)
     src, dst = undirected(pairs, rnd.rng.random(len(pairs)) >= params.drop)
     heard = ((np.linalg.norm(rnd.P - rnd.p0[:, None], axis=0) <= params.leader_range)
              & (rnd.rng.random(n) >= params.drop))

@@ -49,6 +49,7 @@ from auvswarm.sim.comms.edges import assumption2_rounds
 from auvswarm.sim.comms.faults import Faults, Guard, Outage
 from auvswarm.sim.comms.links import DEFAULT_LINK_MODEL, LINK_MODELS, LinkModel, Links, Round
 from auvswarm.sim.comms.nearest import Nearest
+from auvswarm.sim.comms.sums import Into
 
 #: Rows of the receive buffer that a follower's message adds to (``onboard.RX_LAYOUT``).
 _F0 = onboard.rx_offset("eta")
@@ -122,13 +123,6 @@ class CommsLog:
                 "comms_dst": cat(self.dst, np.int32),
                 "comms_leader_round": cat(self.lead_rounds, np.int32),
                 "comms_leader": cat(self.lead, np.int32)}
-
-
-def _gather(values: np.ndarray, dst: np.ndarray, n: int) -> np.ndarray:
-    """Column sums of ``values`` (k, E) by receiver ``dst`` (E,): (k, N), in edge order
-    (``bincount`` adds its weights one by one as they come: the sums ``np.add.at``
-    makes, several times faster)."""
-    return np.stack([np.bincount(dst, v, minlength=n) for v in values])
 
 
 def _clear(rx: np.ndarray, cols) -> None:
@@ -365,15 +359,14 @@ class Network:
         self._heard[new] = r
         keep = self._heard[batch.dst] == r         # a late message of an older round: dropped
         src, dst = batch.src[keep], batch.dst[keep]
-        count = np.bincount(dst, minlength=n)
-        w = batch.payload[_W - _F0, src]       # freshness weights (1 without weighting)
-        # one gather of the rows summed over the links (each sum in edge order as apart)
-        a = _AGE - _F0
-        sums = _gather(np.vstack([batch.payload[:a, src], w[None], P[:, src] * w]), dst, n)
-        rx[_F0:_AGE] += sums[:a]
+        into, a = Into.of(src, dst, n), _AGE - _F0
+        sums = into.sums(batch.payload[:a])
+        rx[_F0:_AGE] += sums
         np.minimum.at(rx[_AGE], dst, batch.payload[a, src])   # the freshest
-        rx[_DEG] += count
-        rx[_RELM:_RELM + 3] += P * sums[a:a + 1] - sums[a + 1:]
+        rx[_DEG] += np.diff(into.indptr)
+        # Σ_j w_j (p_i − p_j), w the senders' freshness weights (1 without weighting)
+        rx[_RELM:_RELM + 3] += (P * sums[_W - _F0]
+                                - into.sums(P, batch.payload[_W - _F0]))
         lead = batch.leader[self._heard[batch.leader] == r]
         rx[_AGE, lead] = np.minimum(rx[_AGE, lead], -batch.t)
         rx[_B, lead] = 1.0
