@@ -320,18 +320,13 @@ def test_schedule_links_are_the_graphs_nonzeros(n, seed):
 @settings(max_examples=60, deadline=None)
 @given(n=st.integers(1, 40), links=st.integers(0, 300), seed=st.integers(0, 2**31))
 def test_link_sums_are_those_of_adding_link_by_link(n, links, seed):
-    """``sums.Into``: each receiver's sums bit for bit those of ``np.add.at`` in edge
-    order (the same link met twice, values of mixed magnitudes, a weight per sender)."""
-    from auvswarm.sim.comms.sums import Into
+    """``sums.link_sums``: each receiver's sums bit for bit those of ``np.add.at`` in
+    edge order (the same link met twice, values of mixed magnitudes)."""
+    from auvswarm.sim.comms.sums import link_sums
 
     rng = np.random.default_rng(seed)
     src, dst = rng.integers(0, n, links), rng.integers(0, n, links)
     values = rng.standard_normal((5, n)) * 10.0 ** rng.integers(-8, 8, (5, n))
-    weight = rng.random(n)
-    into = Into.of(src, dst, n)
-    for w in (None, weight):
-        terms = values[:, src] * (1.0 if w is None else w[src])
-        want = np.zeros((n, 5))
-        np.add.at(want, dst, terms.T)
-        assert np.array_equal(into.sums(values, w), want.T)
-    assert np.array_equal(np.diff(into.indptr), np.bincount(dst, minlength=n))
+    want = np.zeros((n, 5))
+    np.add.at(want, dst, values[:, src].T)
+    assert np.array_equal(link_sums(values, src, dst), want.T)

@@ -49,7 +49,7 @@ from auvswarm.sim.comms.edges import assumption2_rounds
 from auvswarm.sim.comms.faults import Faults, Guard, Outage
 from auvswarm.sim.comms.links import DEFAULT_LINK_MODEL, LINK_MODELS, LinkModel, Links, Round
 from auvswarm.sim.comms.nearest import Nearest
-from auvswarm.sim.comms.sums import Into
+from auvswarm.sim.comms.sums import link_sums
 
 #: Rows of the receive buffer that a follower's message adds to (``onboard.RX_LAYOUT``).
 _F0 = onboard.rx_offset("eta")
@@ -359,14 +359,14 @@ class Network:
         self._heard[new] = r
         keep = self._heard[batch.dst] == r         # a late message of an older round: dropped
         src, dst = batch.src[keep], batch.dst[keep]
-        into, a = Into.of(src, dst, n), _AGE - _F0
-        sums = into.sums(batch.payload[:a])
-        rx[_F0:_AGE] += sums
+        # one pass of the links over the rows summed: the message's and w_j p_j, w the
+        # senders' freshness weights (1 without weighting)
+        a, w = _AGE - _F0, _W - _F0
+        sums = link_sums(np.vstack([batch.payload[:a], P * batch.payload[w]]), src, dst)
+        rx[_F0:_AGE] += sums[:a]
         np.minimum.at(rx[_AGE], dst, batch.payload[a, src])   # the freshest
-        rx[_DEG] += np.diff(into.indptr)
-        # Σ_j w_j (p_i − p_j), w the senders' freshness weights (1 without weighting)
-        rx[_RELM:_RELM + 3] += (P * sums[_W - _F0]
-                                - into.sums(P, batch.payload[_W - _F0]))
+        rx[_DEG] += np.bincount(dst, minlength=n)
+        rx[_RELM:_RELM + 3] += P * sums[w] - sums[a:]        # Σ_j w_j (p_i − p_j)
         lead = batch.leader[self._heard[batch.leader] == r]
         rx[_AGE, lead] = np.minimum(rx[_AGE, lead], -batch.t)
         rx[_B, lead] = 1.0
