@@ -86,6 +86,7 @@ def test_the_groups_layout_round_trips():
     want = full[:, :, :n].transpose(1, 2, 0)               # (tick, follower, row)
     for at in (slice(None), slice(1, L, 2), slice(L - 1, L), slice(L, L)):
         assert np.array_equal(g.picked(v, L, at), want[at])
+    assert np.array_equal(g.last(v, L), full[:, -1, :n]) and g.last(v, L).flags.c_contiguous
 
 
 def test_one_group_keeps_the_kernels_layout():

@@ -87,7 +87,7 @@ def _pick(groups: Groups, outs: list, X: np.ndarray, L: int, at: slice) -> Block
         groups.picked(x, L, slice(j.start - 1, L - 1, j.step), starts)
     logs = {k: v[:, at].T.copy() if k in swarm.LEADER_OUTPUTS else groups.picked(v, L, at)
             for k, v in zip(swarm.LOG_OUTPUTS, outs[1:])}
-    last = np.ascontiguousarray(groups.picked(x, L, slice(L - 1, L))[0].T)
+    last = groups.last(x, L)
     ticks = None if np.isfinite(x).all() else groups.picked(x, L, slice(None))
     return Block(starts, logs, last, ticks)
 

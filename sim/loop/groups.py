@@ -71,6 +71,16 @@ class Groups:
             out[:, lo:hi] = w[g, :, :hi - lo]
         return out
 
+    def last(self, v: np.ndarray, L: int) -> np.ndarray:
+        """The last of L ticks of an output (rows, k·L·size; ``picked``'s layout) as
+        (rows, n), C-ordered, in one copy."""
+        out = np.empty((v.shape[0], self.n))
+        for g in range(self.k):
+            lo, hi = g * self.size, min((g + 1) * self.size, self.n)
+            col = (g * L + L - 1) * self.size
+            out[:, lo:hi] = v[:, col:col + hi - lo]
+        return out
+
     def followers(self, v: np.ndarray) -> np.ndarray:
         """An output of one column a follower (rows, ``padded``) as (rows, n), copied."""
         return v[:, :self.n].copy()
