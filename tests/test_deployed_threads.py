@@ -103,6 +103,43 @@ def test_one_group_keeps_the_kernels_layout():
     assert np.array_equal(into, v.reshape(rows, L, n)[:, ::3].transpose(1, 2, 0))
 
 
+@pytest.mark.parametrize("threads", [1, 3])
+def test_a_block_copies_the_ticks_read_as_the_whole_blocks_thinning(threads):
+    """``engines._pick``: the starting states and outputs of the ticks ``at`` and the
+    last state, as picked out of every tick's; every tick's states only where one is
+    not finite."""
+    from auvswarm.model import swarm
+    from auvswarm.sim.loop.engines import _pick
+
+    rng = np.random.default_rng(3)
+    n, L, nx, g = 7, 6, 4, Groups.of(7, threads)
+    X = rng.standard_normal((nx, n))
+    full = {"X": rng.standard_normal((nx, L, g.padded))}      # row, tick j, follower i
+    full.update({k: rng.standard_normal((3, L) if k in swarm.LEADER_OUTPUTS
+                                        else (2, L, g.padded)) for k in swarm.LOG_OUTPUTS})
+
+    def buffer(v):          # the kernel's layout: column (group · L + tick) · size + i
+        if v.ndim == 2:
+            return v
+        cols = v.reshape(len(v), L, g.k, g.size).transpose(0, 2, 1, 3)
+        return np.asfortranarray(cols.reshape(len(v), -1))
+    outs = [buffer(full["X"])] + [buffer(full[k]) for k in swarm.LOG_OUTPUTS]
+    # the state at each tick's start: X, then the state after the tick before
+    starts = np.concatenate([X[:, None], full["X"][:, :-1, :n]], axis=1).transpose(1, 2, 0)
+    for at in (slice(0, L, 3), slice(2, L, 3), slice(0, 1), slice(L, L, 10)):
+        b = _pick(g, outs, X, L, at)
+        assert np.array_equal(b.starts, starts[at]) and b.ticks is None
+        assert np.array_equal(b.last, full["X"][:, -1, :n])
+        for k in swarm.LOG_OUTPUTS:
+            want = (full[k][:, at].T if k in swarm.LEADER_OUTPUTS
+                    else full[k][:, at, :n].transpose(1, 2, 0))
+            assert np.array_equal(b.logs[k], want), k
+    outs[0][1, 3] = np.nan
+    b = _pick(g, outs, X, L, slice(0, L, 3))
+    x = outs[0].T.reshape(g.k, L, g.size, nx).transpose(1, 0, 2, 3).reshape(L, -1, nx)[:, :n]
+    assert np.array_equal(b.ticks, x, equal_nan=True) and np.isnan(b.ticks).sum() == 1
+
+
 def test_the_threads_change_the_key_and_the_names():
     if CC is None:
         pytest.skip("no C compiler")

@@ -82,12 +82,13 @@ def _pick(groups: Groups, outs: list, X: np.ndarray, L: int, at: slice) -> Block
     starts = np.empty((len(j), groups.n, x.shape[0]))
     if len(j) and j.start == 0:    # the first tick's start is X, the others' the state before
         starts[0] = X.T
-        groups.picked(x, L, slice(j.step - 1, L - 1, j.step), starts[1:])
+        groups.picked(x, L, slice(j.step - 1, j.stop - 1, j.step), starts[1:])
     else:
-        groups.picked(x, L, slice(j.start - 1, L - 1, j.step), starts)
+        groups.picked(x, L, slice(j.start - 1, j.stop - 1, j.step), starts)
     logs = {k: v[:, at].T.copy() if k in swarm.LEADER_OUTPUTS else groups.picked(v, L, at)
             for k, v in zip(swarm.LOG_OUTPUTS, outs[1:])}
     last = groups.last(x, L)
+    # every tick scanned: a state may turn non-finite between the ticks read
     ticks = None if np.isfinite(x).all() else groups.picked(x, L, slice(None))
     return Block(starts, logs, last, ticks)
 
