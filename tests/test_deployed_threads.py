@@ -67,34 +67,77 @@ def test_the_groups_layout_round_trips():
     the padding the last follower's; an output in it read back in the run's."""
     rng = np.random.default_rng(1)
     n, L, m, rows, g = 7, 3, 2, 4, Groups.of(7, 3)      # 3 groups of 3, 2 places padded
-    ds = rng.standard_normal((rows, L * n * m))
+    ds = rng.standard_normal((L, m, n, rows))              # tick j, step s, follower i
     out = np.zeros((rows, g.padded * L * m), order="F")
-    g.dist(ds, L, m, out)
+    g.dist(ds, out)
     for grp in range(g.k):
         for j in range(L):
             for i in range(g.size):
                 who = min(grp * g.size + i, n - 1)
                 for s in range(m):
                     col = ((grp * L + j) * g.size + i) * m + s
-                    assert np.array_equal(out[:, col], ds[:, (j * n + who) * m + s])
+                    assert np.array_equal(out[:, col], ds[j, s, who])
     full = rng.standard_normal((rows, L, g.padded))       # tick j, follower i
     v = np.zeros((rows, g.padded * L), order="F")
     for grp in range(g.k):
         for j in range(L):
             lo = (grp * L + j) * g.size
             v[:, lo:lo + g.size] = full[:, j, grp * g.size:(grp + 1) * g.size]
-    assert np.array_equal(g.ticks(v, L), full[:, :, :n])
+    want = full[:, :, :n].transpose(1, 2, 0)               # (tick, follower, row)
+    for at in (slice(None), slice(1, L, 2), slice(L - 1, L), slice(L, L)):
+        assert np.array_equal(g.picked(v, L, at), want[at])
+    assert np.array_equal(g.last(v, L), full[:, -1, :n]) and g.last(v, L).flags.c_contiguous
 
 
 def test_one_group_keeps_the_kernels_layout():
     rng = np.random.default_rng(2)
     n, L, m, rows, g = 5, 4, 2, 3, Groups.of(5, 1)
-    ds = rng.standard_normal((rows, L * n * m))
-    out = np.zeros(ds.shape, order="F")
-    g.dist(ds, L, m, out)
-    assert np.array_equal(out, ds)
+    ds = rng.standard_normal((L, m, n, rows))
+    out = np.zeros((rows, L * n * m), order="F")
+    g.dist(ds, out)            # column (j·n + i)·m + s: tick j, follower i, step s
+    assert np.array_equal(out, ds.transpose(3, 0, 2, 1).reshape(rows, -1))
     v = np.asfortranarray(rng.standard_normal((rows, L * n)))
-    assert np.array_equal(g.ticks(v, L), v.reshape(rows, L, n))
+    assert np.array_equal(g.picked(v, L, slice(None)), v.T.reshape(L, n, rows))
+    into = np.full((2, n, rows), np.nan)
+    g.picked(v, L, slice(0, L, 3), into)
+    assert np.array_equal(into, v.reshape(rows, L, n)[:, ::3].transpose(1, 2, 0))
+
+
+@pytest.mark.parametrize("threads", [1, 3])
+def test_a_block_copies_the_ticks_read_as_the_whole_blocks_thinning(threads):
+    """``engines._pick``: the starting states and outputs of the ticks ``at`` and the
+    last state, as picked out of every tick's; every tick's states only where one is
+    not finite."""
+    from auvswarm.model import swarm
+    from auvswarm.sim.loop.engines import _pick
+
+    rng = np.random.default_rng(3)
+    n, L, nx, g = 7, 6, 4, Groups.of(7, threads)
+    X = rng.standard_normal((nx, n))
+    full = {"X": rng.standard_normal((nx, L, g.padded))}      # row, tick j, follower i
+    full.update({k: rng.standard_normal((3, L) if k in swarm.LEADER_OUTPUTS
+                                        else (2, L, g.padded)) for k in swarm.LOG_OUTPUTS})
+
+    def buffer(v):          # the kernel's layout: column (group · L + tick) · size + i
+        if v.ndim == 2:
+            return v
+        cols = v.reshape(len(v), L, g.k, g.size).transpose(0, 2, 1, 3)
+        return np.asfortranarray(cols.reshape(len(v), -1))
+    outs = [buffer(full["X"])] + [buffer(full[k]) for k in swarm.LOG_OUTPUTS]
+    # the state at each tick's start: X, then the state after the tick before
+    starts = np.concatenate([X[:, None], full["X"][:, :-1, :n]], axis=1).transpose(1, 2, 0)
+    for at in (slice(0, L, 3), slice(2, L, 3), slice(0, 1), slice(L, L, 10)):
+        b = _pick(g, outs, X, L, at)
+        assert np.array_equal(b.starts, starts[at]) and b.ticks is None
+        assert np.array_equal(b.last, full["X"][:, -1, :n])
+        for k in swarm.LOG_OUTPUTS:
+            want = (full[k][:, at].T if k in swarm.LEADER_OUTPUTS
+                    else full[k][:, at, :n].transpose(1, 2, 0))
+            assert np.array_equal(b.logs[k], want), k
+    outs[0][1, 3] = np.nan
+    b = _pick(g, outs, X, L, slice(0, L, 3))
+    x = outs[0].T.reshape(g.k, L, g.size, nx).transpose(1, 0, 2, 3).reshape(L, -1, nx)[:, :n]
+    assert np.array_equal(b.ticks, x, equal_nan=True) and np.isnan(b.ticks).sum() == 1
 
 
 def test_the_threads_change_the_key_and_the_names():

@@ -49,6 +49,7 @@ from auvswarm.sim.comms.edges import assumption2_rounds
 from auvswarm.sim.comms.faults import Faults, Guard, Outage
 from auvswarm.sim.comms.links import DEFAULT_LINK_MODEL, LINK_MODELS, LinkModel, Links, Round
 from auvswarm.sim.comms.nearest import Nearest
+from auvswarm.sim.comms.sums import link_sums
 
 #: Rows of the receive buffer that a follower's message adds to (``onboard.RX_LAYOUT``).
 _F0 = onboard.rx_offset("eta")
@@ -122,13 +123,6 @@ class CommsLog:
                 "comms_dst": cat(self.dst, np.int32),
                 "comms_leader_round": cat(self.lead_rounds, np.int32),
                 "comms_leader": cat(self.lead, np.int32)}
-
-
-def _gather(values: np.ndarray, dst: np.ndarray, n: int) -> np.ndarray:
-    """Column sums of ``values`` (k, E) by receiver ``dst`` (E,): (k, N), in edge order."""
-    out = np.zeros((n, values.shape[0]))
-    np.add.at(out, dst, values.T)
-    return out.T
 
 
 def _clear(rx: np.ndarray, cols) -> None:
@@ -356,21 +350,23 @@ class Network:
 
     def _apply(self, batch: _Batch, rx: np.ndarray, P: np.ndarray, p0: np.ndarray) -> None:
         r, n = batch.round, self.n
-        to = np.union1d(batch.dst, batch.leader)
+        heard = np.zeros(n, dtype=bool)     # the receivers, sorted, without a sort
+        heard[batch.dst] = True
+        heard[batch.leader] = True
+        to = np.flatnonzero(heard)
         new = to[self._heard[to] < r]
         _clear(rx, new)
         self._heard[new] = r
         keep = self._heard[batch.dst] == r         # a late message of an older round: dropped
         src, dst = batch.src[keep], batch.dst[keep]
-        count = np.bincount(dst, minlength=n)
-        w = batch.payload[_W - _F0, src]       # freshness weights (1 without weighting)
-        # one gather of the rows summed over the links (each sum in edge order as apart)
-        a = _AGE - _F0
-        sums = _gather(np.vstack([batch.payload[:a, src], w[None], P[:, src] * w]), dst, n)
+        # one pass of the links over the rows summed: the message's and w_j p_j, w the
+        # senders' freshness weights (1 without weighting)
+        a, w = _AGE - _F0, _W - _F0
+        sums = link_sums(np.vstack([batch.payload[:a], P * batch.payload[w]]), src, dst)
         rx[_F0:_AGE] += sums[:a]
         np.minimum.at(rx[_AGE], dst, batch.payload[a, src])   # the freshest
-        rx[_DEG] += count
-        rx[_RELM:_RELM + 3] += P * sums[a:a + 1] - sums[a + 1:]
+        rx[_DEG] += np.bincount(dst, minlength=n)
+        rx[_RELM:_RELM + 3] += P * sums[w] - sums[a:]        # Σ_j w_j (p_i − p_j)
         lead = batch.leader[self._heard[batch.leader] == r]
         rx[_AGE, lead] = np.minimum(rx[_AGE, lead], -batch.t)
         rx[_B, lead] = 1.0
