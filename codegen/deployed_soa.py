@@ -24,7 +24,7 @@ from importlib import resources
 
 import casadi as ca
 
-from auvswarm.model import deployed_swarm, leader, onboard, protocol, swarm
+from auvswarm.model import deployed_swarm, leader, protocol, swarm
 from auvswarm.model.spec import Method, Vehicle
 from auvswarm.codegen import soa, swarm_kernel
 from auvswarm.codegen.generate import Kernel
@@ -107,17 +107,18 @@ def _macros(tick: ca.Function, msg: ca.Function | None, n: int, k: int) -> tuple
     logs = [tick.size1_out(i) for i in range(1, tick.n_out())]
     nlog, nf = sum(logs), deployed_swarm.FAULT_INPUT in names
     out = ("X_ticks", *swarm.LOG_OUTPUTS)
-    group = (2 * tick.size1_in(0) + tick.size1_in(names.index("rx")) + 3
-             + tick.numel_in(names.index("dist")) + nlog) * s
+    size = {key: tick.numel_in(i) for i, key in enumerate(names)}   # one follower's
+    # sil_group's slices: two states, receive buffer, offsets, draws, logs (and faults)
+    group = (2 * size["X"] + size["rx"] + size["D_off"] + size["dist"] + nlog) * s
     defs = {"SIL_N": n, "SIL_K": k, "SIL_S": s, "SIL_NIN": len(names),
-            "SIL_NX": tick.size1_in(names.index("X")), "SIL_NRX": tick.size1_in(names.index("rx")),
-            "SIL_NDM": tick.numel_in(names.index("dist")), "SIL_NLOG": nlog,
+            "SIL_NX": size["X"], "SIL_NRX": size["rx"], "SIL_NDM": size["dist"],
+            "SIL_NLOG": nlog,
             "SIL_NLOGIN": len(logs), "SIL_OUT_P0": out.index("p0"), "SIL_OUT_S0": out.index("s0"),
             **{f"SIL_IN_{key.upper().replace('_', '')}": names.index(key)
                for key in ("X", "rx", "t", "lp", "dist", "D_off")}}
     if nf:
         defs["SIL_IN_FAULT"] = names.index(deployed_swarm.FAULT_INPUT)
-        defs["SIL_NFAULT"] = tick.size1_in(defs["SIL_IN_FAULT"])
+        defs["SIL_NFAULT"] = size[deployed_swarm.FAULT_INPUT]
         group += defs["SIL_NFAULT"] * s
     else:
         defs["SIL_NFAULT"] = 0
@@ -170,7 +171,9 @@ def sources(name: str, n: int, m: int, lengths: tuple[int, ...], method: Method,
         shapes = deployed_swarm.shapes(N, 1, 1, method, veh, nav)
         mnames = list(msg.name_in())
         s_all = _padded(N)
-        work = (tick.size1_in(0) + onboard.NRX + 3 + msg.size1_out(0)) * s_all
+        # sil_message's slices: the state, receive buffer and offsets, then the messages
+        work = (sum(msg.size1_in(mnames.index(key)) for key in ("X", "rx", "D_off"))
+                + msg.size1_out(0)) * s_all
         parts.append(_entry(_grouped(deployed_swarm.message_name(n, method), k),
                             "sil_message(arg, res, w)", [(key, shapes[key]) for key in mnames],
                             [("msg", (msg.size1_out(0), N))], work))

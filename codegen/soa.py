@@ -62,15 +62,16 @@ _UNARY = {"OP_NEG": "(-{0})", "OP_SQ": "({0}*{0})", "OP_TWICE": "(2.*{0})",
 _UNARY.update({f"OP_{fn.upper()}": fn + "({0})" for fn in _SIMD_MATH})
 _BINARY = {"OP_ADD": "({0}+{1})", "OP_SUB": "({0}-{1})", "OP_MUL": "({0}*{1})",
            "OP_DIV": "({0}/{1})", "OP_POW": "pow({0},{1})", "OP_CONSTPOW": "pow({0},{1})",
-           "OP_ATAN2": "atan2({0},{1})", "OP_LT": "(({0}<{1}) ? 1. : 0.)",
+           "OP_ATAN2": "atan2({0},{1})",
+           # comparisons and logic as selections of 1 and 0, the values of C's int
+           # results: gcc vectorizes a long loop of selections where a mix of int-to-double
+           # conversions can leave it without a vector type
+           "OP_LT": "(({0}<{1}) ? 1. : 0.)",
            "OP_LE": "(({0}<={1}) ? 1. : 0.)", "OP_EQ": "(({0}=={1}) ? 1. : 0.)",
            "OP_NE": "(({0}!={1}) ? 1. : 0.)", "OP_AND": "(({0}&&{1}) ? 1. : 0.)",
            "OP_OR": "(({0}||{1}) ? 1. : 0.)", "OP_IF_ELSE_ZERO": "({0}==0 ? 0. : {1})",
            "OP_COPYSIGN": "copysign({0},{1})", "OP_FMOD": "fmod({0},{1})",
            "OP_HYPOT": "hypot({0},{1})",
-           # comparisons and logic as selections of 1 and 0, the values of C's int
-           # results: gcc vectorizes a long loop of selections where a mix of int-to-double
-           # conversions can leave it without a vector type
            # fmin/fmax as selections (NaN operand: the other one, as fmin/fmax), which
            # gcc vectorizes without -ffinite-math-only
            "OP_FMIN": "(({0}<={1} || {1}!={1}) ? {0} : {1})",

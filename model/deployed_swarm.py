@@ -144,28 +144,6 @@ def navigation_function(veh: Vehicle) -> ca.Function:
                        ["x", "nav", "v0", "T", "prm"], ["nav_next", "r_hat", "att_hat"])
 
 
-def _navigated(S: dict, x, att, P_m, p0, n: int, method: Method, veh: Vehicle):
-    """(att, P_m, nav_next): the attitude and the positions the programs read, the
-    filter's attitude and p0 + r̂ of each follower where the swarm navigates (``S`` has
-    ``NAV_INPUT``), else ``att`` and ``P_m`` as measured; the filter's next state (None
-    without).
-
-    The leader's velocity v0 is that of the leader's plan the programs hold at t (the
-    path parameters given at launch, model/startup.py; ``plan``): known at every tick,
-    where the leader's messages arrive once a round and the follower's own estimate ŝ_i
-    (Eq. (12)) errs by its consensus error, which dead reckoning over a fix period would
-    integrate. A leader off its plan (``leader.deviation``) makes v0 err by the
-    deviation's rate, which the filter's bias b takes up while it is slow.
-    """
-    if NAV_INPUT not in S:
-        return att, P_m, None
-    nav = S["X"][swarm.nxf(method, veh):, :]
-    v0 = leader.leader_function()(S["t"], S["plan"])[1]
-    nav_next, r_hat, att_hat = navigation_function(veh).map(n)(
-        x, nav, ca.repmat(v0, 1, n), S["T"], S[NAV_INPUT])
-    return att_hat, r_hat + ca.repmat(p0, 1, n), nav_next
-
-
 def tick_name(n: int, m: int, method: Method = protocol.M1) -> str:
     """``sil_tick_<law>_n{n}_m{m}``: the tick's name (a block's is ``<tick>_l{L}``)."""
     return f"sil_tick_{method.law.__name__}_n{n}_m{m}"
@@ -189,12 +167,31 @@ def message_inputs(veh: Vehicle = swarm.PLANT, nav: bool = False) -> tuple[str, 
             + ((NAV_INPUT,) if nav else ()))
 
 
-def measured(x, P, p0, n: int, veh: Vehicle):
-    """(att, P_m) as the onboard programs read them from the plant states ``x`` (true
-    positions ``P``): the held attitude and p0 + the held offsets where the vehicle has
-    such sensors (``swarm.sensed_positions``), else the true ones."""
-    return (swarm.rows(x, veh.sensed_attitude or veh.attitude),
-            swarm.sensed_positions(x, P, p0, n, veh))
+def _read(S: dict, p0, method: Method, veh: Vehicle) -> tuple:
+    """(x, C, P, att, P_m, nav_next) of one follower (``S``: ``_symbols`` with n = 1):
+    its plant and controller rows, its true position P, and what its programs read: the
+    held attitude and p0 + the held offsets where the vehicle has such sensors
+    (``swarm.sensed_positions``; ``p0`` None where it has none), else the true ones; or,
+    where the swarm navigates (``S`` has ``NAV_INPUT``), the filter's attitude and
+    p0 + r̂, with the filter's next state (``nav_next``; None without).
+
+    The filter's leader velocity v0 is that of the leader's plan the programs hold at t
+    (the path parameters given at launch, model/startup.py; ``plan``): known at every
+    tick, where the leader's messages arrive once a round and the follower's own
+    estimate ŝ_i (Eq. (12)) errs by its consensus error, which dead reckoning over a fix
+    period would integrate. A leader off its plan (``leader.deviation``) makes v0 err by
+    the deviation's rate, which the filter's bias b takes up while it is slow.
+    """
+    x, C = S["X"][0:veh.nx, :], S["X"][veh.nx:swarm.nxf(method, veh), :]
+    P = swarm.rows(x, veh.position)
+    att = swarm.rows(x, veh.sensed_attitude or veh.attitude)
+    P_m = swarm.sensed_positions(x, P, p0, 1, veh)
+    if NAV_INPUT not in S:
+        return x, C, P, att, P_m, None
+    v0 = leader.leader_function()(S["t"], S["plan"])[1]
+    nav_next, r_hat, att_hat = navigation_function(veh)(
+        x, S["X"][swarm.nxf(method, veh):, :], v0, S["T"], S[NAV_INPUT])
+    return x, C, P, att_hat, r_hat + p0, nav_next
 
 
 def plant_step_function(veh: Vehicle = swarm.PLANT, m: int = 2) -> ca.Function:
@@ -248,12 +245,9 @@ def _follower_parts(S: dict, m: int, method: Method, veh: Vehicle, predict: bool
     """(logs, X_next) of one follower's tick from its symbols ``S`` (``_symbols``
     with n = 1): the programs' reading of the held sensors or the filter, the onboard
     program, the plant over the tick (``plant_step_function``), the formation error."""
-    X, t, T = S["X"], S["t"], S["T"]
-    x, C = X[0:veh.nx, :], X[veh.nx:swarm.nxf(method, veh), :]
+    t, T = S["t"], S["T"]
     p0, _, s0, _ = leader.leader_function()(t, S["lp"])
-    P = swarm.rows(x, veh.position)
-    att, P_m = measured(x, P, p0, 1, veh)
-    att, P_m, nav_next = _navigated(S, x, att, P_m, p0, 1, method, veh)
+    x, C, P, att, P_m, nav_next = _read(S, p0, method, veh)
     prm = swarm.controller_prm(S["prm"], method, veh)
     if method.centralized:   # the leader heard by every follower at every tick
         tau, c_next, tau_cmd, ref = onboard.central_program(method)(
@@ -294,10 +288,8 @@ def follower_message_function(method: Method = protocol.M1, veh: Vehicle = swarm
     (x, rx, t), the message function's inputs (``message_inputs``) of one follower."""
     S = _symbols(1, 1, 1, method, veh, nav)
     names = message_inputs(veh, nav)
-    x, C = S["X"][0:veh.nx, :], S["X"][veh.nx:swarm.nxf(method, veh), :]
     p0 = leader.leader_function()(S["t"], S["lp"])[0] if "lp" in names else None
-    att, P_m = measured(x, swarm.rows(x, veh.position), p0, 1, veh)
-    att, P_m, _ = _navigated(S, x, att, P_m, p0, 1, method, veh)
+    _, C, _, att, P_m, _ = _read(S, p0, method, veh)
     out = onboard.program(method, predict)(
         att, P_m, C, S["rx"], S["t"], S["D_off"], swarm.controller_prm(S["prm"], method, veh),
         S["T"], S["plan"], S["rec"])
