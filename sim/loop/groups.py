@@ -35,6 +35,11 @@ class Groups:
         """The kernel's followers: k · size, n and the padding."""
         return self.k * self.size
 
+    def spans(self) -> list[tuple[int, int, int]]:
+        """(g, lo, hi) of each group g: the run's followers lo..hi − 1 it holds (the
+        last group's places past them are padding)."""
+        return [(g, g * self.size, min((g + 1) * self.size, self.n)) for g in range(self.k)]
+
     def pad(self, a: np.ndarray, out: np.ndarray) -> None:
         """Write ``a`` (rows, n) into ``out`` (rows, ``padded``), the padding a copy of
         the last follower's column."""
@@ -50,8 +55,7 @@ class Groups:
         # out.T is C-ordered (columns, rows): this reshape is a view of out's buffer
         o = out.T.reshape(self.k, L, self.size, m, rows)
         by_follower = d.transpose(0, 2, 1, 3)                  # (L, n, m, rows), a view
-        for g in range(self.k):
-            lo, hi = g * self.size, min((g + 1) * self.size, self.n)
+        for g, lo, hi in self.spans():
             o[g, :, :hi - lo] = by_follower[:, lo:hi]
             o[g, :, hi - lo:] = by_follower[:, -1:]            # the padding, if any
 
@@ -66,8 +70,7 @@ class Groups:
         # v.T is C-ordered (columns, rows): a view of the buffer by group, tick, follower
         w = v.T.reshape(self.k, L, self.size, rows)[:, at]
         out = np.empty((w.shape[1], self.n, rows)) if out is None else out
-        for g in range(self.k):
-            lo, hi = g * self.size, min((g + 1) * self.size, self.n)
+        for g, lo, hi in self.spans():
             out[:, lo:hi] = w[g, :, :hi - lo]
         return out
 
@@ -75,8 +78,7 @@ class Groups:
         """The last of L ticks of an output (rows, k·L·size; ``picked``'s layout) as
         (rows, n), C-ordered, in one copy."""
         out = np.empty((v.shape[0], self.n))
-        for g in range(self.k):
-            lo, hi = g * self.size, min((g + 1) * self.size, self.n)
+        for g, lo, hi in self.spans():
             col = (g * L + L - 1) * self.size
             out[:, lo:hi] = v[:, col:col + hi - lo]
         return out

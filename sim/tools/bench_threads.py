@@ -77,16 +77,20 @@ def one_run(threads: int, t_final: float | None = None, profile: bool = False
     return stepping, info
 
 
+def seconds(stats: pstats.Stats, suffix: str, name: str, own: bool = False) -> float:
+    """The profiled seconds of the functions ``name`` of the files ending in ``suffix``:
+    their own time (``own``) or their cumulative time."""
+    return sum(v[2] if own else v[3] for (f, _, fn), v in stats.stats.items()
+               if fn == name and f.replace(os.sep, "/").endswith(suffix))
+
+
 def split(stats: pstats.Stats, stepping: float) -> dict[str, float]:
     """The stepping's seconds by part: ``kernel`` (the binding's calls), ``engine`` (the
     engine's calls less the kernel's), ``network``, ``recorder`` and ``loop`` (the
     rest of the stepping)."""
-    def seconds(suffix: str, name: str, own: bool = False) -> float:
-        return sum(v[2] if own else v[3] for (f, _, fn), v in stats.stats.items()
-                   if fn == name and f.replace(os.sep, "/").endswith(suffix))
-    out = {"kernel": seconds(*KERNEL, own=True)}
+    out = {"kernel": seconds(stats, *KERNEL, own=True)}
     for label, suffix, name in PARTS:
-        out[label] = out.get(label, 0.0) + seconds(suffix, name)
+        out[label] = out.get(label, 0.0) + seconds(stats, suffix, name)
     out["engine"] -= out["kernel"]
     out["loop"] = stepping - sum(out.values())
     return out

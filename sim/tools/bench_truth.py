@@ -15,23 +15,16 @@ recorder) is what the stepping adds to it.
 from __future__ import annotations
 
 import cProfile
-import os
 import pstats
 from typing import Callable
 
-from auvswarm.sim.tools.bench_threads import cores
+from auvswarm.sim.tools.bench_threads import KERNEL, cores, seconds
 
 #: The cases (bench_deployed's labels), the 5-DOF kernel's first.
 CASES = ("paper-dy2 prescribed C", "acoustic-6 6dof C", "remus-acoustic-6 C")
-#: The kernel's functions: (file suffix, name); their own time for the deployed
-#: binding's call (a C call), their cumulative time for the prescribed kernel's.
-DEPLOYED = ("codegen/binding.py", "__call__")
+#: The prescribed kernel's functions (file suffix, name), their cumulative time; the
+#: deployed kernel's is ``bench_threads.KERNEL``'s own time (a C call).
 PRESCRIBED = (("codegen/swarm_binding.py", "run"), ("codegen/swarm_binding.py", "outputs"))
-
-
-def _seconds(stats: pstats.Stats, suffix: str, name: str, own: bool) -> float:
-    return sum(v[2] if own else v[3] for (f, _, fn), v in stats.stats.items()
-               if fn == name and f.replace(os.sep, "/").endswith(suffix))
 
 
 def kernel_seconds(stepping_s: Callable[..., tuple[float, dict]], case: tuple
@@ -45,8 +38,8 @@ def kernel_seconds(stepping_s: Callable[..., tuple[float, dict]], case: tuple
         stepping, info = stepping_s(*case)
         prof.disable()
     stats = pstats.Stats(prof)
-    kernel = (_seconds(stats, *DEPLOYED, own=True)
-              + sum(_seconds(stats, *f, own=False) for f in PRESCRIBED))
+    kernel = (seconds(stats, *KERNEL, own=True)
+              + sum(seconds(stats, *f) for f in PRESCRIBED))
     return kernel, stepping, info["vehicle_steps"]
 
 
