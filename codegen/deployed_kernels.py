@@ -8,8 +8,9 @@
   (model/receive.py), per link and over a batch of links (``generated/receive_check``,
   committed; what sim/comms/faults.py's ``Guard`` runs).
 * ``deployed_kernel(n, m, lengths, method, vehicle)``: the blocks of L control ticks for each
-  L of ``lengths`` (the stretches between the scenario's network events), the single
-  tick and the followers' messages, built on demand into the cache: one follower's tick
+  L of ``lengths`` (the stretches between the scenario's network events; a block runs
+  any fewer ticks, those of its times before the first NaN), the single tick and the
+  followers' messages, built on demand into the cache: one follower's tick
   as a vectorized loop over the followers (codegen/deployed_soa.py); with ``threads`` >
   1 over that many groups of n followers, one group a thread, the same numbers bit for
   bit. ``deployed_functions`` are the symbolic functions it computes (the interpreter's
@@ -98,12 +99,13 @@ def receive_library(cc: str) -> Path:
 
 
 def block_lengths(spans: list[int]) -> tuple[int, ...]:
-    """Ticks per block call, largest first: each distinct span between two network
-    events (capped at ``MAX_BLOCK_TICKS``) and the powers of ten below the largest, so
-    that a span is one call and any remainder few."""
-    spans = sorted({min(max(s, 1), MAX_BLOCK_TICKS) for s in spans} | {1}, reverse=True)
-    tens = [10**k for k in range(3, 0, -1) if 10**k < spans[0]]
-    return tuple(sorted(set(spans) | set(tens), reverse=True))
+    """Ticks per block call, largest first: the longest span between two network events
+    (capped at ``MAX_BLOCK_TICKS``) and the single tick. A block runs the ticks of its
+    times before the first NaN (codegen/sil_driver.c), so that any span up to the
+    longest is one call: the spans of a run with propagation delays, each pair's
+    arrival on its own tick, are not those of the nominal round."""
+    return tuple(sorted({min(max(max(spans, default=1), 1), MAX_BLOCK_TICKS), 1},
+                        reverse=True))
 
 
 def deployed_functions(n: int, m: int, lengths: tuple[int, ...], method: Method,

@@ -69,9 +69,19 @@ static void sil_group(const double** arg, double** res, double* w, casadi_int L,
   (void)fault;
 }
 
-/* L ticks of every group, then the leader's outputs of each tick (the same in every
-   group). */
+/* How many ticks a block of L runs: those of its times t before the first NaN (all L where
+   none), so that a stretch shorter than L runs in the buffers of L, its outputs in the
+   layout of a block of that length and the columns past them left as they were. */
+static casadi_int sil_ticks(const double* t, casadi_int L) {
+  casadi_int l = 0;
+  while (l < L && t[l] == t[l]) ++l;
+  return l;
+}
+
+/* The ticks of every group (sil_ticks), then the leader's outputs of each tick (the same
+   in every group). */
 static int sil_block(const double** arg, double** res, double* w, casadi_int L) {
+  L = sil_ticks(arg[SIL_IN_T], L);
 #if SIL_K > 1
   #pragma omp parallel for num_threads(SIL_K) schedule(static)
 #endif

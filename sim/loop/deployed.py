@@ -304,10 +304,10 @@ def _sensed_positions(loop: _Loop, X: np.ndarray, p0: np.ndarray) -> np.ndarray:
 
 def _advance(loop: _Loop, rec: Recorder, X: np.ndarray, rx: np.ndarray, k: int,
              k_end: int) -> tuple[np.ndarray, Divergence | None]:
-    """Ticks k..k_end−1 in blocks of the engine's lengths, recorded; the state at k_end
-    or the first non-finite one."""
+    """Ticks k..k_end−1 in blocks of at most the engine's longest, recorded; the state
+    at k_end or the first non-finite one."""
     while k < k_end:
-        L = next(L for L in loop.eng.lengths if L <= k_end - k)
+        L = min(k_end - k, loop.eng.lengths[0])
         ts = (k + np.arange(L)) * loop.T
         # the ticks k + j on the log's instants, j ≡ −k (mod log_every)
         at = slice(-k % loop.log_every, L, loop.log_every)

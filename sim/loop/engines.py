@@ -64,30 +64,31 @@ class Setup:
 
 @dataclass(frozen=True)
 class Block:
-    """What the loop reads of a block of L ticks, copied out of the engine's outputs (the
-    C engine's are its buffers, overwritten by its next call): the ticks ``at`` (a slice
-    of range(L): those on the log's instants) and the state after the last tick, not
-    every tick's (ten a logged instant at swarm sizes)."""
+    """What the loop reads of a block of L ticks: the ticks ``at`` (a slice of range(L):
+    those on the log's instants) and the state after the last tick, not every tick's
+    (ten a logged instant at swarm sizes). ``last`` and ``starts`` are copies; the logs
+    and ``ticks``, with one group, views of the engine's outputs (the C engine's are its
+    buffers, overwritten by its next call: read them before it)."""
 
     starts: np.ndarray              # (J, N, NXF): the state at the start of each tick ``at``
     logs: dict[str, np.ndarray]     # their logged outputs: (J, N, rows), the leader's (J, rows)
     last: np.ndarray                # (NXF, N): the state after the last tick
     #: (L, N, NXF) the state after every tick where the states hold a NaN or an Inf (the
-    #: loop finds where it diverged), else None: not copied
+    #: loop finds where it diverged), else None
     ticks: np.ndarray | None = None
 
 
 def _pick(groups: Groups, outs: list, X: np.ndarray, L: int, at: slice) -> Block:
     """The ``Block`` of L ticks from X, ``outs`` the outputs (X after each tick, then
-    ``swarm.LOG_OUTPUTS``), each part copied once."""
-    x, j = outs[0], range(L)[at]
+    ``swarm.LOG_OUTPUTS``; those of a block of L or more ticks, its first L read)."""
+    x, j = outs[0][:, :groups.k * L * groups.size], range(L)[at]
     starts = np.empty((len(j), groups.n, x.shape[0]))
     if len(j) and j.start == 0:    # the first tick's start is X, the others' the state before
         starts[0] = X.T
         groups.picked(x, L, slice(j.step - 1, j.stop - 1, j.step), starts[1:])
     else:
         groups.picked(x, L, slice(j.start - 1, j.stop - 1, j.step), starts)
-    logs = {k: v[:, at].T.copy() if k in swarm.LEADER_OUTPUTS else groups.picked(v, L, at)
+    logs = {k: v[:, :L][:, at].T if k in swarm.LEADER_OUTPUTS else groups.picked(v, L, at)
             for k, v in zip(swarm.LOG_OUTPUTS, outs[1:])}
     last = groups.last(x, L)
     # every tick scanned: a state may turn non-finite between the ticks read
@@ -150,8 +151,10 @@ class CasadiEngine:
 
 
 class CEngine:
-    """The generated kernel: one call per block of L ticks, L in ``lengths``; the
-    followers in ``groups`` (one a thread)."""
+    """The generated kernel: one call per block of up to ``lengths[0]`` ticks (the
+    shortest block of ``lengths`` that holds them, its times past them NaN:
+    codegen/sil_driver.c runs those before the first); the followers in ``groups`` (one
+    a thread)."""
 
     name = "c"
 
@@ -186,12 +189,14 @@ class CEngine:
 
     def block(self, X: np.ndarray, rx: np.ndarray, ts: np.ndarray, ds: np.ndarray,
               at: slice) -> Block:
-        """len(ts) ticks (a length of ``lengths``) in one call, the draws ``ds`` (L, m,
+        """len(ts) ticks (at most ``lengths[0]``) in one call, the draws ``ds`` (L, m,
         N, rows); the ticks ``at`` read."""
-        f, g, L = self._blocks[len(ts)], self.groups, len(ts)
+        g, L = self.groups, len(ts)
+        f = self._blocks[min(n for n in self.lengths if n >= L)]
         g.pad(X, f.inputs["X"])
         g.pad(rx, f.inputs["rx"])
-        f.inputs["t"][0, :] = ts
+        f.inputs["t"][0, :L] = ts
+        f.inputs["t"][0, L:] = np.nan     # the ticks past the L: not run
         g.dist(ds, f.inputs["dist"])
         f()
         return _pick(g, list(f.outputs.values()), X, L, at)
