@@ -321,12 +321,16 @@ def test_schedule_links_are_the_graphs_nonzeros(n, seed):
 @given(n=st.integers(1, 40), links=st.integers(0, 300), seed=st.integers(0, 2**31))
 def test_link_sums_are_those_of_adding_link_by_link(n, links, seed):
     """``sums.link_sums``: each receiver's sums bit for bit those of ``np.add.at`` in
-    edge order (the same link met twice, values of mixed magnitudes)."""
-    from auvswarm.sim.comms.sums import link_sums
+    edge order (the same link met twice, values of mixed magnitudes, signed zeros),
+    both ways it forms them (few links and many)."""
+    from auvswarm.sim.comms import sums
 
     rng = np.random.default_rng(seed)
     src, dst = rng.integers(0, n, links), rng.integers(0, n, links)
     values = rng.standard_normal((5, n)) * 10.0 ** rng.integers(-8, 8, (5, n))
+    values[rng.random((5, n)) < 0.1] = -0.0
     want = np.zeros((n, 5))
     np.add.at(want, dst, values[:, src].T)
-    assert np.array_equal(link_sums(values, src, dst), want.T)
+    for way in (sums.link_sums, sums.added, sums.product):
+        got = way(values, src, dst)
+        assert np.array_equal(got, want.T) and not np.signbit(got[got == 0]).any()

@@ -80,11 +80,7 @@ def network_of(sc: Scenario, lp: np.ndarray | None = None) -> Network:
     if sc.document.recovery.extrapolate == "plan":
         if lp is None:
             raise ValueError("network_of: recovery.extrapolate: plan needs the plan lp")
-        lead = leader.leader_function()
-
-        def plan(t: float) -> np.ndarray:
-            p0, v0 = (np.asarray(v, dtype=float).ravel() for v in lead(t, lp)[:2])
-            return np.concatenate([p0 - t * v0, v0])
+        plan = _PlanLines(leader.leader_function(), lp, control_period(sc))
     return Network(model, modes, sc.n_followers, control_period(sc), graph, safety=safe,
                    plan=plan, **faults.network_parts(sc))
 
@@ -267,6 +263,33 @@ class _LeaderTicks:
             msg, p0 = self.lead(ts[None, :], self.lp)
             self.k0, self.msg, self.p0 = k, np.array(msg).T, np.array(p0).T
         return self.msg[k - self.k0], self.p0[k - self.k0]
+
+
+@dataclass
+class _PlanLines:
+    """The plan's line [p0 − t v0; v0] at a send time t (``recovery.extrapolate: plan``):
+    on the ticks, from the leader's function mapped over ``MAX_BLOCK_TICKS`` ticks at a
+    time (the same values as one call a tick, as ``_LeaderTicks``); off them, one call."""
+
+    lead: ca.Function
+    lp: np.ndarray
+    T: float
+    k0: int = -MAX_BLOCK_TICKS
+    ts: np.ndarray | None = None       # (ticks,) from tick k0 on
+    lines: np.ndarray | None = None    # (6, ticks)
+
+    def _lines(self, ts: np.ndarray) -> np.ndarray:
+        p0, v0 = (np.array(v, dtype=float) for v in self.lead(ts[None, :], self.lp)[:2])
+        return np.concatenate([p0 - ts * v0, v0])
+
+    def __call__(self, t: float) -> np.ndarray:
+        k = int(round(t / self.T))
+        if not self.k0 <= k < self.k0 + MAX_BLOCK_TICKS:
+            self.k0, self.ts = k, (k + np.arange(MAX_BLOCK_TICKS)) * self.T
+            self.lines = self._lines(self.ts)
+        if self.ts[k - self.k0] != t:
+            return self._lines(np.array([t]))[:, 0]
+        return self.lines[:, k - self.k0].copy()
 
 
 def _with_navigation(loop: _Loop, X: np.ndarray, rec: Recorder) -> np.ndarray:
