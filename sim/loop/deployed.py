@@ -361,7 +361,7 @@ def _record(loop: _Loop, rec: Recorder, rx: np.ndarray, k: int, at: slice,
         sigma = np.array([loop.sc.schedule.index_at(ti) for ti in t])
         rec.add_block(t, sigma, blk.starts[:j.size], outs)
         return
-    deg = np.repeat(rx[onboard.rx_offset("deg")][None], j.size, axis=0)
-    b = np.repeat(rx[onboard.rx_offset("b")][None], j.size, axis=0)
+    # the buffer's rows, held over the block: one row for every tick
+    deg, b = (rx[onboard.rx_offset(key)][None] for key in ("deg", "b"))
     rec.add_block(t, np.zeros(j.size, dtype=int), blk.starts[:j.size], outs, deg=deg,
                   b_link=b)

@@ -91,6 +91,16 @@ def instants(t_final: float, dt: float, log_dt: float) -> int:
     return steps // every + 1 + (steps % every != 0)
 
 
+def _index(rows: np.ndarray) -> int | slice | np.ndarray:
+    """Rows of X as the recorder indexes them at every block: a run of consecutive rows
+    as a slice, one row as an integer (a view of the block, no gather), else the rows."""
+    if rows.ndim == 0:
+        return int(rows)
+    if rows.size and np.array_equal(rows, np.arange(rows[0], rows[0] + rows.size)):
+        return slice(int(rows[0]), int(rows[0]) + rows.size)
+    return rows
+
+
 class Recorder:
     """Collects a run's log, block by block, in one layout for every loop.
 
@@ -111,6 +121,7 @@ class Recorder:
     def __init__(self, rows: Mapping[str, np.ndarray], extra: tuple[str, ...] = (),
                  instants: int = 0) -> None:
         self._rows = {k: np.asarray(v) for k, v in rows.items()}
+        self._take = {k: _index(v) for k, v in self._rows.items()}
         self._extra = extra
         self._room = instants
         self._series: dict[str, np.ndarray] = {}
@@ -121,21 +132,29 @@ class Recorder:
         loop's own state beside the method's (sim/loop/deployed.py's navigation)."""
         assert not self._series, "rows added after the first block"
         self._rows.update({k: np.asarray(v) for k, v in rows.items()})
+        self._take = {k: _index(v) for k, v in self._rows.items()}
 
     def add_block(self, t: np.ndarray, sigma: np.ndarray, X_tn: np.ndarray,
                   outs: Mapping[str, np.ndarray], **extra: np.ndarray) -> None:
         """L instants: ``t``, ``sigma`` (L,), the state (L, N, rows of X) and the outputs,
-        (L, N, k) per follower, (L, 3) for the leader's; ``extra`` series (L, N)."""
-        parts = {"t": np.asarray(t, dtype=float), "sigma": np.asarray(sigma, dtype=int),
-                 **{key: np.asarray(outs[key]) for key in swarm.LOG_OUTPUTS},
-                 **{key: np.asarray(extra[key]) for key in self._extra}}
-        L, n = len(parts["t"]), self._n
-        if not self._series or n + L > len(self._series["t"]):
+        (L, N, k) per follower, (L, 3) for the leader's; ``extra`` series (L, N), or
+        (1, N) for a value held over the L."""
+        L, n, series = len(t), self._n, self._series
+        if not series or n + L > len(series["t"]):
+            parts = {"t": np.asarray(t, dtype=float), "sigma": np.asarray(sigma, dtype=int),
+                     **{key: np.asarray(outs[key]) for key in swarm.LOG_OUTPUTS},
+                     **{key: np.asarray(extra[key]) for key in self._extra}}
             self._reserve(n + L, self._shapes(parts, X_tn))
-        for key, idx in self._rows.items():
-            self._series[key][n:n + L] = X_tn[:, :, idx]
-        for key, v in parts.items():
-            self._series[key][n:n + L] = v
+        # each part straight into its series (cast to the series' dtype): asked at every
+        # block, a few microseconds each
+        series["t"][n:n + L] = t
+        series["sigma"][n:n + L] = sigma
+        for key, idx in self._take.items():
+            series[key][n:n + L] = X_tn[:, :, idx]
+        for key in swarm.LOG_OUTPUTS:
+            series[key][n:n + L] = outs[key]
+        for key in self._extra:
+            series[key][n:n + L] = extra[key]
         self._n = n + L
 
     def _shapes(self, parts: Mapping[str, np.ndarray], X_tn: np.ndarray
