@@ -106,3 +106,38 @@ def test_the_kernel_bench_divides_by_the_5dof_kernel(monkeypatch):
     assert out["truth"]["stepping_vs_5dof"] == pytest.approx(15.0)
     assert out["truth"]["kernel_share"] == pytest.approx(0.1)
     assert "3.00x the 5-DOF kernel's" in bench_truth.lines(out)[1]
+
+
+@needs_cc
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_block_runs_its_times_before_the_first_nan(threads):
+    """A block of L given fewer times (the rest NaN) runs those ticks: their outputs
+    those of the whole block's first ticks bit for bit, in the layout of a block of
+    that length (group by group), and the columns past them left as they were."""
+    n, m, L, short = 3, 2, 4, 2
+    f = next(iter(binding.load(deployed_kernels.deployed_library(
+        n, m, (L, 1), protocol.M1, swarm.PLANT, True, False, CC, threads=threads),
+        deployed_kernels.deployed_names(n, m, (L, 1), protocol.M1, threads)).values()))
+    rng = np.random.default_rng(9)
+    ins = _inputs([(k, v.shape) for k, v in f.inputs.items()], rng)
+    names = list(f.inputs)
+    full = f.evaluate(*ins)
+    d, t = ins[names.index("dist")], ins[names.index("t")].copy()
+    rows = d.shape[0]
+    # the short block's draws: each group's first ticks, then the groups one after another
+    part = d.reshape(rows, threads, L, n * m)[:, :, :short].reshape(rows, -1)
+    t[0, short:] = np.nan
+    for o in f.outputs.values():
+        o[...] = -1.0
+    given = [t if k == "t" else
+             np.hstack([part, np.zeros((rows, d.shape[1] - part.shape[1]))]) if k == "dist"
+             else v for k, v in zip(names, ins)]
+    got = f.evaluate(*given)
+    for name, a, b in zip(f.outputs, full, got):
+        if name in swarm.LEADER_OUTPUTS:
+            want, cols = a[:, :short], short
+        else:   # (rows, groups, ticks, followers): the first ticks of each group
+            want = a.reshape(len(a), threads, L, n)[:, :, :short].reshape(len(a), -1)
+            cols = want.shape[1]
+        assert np.array_equal(b[:, :cols], want), name
+        assert (b[:, cols:] == -1.0).all(), name
