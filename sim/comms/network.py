@@ -311,8 +311,9 @@ class Network:
             self.guard.expire(k * self.T)
         if r is not None:    # heard nothing of round r: isolated until the next one
             silent = self._heard < r
-            _clear(rx, silent)
-            self._heard[silent] = r
+            if silent.any():
+                _clear(rx, silent)
+                self._heard[silent] = r
         relative, _ = self.modes(k * self.T)
         rx[_REL] = relative
         if self._nearest is not None:   # after any clearing: the slots outlive rounds
@@ -350,15 +351,16 @@ class Network:
 
     def _apply(self, batch: _Batch, rx: np.ndarray, P: np.ndarray, p0: np.ndarray) -> None:
         r, n = batch.round, self.n
-        heard = np.zeros(n, dtype=bool)     # the receivers, sorted, without a sort
-        heard[batch.dst] = True
-        heard[batch.leader] = True
-        to = np.flatnonzero(heard)
+        # the receivers first hearing round r (one twice is cleared twice: the same)
+        to = np.concatenate((batch.dst, batch.leader))
         new = to[self._heard[to] < r]
-        _clear(rx, new)
-        self._heard[new] = r
-        keep = self._heard[batch.dst] == r         # a late message of an older round: dropped
-        src, dst = batch.src[keep], batch.dst[keep]
+        if new.size:
+            _clear(rx, new)
+            self._heard[new] = r
+        src, dst = batch.src, batch.dst
+        keep = self._heard[dst] == r         # a late message of an older round: dropped
+        if not keep.all():
+            src, dst = src[keep], dst[keep]
         # one pass of the links over the rows summed: the message's and w_j p_j, w the
         # senders' freshness weights (1 without weighting)
         a, w = _AGE - _F0, _W - _F0
@@ -368,6 +370,8 @@ class Network:
         rx[_DEG] += np.bincount(dst, minlength=n)
         rx[_RELM:_RELM + 3] += P * sums[w] - sums[a:]        # Σ_j w_j (p_i − p_j)
         lead = batch.leader[self._heard[batch.leader] == r]
+        if not lead.size:
+            return
         rx[_AGE, lead] = np.minimum(rx[_AGE, lead], -batch.t)
         rx[_B, lead] = 1.0
         rx[_F1:_F1 + onboard.NLEADER_MSG, lead] = batch.lead_payload[:, None]
