@@ -113,3 +113,23 @@ def test_leader_messages_of_a_block_of_ticks_are_those_tick_by_tick():
         msg, p0 = ticks.at(k)
         want = [np.array(v).ravel() for v in lead(k * T, lp)]
         assert np.array_equal(msg, want[0]) and np.array_equal(p0, want[1]), k
+
+
+def test_the_plans_lines_of_a_block_of_ticks_are_those_tick_by_tick():
+    """The network's plan lines [p0 − t v0; v0] (``recovery.extrapolate: plan``),
+    evaluated 1,000 ticks per call, equal one call per send time bit for bit, across
+    the blocks' boundaries, after a jump ahead and off the ticks; a line handed out is
+    the caller's own."""
+    from auvswarm.model import leader
+    from auvswarm.sim.loop.deployed import _PlanLines
+    from auvswarm.sim.loop.runner import leader_parameters
+
+    lp = np.asarray(leader_parameters(load_scenario("remus-acoustic-6")), dtype=float).ravel()
+    lead, T = leader.leader_function(), 0.01
+    lines = _PlanLines(lead, lp, T)
+    for t in [k * T for k in (*range(0, 1003, 7), 999, 1000, 5000, 5999, 15000)] + [0.123456]:
+        p0, v0 = (np.asarray(v, dtype=float).ravel() for v in lead(t, lp)[:2])
+        got = lines(t)
+        assert np.array_equal(got, np.concatenate([p0 - t * v0, v0])), t
+        got[:] = np.nan
+        assert np.isfinite(lines(t)).all()
