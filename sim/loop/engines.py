@@ -5,7 +5,7 @@ receive buffers held and the followers' messages, so the network (sim/comms/netw
 sees the same messages from either:
 
 * ``c``: the generated kernel (codegen/deployed_kernels.py) compiled into the cache, one call per
-  block of L ticks (``lengths``) with preallocated buffers; with ``Setup.threads`` > 1
+  block of up to ``lengths[0]`` ticks with preallocated buffers; with ``Setup.threads`` > 1
   the followers in that many groups, one a thread (sim/loop/groups.py), the same
   numbers whatever their count; a vehicle or method with an operation the kernel's
   emitter has no C for (``soa.UnsupportedOperation``) runs on the interpreter, with a
