@@ -54,3 +54,16 @@ def warn_over_two_lines(task: dict) -> dict:
     """A run that warns, over two lines, and finishes."""
     warnings.warn("first line\nsecond line", stacklevel=1)
     return {"run": task["run"], "status": "ok", "settings": task["settings"], "metrics": {}, "error": None}
+
+
+def modules_of_a_run(task: dict) -> dict:
+    """Run the campaign task ``task`` (``worker.run_one``) and return its row with the
+    number of auvswarm and SciPy modules the run imported as its only metric."""
+    import sys
+
+    from auvswarm.sim.studies.sweep.worker import run_one
+
+    before = set(sys.modules)
+    row = run_one(task)
+    new = [m for m in set(sys.modules) - before if m.split(".")[0] in ("auvswarm", "scipy")]
+    return {**row, "metrics": {"imported": len(new)}}

@@ -3,9 +3,14 @@ sim/studies/sweep/run.py."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
+from typing import TYPE_CHECKING
 
 from auvswarm.sim.cli.args import PROG, max_memory, positive_float, positive_int
+
+if TYPE_CHECKING:
+    from auvswarm.sim.studies.sweep.run import CampaignResult
 
 #: The prefix of the sweep's own report lines on stderr.
 SWEEP = f"{PROG} sweep"
@@ -13,14 +18,27 @@ SWEEP = f"{PROG} sweep"
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     """Run ``auvswarm sweep``: 0 if every run is ok, 1 if some failed, 2 on bad arguments."""
-    from auvswarm.sim import api
+    from auvswarm.sim.studies.sweep.pool import LocalPool
 
-    sw = api.sweep(args.scenario, args.runs, args.vary, out=args.out or None,
-                   method=args.method, backend=args.backend, workers=args.workers,
-                   t_final=args.t_final, seed=args.seed, progress=not args.no_progress,
-                   grid=args.grid, max_memory=args.max_memory, scheduler=args.scheduler,
-                   worker_timeout=args.worker_timeout)
-    res, s = sw.result, sw.summary
+    with contextlib.ExitStack() as stack:
+        # First, before the scenario's modules: the pool's workers import theirs meanwhile.
+        pool = None if args.scheduler else stack.enter_context(LocalPool())
+        from auvswarm.sim.scenario import load_scenario
+        from auvswarm.sim.studies.sweep import run as campaigns
+
+        # the scenario first, as aw.sweep checks it: its error before the others'
+        campaign = campaigns.make_campaign(load_scenario(args.scenario), args.runs, args.vary, args.method,
+                                           args.backend, args.t_final, args.seed,
+                                           args.max_memory, args.grid)
+        res = campaigns.run_campaign(campaign, args.out or None, workers=args.workers,
+                                     scheduler=args.scheduler, progress=not args.no_progress,
+                                     worker_timeout=args.worker_timeout, pool=pool)
+    return _report(res)
+
+
+def _report(res: CampaignResult) -> int:
+    """Print what the campaign did and its key metrics; the exit status."""
+    s = res.summary
     print(f"{s['campaign']['scenario']} {s['campaign']['method']}: {s['ok']}/{s['runs']} runs ok, "
           f"{len(res.computed) + len(res.failed)} computed now, {len(res.skipped)} skipped, "
           f"{res.wall_time_s:.1f} s")
@@ -29,9 +47,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             print(f"  {col:32} median {d['median']:.4g}  p95 {d['p95']:.4g}  worst {d['worst']:.4g}"
                   + (f"  ({d['missing']} missing)" if d["missing"] else ""))
     if res.failed:
-        print(f"{SWEEP}: {len(res.failed)} runs failed: {res.failed[:10]} (see {sw.out}/rows)",
+        print(f"{SWEEP}: {len(res.failed)} runs failed: {res.failed[:10]} (see {res.out}/rows)",
               file=sys.stderr)
-    print(f"wrote {sw.out}")
+    print(f"wrote {res.out}")
     return 1 if res.failed else 0
 
 

@@ -1,21 +1,27 @@
 """The local process pool of a campaign, run in an interpreter of its own.
 
-``pool.run_local`` starts ``main`` as ``python -c "from auvswarm.sim.studies.sweep.local
+``pool.LocalPool`` starts ``main`` as ``python -c "from auvswarm.sim.studies.sweep.local
 import main; main()"`` in a process group of its own: a main module without a file, so
 the pool's processes import no main module at all, never the caller's script. A plain
 script without an ``if __name__ == "__main__":`` guard may call ``aw.sweep``, and is run
 once. The caller's interpreter only reads rows, so no process of the caller is forked
 while it has threads.
 
-The protocol, over pipes: the pool reads ``sys.path`` and then ``(fn, tasks, workers)``
-from stdin (each pickled) and writes one pickled row per finished run to the stdout it
-was given; its own file descriptor 1 is pointed at stderr, so that a run's print cannot
-land between two rows. A run's warnings print as one line each (``one_line_warnings``).
+The protocol, over pipes: the pool reads ``sys.path`` and the modules its workers
+preload, and starts its fork server, which imports them once for every worker; then it
+reads ``(fn, tasks, workers)``, ``fn`` pickled on its own (each pickled), and writes one
+pickled row per finished run to the stdout it was given; its own file descriptor 1 is
+pointed at stderr, so that a run's print cannot land between two rows. The pool's own
+process never unpickles ``fn``, so never imports what a run needs: only the workers do,
+forked with it already imported. A run's warnings print as one line each
+(``one_line_warnings``).
 """
 from __future__ import annotations
 
 import concurrent.futures as cf
+import functools
 import multiprocessing as mp
+import multiprocessing.forkserver
 import os
 import pickle
 import sys
@@ -39,6 +45,11 @@ def one_line_warnings() -> None:
         print(bounded(f"auvswarm: warning: {message}", MAX_MESSAGE), file=sys.stderr)
 
     warnings.showwarning = show
+
+
+def call(fn: bytes, task: dict) -> dict:
+    """``fn`` (pickled) on ``task``, in a worker."""
+    return pickle.loads(fn)(task)
 
 
 def pool_rows(tasks: list[dict], workers: int, fn: Callable[[dict], dict]) -> Iterator[dict]:
@@ -80,9 +91,13 @@ def main() -> None:
     rows = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
     source = sys.stdin.buffer
-    # The caller's path first: ``fn`` is pickled by reference to its module.
+    # The caller's path first: the fork server and ``fn`` import modules by name.
     sys.path[:] = pickle.load(source)
+    mp.get_context("forkserver").set_forkserver_preload(list(pickle.load(source)))
+    # Now, before the tasks are read: the fork server imports the preloaded modules while
+    # the caller is still preparing its campaign.
+    multiprocessing.forkserver.ensure_running()
     fn, tasks, workers = pickle.load(source)
-    for row in pool_rows(tasks, workers, fn):
+    for row in pool_rows(tasks, workers, functools.partial(call, fn)):
         pickle.dump(row, rows)
         rows.flush()

@@ -1,7 +1,9 @@
 """Where a campaign's runs execute: a local process pool or a Dask cluster.
 
 Each executor takes the tasks of ``Campaign.task`` and yields one row per task as the
-runs finish, in completion order; a run that cannot finish yields a ``failed`` row.
+runs finish, in completion order; a run that cannot finish yields a ``failed`` row. A
+local pool (``LocalPool``) may be started before its tasks are known, so that its
+workers' modules import while the caller still prepares the campaign.
 """
 from __future__ import annotations
 
@@ -14,13 +16,12 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from auvswarm.sim.errors import EnvironmentRefusal, SweepError, bounded
 from auvswarm.sim.studies.sweep.local import died
-from auvswarm.sim.studies.sweep.worker import run_one
 
 if TYPE_CHECKING:
     from dask.distributed import Client, Future, as_completed
@@ -28,6 +29,12 @@ if TYPE_CHECKING:
 #: The program of a local pool's interpreter (``python -c``): its main module has no file
 #: and no name to import again, so the pool's processes import none.
 LOCAL = "from auvswarm.sim.studies.sweep.local import main; main()"
+#: What the runs of a campaign import, imported once by the local pool's fork server
+#: before it forks the workers, instead of by each worker in its first run: the run
+#: (sim/studies/sweep/worker.py), the deployed loop and the parts of SciPy that the comms
+#: and the deployed loop import on first use.
+PRELOAD = ("auvswarm.sim.studies.sweep.worker", "auvswarm.sim.loop.deployed",
+           "scipy.sparse.csgraph", "scipy.spatial", "scipy.special")
 #: The longest wait for a killed local pool's processes to be gone (s): a process that
 #: is not reaped (no init to reap it) must not stop the campaign.
 GROUP_END_S = 5.0
@@ -71,38 +78,96 @@ def check_timeout(seconds: float) -> None:
                          f"{bounded(repr(seconds), 80)}")
 
 
-def run_local(tasks: list[dict], workers: int,
-              fn: Callable[[dict], dict] = run_one) -> Iterator[dict]:
-    """``workers`` local processes running ``fn`` on each task (``local.pool_rows``), in
-    an interpreter of their own (sim/studies/sweep/local.py): safe from a plain script.
+def _run_one() -> Callable[[dict], dict]:
+    """``worker.run_one``, the default task, imported on first use: this module is
+    imported (``LocalPool``) before a run's modules are."""
+    from auvswarm.sim.studies.sweep.worker import run_one
+
+    return run_one
+
+
+class LocalPool:
+    """A campaign's local pool in an interpreter of its own (sim/studies/sweep/local.py),
+    started before its tasks are known: its fork server imports ``preload`` while the
+    caller is still preparing the campaign. One campaign's tasks (``rows``); ``close``
+    (or the end of a ``with`` block) ends every process of it.
+
+    Parameters
+    ----------
+    preload : sequence of str
+        The modules its workers start with (default ``PRELOAD``).
+    """
+
+    def __init__(self, preload: Sequence[str] = PRELOAD) -> None:
+        # A session of its own: Ctrl-C reaches the caller only, which ends the whole group.
+        self._proc = subprocess.Popen([sys.executable, "-c", LOCAL], stdin=subprocess.PIPE,
+                                      stdout=subprocess.PIPE, start_new_session=True)
+        try:
+            pickle.dump(sys.path, self._proc.stdin)
+            pickle.dump(tuple(preload), self._proc.stdin)
+            self._proc.stdin.flush()
+        except BaseException:
+            self.close()
+            raise
+
+    def __enter__(self) -> LocalPool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def rows(self, tasks: list[dict], workers: int,
+             fn: Callable[[dict], dict] | None = None) -> Iterator[dict]:
+        """Hand ``tasks`` to ``workers`` processes now, each running ``fn`` (default
+        ``worker.run_one``) on a task; their rows in completion order, as they come. A
+        run the pool could not return is a failed row."""
+        fn = pickle.dumps(fn or _run_one())
+        with contextlib.suppress(BrokenPipeError):   # a pool that died: failed rows
+            # fn on its own: the pool's process passes it to the workers unread (local.py)
+            pickle.dump((fn, tasks, workers), self._proc.stdin)
+            self._proc.stdin.close()
+        return self._read(tasks)
+
+    def _read(self, tasks: list[dict]) -> Iterator[dict]:
+        """The rows of ``tasks`` from the pool, then a failed row for each run it did
+        not return."""
+        returned = set()
+        while len(returned) < len(tasks):
+            try:
+                row = pickle.load(self._proc.stdout)
+            except (EOFError, pickle.UnpicklingError):   # the end, or a row cut short
+                break
+            returned.add(row["run"])
+            yield row
+        if len(returned) == len(tasks):
+            # every row is in: the pool ends on its own meanwhile, ``close`` ends it for good
+            return
+        code = self._proc.wait()
+        for task in tasks:
+            if task["run"] not in returned:
+                yield died(task, f"the pool's process ended (exit status {code}) before the run")
+
+    def close(self) -> None:
+        """End every process of the pool (``_end_group``) and close its pipes."""
+        _end_group(self._proc)
+        for pipe in (self._proc.stdin, self._proc.stdout):
+            with contextlib.suppress(OSError):   # a task cut short by a pool that died
+                pipe.close()
+
+
+def run_local(tasks: list[dict], workers: int, fn: Callable[[dict], dict] | None = None,
+              preload: Sequence[str] = PRELOAD) -> Iterator[dict]:
+    """``workers`` local processes running ``fn`` (default ``worker.run_one``) on each
+    task (``local.pool_rows``), in an interpreter of their own (``LocalPool``): safe from
+    a plain script.
 
     Every process of the pool ends with the iteration, also on Ctrl-C or when the caller
     stops early; a run that the pool could not return is a failed row.
     """
     if not tasks:
         return
-    returned = set()
-    # A session of its own: Ctrl-C reaches the caller only, which ends the whole group.
-    with subprocess.Popen([sys.executable, "-c", LOCAL], stdin=subprocess.PIPE,
-                          stdout=subprocess.PIPE, start_new_session=True) as proc:
-        try:
-            pickle.dump(sys.path, proc.stdin)
-            pickle.dump((fn, tasks, workers), proc.stdin)
-            proc.stdin.close()
-            while True:
-                try:
-                    row = pickle.load(proc.stdout)
-                except (EOFError, pickle.UnpicklingError):   # the end, or a row cut short
-                    break
-                returned.add(row["run"])
-                yield row
-            code = proc.wait()
-            for task in tasks:
-                if task["run"] not in returned:
-                    yield died(task, f"the pool's process ended (exit status {code}) "
-                                     "before the run")
-        finally:
-            _end_group(proc)
+    with LocalPool(preload) as pool:
+        yield from pool.rows(tasks, workers, fn)
 
 
 def _end_group(proc: subprocess.Popen) -> None:
@@ -135,7 +200,7 @@ def _group_runs(group: int) -> bool:
     return False
 
 
-def run_dask(tasks: list[dict], address: str, fn: Callable[[dict], dict] = run_one,
+def run_dask(tasks: list[dict], address: str, fn: Callable[[dict], dict] | None = None,
              worker_timeout: float = 60.0) -> Iterator[dict]:
     """A Dask distributed cluster; Dask itself reschedules the runs of a lost worker.
 
@@ -160,6 +225,7 @@ def run_dask(tasks: list[dict], address: str, fn: Callable[[dict], dict] = run_o
         client = Client(address, timeout="10s")
     except (OSError, TimeoutError, ValueError) as err:
         raise EnvironmentRefusal(f"--scheduler {address}: cannot connect: {err}") from None
+    fn = fn or _run_one()
     try:
         # pure=False: two runs with equal tasks are still two runs.
         futures = {client.submit(fn, t, pure=False): t for t in tasks}

@@ -5,6 +5,7 @@ files.
 """
 from __future__ import annotations
 
+import importlib
 import io
 import re
 from collections.abc import Sequence
@@ -12,20 +13,29 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from auvswarm.sim.output.figures.drawing import new_figure
 from auvswarm.sim.output.atomic import atomic_savefig, atomic_write_bytes
 from auvswarm.sim.studies.sweep.campaign import Campaign, is_current, read_row
 
 if TYPE_CHECKING:
     import pandas as pd
+    from matplotlib.figure import Figure
 
 #: Metrics plotted as histograms (those present in the table) and listed first in the
 #: summary; a column ending in ``assumption2_broken_s`` (comms scenarios) joins them.
 KEY_METRICS = ("EP_steady_max.max", "convergence_time.max", "min_distance.min")
 #: Columns of a row before the varied settings and the metrics.
 HEAD = ("run", "status", "seed", "error")
+#: What the table and the figures import, each where it is used (``import_writers``):
+#: pandas and pyarrow for the table, matplotlib's Agg canvas for the figures.
+WRITERS = ("pandas", "pyarrow.parquet", "auvswarm.sim.output.figures.drawing")
+
+
+def import_writers() -> None:
+    """Import ``WRITERS`` now: a campaign does so while its runs start, when it has
+    nothing else to do, rather than after its last row."""
+    for name in WRITERS:
+        importlib.import_module(name)
 
 
 def table_rows(campaign: Campaign, out: Path) -> list[dict]:
@@ -151,6 +161,11 @@ def cell_table(campaign: Campaign, rows: list[dict]) -> list[dict]:
     return out
 
 
+#: A histogram's margins (inches): the counts' tick labels and "runs" on the left, the
+#: title above, the x tick labels and the metric's long label below.
+HIST_MARGINS = {"left": 0.65, "right": 0.15, "top": 0.3, "bottom": 0.55}
+
+
 def histogram_figure(column: str, values: Sequence[float], stats: dict, title: str) -> Figure:
     """Histogram of one metric over the runs, with its median, p95 and worst marked.
 
@@ -169,6 +184,8 @@ def histogram_figure(column: str, values: Sequence[float], stats: dict, title: s
     -------
     Figure
     """
+    from auvswarm.sim.output.figures.drawing import new_figure
+
     fig = new_figure(5.0, 3.2, layout=None)
     ax = fig.add_subplot()
     nbins = min(30, max(5, len(values) // 3))
@@ -185,7 +202,11 @@ def histogram_figure(column: str, values: Sequence[float], stats: dict, title: s
     ax.set_ylabel("runs")
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
-    fig.tight_layout()
+    # fixed margins, not tight_layout: that measures every text, and then makes savefig
+    # lay the figure out again before it draws it
+    w, h = fig.get_figwidth(), fig.get_figheight()
+    fig.subplots_adjust(left=HIST_MARGINS["left"] / w, right=1 - HIST_MARGINS["right"] / w,
+                        top=1 - HIST_MARGINS["top"] / h, bottom=HIST_MARGINS["bottom"] / h)
     return fig
 
 
@@ -246,6 +267,8 @@ def success_heatmap(frame: pd.DataFrame, x: str, y: str, bins: int = 6,
     np.add.at(runs, (ky, kx), 1)
     np.add.at(wins, (ky, kx), ok)
     rate = np.divide(wins, runs, out=np.full_like(runs, np.nan), where=runs > 0)
+    from auvswarm.sim.output.figures.drawing import new_figure
+
     ep = frame.get("EP_steady_max.max")
     fig = new_figure(6.0, 4.5)
     ax = fig.add_subplot()

@@ -30,6 +30,7 @@ Every file is written atomically (sim/output/results.py). This module holds ``ma
 """
 from __future__ import annotations
 
+import contextlib
 import time
 import warnings
 from collections.abc import Generator, Iterable
@@ -44,9 +45,9 @@ from auvswarm.sim.loop.runner import check_backend, check_memory, resolve_method
 from auvswarm.sim.scenario import Scenario, load_scenario
 from auvswarm.sim.studies.sweep.campaign import (Campaign, check_columns, check_metrics,
     pending_runs, stale_warning, write_row)
-from auvswarm.sim.studies.sweep.pool import check_scheduler, check_timeout, run_dask, run_local
-from auvswarm.sim.studies.sweep.report import (summarize_campaign, table_rows, write_figures,
-    write_table)
+from auvswarm.sim.studies.sweep.pool import LocalPool, check_scheduler, check_timeout, run_dask
+from auvswarm.sim.studies.sweep.report import (import_writers, summarize_campaign, table_rows,
+    write_figures, write_table)
 from auvswarm.sim.studies.sweep.vary import (Vary, check_cells, check_draws, grid_cells,
     parse_vary, read_varies)
 
@@ -74,7 +75,7 @@ def default_out(campaign: Campaign) -> Path:
 
 def run_campaign(campaign: Campaign, out: str | Path | None = None, workers: int = 2,
                  scheduler: str | None = None, progress: bool = True,
-                 worker_timeout: float = 60.0) -> CampaignResult:
+                 worker_timeout: float = 60.0, pool: LocalPool | None = None) -> CampaignResult:
     """Run the pending runs of ``campaign`` into ``out`` and assemble its table and summary.
 
     Parameters
@@ -93,6 +94,8 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, workers: int
     worker_timeout : float
         With ``scheduler``: the seconds the cluster may have no worker before the
         campaign stops (``EnvironmentRefusal``; the rows written stand).
+    pool : LocalPool, optional
+        A local pool already started, which the caller closes (default: one started here).
 
     Returns
     -------
@@ -119,19 +122,38 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, workers: int
     check_timeout(worker_timeout)
     t0 = time.perf_counter()
     out = default_out(campaign) if out is None else Path(out)
+    todo, skipped = _pending(campaign, out)
+    tasks = [campaign.task(r) for r in todo]
+    with contextlib.ExitStack() as stack:
+        rows = _executor(tasks, workers, scheduler, worker_timeout, pool, stack)
+        import_writers()   # while the pool starts its workers, not after the last row
+        computed, failed = _write_rows(campaign, out, rows, len(skipped), progress)
+        # The table and figures before the pool is closed: its processes end meanwhile.
+        table, summary = _assemble(campaign, out, t0, len(computed) + len(failed))
+    return CampaignResult(out, sorted(computed), skipped, sorted(failed), table, summary,
+                          summary["wall_time_s"])
+
+
+def _pending(campaign: Campaign, out: Path) -> tuple[list[int], list[int]]:
+    """Make the campaign directory ``out`` and its ``campaign.json``; the runs to compute
+    and the runs skipped (``pending_runs``), with a warning naming the stale rows."""
     (out / "rows").mkdir(parents=True, exist_ok=True)
     atomic_write_json(out / "campaign.json", campaign.describe())
     todo, stale = pending_runs(campaign, out)
     if stale:
-        warnings.warn(stale_warning(stale), stacklevel=2)
-    skipped = sorted(set(range(campaign.runs)) - set(todo))
-    tasks = [campaign.task(r) for r in todo]
-    rows = (() if not tasks else run_local(tasks, workers) if scheduler is None
-            else run_dask(tasks, scheduler, worker_timeout=worker_timeout))
-    computed, failed = _write_rows(campaign, out, rows, len(skipped), progress)
-    table, summary = _assemble(campaign, out, t0, len(computed) + len(failed))
-    return CampaignResult(out, sorted(computed), skipped, sorted(failed), table, summary,
-                          summary["wall_time_s"])
+        warnings.warn(stale_warning(stale), stacklevel=3)
+    return todo, sorted(set(range(campaign.runs)) - set(todo))
+
+
+def _executor(tasks: list[dict], workers: int, scheduler: str | None, worker_timeout: float,
+              pool: LocalPool | None, stack: contextlib.ExitStack) -> Iterable[dict]:
+    """The rows of ``tasks``, as they come: from ``pool``, from a local pool started here
+    (closed with ``stack``), or from the Dask cluster at ``scheduler``."""
+    if not tasks:
+        return ()
+    if scheduler is not None:
+        return run_dask(tasks, scheduler, worker_timeout=worker_timeout)
+    return (pool or stack.enter_context(LocalPool())).rows(tasks, workers)
 
 
 def _assemble(campaign: Campaign, out: Path, t0: float,

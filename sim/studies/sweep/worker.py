@@ -32,8 +32,9 @@ def run_one(task: dict) -> dict:
     """
     s = task["settings"]
     try:
-        sc = build_scenario(task["raw"], task["source"]).with_settings(s["vary"])
-        sc = sc.with_overrides(t_final=s["t_final"], seed=s["seed"])
+        # replace: where no setting is varied, one validation fewer than with_settings
+        sc = build_scenario(task["raw"], task["source"]).replace(
+            s["vary"] or None, t_final=s["t_final"], seed=s["seed"])
         result = simulate(sc, method=s["method"], backend=s["backend"], progress=False,
                           max_memory=task.get("max_memory"))
         summary = summarize(result, sc)
