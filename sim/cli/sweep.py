@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import sys
 from typing import TYPE_CHECKING
 
@@ -33,6 +34,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         res = campaigns.run_campaign(campaign, args.out or None, workers=args.workers,
                                      scheduler=args.scheduler, progress=not args.no_progress,
                                      worker_timeout=args.worker_timeout, pool=pool)
+    # every object out of the collector's way: the command ends, and the interpreter's
+    # collections at exit would scan them all again (longer than the figures take)
+    gc.freeze()
     return _report(res)
 
 

@@ -24,10 +24,11 @@ prescribed path beside the deployed one:
 * ``remus-6`` (150 s: its messages every 10 ms control tick, the network's Python on
   every tick) and every case's stepping seconds per simulated second;
 * with ``--sweep R``: the wall time of ``auvswarm sweep range-comms --runs R --workers
-  2`` (a temporary campaign directory) over the sum of its runs' stepping seconds
-  shared by the 2 workers: the runs' wall times from their rows, less the set-up share
-  of ``range-comms`` measured here (``sweep_ratio``; ``sweep_ratio_wall``: over the
-  runs' whole wall times).
+  2`` (a temporary campaign directory; the median of ``--repeats`` campaigns) over the
+  sum of its runs' stepping seconds shared by the 2 workers: the runs' wall times from
+  their rows, less the set-up share of ``range-comms`` measured here (``sweep_ratio``;
+  ``sweep_ratio_wall``: over the runs' whole wall times); and the seconds from the
+  command's start to its first row file and from its last row file to its end.
 
 * with ``--threads K``: ``swarm-1000-comms`` on 1 and K threads side by side, and where
   its stepping goes (sim/tools/bench_threads.py).
@@ -151,25 +152,39 @@ def run(repeats: int, large: bool, only: tuple[str, ...] | None = None) -> dict:
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
-def sweep(runs: int, setup_share: float | None) -> dict:
+def sweep(runs: int, setup_share: float | None, repeats: int = 1) -> dict:
     """``auvswarm sweep`` of ``SWEEP``'s scenario, ``runs`` runs on its workers, into a
-    temporary directory: its wall time against its runs' (their rows' ``wall_time_s``)
-    shared by the workers, and against their stepping (less ``setup_share``, if given)."""
+    temporary directory, ``repeats`` times: its wall time against its runs' (their rows'
+    ``wall_time_s``) shared by the workers, and against their stepping (less
+    ``setup_share``, if given); medians over the repeats, and where the rest goes: the
+    seconds to the first row file and after the last."""
     scenario, workers, _ = SWEEP
+    one = [_campaign(scenario, runs, workers) for _ in range(repeats)]
+    med = {k: statistics.median(c[k] for c in one) for k in one[0]}
+    res = {"runs": runs, "workers": workers, "repeats": repeats, **med,
+           "walls_s": [c["wall_s"] for c in one],
+           "sweep_ratio_wall": med["wall_s"] / (med["runs_wall_s"] / workers)}
+    if setup_share is not None:
+        res["stepping_s"] = med["runs_wall_s"] * (1 - setup_share)
+        res["sweep_ratio"] = med["wall_s"] / (res["stepping_s"] / workers)
+    return res
+
+
+def _campaign(scenario: str, runs: int, workers: int) -> dict:
+    """One campaign through the command line: its wall seconds, its runs' wall seconds
+    summed, and the seconds from its start to its first row file and from its last to
+    its end (the files' times, on the same clock)."""
     with tempfile.TemporaryDirectory() as out:
-        t0 = time.perf_counter()
+        t0, c0 = time.time(), time.perf_counter()
         subprocess.run([sys.executable, "-c", _CLI, "sweep", scenario,
                         "--runs", str(runs), "--workers", str(workers), "--out", out,
                         "--no-progress"], check=True, stdout=subprocess.DEVNULL)
-        wall = time.perf_counter() - t0
-        rows = [json.loads(f.read_text()) for f in sorted(Path(out, "rows").glob("*.json"))]
-    runs_s = sum(r["metrics"]["wall_time_s"] for r in rows)
-    res = {"runs": len(rows), "workers": workers, "wall_s": wall, "runs_wall_s": runs_s,
-           "sweep_ratio_wall": wall / (runs_s / workers)}
-    if setup_share is not None:
-        res["stepping_s"] = runs_s * (1 - setup_share)
-        res["sweep_ratio"] = wall / (res["stepping_s"] / workers)
-    return res
+        wall, t1 = time.perf_counter() - c0, time.time()
+        files = sorted(Path(out, "rows").glob("*.json"))
+        rows = [json.loads(f.read_text()) for f in files]
+        written = sorted(f.stat().st_mtime for f in files)
+    return {"wall_s": wall, "runs_wall_s": sum(r["metrics"]["wall_time_s"] for r in rows),
+            "first_row_s": written[0] - t0, "after_last_row_s": t1 - written[-1]}
 
 
 def report(repeats: int = 3, large: bool = False, json_path: str | None = None,
@@ -182,7 +197,7 @@ def report(repeats: int = 3, large: bool = False, json_path: str | None = None,
     res["kernel"] = bench_truth.run(stepping_s, {c[0]: c[1:] for c in _cases(large, only)},
                                     res["stepping_s"])
     if sweep_runs:
-        res["sweep"] = sweep(sweep_runs, res["setup_share"].get(SWEEP[2]))
+        res["sweep"] = sweep(sweep_runs, res["setup_share"].get(SWEEP[2]), repeats)
     if threads > 1:
         res["threads"] = bench_threads.run(threads, repeats)
     print(f"load average {res['load_average'][0]:.2f}; median of {res['repeats']} runs; "
@@ -207,7 +222,9 @@ def report(repeats: int = 3, large: bool = False, json_path: str | None = None,
         print(f"  sweep {SWEEP[0]} x{w['runs']}, {w['workers']} workers: {w['wall_s']:.1f} s, "
               f"{w['sweep_ratio_wall']:.2f}x its runs' wall / {w['workers']}"
               + (f", {w['sweep_ratio']:.2f}x their stepping / {w['workers']}"
-                 if "sweep_ratio" in w else ""))
+                 if "sweep_ratio" in w else "")
+              + f"; first row after {w['first_row_s']:.2f} s, end {w['after_last_row_s']:.2f} s "
+                f"after the last (median of {w['repeats']})")
     if "threads" in res:
         print("\n".join(bench_threads.lines(res["threads"])))
     print(f"  peak memory of this process {res['peak_rss_mb']:.0f} MB")

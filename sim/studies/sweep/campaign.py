@@ -9,6 +9,7 @@ campaign says so in one warning line (``stale_warning``).
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -51,6 +52,11 @@ class Campaign:
     #: Runs per cell of a grid (``runs`` is then a multiple of it).
     per_cell: int = 1
 
+    @functools.cached_property
+    def digest(self) -> str:
+        """The scenario's content hash (``_digest``), once: every run's settings name it."""
+        return _digest(self.scenario.raw)
+
     @property
     def seed(self) -> int:
         """The seed of the varied settings (default: the scenario's seed)."""
@@ -63,7 +69,7 @@ class Campaign:
         else:
             seed, vary = self.scenario.seed + run, {v.key: v.sample(self.seed, run) for v in self.varies}
         return {
-            "scenario": self.scenario.name, "scenario_digest": _digest(self.scenario.raw),
+            "scenario": self.scenario.name, "scenario_digest": self.digest,
             "method": self.method, "backend": self.backend, "t_final": self.t_final,
             "seed": seed, "vary": vary,
         }
@@ -81,7 +87,7 @@ class Campaign:
     def describe(self) -> dict:
         """What was asked, as written to ``campaign.json``."""
         return {"scenario": self.scenario.name, "source": self.scenario.source,
-                "scenario_digest": _digest(self.scenario.raw), "runs": self.runs,
+                "scenario_digest": self.digest, "runs": self.runs,
                 "method": self.method, "backend": self.backend, "t_final": self.t_final,
                 "base_seed": self.scenario.seed, "campaign_seed": self.seed,
                 "vary": {v.key: {"kind": v.kind, "values": list(v.values)} for v in self.varies},

@@ -90,7 +90,7 @@ class LocalPool:
     """A campaign's local pool in an interpreter of its own (sim/studies/sweep/local.py),
     started before its tasks are known: its fork server imports ``preload`` while the
     caller is still preparing the campaign. One campaign's tasks (``rows``); ``close``
-    (or the end of a ``with`` block) ends every process of it.
+    (or the end of a ``with`` block, or the last row) ends every process of it.
 
     Parameters
     ----------
@@ -140,7 +140,9 @@ class LocalPool:
             returned.add(row["run"])
             yield row
         if len(returned) == len(tasks):
-            # every row is in: the pool ends on its own meanwhile, ``close`` ends it for good
+            # every row is in: ended now, its processes would only tear down interpreters
+            # that hold every module of a run, beside the caller's table and figures
+            self.close()
             return
         code = self._proc.wait()
         for task in tasks:
