@@ -32,9 +32,11 @@ def run_one(task: dict) -> dict:
     """
     s = task["settings"]
     try:
-        # replace: where no setting is varied, one validation fewer than with_settings
-        sc = build_scenario(task["raw"], task["source"]).replace(
-            s["vary"] or None, t_final=s["t_final"], seed=s["seed"])
+        # the seed set before the one validation a run without varied settings or a
+        # horizon of its own needs (as with_overrides would set it, after another)
+        sc = build_scenario({**task["raw"], "seed": s["seed"]}, task["source"])
+        if s["vary"] or s["t_final"] is not None:
+            sc = sc.replace(s["vary"] or None, t_final=s["t_final"])
         result = simulate(sc, method=s["method"], backend=s["backend"], progress=False,
                           max_memory=task.get("max_memory"))
         summary = summarize(result, sc)
