@@ -43,7 +43,7 @@ print(json.dumps({"code": code, **seen}))
 """
 
 
-def test_the_command_starts_its_pool_first_and_imports_the_writers_after_the_runs(tmp_path):
+def test_the_command_starts_its_pool_first_and_its_writers_once_the_runs_are_out(tmp_path):
     proc = subprocess.run([sys.executable, "-c", _ORDER, str(tmp_path / "c")],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr

@@ -259,6 +259,8 @@ def success_heatmap(frame: pd.DataFrame, x: str, y: str, bins: int = 6,
     -------
     Figure
     """
+    from auvswarm.sim.output.figures.drawing import new_figure
+
     kx, lx = _bins(frame[x], bins)
     ky, ly = _bins(frame[y], bins)
     ok = succeeded(frame).to_numpy()
@@ -267,8 +269,6 @@ def success_heatmap(frame: pd.DataFrame, x: str, y: str, bins: int = 6,
     np.add.at(runs, (ky, kx), 1)
     np.add.at(wins, (ky, kx), ok)
     rate = np.divide(wins, runs, out=np.full_like(runs, np.nan), where=runs > 0)
-    from auvswarm.sim.output.figures.drawing import new_figure
-
     ep = frame.get("EP_steady_max.max")
     fig = new_figure(6.0, 4.5)
     ax = fig.add_subplot()

@@ -128,7 +128,6 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, workers: int
         rows = _executor(tasks, workers, scheduler, worker_timeout, pool, stack)
         import_writers()   # while the pool starts its workers, not after the last row
         computed, failed = _write_rows(campaign, out, rows, len(skipped), progress)
-        # The table and figures before the pool is closed: its processes end meanwhile.
         table, summary = _assemble(campaign, out, t0, len(computed) + len(failed))
     return CampaignResult(out, sorted(computed), skipped, sorted(failed), table, summary,
                           summary["wall_time_s"])
