@@ -7,14 +7,14 @@ script without an ``if __name__ == "__main__":`` guard may call ``aw.sweep``, an
 once. The caller's interpreter only reads rows, so no process of the caller is forked
 while it has threads.
 
-The protocol, over pipes: the pool reads ``sys.path`` and the modules its workers
-preload, and starts its fork server, which imports them once for every worker; then it
-reads ``(fn, tasks, workers)``, ``fn`` pickled on its own (each pickled), and writes one
-pickled row per finished run to the stdout it was given; its own file descriptor 1 is
-pointed at stderr, so that a run's print cannot land between two rows. The pool's own
-process never unpickles ``fn``, so never imports what a run needs: only the workers do,
-forked with it already imported. A run's warnings print as one line each
-(``one_line_warnings``).
+The protocol, over pipes, each item pickled: the pool reads ``sys.path`` and the modules
+its workers preload, and starts its fork server, which imports them once for all the
+workers; then it reads ``(fn, tasks, workers)``, ``fn`` pickled once more on its own, and
+writes one pickled row per finished run to the stdout it was given; its own file
+descriptor 1 is pointed at stderr, so that a run's print cannot land between two rows.
+This process passes ``fn`` on to the workers unread (``call``), so it never imports what
+a run needs; the workers are forked with it imported. A run's warnings print as one line
+each (``one_line_warnings``).
 """
 from __future__ import annotations
 
