@@ -72,3 +72,10 @@ def test_a_pool_never_handed_its_runs_leaves_no_process():
         group = started._proc.pid
         assert _live_members(group)
     assert _live_members(group) == []
+
+
+def test_a_pool_whose_caller_ends_before_handing_out_its_runs_exits_quietly(capfd):
+    with pool.LocalPool() as started:
+        started._proc.stdin.close()
+        assert started._proc.wait(timeout=60) == 0
+    assert capfd.readouterr().err == ""

@@ -97,7 +97,10 @@ def main() -> None:
     # Now, before the tasks are read: the fork server imports the preloaded modules while
     # the caller is still preparing its campaign.
     multiprocessing.forkserver.ensure_running()
-    fn, tasks, workers = pickle.load(source)
+    try:
+        fn, tasks, workers = pickle.load(source)
+    except EOFError:   # the caller ended before it handed out any run: nothing to do
+        return
     for row in pool_rows(tasks, workers, functools.partial(call, fn)):
         pickle.dump(row, rows)
         rows.flush()
