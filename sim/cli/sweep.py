@@ -28,7 +28,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         from auvswarm.sim.studies.sweep import run as campaigns
 
         # the scenario first, as aw.sweep checks it: its error before the others'
-        campaign = campaigns.make_campaign(load_scenario(args.scenario), args.runs, args.vary, args.method,
+        scenario = load_scenario(args.scenario)
+        campaign = campaigns.make_campaign(scenario, args.runs, args.vary, args.method,
                                            args.backend, args.t_final, args.seed,
                                            args.max_memory, args.grid)
         res = campaigns.run_campaign(campaign, args.out or None, workers=args.workers,
