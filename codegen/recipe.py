@@ -35,11 +35,18 @@ FOLDER = "recipes"
 
 
 def _tree_digest(h: Any, root: Path) -> None:
-    """Every file below ``root`` (no caches), by relative path and content."""
-    files = sorted(p for p in root.rglob("*")
-                   if p.is_file() and "__pycache__" not in p.parts)
-    for p in files:
-        h.update(str(p.relative_to(root)).encode() + b"\0" + p.read_bytes() + b"\0")
+    """Every file below ``root`` (no caches), by relative path and content, in the order
+    of their paths' parts (``Path``'s). Walked with ``os.walk``: each run keys its
+    kernels by this, and pathlib's walk took twice as long as the reading and hashing."""
+    files = []
+    for folder, subfolders, names in os.walk(root):
+        subfolders[:] = [d for d in subfolders if d != "__pycache__"]
+        rel = os.path.relpath(folder, root)
+        files += [n if rel == os.curdir else os.path.join(rel, n) for n in names
+                  if os.path.isfile(os.path.join(folder, n))]
+    for rel in sorted(files, key=lambda f: f.split(os.sep)):
+        with open(os.path.join(root, rel), "rb") as f:
+            h.update(rel.encode() + b"\0" + f.read() + b"\0")
 
 
 def recipe_key(method: Method, veh: Vehicle, cc: str, threaded: bool = False) -> str | None:

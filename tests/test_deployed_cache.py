@@ -3,6 +3,7 @@
 their library says of itself (codegen/binding.py ``Signature``); the receivers' checks
 (``receive_library``) by the model's content alone."""
 import dataclasses
+import hashlib
 
 import numpy as np
 import pytest
@@ -104,3 +105,20 @@ def test_a_cached_receive_check_is_found_without_its_casadi_functions(monkeypatc
         c = bound[f.name()]
         assert list(c.inputs) == f.name_in() and list(c.outputs) == f.name_out()
         assert [b.shape for b in c.inputs.values()] == [f.size_in(i) for i in range(f.n_in())]
+
+
+def test_the_tree_digest_reads_every_file_in_the_order_of_its_parts(tmp_path):
+    """Every file but the caches, by relative path and content, ordered by the paths'
+    parts ("a/z" before "a-b/x", which a string sort puts the other way round): the
+    digest a walk with pathlib gives, byte for byte, so that no recorded key moves."""
+    for rel, text in {"a/z.py": "1", "a-b/x.py": "2", "a.py": "3", "b/c/d.txt": "4",
+                      "a/__pycache__/z.pyc": "5"}.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text(text)
+    expected = hashlib.sha256()
+    for p in sorted(p for p in tmp_path.rglob("*")
+                    if p.is_file() and "__pycache__" not in p.parts):
+        expected.update(str(p.relative_to(tmp_path)).encode() + b"\0" + p.read_bytes() + b"\0")
+    h = hashlib.sha256()
+    recipe._tree_digest(h, tmp_path)
+    assert h.hexdigest() == expected.hexdigest()
