@@ -157,27 +157,32 @@ def proximity(p: np.ndarray, safety_distance: float) -> tuple[np.ndarray, int]:
     if n > _DENSE_MAX_FOLLOWERS:
         return _proximity_tree(p, safety_distance)
     i, j = np.triu_indices(n, k=1)
-    axes = [np.ascontiguousarray(p[..., k]) for k in range(3)]
-    pair_min = np.full(i.size, np.inf)   # squared distances until the end
-    below_prev = np.zeros(i.size, dtype=bool)
+    # by vehicle, the samples contiguous: (n, T) a coordinate
+    axes = [np.ascontiguousarray(p[..., k].T) for k in range(3)]
+    pair_min = np.empty(i.size)
     limit = safety_distance**2
     encounters = 0
-    # Small chunks over time: each is a few vector ops on (step, pairs) arrays that stay
-    # in cache, which is several times faster than one pass over (T, pairs, 3).
-    step = max(1, _CHUNK_PAIR_SAMPLES // i.size)
-    for start in range(0, p.shape[0], step):
-        d2 = np.zeros((min(step, p.shape[0] - start), i.size))
-        for x in axes:
-            chunk = x[start:start + step]
-            diff = chunk[:, i] - chunk[:, j]
-            d2 += diff * diff
-        pair_min = np.fmin(pair_min, np.fmin.reduce(d2, axis=0))
-        below = d2 < limit
-        onset = below.copy()
-        onset[1:] &= ~below[:-1]
-        onset[0] &= ~below_prev
-        encounters += int(np.count_nonzero(onset))
-        below_prev = below[-1]
+    # vehicle a's pairs (a, b > a), a block of triu_indices' order: their differences one
+    # broadcast subtraction of whole rows, no gather; in chunks over time of a few vector
+    # ops on (pairs, step) arrays that stay in cache, several times faster than one pass
+    for a in range(n - 1):
+        k, lo = n - a - 1, int(np.searchsorted(i, a))
+        best = np.full(k, np.inf)            # squared distances until the end
+        below_prev = np.zeros(k, dtype=bool)
+        step = max(1, _CHUNK_PAIR_SAMPLES // k)
+        for start in range(0, p.shape[0], step):
+            d2 = np.zeros((k, min(step, p.shape[0] - start)))
+            for x in axes:
+                diff = x[a, start:start + step] - x[a + 1:, start:start + step]
+                d2 += diff * diff
+            best = np.fmin(best, np.fmin.reduce(d2, axis=1))
+            below = d2 < limit
+            onset = below.copy()
+            onset[:, 1:] &= ~below[:, :-1]
+            onset[:, 0] &= ~below_prev
+            encounters += int(np.count_nonzero(onset))
+            below_prev = below[:, -1]
+        pair_min[lo:lo + k] = best
     full = np.full((n, n), np.inf)
     full[i, j] = full[j, i] = pair_min
     out = np.sqrt(full.min(axis=1))
@@ -260,12 +265,14 @@ def _steady(E: dict[str, np.ndarray | None], steady: np.ndarray) -> dict[str, li
 
 
 def _peaks(nu: np.ndarray, tau_cmd: np.ndarray, tau: np.ndarray) -> dict[str, list]:
-    """Per-follower peak |value| of u, q, r and of the commanded and applied torques."""
-    peaks = {k: _max_abs(nu[..., j]) for k, j in _NU_INDEX.items()}
+    """Per-follower peak |value| of u, q, r and of the commanded and applied torques
+    (each array's peaks in one pass over its samples, not one strided pass a column)."""
+    nu_max, cmd_max, tau_max = (_max_abs(x) for x in (nu, tau_cmd, tau))
+    peaks = {k: [row[j] for row in nu_max] for k, j in _NU_INDEX.items()}
     for j, axis in enumerate(_TAU_AXES):
-        peaks[f"tau_{axis}_cmd"] = _max_abs(tau_cmd[..., j])
+        peaks[f"tau_{axis}_cmd"] = [row[j] for row in cmd_max]
     for j, axis in enumerate(_TAU_AXES):
-        peaks[f"tau_{axis}"] = _max_abs(tau[..., j])
+        peaks[f"tau_{axis}"] = [row[j] for row in tau_max]
     return peaks
 
 
