@@ -232,6 +232,19 @@ def test_non_mapping_file_is_rejected(tmp_path):
         load_scenario(str(path))
 
 
+def test_words_that_yaml_1_1_reads_as_booleans_stay_words(tmp_path):
+    """YAML 1.2's booleans: ``off`` is the word a choice allows, not False; a flag
+    written ``yes`` is refused, naming the field."""
+    path = tmp_path / "off.yaml"
+    path.write_text("base: range-comms\nname: off\nrecovery: {dead_reckoning: off}\n")
+    assert load_scenario(str(path)).document.recovery.dead_reckoning == "off"
+    path.write_text("base: range-comms\nname: yes\nrecovery: {checks: {enabled: yes}}\n")
+    with pytest.raises(ScenarioError, match=r"^recovery\.checks\.enabled: .*true or false"):
+        load_scenario(str(path))
+    path.write_text("base: range-comms\nname: 'false'\nrecovery: {checks: {enabled: False}}\n")
+    assert load_scenario(str(path)).document.recovery.checks.enabled is False
+
+
 def test_base_builtin_and_deep_merge(tmp_path):
     path = tmp_path / "child.yaml"
     path.write_text(

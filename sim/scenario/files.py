@@ -13,6 +13,7 @@ before anything walks the shared nodes) and the length of its chain of bases.
 from __future__ import annotations
 
 import copy
+import re
 from importlib import resources
 from pathlib import Path
 
@@ -24,13 +25,32 @@ from auvswarm.sim.errors import ScenarioError, TooLarge
 from auvswarm.sim.scenario.messages import invalid
 
 
+#: YAML's tag of booleans.
+_BOOL = "tag:yaml.org,2002:bool"
+
+
+def _core_resolvers() -> dict[str | None, list]:
+    """PyYAML's safe loader's implicit types with YAML 1.2's booleans, true and false
+    alone: YAML 1.1 also reads yes, no, on and off as booleans, so that a setting whose
+    allowed values are words (``recovery.dead_reckoning: off``) would read False."""
+    out = {first: [(tag, rx) for tag, rx in resolvers if tag != _BOOL]
+           for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+    core = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
+    for first in "tTfF":
+        out.setdefault(first, []).insert(0, (_BOOL, core))
+    return out
+
+
 class BoundedLoader(yaml.SafeLoader):
-    """PyYAML's safe loader with bounded nesting and alias expansion.
+    """PyYAML's safe loader with bounded nesting and alias expansion, and YAML 1.2's
+    booleans (``_core_resolvers``).
 
     Composing is recursive (``RecursionError`` past ~300 levels) and an alias is a shared
     node that later walks expand, so both are counted as nodes are composed: the depth,
     and the nodes with each alias counting as the whole node it names.
     """
+
+    yaml_implicit_resolvers = _core_resolvers()
 
     def __init__(self, stream: str) -> None:
         super().__init__(stream)
@@ -80,7 +100,8 @@ def _text(path: Path) -> str:
 
 
 def parse(text: str) -> object:
-    """``yaml.safe_load`` within the limits of BoundedLoader."""
+    """``yaml.safe_load`` within the limits of BoundedLoader, with its booleans: a
+    scenario file, and a setting's value given on the command line."""
     loader = BoundedLoader(text)
     try:
         return loader.get_single_data()

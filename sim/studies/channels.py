@@ -20,6 +20,7 @@ import yaml
 
 from auvswarm.sim.errors import ScenarioError
 from auvswarm.sim.loop.metrics import summarize
+from auvswarm.sim.scenario import files
 
 
 def closest_pair(p: np.ndarray, t: np.ndarray) -> dict:
@@ -85,7 +86,7 @@ def parse_settings(settings: Sequence[str]) -> dict:
     for text in settings:
         key, _, value = text.partition("=")
         try:
-            over[key.strip()] = yaml.safe_load(value)
+            over[key.strip()] = files.parse(value)
         except yaml.YAMLError as err:
             # a YAML error spans several lines: its problem alone says what is wrong
             problem = getattr(err, "problem", None) or " ".join(str(err).split())

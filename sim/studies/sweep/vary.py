@@ -22,7 +22,7 @@ import numpy as np
 import yaml
 
 from auvswarm.sim.errors import ScenarioError, SweepError
-from auvswarm.sim.scenario import Scenario, check_setting_path
+from auvswarm.sim.scenario import Scenario, check_setting_path, files
 
 
 #: Most cells of a ``--grid`` (each is validated before any run).
@@ -86,7 +86,7 @@ def parse_vary(text: str) -> Vary:
     if any(not s for s in items):
         raise SweepError(f"--vary {key}: empty item in the choice list {spec!r}")
     try:
-        values = tuple(yaml.safe_load(s) for s in items)
+        values = tuple(files.parse(s) for s in items)
     except yaml.YAMLError:
         raise SweepError(f"--vary {key}: cannot read the choice list {spec!r}") from None
     return Vary(key, "choice", values)
