@@ -22,6 +22,13 @@ Usage (any per-vehicle function, e.g. an onboard controller or a plant block)::
     #    arg[i]: input i (f's order); res[k]: output k, both SoA with row stride s;
     #    my_loop(n, n, arg, res) evaluates n vehicles stored [r * n + v]
 
+With ``blocked=True`` the vehicles are stored in blocks of ``lanes``: element ``r`` of
+vehicle ``v`` of argument k at ``[(v / lanes) * rows_k * lanes + r * lanes + v % lanes]``,
+``rows_k`` the rows of a block of that array (run-time, ``in_rows[k]`` / ``out_rows[k]``),
+and the function is ``name(count, arg, in_rows, res, out_rows)``: a loop over the blocks
+around the vector loop over a block's lanes. A block's rows are contiguous, so a loop
+reads each array in order, a few streams whatever the rows.
+
 ``scalar_function(f, name)`` emits a function of shared inputs only (no loop).
 """
 from __future__ import annotations
@@ -157,18 +164,24 @@ def _check_columns(f: ca.Function) -> None:
             raise ValueError(f"{f.name()}: output {f.name_out(i)} must be a dense column")
 
 
-def _pointers(n_in: int, n_out: int, statements: list[str]) -> list[str]:
+def _pointers(n_in: int, n_out: int, statements: list[str], at: str = "",
+              only: set[int] | None = None) -> list[str]:
     """The argument and result pointers the statements use, ``restrict``: a loop's
-    inputs and outputs never overlap (the driver's buffers are distinct)."""
+    inputs and outputs never overlap (the driver's buffers are distinct). ``at``: the
+    offset of a block (``" + b * in_rows[{i}]"``, ``out_rows`` for results); ``only``:
+    these inputs and no result (the shared inputs, read once a call)."""
     text = "\n".join(statements)
-    return ([f"  const double* restrict i{i} = arg[{i}];" for i in range(n_in)
-             if f"i{i}[" in text]
-            + [f"  double* restrict o{i} = res[{i}];" for i in range(n_out)])
+    ins = [f"  const double* restrict i{i} = arg[{i}]{at.format(i=i)};" for i in range(n_in)
+           if f"i{i}[" in text and (only is None or i in only)]
+    if only is not None:
+        return ins
+    return ins + [f"  double* restrict o{i} = res[{i}]{at.format(i=i).replace('in_', 'out_')};"
+                  for i in range(n_out)]
 
 
 def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
                 rows: Iterable[int] | None = None, lanes: int = 1,
-                group_calls: bool = False) -> str:
+                group_calls: bool = False, blocked: bool = False) -> str:
     """C of ``name(s, count, arg, res)``: ``f`` for vehicles v = 0..count−1 (SoA with row
     stride s, see the module).
 
@@ -194,6 +207,10 @@ def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
         calls of a level together, the other statements just before their readers):
         fewer values live across the calls, the same values bit for bit; default the
         SX algorithm's order.
+    blocked : bool
+        The vehicles in blocks of ``lanes`` (see the module): the function is
+        ``name(count, arg, in_rows, res, out_rows)``; default plain SoA, ``name(s, count,
+        arg, res)``.
 
     Raises
     ------
@@ -202,21 +219,22 @@ def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
     """
     _check_columns(f)
     shared = tuple(shared)
-    access = ["{r}" if f.name_in(i) in shared else "{r}*s+v" for i in range(f.n_in())]
-    hoisted, body = _statements(f, access, "o{o}[{r}*s+v] = {w};")
+    at = _index(lanes, blocked)
+    access = ["{r}" if f.name_in(i) in shared else at for i in range(f.n_in())]
+    hoisted, body = _statements(f, access, f"o{{o}}[{at}] = {{w}};")
     if rows is not None:
-        keep = {f"o0[{r}*s+v]" for r in rows}
+        keep = {f"o0[{at.format(r=r)}]" for r in rows}
         hoisted, body = _pruned(hoisted, [st for st in body if not st.startswith("o0[")
                                           or st.split(" = ")[0] in keep])
     head = (f"/* {f.name()}: {', '.join(f.name_in())} -> {', '.join(f.name_out())}; shared: "
             f"{', '.join(shared) or 'none'} */")
-    return _loop(head, name, _pointers(f.n_in(), f.n_out(), hoisted + body), hoisted, body,
-                 lanes, group_calls)
+    return _loop(head, name, (f.n_in(), f.n_out(), _shared_inputs(access)), hoisted, body,
+                 lanes, group_calls, blocked)
 
 
 def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterable[str] = (),
                after: tuple[ca.Function, str, list[int], list[int]] | None = None,
-               lanes: int = 1, group_calls: bool = False) -> str:
+               lanes: int = 1, group_calls: bool = False, blocked: bool = False) -> str:
     """C of ``name(s, count, arg, res)``: ``then(first(a)[0], b)`` in one loop over the
     vehicles, ``first``'s output held in locals (never stored): each statement is one of
     ``vector_loop(first)`` or ``vector_loop(then)``, so the values are theirs bit for bit.
@@ -227,7 +245,7 @@ def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterabl
     ``feed`` being ``then``'s first output (held in locals), its other inputs the loop's
     inputs of the same names; then only ``rows`` of ``then``'s first output are stored
     (result 0) and ``g_rows`` of ``g``'s first output (result 1). ``lanes``,
-    ``group_calls``: as ``vector_loop``'s.
+    ``group_calls``, ``blocked``: as ``vector_loop``'s.
     """
     _check_columns(first)
     _check_columns(then)
@@ -235,10 +253,11 @@ def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterabl
         raise ValueError(f"{first.name()}: one output, the size of {then.name()}'s first input")
     shared, nf = tuple(shared), first.n_in()
     names = [*first.name_in(), *then.name_in()[1:]]
-    access = ["{r}" if k in shared else "{r}*s+v" for k in names]
+    at = _index(lanes, blocked)
+    access = ["{r}" if k in shared else at for k in names]
     h1, b1 = _statements(first, access[:nf], "const double s{r} = {w};", prefix="a")
     h2, b2 = _statements(then, ["=s{r}", *access[nf:]],
-                         "o{o}[{r}*s+v] = {w};" if after is None else "const double t{r} = {w};",
+                         f"o{{o}}[{at}] = {{w}};" if after is None else "const double t{r} = {w};",
                          arrays=[""] + [f"i{nf + i}" for i in range(then.n_in() - 1)])
     h3: list[str] = []
     b3: list[str] = []
@@ -247,33 +266,60 @@ def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterabl
         g, feed, rows, g_rows = after
         idx = {k: i for i, k in enumerate(names)}
         h3, b3 = _statements(g, ["=t{r}" if k == feed else access[idx[k]] for k in g.name_in()],
-                             "o1[{r}*s+v] = {w};", prefix="g",
+                             f"o1[{at}] = {{w}};", prefix="g",
                              arrays=["" if k == feed else f"i{idx[k]}" for k in g.name_in()])
-        keep = {f"o1[{r}*s+v]" for r in g_rows}
+        keep = {f"o1[{at.format(r=r)}]" for r in g_rows}
         b3 = [st for st in b3 if not st.startswith("o1[") or st.split(" = ")[0] in keep]
-        b3 += [f"o0[{r}*s+v] = t{r};" for r in rows]
+        b3 += [f"o0[{at.format(r=r)}] = t{r};" for r in rows]
         n_out = 2
     hoisted, body = _pruned(h1 + h2 + h3, b1 + b2 + b3)
     head = (f"/* {then.name()}({first.name()}(...)): {', '.join(names)} -> "
             f"{', '.join(then.name_out())}; shared: {', '.join(shared) or 'none'} */")
-    return _loop(head, name, _pointers(len(names), n_out, hoisted + body), hoisted, body,
-                 lanes, group_calls)
+    return _loop(head, name, (len(names), n_out, _shared_inputs(access)), hoisted, body,
+                 lanes, group_calls, blocked)
 
 
-def _loop(head: str, name: str, pointers: list[str], hoisted: list[str], body: list[str],
-          lanes: int = 1, group_calls: bool = False) -> str:
+def _index(lanes: int, blocked: bool) -> str:
+    """The index of element ``{r}`` of a vehicle's array: plain SoA of row stride s, or
+    lane v of a block of ``lanes`` (the block's pointer set by the loop over blocks)."""
+    return f"{{r}}*{lanes}+v" if blocked else "{r}*s+v"
+
+
+def _shared_inputs(access: list[str]) -> set[int]:
+    return {i for i, a in enumerate(access) if a == "{r}"}
+
+
+def _loop(head: str, name: str, args: tuple[int, int, set[int]], hoisted: list[str],
+          body: list[str], lanes: int = 1, group_calls: bool = False,
+          blocked: bool = False) -> str:
+    """The C function: ``args`` = (inputs, results, the shared inputs' indices)."""
+    n_in, n_out, shared = args
+    used = hoisted + body
     # the trip count's promise lets gcc drop the vector and scalar remainder loops (gcc 12
     # does with this order of the two tests, not with count <= 0 first)
     promise = ([f"  if (count % {lanes} != 0 || count <= 0) __builtin_unreachable();"]
                if lanes > 1 else [])
+    body = schedule.by_calls(body) if group_calls else body
+    if not blocked:
+        return "\n".join(
+            [head,
+             f"static void {name}(casadi_int s, casadi_int count, const double* const* arg, "
+             "double* const* res) {",
+             *_pointers(n_in, n_out, used), *("  " + s for s in hoisted), *promise,
+             "  #pragma omp simd", "  for (casadi_int v = 0; v < count; ++v) {",
+             *("    " + s for s in body), "  }", "}", ""])
+    # a block's rows: its lanes' elements, row after row (see the module)
+    per_vehicle = [p.replace("  ", "    ", 1)
+                   for p in _pointers(n_in, n_out, used, " + b * in_rows[{i}]")
+                   if not any(p.startswith(f"  const double* restrict i{i} ") for i in shared)]
     return "\n".join(
         [head,
-         f"static void {name}(casadi_int s, casadi_int count, const double* const* arg, "
-         "double* const* res) {",
-         *pointers, *("  " + s for s in hoisted), *promise,
-         "  #pragma omp simd", "  for (casadi_int v = 0; v < count; ++v) {",
-         *("    " + s for s in (schedule.by_calls(body) if group_calls else body)),
-         "  }", "}", ""])
+         f"static void {name}(casadi_int count, const double* const* arg, "
+         "const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {",
+         *_pointers(n_in, n_out, used, only=shared), *("  " + s for s in hoisted), *promise,
+         f"  for (casadi_int b = 0; b < count; b += {lanes}) {{", *per_vehicle,
+         "    #pragma omp simd", f"    for (casadi_int v = 0; v < {lanes}; ++v) {{",
+         *("      " + s for s in body), "    }", "  }", "}", ""])
 
 
 def scalar_function(f: ca.Function, name: str) -> str:

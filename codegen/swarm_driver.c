@@ -7,11 +7,13 @@
  * H dEta/dt = g solved row by row with the sparse LU factors of H. The last stage's
  * loop also writes rk4's rows that need no solved rate into the other state buffer and
  * k_rk4_eta the eta rows after the solve (the two buffers swap: no copy).
- * Inside, every per-vehicle array is tiled (structure of arrays per tile of
- * AUVSWARM_TILE followers: element r of follower v at AUVSWARM_AT(rows, r, v)), so a
- * loop streams a few contiguous blocks whatever N (both macros come from
- * codegen/swarm_kernel.py, before the loops that use them); the caller's arrays are
- * plain structure of arrays, element r of follower v at [r * n + v].
+ * Inside, every per-vehicle array is blocked (structure of arrays per block of
+ * AUVSWARM_LANES followers, a block's rows one after the other: element r of follower v
+ * at AUVSWARM_AT(rows, r, v)), so a loop reads each array in order whatever N and its
+ * rows; the loops run over tiles of AUVSWARM_TILE followers (a call each, the unit the
+ * threads share). The macros come from codegen/swarm_kernel.py, before the loops that
+ * use them; the caller's arrays are plain structure of arrays, element r of follower v
+ * at [r * n + v].
  */
 
 #include <time.h>
@@ -31,7 +33,8 @@ typedef struct {
   void *pool;                  /* auvswarm_pool_new(threads - 1) (codegen/swarm_pool.c) */
 } auvswarm_swarm;
 
-typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, double* const*);
+typedef void (*auvswarm_loop)(casadi_int, const double* const*, const casadi_int*, double* const*,
+                              const casadi_int*);
 
 /* the work buffer, in rows of padded(n) doubles */
 enum { W_K = 0, W_XS = AUVSWARM_NSTAGE * AUVSWARM_NX, W_XT = W_XS + AUVSWARM_NX,
@@ -59,7 +62,7 @@ static casadi_int auvswarm_count(casadi_int n, casadi_int t0) {
   return rest < AUVSWARM_TILE ? rest : AUVSWARM_TILE;
 }
 
-/* a tile's row: w contiguous doubles (an inline vector copy: at N = 6 a library memcpy
+/* a block's row: w contiguous doubles (an inline vector copy: at N = 6 a library memcpy
  * a row, 66 rows a log, cost more than the copies) */
 static inline void auvswarm_row_copy(double* restrict dst, const double* restrict src,
                                      casadi_int w) {
@@ -68,27 +71,26 @@ static inline void auvswarm_row_copy(double* restrict dst, const double* restric
   for (v = 0; v < w; ++v) dst[v] = src[v];
 }
 
-/* plain (rows x n) -> tiled, the lanes past n as follower n - 1, a tile's row at a time
+/* plain (rows x n) -> tiled, the lanes past n as follower n - 1, a block's row at a time
  * (AUVSWARM_AT element by element cost more than the copy) */
 static void auvswarm_pack(const double* src, casadi_int rows, casadi_int n, double* dst) {
-  casadi_int t0, r, v, w, end;
-  for (t0 = 0; t0 < n; t0 += AUVSWARM_TILE) {
-    w = n - t0 < AUVSWARM_TILE ? n - t0 : AUVSWARM_TILE;
-    end = auvswarm_count(n, t0);
+  casadi_int b0, r, v, w;
+  for (b0 = 0; b0 < n; b0 += AUVSWARM_LANES) {
+    w = n - b0 < AUVSWARM_LANES ? n - b0 : AUVSWARM_LANES;
     for (r = 0; r < rows; ++r) {
-      double* d = dst + t0 * rows + r * AUVSWARM_TILE;
-      auvswarm_row_copy(d, src + r * n + t0, w);
-      for (v = w; v < end; ++v) d[v] = d[w - 1];
+      double* d = dst + b0 * rows + r * AUVSWARM_LANES;
+      auvswarm_row_copy(d, src + r * n + b0, w);
+      for (v = w; v < AUVSWARM_LANES; ++v) d[v] = d[w - 1];
     }
   }
 }
 
 static void auvswarm_unpack(const double* src, casadi_int rows, casadi_int n, double* dst) {
-  casadi_int t0, r, w;
-  for (t0 = 0; t0 < n; t0 += AUVSWARM_TILE) {
-    w = n - t0 < AUVSWARM_TILE ? n - t0 : AUVSWARM_TILE;
+  casadi_int b0, r, w;
+  for (b0 = 0; b0 < n; b0 += AUVSWARM_LANES) {
+    w = n - b0 < AUVSWARM_LANES ? n - b0 : AUVSWARM_LANES;
     for (r = 0; r < rows; ++r)
-      auvswarm_row_copy(dst + r * n + t0, src + t0 * rows + r * AUVSWARM_TILE, w);
+      auvswarm_row_copy(dst + r * n + b0, src + b0 * rows + r * AUVSWARM_LANES, w);
   }
 }
 
@@ -137,7 +139,7 @@ static void auvswarm_tile(const void* ctx, casadi_int tile) {
   for (k = 0; k < j->nout; ++k) r[k] = j->res[k] + t0 * j->out_rows[k];
   if (auvswarm_ntiles(j->s) >= AUVSWARM_PREFETCH_TILES && tile + 1 < auvswarm_ntiles(j->s))
     auvswarm_prefetch(j, a, r);
-  j->f(AUVSWARM_TILE, auvswarm_count(j->s->n, t0), a, r);
+  j->f(auvswarm_count(j->s->n, t0), a, j->in_rows, r, j->out_rows);
 }
 
 /* f over every tile: arg[k] / res[k] point into tiled arrays of rows[k] rows (0: shared) */
@@ -229,7 +231,7 @@ static void auvswarm_inputs(const auvswarm_swarm* s, const double* x, const doub
   const double* Y = auvswarm_w(s, W_Y);
   arg[0] = x; rows[0] = AUVSWARM_NX;
   for (r = 0; r < AUVSWARM_NSUMIN; ++r) {
-    arg[1 + r] = Y + at * AUVSWARM_TILE; rows[1 + r] = AUVSWARM_NSUM;
+    arg[1 + r] = Y + at * AUVSWARM_LANES; rows[1 + r] = AUVSWARM_NSUM;
     at += AUVSWARM_SUMROWS[r];
   }
   arg[AUVSWARM_NSUMIN + 1] = auvswarm_w(s, W_B); rows[AUVSWARM_NSUMIN + 1] = 1;
@@ -267,7 +269,7 @@ static void auvswarm_rate(const auvswarm_swarm* s, int j, const double* X, doubl
   for (i = 1; i < AUVSWARM_NSUMIN + 7; ++i) { arg[na] = varg[i]; rows[na++] = vrows[i]; }
   if (O && j == 0) {
     for (nres = 1; nres <= AUVSWARM_NOUTIN; ++nres) {
-      res[nres] = O + at * AUVSWARM_TILE; krows[nres] = AUVSWARM_NOUT;
+      res[nres] = O + at * AUVSWARM_LANES; krows[nres] = AUVSWARM_NOUT;
       at += AUVSWARM_OUTROWS[nres - 1];
     }
   }
@@ -340,7 +342,7 @@ static void auvswarm_log(const auvswarm_swarm* s, const double* X, double t, dou
   auvswarm_sums(s, X, auvswarm_w(s, W_Y));
   auvswarm_inputs(s, X, &t, arg, rows);
   for (r = 0; r < AUVSWARM_NOUTIN; ++r) {
-    res[r] = O + at * AUVSWARM_TILE; orows[r] = AUVSWARM_NOUT; at += AUVSWARM_OUTROWS[r];
+    res[r] = O + at * AUVSWARM_LANES; orows[r] = AUVSWARM_NOUT; at += AUVSWARM_OUTROWS[r];
   }
   auvswarm_tiles(s, k_outputs, AUVSWARM_NSUMIN + 7, arg, rows, AUVSWARM_NOUTIN, res, orows);
   auvswarm_logged(s, O, t, out, lead);

@@ -46,12 +46,15 @@ ABI = 3
 #: ``auvswarm bench --threads`` measures the gain, idle and with the other core busy):
 #: the results are the same bit for bit either way.
 THREADS = 2
-#: Followers per tile of the driver's internal layout (codegen/swarm_driver.c): a tile's
-#: rows are contiguous, so a loop streams a few blocks whatever N; 64 keeps a tile of
-#: the state and of a rate (2 × 43 × 64 doubles) within the L1 and L2 caches.
+#: Followers per tile: a loop's call, the unit the driver's threads share
+#: (codegen/swarm_driver.c, codegen/swarm_pool.c).
 TILE = 64
-#: A tile's loops run a whole number of LANES followers (AVX-512: 8 doubles a vector;
-#: on a narrower CPU two or four vectors).
+#: Followers per block of the driver's layout (a block's rows one after the other:
+#: ``soa.vector_loop(..., blocked=True)``), and a loop runs a whole number of them
+#: (AVX-512: 8 doubles a vector; on a narrower CPU two or four vectors). A loop body
+#: reads a row's cache line for its 8 followers, then the next row's, in order: with the
+#: rows of a tile of 64 apart instead (512 bytes), the 40 to 170 rows of an iteration
+#: fell into 8 of the L1 cache's 64 sets, more lines than those hold.
 LANES = 8
 
 
@@ -108,8 +111,8 @@ def _macros(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> str:
               for k, v in arrays.items()]
     lines += [f"#define AUVSWARM_TILE {TILE}", f"#define AUVSWARM_LANES {LANES}",
               # v >= 0: unsigned, so / and % are a shift and a mask (signed: a fix-up each)
-              "#define AUVSWARM_AT(rows, r, v) ((size_t)(v) / AUVSWARM_TILE * (rows) * "
-              "AUVSWARM_TILE + (r) * AUVSWARM_TILE + (size_t)(v) % AUVSWARM_TILE)"]
+              "#define AUVSWARM_AT(rows, r, v) ((size_t)(v) / AUVSWARM_LANES * (rows) * "
+              "AUVSWARM_LANES + (r) * AUVSWARM_LANES + (size_t)(v) % AUVSWARM_LANES)"]
     return "\n".join(lines) + "\n"
 
 
@@ -138,19 +141,22 @@ def _stage_loops(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> lis
     # every loop: whole vectors of LANES, the math library's calls grouped
     # (codegen/schedule.py: fewer values spilled around the calls)
     loops = [soa.vector_loop(F["rhs"], "k_rhs", kernels.SHARED_INPUTS, lanes=LANES,
-                             group_calls=True),
+                             group_calls=True, blocked=True),
              # a logged step's first rate with the log's outputs (swarm_driver.c)
              soa.vector_loop(_with_outputs(F["rhs"], F["outputs"]), "k_rhs_out",
-                             kernels.SHARED_INPUTS, lanes=LANES, group_calls=True)]
+                             kernels.SHARED_INPUTS, lanes=LANES, group_calls=True,
+                             blocked=True)]
     for k in stages:
         j = k[len("stage"):]
         # the last stage also runs rk4's rows that need no solved rate (other)
         after = (F["rk4"], f"k{len(stages) + 1}", eta, other) if k == stages[-1] else None
         loops.append(soa.fused_loop(F[k], F["rhs"], f"k_rate{j}",
                                     ("dt", *kernels.SHARED_INPUTS), after=after,
-                                    lanes=LANES, group_calls=True))
-        loops.append(soa.vector_loop(F[k], f"k_proj{j}", ("dt",), rows=rows, lanes=LANES))
-    loops.append(soa.vector_loop(F["rk4"], "k_rk4_eta", ("dt",), rows=eta, lanes=LANES))
+                                    lanes=LANES, group_calls=True, blocked=True))
+        loops.append(soa.vector_loop(F[k], f"k_proj{j}", ("dt",), rows=rows, lanes=LANES,
+                                     blocked=True))
+    loops.append(soa.vector_loop(F["rk4"], "k_rk4_eta", ("dt",), rows=eta, lanes=LANES,
+                                 blocked=True))
     loops.append("static const auvswarm_loop AUVSWARM_RATE[] = {k_rhs, "
                  + ", ".join(f"k_rate{k[len('stage'):]}" for k in stages) + "};\n"
                  "static const auvswarm_loop AUVSWARM_PROJ[] = {0, "
@@ -162,7 +168,7 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
             ) -> dict[str, bytes]:
     """``{name}.c`` and ``{name}.h`` of the swarm kernel of ``method`` on ``veh``."""
     loops = [soa.vector_loop(F["outputs"], "k_outputs", kernels.SHARED_INPUTS, lanes=LANES,
-                             group_calls=True),
+                             group_calls=True, blocked=True),
              soa.scalar_function(F["leader"], "k_leader"),
              soa.scalar_function(F["times"], "k_times"),
              soa.edge_sum(F["edge"], "k_edge")]
@@ -170,9 +176,9 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
                      for f in ("swarm_pool.c", "swarm_driver.c"))
     if "sample" in F:
         loops.append(soa.vector_loop(F["sample"], "k_sample", ("t", "dt", "lp", "prm"),
-                                     lanes=LANES, group_calls=True))
-    typedef = ("typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, "
-               "double* const*);\n")
+                                     lanes=LANES, group_calls=True, blocked=True))
+    typedef = ("typedef void (*auvswarm_loop)(casadi_int, const double* const*, const casadi_int*, "
+               "double* const*,\n                              const casadi_int*);\n")
     body = driver.replace(typedef, "")
     text = (soa.PREAMBLE + typedef + _macros(F, method, veh) + "\n"
             + "\n".join(_stage_loops(F, method, veh) + loops) + "\n" + body)

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:e1d6be76aeef098a47d045716d045b89094a91a235b6837bda0757fd6d6a2eba
+ * model content hash: sha256:82536b6d5ae7984b3d017f89f7cd76ced433a1e99a31f87eaa65ef3e882a1713
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
