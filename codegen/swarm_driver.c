@@ -17,6 +17,9 @@
  */
 
 #include <time.h>
+#if defined(__x86_64__) && defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 typedef struct {
   casadi_int n;                                    /* followers */
@@ -92,6 +95,31 @@ static void auvswarm_unpack(const double* src, casadi_int rows, casadi_int n, do
     for (r = 0; r < rows; ++r)
       auvswarm_row_copy(dst + r * n + b0, src + b0 * rows + r * AUVSWARM_LANES, w);
   }
+}
+
+/* auvswarm_unpack into a log buffer, which the kernel never reads again: row by row with
+ * non-temporal stores on x86-64 (the log, (NX + NOUT) x n a logged step, neither fetched
+ * into the caches before it is written nor evicting the work buffer from them) */
+static void auvswarm_unpack_log(const double* src, casadi_int rows, casadi_int n,
+                                double* dst) {
+#if defined(__x86_64__) && defined(__SSE2__)
+  casadi_int b0, r, v, w;
+  long long bits;   /* a double's bits (memcpy: no aliasing of the double as an integer) */
+  for (r = 0; r < rows; ++r) {
+    double* d = dst + r * n;
+    for (b0 = 0; b0 < n; b0 += AUVSWARM_LANES) {
+      const double* q = src + b0 * rows + r * AUVSWARM_LANES;
+      w = n - b0 < AUVSWARM_LANES ? n - b0 : AUVSWARM_LANES;
+      for (v = 0; v < w; ++v) {
+        memcpy(&bits, q + v, sizeof bits);
+        _mm_stream_si64((long long*)(d + b0 + v), bits);
+      }
+    }
+  }
+  _mm_sfence();
+#else
+  auvswarm_unpack(src, rows, n, dst);
+#endif
 }
 
 static casadi_int auvswarm_ntiles(const auvswarm_swarm* s) {
@@ -327,7 +355,7 @@ static void auvswarm_logged(const auvswarm_swarm* s, const double* O, double t, 
   casadi_int r, at = 0;
   const double* larg[2] = {&t, s->lp};
   double* lres[AUVSWARM_NLEADIN];
-  auvswarm_unpack(O, AUVSWARM_NOUT, s->n, out);
+  auvswarm_unpack_log(O, AUVSWARM_NOUT, s->n, out);
   for (r = 0; r < AUVSWARM_NLEADIN; ++r) { lres[r] = lead + at; at += AUVSWARM_LEADROWS[r]; }
   k_leader(larg, lres);
 }
@@ -425,7 +453,7 @@ int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const doub
   int probe;
   auvswarm_begin(s, X);
   for (l = 0; l < L; ++l) {
-    if (X_log) auvswarm_unpack(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
+    if (X_log) auvswarm_unpack_log(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
     for (q = l * m; q < (l + 1) * m; ++q) {
       now.threads = auvswarm_choose(s, &probe);
       t0 = s->tune ? auvswarm_clock() : 0.0;

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:82536b6d5ae7984b3d017f89f7cd76ced433a1e99a31f87eaa65ef3e882a1713
+ * model content hash: sha256:daec64d0daed9fc5b3fdb43b47a8f63ff920f7588b8f557a989ed77d31dca281
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -8639,6 +8639,9 @@ static void auvswarm_parallel(void* pool, casadi_int ntiles, auvswarm_job job,
  */
 
 #include <time.h>
+#if defined(__x86_64__) && defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 typedef struct {
   casadi_int n;                                    /* followers */
@@ -8712,6 +8715,31 @@ static void auvswarm_unpack(const double* src, casadi_int rows, casadi_int n, do
     for (r = 0; r < rows; ++r)
       auvswarm_row_copy(dst + r * n + b0, src + b0 * rows + r * AUVSWARM_LANES, w);
   }
+}
+
+/* auvswarm_unpack into a log buffer, which the kernel never reads again: row by row with
+ * non-temporal stores on x86-64 (the log, (NX + NOUT) x n a logged step, neither fetched
+ * into the caches before it is written nor evicting the work buffer from them) */
+static void auvswarm_unpack_log(const double* src, casadi_int rows, casadi_int n,
+                                double* dst) {
+#if defined(__x86_64__) && defined(__SSE2__)
+  casadi_int b0, r, v, w;
+  long long bits;   /* a double's bits (memcpy: no aliasing of the double as an integer) */
+  for (r = 0; r < rows; ++r) {
+    double* d = dst + r * n;
+    for (b0 = 0; b0 < n; b0 += AUVSWARM_LANES) {
+      const double* q = src + b0 * rows + r * AUVSWARM_LANES;
+      w = n - b0 < AUVSWARM_LANES ? n - b0 : AUVSWARM_LANES;
+      for (v = 0; v < w; ++v) {
+        memcpy(&bits, q + v, sizeof bits);
+        _mm_stream_si64((long long*)(d + b0 + v), bits);
+      }
+    }
+  }
+  _mm_sfence();
+#else
+  auvswarm_unpack(src, rows, n, dst);
+#endif
 }
 
 static casadi_int auvswarm_ntiles(const auvswarm_swarm* s) {
@@ -8947,7 +8975,7 @@ static void auvswarm_logged(const auvswarm_swarm* s, const double* O, double t, 
   casadi_int r, at = 0;
   const double* larg[2] = {&t, s->lp};
   double* lres[AUVSWARM_NLEADIN];
-  auvswarm_unpack(O, AUVSWARM_NOUT, s->n, out);
+  auvswarm_unpack_log(O, AUVSWARM_NOUT, s->n, out);
   for (r = 0; r < AUVSWARM_NLEADIN; ++r) { lres[r] = lead + at; at += AUVSWARM_LEADROWS[r]; }
   k_leader(larg, lres);
 }
@@ -9045,7 +9073,7 @@ int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const doub
   int probe;
   auvswarm_begin(s, X);
   for (l = 0; l < L; ++l) {
-    if (X_log) auvswarm_unpack(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
+    if (X_log) auvswarm_unpack_log(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
     for (q = l * m; q < (l + 1) * m; ++q) {
       now.threads = auvswarm_choose(s, &probe);
       t0 = s->tune ? auvswarm_clock() : 0.0;

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:82536b6d5ae7984b3d017f89f7cd76ced433a1e99a31f87eaa65ef3e882a1713
+ * model content hash: sha256:daec64d0daed9fc5b3fdb43b47a8f63ff920f7588b8f557a989ed77d31dca281
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
