@@ -25,9 +25,11 @@ Usage (any per-vehicle function, e.g. an onboard controller or a plant block)::
 With ``blocked=True`` the vehicles are stored in blocks of ``lanes``: element ``r`` of
 vehicle ``v`` of argument k at ``[(v / lanes) * rows_k * lanes + r * lanes + v % lanes]``,
 ``rows_k`` the rows of a block of that array (run-time, ``in_rows[k]`` / ``out_rows[k]``),
-and the function is ``name(count, arg, in_rows, res, out_rows)``: a loop over the blocks
-around the vector loop over a block's lanes. A block's rows are contiguous, so a loop
-reads each array in order, a few streams whatever the rows.
+and the function is ``name(count, arg, in_rows, res, out_rows, ahead)``: a loop over the
+blocks around the vector loop over a block's lanes, and with ``ahead`` > 0 a prefetch of
+the lines of the block ``ahead`` vehicles on that it reads or writes, a block at a time.
+A block's rows are contiguous, so a loop reads each array in order, a few streams
+whatever the rows.
 
 ``scalar_function(f, name)`` emits a function of shared inputs only (no loop).
 """
@@ -209,8 +211,8 @@ def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
         SX algorithm's order.
     blocked : bool
         The vehicles in blocks of ``lanes`` (see the module): the function is
-        ``name(count, arg, in_rows, res, out_rows)``; default plain SoA, ``name(s, count,
-        arg, res)``.
+        ``name(count, arg, in_rows, res, out_rows, ahead)``; default plain SoA,
+        ``name(s, count, arg, res)``.
 
     Raises
     ------
@@ -315,11 +317,25 @@ def _loop(head: str, name: str, args: tuple[int, int, set[int]], hoisted: list[s
     return "\n".join(
         [head,
          f"static void {name}(casadi_int count, const double* const* arg, "
-         "const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {",
+         "const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, "
+         "casadi_int ahead) {",
          *_pointers(n_in, n_out, used, only=shared), *("  " + s for s in hoisted), *promise,
          f"  for (casadi_int b = 0; b < count; b += {lanes}) {{", *per_vehicle,
+         *_prefetches(body, lanes),
          "    #pragma omp simd", f"    for (casadi_int v = 0; v < {lanes}; ++v) {{",
          *("      " + s for s in body), "    }", "  }", "}", ""])
+
+
+def _prefetches(body: list[str], lanes: int) -> list[str]:
+    """With ``ahead`` > 0: a prefetch of each row the body reads or writes of the block
+    ``ahead`` vehicles on (its first cache line: all of it at 8 lanes), before the
+    block's vector loop (gcc vectorizes no loop that holds a prefetch)."""
+    text = "\n".join(body)
+    lines = [f"      __builtin_prefetch({a}{k} + ahead * {'in' if a == 'i' else 'out'}_rows[{k}]"
+             f" + {int(r) * lanes}, {int(a == 'o')}, 3);"
+             for a, k, r in sorted({(a, int(k), int(r)) for a, k, r in re.findall(
+                 rf"\b([io])(\d+)\[(\d+)\*{lanes}\+v\]", text)})]
+    return ["    if (ahead) {", *lines, "    }"] if lines else []
 
 
 def scalar_function(f: ca.Function, name: str) -> str:

@@ -37,7 +37,7 @@ typedef struct {
 } auvswarm_swarm;
 
 typedef void (*auvswarm_loop)(casadi_int, const double* const*, const casadi_int*, double* const*,
-                              const casadi_int*);
+                              const casadi_int*, casadi_int);
 
 /* the work buffer, in rows of padded(n) doubles */
 enum { W_K = 0, W_XS = AUVSWARM_NSTAGE * AUVSWARM_NX, W_XT = W_XS + AUVSWARM_NX,
@@ -138,11 +138,12 @@ typedef struct {
 } auvswarm_tiles_job;
 
 /* From this many tiles on (the work buffer a few times the L2 cache) a loop prefetches
- * the next tile's state and rate rows while it runs one: a loop body reads some 40 rows
- * of each, too many streams for the hardware prefetchers. Measured side by side: ahead
- * at N = 6,000 in every pair, at 10,000 in most, behind at 600 (the tiles stay in the
- * L2 cache there). */
-enum { AUVSWARM_PREFETCH_TILES = 32 };
+ * the next tile's state and rate rows while it runs one, and each block's loop the rows
+ * of the block after it (the loop's `ahead`); the solve a few blocks ahead of its
+ * gather and scatter. Measured side by side: the tile's prefetch ahead at N = 6,000 in
+ * every pair, at 10,000 in most, behind at 600 (the tiles stay in the L2 cache there);
+ * the blocks' and the solve's a few per cent at N >= 6,000 (docs/generated-c.md). */
+enum { AUVSWARM_PREFETCH_TILES = 32, AUVSWARM_SOLVE_AHEAD = 4 * AUVSWARM_LANES };
 
 /* the tile after (a, r)'s into the L2 cache: the inputs of NX rows (the state, the
  * rates), the bulk of what a loop reads, and the outputs */
@@ -165,9 +166,9 @@ static void auvswarm_tile(const void* ctx, casadi_int tile) {
   casadi_int k, t0 = tile * AUVSWARM_TILE;
   for (k = 0; k < j->nin; ++k) a[k] = j->in_rows[k] ? j->arg[k] + t0 * j->in_rows[k] : j->arg[k];
   for (k = 0; k < j->nout; ++k) r[k] = j->res[k] + t0 * j->out_rows[k];
-  if (auvswarm_ntiles(j->s) >= AUVSWARM_PREFETCH_TILES && tile + 1 < auvswarm_ntiles(j->s))
-    auvswarm_prefetch(j, a, r);
-  j->f(auvswarm_count(j->s->n, t0), a, j->in_rows, r, j->out_rows);
+  int ahead = auvswarm_ntiles(j->s) >= AUVSWARM_PREFETCH_TILES;
+  if (ahead && tile + 1 < auvswarm_ntiles(j->s)) auvswarm_prefetch(j, a, r);
+  j->f(auvswarm_count(j->s->n, t0), a, j->in_rows, r, j->out_rows, ahead ? AUVSWARM_LANES : 0);
 }
 
 /* f over every tile: arg[k] / res[k] point into tiled arrays of rows[k] rows (0: shared) */
@@ -198,6 +199,19 @@ static void auvswarm_sums(const auvswarm_swarm* s, const double* x, double* Y) {
   auvswarm_parallel(auvswarm_pool_of(s), auvswarm_ntiles(s), auvswarm_sum_tile, &j);
 }
 
+/* at a block's first follower i: the eta rows c0.. of the block AUVSWARM_SOLVE_AHEAD
+ * followers on into the cache (write: for the scatter) */
+static inline void auvswarm_solve_prefetch(const double* k, casadi_int c0, casadi_int nc,
+                                           casadi_int i, int write) {
+  casadi_int c;
+  if (i % AUVSWARM_LANES != 0) return;
+  for (c = 0; c < nc; ++c) {
+    const double* p = k + AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c0 + c, i + AUVSWARM_SOLVE_AHEAD);
+    if (write) __builtin_prefetch(p, 1, 3);
+    else __builtin_prefetch(p, 0, 3);
+  }
+}
+
 /* columns c0..c0 + nc - 1 of the eta rows of the tiled k (NX rows) <- H^-1 (those
  * columns): the right-hand sides solved together, interleaved, so that the triangular
  * solves' chains of dependent operations overlap, in scratch rows c0.. of their own (no
@@ -206,9 +220,12 @@ static inline void auvswarm_solve_cols(const auvswarm_swarm* s, double* k, casad
                                        casadi_int nc) {
   casadi_int n = s->n, i, e, c;
   double* y = auvswarm_w(s, W_SCRATCH + c0);
-  for (i = 0; i < n; ++i)
+  int ahead = auvswarm_ntiles(s) >= AUVSWARM_PREFETCH_TILES;
+  for (i = 0; i < n; ++i) {
+    if (ahead) auvswarm_solve_prefetch(k, c0, nc, i, 0);
     for (c = 0; c < nc; ++c)
       y[s->perm_r[i] * nc + c] = k[AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c0 + c, i)];
+  }
   for (i = 0; i < n; ++i) {
     double acc[AUVSWARM_ETA1 - AUVSWARM_ETA0];
     for (c = 0; c < nc; ++c) acc[c] = y[i * nc + c];
@@ -223,9 +240,11 @@ static inline void auvswarm_solve_cols(const auvswarm_swarm* s, double* k, casad
       for (c = 0; c < nc; ++c) acc[c] -= s->u_val[e] * y[s->u_col[e] * nc + c];
     for (c = 0; c < nc; ++c) y[i * nc + c] = acc[c] / s->u_diag[i];
   }
-  for (i = 0; i < n; ++i)
+  for (i = 0; i < n; ++i) {
+    if (ahead) auvswarm_solve_prefetch(k, c0, nc, i, 1);
     for (c = 0; c < nc; ++c)
       k[AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c0 + c, i)] = y[s->perm_c[i] * nc + c];
+  }
 }
 
 /* the solve's two halves of the columns, for two threads (each column's arithmetic is

@@ -178,7 +178,7 @@ def sources(name: str, F: dict[str, ca.Function], method: Method, veh: Vehicle
         loops.append(soa.vector_loop(F["sample"], "k_sample", ("t", "dt", "lp", "prm"),
                                      lanes=LANES, group_calls=True, blocked=True))
     typedef = ("typedef void (*auvswarm_loop)(casadi_int, const double* const*, const casadi_int*, "
-               "double* const*,\n                              const casadi_int*);\n")
+               "double* const*,\n                              const casadi_int*, casadi_int);\n")
     body = driver.replace(typedef, "")
     text = (soa.PREAMBLE + typedef + _macros(F, method, veh) + "\n"
             + "\n".join(_stage_loops(F, method, veh) + loops) + "\n" + body)

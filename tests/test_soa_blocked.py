@@ -54,18 +54,21 @@ def test_blocked_loop_is_the_plain_loop_bit_for_bit(tmp_path):
                      "{ k(n, n, a, r); }\n")
     lib_b = _library(tmp_path, "blocked", blocked,
                      "void run(casadi_int n, const double* const* a, const casadi_int* ir, "
-                     "double* const* r, const casadi_int* orows) { k(n, a, ir, r, orows); }\n")
+                     "double* const* r, const casadi_int* orows, casadi_int ahead) "
+                     "{ k(n, a, ir, r, orows, ahead); }\n")
     O, Q = np.zeros((3, n)), np.zeros((1, n))
     lib_p.run.argtypes = [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p]
     lib_p.run(n, (ctypes.c_void_p * 5)(*(a.ctypes.data for a in (X, K, DT, Y, P))),
               (ctypes.c_void_p * 2)(O.ctypes.data, Q.ctypes.data))
+    assert "__builtin_prefetch(i0 + ahead * in_rows[0] + 16, 0, 3);" in blocked
     bx, bk, by = _blocks(X, 3), _blocks(K, 3), _blocks(Y, 1)
-    bo, bq = np.full(3 * n, -7.0), np.full(n, -7.0)
     in_rows = np.array([3, 3, 0, 1, 0], dtype=np.int64)
     out_rows = np.array([3, 1], dtype=np.int64)
-    lib_b.run.argtypes = [ctypes.c_longlong] + [ctypes.c_void_p] * 4
-    lib_b.run(n, (ctypes.c_void_p * 5)(*(a.ctypes.data for a in (bx, bk, DT, by, P))),
-              in_rows.ctypes.data, (ctypes.c_void_p * 2)(bo.ctypes.data, bq.ctypes.data),
-              out_rows.ctypes.data)
-    np.testing.assert_array_equal(bo, _blocks(O, 3))
-    np.testing.assert_array_equal(bq, _blocks(Q, 1))
+    lib_b.run.argtypes = [ctypes.c_longlong] + [ctypes.c_void_p] * 4 + [ctypes.c_longlong]
+    for ahead in (0, LANES):   # the prefetches change no value
+        bo, bq = np.full(3 * n, -7.0), np.full(n, -7.0)
+        lib_b.run(n, (ctypes.c_void_p * 5)(*(a.ctypes.data for a in (bx, bk, DT, by, P))),
+                  in_rows.ctypes.data, (ctypes.c_void_p * 2)(bo.ctypes.data, bq.ctypes.data),
+                  out_rows.ctypes.data, ahead)
+        np.testing.assert_array_equal(bo, _blocks(O, 3))
+        np.testing.assert_array_equal(bq, _blocks(Q, 1))

@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:daec64d0daed9fc5b3fdb43b47a8f63ff920f7588b8f557a989ed77d31dca281
+ * model content hash: sha256:94034d7e4dc7912cc653173088ad5b0dcfab18024ef778ae3877d5f6e8e204bd
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -41,7 +41,7 @@ extern double pow(double, double) __attribute__((const));
 #endif
 
 typedef void (*auvswarm_loop)(casadi_int, const double* const*, const casadi_int*, double* const*,
-                              const casadi_int*);
+                              const casadi_int*, casadi_int);
 #define AUVSWARM_NX 43
 #define AUVSWARM_NDIST 5
 #define AUVSWARM_NSTAGE 4
@@ -64,7 +64,7 @@ static const casadi_int AUVSWARM_LEADROWS[] = {3, 3};
 #define AUVSWARM_AT(rows, r, v) ((size_t)(v) / AUVSWARM_LANES * (rows) * AUVSWARM_LANES + (r) * AUVSWARM_LANES + (size_t)(v) % AUVSWARM_LANES)
 
 /* rhs: x, deg, nbr_eta, nbr_rel, b, t, lp, D_off, dist, prm -> x_dot; shared: t, lp, prm */
-static void k_rhs(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {
+static void k_rhs(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, casadi_int ahead) {
   const double* restrict i5 = arg[5];
   const double* restrict i6 = arg[6];
   const double* restrict i9 = arg[9];
@@ -352,6 +352,113 @@ static void k_rhs(casadi_int count, const double* const* arg, const casadi_int* 
     const double* restrict i7 = arg[7] + b * in_rows[7];
     const double* restrict i8 = arg[8] + b * in_rows[8];
     double* restrict o0 = res[0] + b * out_rows[0];
+    if (ahead) {
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 0, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 8, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 16, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 24, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 32, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 40, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 48, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 56, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 64, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 72, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 80, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 88, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 96, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 104, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 112, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 120, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 128, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 136, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 144, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 152, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 160, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 168, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 176, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 184, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 192, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 200, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 208, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 216, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 224, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 232, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 240, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 248, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 256, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 264, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 272, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 280, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 288, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 296, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 304, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 312, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 320, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 328, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 336, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 0, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 0, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 8, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 16, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 24, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 32, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 40, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 0, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 8, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 16, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 0, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 0, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 8, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 16, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 0, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 8, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 16, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 24, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 32, 0, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 0, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 8, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 16, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 24, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 32, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 40, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 48, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 56, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 64, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 72, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 80, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 88, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 96, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 104, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 112, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 120, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 128, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 136, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 144, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 152, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 160, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 168, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 176, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 184, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 192, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 200, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 208, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 216, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 224, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 232, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 240, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 248, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 256, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 264, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 272, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 280, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 288, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 296, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 304, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 312, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 320, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 328, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 336, 1, 3);
+    }
     #pragma omp simd
     for (casadi_int v = 0; v < 8; ++v) {
       const double w0 = i0[4*8+v];
@@ -1165,7 +1272,7 @@ static void k_rhs(casadi_int count, const double* const* arg, const casadi_int* 
 }
 
 /* rhs_outputs: x, deg, nbr_eta, nbr_rel, b, t, lp, D_off, dist, prm -> x_dot, tau_cmd, tau, ref, D, e_p, eta; shared: t, lp, prm */
-static void k_rhs_out(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {
+static void k_rhs_out(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, casadi_int ahead) {
   const double* restrict i5 = arg[5];
   const double* restrict i6 = arg[6];
   const double* restrict i9 = arg[9];
@@ -1616,6 +1723,136 @@ static void k_rhs_out(casadi_int count, const double* const* arg, const casadi_i
     double* restrict o4 = res[4] + b * out_rows[4];
     double* restrict o5 = res[5] + b * out_rows[5];
     double* restrict o6 = res[6] + b * out_rows[6];
+    if (ahead) {
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 0, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 8, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 16, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 24, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 32, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 40, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 48, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 56, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 64, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 72, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 80, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 88, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 96, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 104, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 112, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 120, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 128, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 136, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 144, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 152, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 160, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 168, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 176, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 184, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 192, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 200, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 208, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 216, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 224, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 232, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 240, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 248, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 256, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 264, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 272, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 280, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 288, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 296, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 304, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 312, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 320, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 328, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 336, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 0, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 0, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 8, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 16, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 24, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 32, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 40, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 0, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 8, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 16, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 0, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 0, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 8, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 16, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 0, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 8, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 16, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 24, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 32, 0, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 0, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 8, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 16, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 24, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 32, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 40, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 48, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 56, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 64, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 72, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 80, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 88, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 96, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 104, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 112, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 120, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 128, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 136, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 144, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 152, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 160, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 168, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 176, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 184, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 192, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 200, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 208, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 216, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 224, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 232, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 240, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 248, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 256, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 264, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 272, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 280, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 288, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 296, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 304, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 312, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 320, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 328, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 336, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 0, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 8, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 16, 1, 3);
+      __builtin_prefetch(o2 + ahead * out_rows[2] + 0, 1, 3);
+      __builtin_prefetch(o2 + ahead * out_rows[2] + 8, 1, 3);
+      __builtin_prefetch(o2 + ahead * out_rows[2] + 16, 1, 3);
+      __builtin_prefetch(o3 + ahead * out_rows[3] + 0, 1, 3);
+      __builtin_prefetch(o3 + ahead * out_rows[3] + 8, 1, 3);
+      __builtin_prefetch(o3 + ahead * out_rows[3] + 16, 1, 3);
+      __builtin_prefetch(o4 + ahead * out_rows[4] + 0, 1, 3);
+      __builtin_prefetch(o4 + ahead * out_rows[4] + 8, 1, 3);
+      __builtin_prefetch(o4 + ahead * out_rows[4] + 16, 1, 3);
+      __builtin_prefetch(o4 + ahead * out_rows[4] + 24, 1, 3);
+      __builtin_prefetch(o4 + ahead * out_rows[4] + 32, 1, 3);
+      __builtin_prefetch(o5 + ahead * out_rows[5] + 0, 1, 3);
+      __builtin_prefetch(o5 + ahead * out_rows[5] + 8, 1, 3);
+      __builtin_prefetch(o5 + ahead * out_rows[5] + 16, 1, 3);
+      __builtin_prefetch(o6 + ahead * out_rows[6] + 0, 1, 3);
+      __builtin_prefetch(o6 + ahead * out_rows[6] + 8, 1, 3);
+      __builtin_prefetch(o6 + ahead * out_rows[6] + 16, 1, 3);
+      __builtin_prefetch(o6 + ahead * out_rows[6] + 24, 1, 3);
+      __builtin_prefetch(o6 + ahead * out_rows[6] + 32, 1, 3);
+      __builtin_prefetch(o6 + ahead * out_rows[6] + 40, 1, 3);
+    }
     #pragma omp simd
     for (casadi_int v = 0; v < 8; ++v) {
       o6[3*8+v] = w1575;
@@ -2854,7 +3091,7 @@ static void k_rhs_out(casadi_int count, const double* const* arg, const casadi_i
 }
 
 /* rhs(stage1(...)): x, k1, dt, deg, nbr_eta, nbr_rel, b, t, lp, D_off, dist, prm -> x_dot; shared: dt, t, lp, prm */
-static void k_rate1(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {
+static void k_rate1(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, casadi_int ahead) {
   const double* restrict i2 = arg[2];
   const double* restrict i7 = arg[7];
   const double* restrict i8 = arg[8];
@@ -3147,6 +3384,156 @@ static void k_rate1(casadi_int count, const double* const* arg, const casadi_int
     const double* restrict i9 = arg[9] + b * in_rows[9];
     const double* restrict i10 = arg[10] + b * in_rows[10];
     double* restrict o0 = res[0] + b * out_rows[0];
+    if (ahead) {
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 0, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 8, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 16, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 24, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 32, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 40, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 48, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 56, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 64, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 72, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 80, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 88, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 96, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 104, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 112, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 120, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 128, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 136, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 144, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 152, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 160, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 168, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 176, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 184, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 192, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 200, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 208, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 216, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 224, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 232, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 240, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 248, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 256, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 264, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 272, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 280, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 288, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 296, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 304, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 312, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 320, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 328, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 336, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 0, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 8, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 16, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 24, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 32, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 40, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 48, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 56, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 64, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 72, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 80, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 88, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 96, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 104, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 112, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 120, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 128, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 136, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 144, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 152, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 160, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 168, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 176, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 184, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 192, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 200, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 208, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 216, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 224, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 232, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 240, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 248, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 256, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 264, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 272, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 280, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 288, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 296, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 304, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 312, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 320, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 328, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 336, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 0, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 0, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 8, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 16, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 24, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 32, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 40, 0, 3);
+      __builtin_prefetch(i5 + ahead * in_rows[5] + 0, 0, 3);
+      __builtin_prefetch(i5 + ahead * in_rows[5] + 8, 0, 3);
+      __builtin_prefetch(i5 + ahead * in_rows[5] + 16, 0, 3);
+      __builtin_prefetch(i6 + ahead * in_rows[6] + 0, 0, 3);
+      __builtin_prefetch(i9 + ahead * in_rows[9] + 0, 0, 3);
+      __builtin_prefetch(i9 + ahead * in_rows[9] + 8, 0, 3);
+      __builtin_prefetch(i9 + ahead * in_rows[9] + 16, 0, 3);
+      __builtin_prefetch(i10 + ahead * in_rows[10] + 0, 0, 3);
+      __builtin_prefetch(i10 + ahead * in_rows[10] + 8, 0, 3);
+      __builtin_prefetch(i10 + ahead * in_rows[10] + 16, 0, 3);
+      __builtin_prefetch(i10 + ahead * in_rows[10] + 24, 0, 3);
+      __builtin_prefetch(i10 + ahead * in_rows[10] + 32, 0, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 0, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 8, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 16, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 24, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 32, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 40, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 48, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 56, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 64, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 72, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 80, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 88, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 96, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 104, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 112, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 120, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 128, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 136, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 144, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 152, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 160, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 168, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 176, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 184, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 192, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 200, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 208, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 216, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 224, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 232, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 240, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 248, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 256, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 264, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 272, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 280, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 288, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 296, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 304, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 312, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 320, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 328, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 336, 1, 3);
+    }
     #pragma omp simd
     for (casadi_int v = 0; v < 8; ++v) {
       const double a0 = i0[0*8+v];
@@ -4175,7 +4562,7 @@ static void k_rate1(casadi_int count, const double* const* arg, const casadi_int
 }
 
 /* stage1: x, k1, dt -> x_s; shared: dt */
-static void k_proj1(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {
+static void k_proj1(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, casadi_int ahead) {
   const double* restrict i2 = arg[2];
   const double w1 = i2[0];
   const double w2 = 2.0;
@@ -4185,6 +4572,35 @@ static void k_proj1(casadi_int count, const double* const* arg, const casadi_int
     const double* restrict i0 = arg[0] + b * in_rows[0];
     const double* restrict i1 = arg[1] + b * in_rows[1];
     double* restrict o0 = res[0] + b * out_rows[0];
+    if (ahead) {
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 0, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 8, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 16, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 80, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 88, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 96, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 104, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 112, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 120, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 0, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 8, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 16, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 80, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 88, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 96, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 104, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 112, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 120, 0, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 0, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 8, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 16, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 80, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 88, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 96, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 104, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 112, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 120, 1, 3);
+    }
     #pragma omp simd
     for (casadi_int v = 0; v < 8; ++v) {
       const double w0 = i0[0*8+v];
@@ -4237,7 +4653,7 @@ static void k_proj1(casadi_int count, const double* const* arg, const casadi_int
 }
 
 /* rhs(stage2(...)): x, k1, k2, dt, deg, nbr_eta, nbr_rel, b, t, lp, D_off, dist, prm -> x_dot; shared: dt, t, lp, prm */
-static void k_rate2(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {
+static void k_rate2(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, casadi_int ahead) {
   const double* restrict i3 = arg[3];
   const double* restrict i8 = arg[8];
   const double* restrict i9 = arg[9];
@@ -4530,6 +4946,156 @@ static void k_rate2(casadi_int count, const double* const* arg, const casadi_int
     const double* restrict i10 = arg[10] + b * in_rows[10];
     const double* restrict i11 = arg[11] + b * in_rows[11];
     double* restrict o0 = res[0] + b * out_rows[0];
+    if (ahead) {
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 0, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 8, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 16, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 24, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 32, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 40, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 48, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 56, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 64, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 72, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 80, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 88, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 96, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 104, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 112, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 120, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 128, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 136, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 144, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 152, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 160, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 168, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 176, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 184, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 192, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 200, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 208, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 216, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 224, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 232, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 240, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 248, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 256, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 264, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 272, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 280, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 288, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 296, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 304, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 312, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 320, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 328, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 336, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 0, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 8, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 16, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 24, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 32, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 40, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 48, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 56, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 64, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 72, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 80, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 88, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 96, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 104, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 112, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 120, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 128, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 136, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 144, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 152, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 160, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 168, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 176, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 184, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 192, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 200, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 208, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 216, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 224, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 232, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 240, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 248, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 256, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 264, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 272, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 280, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 288, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 296, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 304, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 312, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 320, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 328, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 336, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 0, 0, 3);
+      __builtin_prefetch(i5 + ahead * in_rows[5] + 0, 0, 3);
+      __builtin_prefetch(i5 + ahead * in_rows[5] + 8, 0, 3);
+      __builtin_prefetch(i5 + ahead * in_rows[5] + 16, 0, 3);
+      __builtin_prefetch(i5 + ahead * in_rows[5] + 24, 0, 3);
+      __builtin_prefetch(i5 + ahead * in_rows[5] + 32, 0, 3);
+      __builtin_prefetch(i5 + ahead * in_rows[5] + 40, 0, 3);
+      __builtin_prefetch(i6 + ahead * in_rows[6] + 0, 0, 3);
+      __builtin_prefetch(i6 + ahead * in_rows[6] + 8, 0, 3);
+      __builtin_prefetch(i6 + ahead * in_rows[6] + 16, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 0, 0, 3);
+      __builtin_prefetch(i10 + ahead * in_rows[10] + 0, 0, 3);
+      __builtin_prefetch(i10 + ahead * in_rows[10] + 8, 0, 3);
+      __builtin_prefetch(i10 + ahead * in_rows[10] + 16, 0, 3);
+      __builtin_prefetch(i11 + ahead * in_rows[11] + 0, 0, 3);
+      __builtin_prefetch(i11 + ahead * in_rows[11] + 8, 0, 3);
+      __builtin_prefetch(i11 + ahead * in_rows[11] + 16, 0, 3);
+      __builtin_prefetch(i11 + ahead * in_rows[11] + 24, 0, 3);
+      __builtin_prefetch(i11 + ahead * in_rows[11] + 32, 0, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 0, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 8, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 16, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 24, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 32, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 40, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 48, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 56, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 64, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 72, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 80, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 88, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 96, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 104, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 112, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 120, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 128, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 136, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 144, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 152, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 160, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 168, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 176, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 184, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 192, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 200, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 208, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 216, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 224, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 232, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 240, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 248, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 256, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 264, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 272, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 280, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 288, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 296, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 304, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 312, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 320, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 328, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 336, 1, 3);
+    }
     #pragma omp simd
     for (casadi_int v = 0; v < 8; ++v) {
       const double a0 = i0[0*8+v];
@@ -5558,7 +6124,7 @@ static void k_rate2(casadi_int count, const double* const* arg, const casadi_int
 }
 
 /* stage2: x, k1, k2, dt -> x_s; shared: dt */
-static void k_proj2(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {
+static void k_proj2(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, casadi_int ahead) {
   const double* restrict i3 = arg[3];
   const double w1 = i3[0];
   const double w2 = 2.0;
@@ -5568,6 +6134,35 @@ static void k_proj2(casadi_int count, const double* const* arg, const casadi_int
     const double* restrict i0 = arg[0] + b * in_rows[0];
     const double* restrict i2 = arg[2] + b * in_rows[2];
     double* restrict o0 = res[0] + b * out_rows[0];
+    if (ahead) {
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 0, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 8, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 16, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 80, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 88, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 96, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 104, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 112, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 120, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 0, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 8, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 16, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 80, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 88, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 96, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 104, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 112, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 120, 0, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 0, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 8, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 16, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 80, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 88, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 96, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 104, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 112, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 120, 1, 3);
+    }
     #pragma omp simd
     for (casadi_int v = 0; v < 8; ++v) {
       const double w0 = i0[0*8+v];
@@ -5620,7 +6215,7 @@ static void k_proj2(casadi_int count, const double* const* arg, const casadi_int
 }
 
 /* rhs(stage3(...)): x, k1, k2, k3, dt, deg, nbr_eta, nbr_rel, b, t, lp, D_off, dist, prm -> x_dot; shared: dt, t, lp, prm */
-static void k_rate3(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {
+static void k_rate3(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, casadi_int ahead) {
   const double* restrict i4 = arg[4];
   const double* restrict i9 = arg[9];
   const double* restrict i10 = arg[10];
@@ -5917,6 +6512,230 @@ static void k_rate3(casadi_int count, const double* const* arg, const casadi_int
     const double* restrict i12 = arg[12] + b * in_rows[12];
     double* restrict o0 = res[0] + b * out_rows[0];
     double* restrict o1 = res[1] + b * out_rows[1];
+    if (ahead) {
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 0, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 8, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 16, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 24, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 32, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 40, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 48, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 56, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 64, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 72, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 80, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 88, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 96, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 104, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 112, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 120, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 128, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 136, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 144, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 152, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 160, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 168, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 176, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 184, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 192, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 200, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 208, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 216, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 224, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 232, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 240, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 248, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 256, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 264, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 272, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 280, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 288, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 296, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 304, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 312, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 320, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 328, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 336, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 0, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 8, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 16, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 24, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 32, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 40, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 48, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 56, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 64, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 72, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 128, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 136, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 144, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 152, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 160, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 168, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 176, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 184, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 192, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 200, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 208, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 216, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 224, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 232, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 240, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 248, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 256, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 264, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 272, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 280, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 288, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 296, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 304, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 312, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 320, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 328, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 336, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 0, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 8, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 16, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 24, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 32, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 40, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 48, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 56, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 64, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 72, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 128, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 136, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 144, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 152, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 160, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 168, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 176, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 184, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 192, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 200, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 208, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 216, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 224, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 232, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 240, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 248, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 256, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 264, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 272, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 280, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 288, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 296, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 304, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 312, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 320, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 328, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 336, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 0, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 8, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 16, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 24, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 32, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 40, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 48, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 56, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 64, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 72, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 80, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 88, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 96, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 104, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 112, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 120, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 128, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 136, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 144, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 152, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 160, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 168, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 176, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 184, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 192, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 200, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 208, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 216, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 224, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 232, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 240, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 248, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 256, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 264, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 272, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 280, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 288, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 296, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 304, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 312, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 320, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 328, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 336, 0, 3);
+      __builtin_prefetch(i5 + ahead * in_rows[5] + 0, 0, 3);
+      __builtin_prefetch(i6 + ahead * in_rows[6] + 0, 0, 3);
+      __builtin_prefetch(i6 + ahead * in_rows[6] + 8, 0, 3);
+      __builtin_prefetch(i6 + ahead * in_rows[6] + 16, 0, 3);
+      __builtin_prefetch(i6 + ahead * in_rows[6] + 24, 0, 3);
+      __builtin_prefetch(i6 + ahead * in_rows[6] + 32, 0, 3);
+      __builtin_prefetch(i6 + ahead * in_rows[6] + 40, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 0, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 8, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 16, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 0, 0, 3);
+      __builtin_prefetch(i11 + ahead * in_rows[11] + 0, 0, 3);
+      __builtin_prefetch(i11 + ahead * in_rows[11] + 8, 0, 3);
+      __builtin_prefetch(i11 + ahead * in_rows[11] + 16, 0, 3);
+      __builtin_prefetch(i12 + ahead * in_rows[12] + 0, 0, 3);
+      __builtin_prefetch(i12 + ahead * in_rows[12] + 8, 0, 3);
+      __builtin_prefetch(i12 + ahead * in_rows[12] + 16, 0, 3);
+      __builtin_prefetch(i12 + ahead * in_rows[12] + 24, 0, 3);
+      __builtin_prefetch(i12 + ahead * in_rows[12] + 32, 0, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 80, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 88, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 96, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 104, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 112, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 120, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 0, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 8, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 16, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 24, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 32, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 40, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 48, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 56, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 64, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 72, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 128, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 136, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 144, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 152, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 160, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 168, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 176, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 184, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 192, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 200, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 208, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 216, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 224, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 232, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 240, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 248, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 256, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 264, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 272, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 280, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 288, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 296, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 304, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 312, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 320, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 328, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 336, 1, 3);
+    }
     #pragma omp simd
     for (casadi_int v = 0; v < 8; ++v) {
       const double a0 = i0[0*8+v];
@@ -7432,7 +8251,7 @@ static void k_rate3(casadi_int count, const double* const* arg, const casadi_int
 }
 
 /* stage3: x, k1, k2, k3, dt -> x_s; shared: dt */
-static void k_proj3(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {
+static void k_proj3(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, casadi_int ahead) {
   const double* restrict i4 = arg[4];
   const double w1 = i4[0];
   if (count % 8 != 0 || count <= 0) __builtin_unreachable();
@@ -7440,6 +8259,35 @@ static void k_proj3(casadi_int count, const double* const* arg, const casadi_int
     const double* restrict i0 = arg[0] + b * in_rows[0];
     const double* restrict i3 = arg[3] + b * in_rows[3];
     double* restrict o0 = res[0] + b * out_rows[0];
+    if (ahead) {
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 0, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 8, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 16, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 80, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 88, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 96, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 104, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 112, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 120, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 0, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 8, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 16, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 80, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 88, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 96, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 104, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 112, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 120, 0, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 0, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 8, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 16, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 80, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 88, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 96, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 104, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 112, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 120, 1, 3);
+    }
     #pragma omp simd
     for (casadi_int v = 0; v < 8; ++v) {
       const double w0 = i0[0*8+v];
@@ -7492,7 +8340,7 @@ static void k_proj3(casadi_int count, const double* const* arg, const casadi_int
 }
 
 /* rk4: x, k1, k2, k3, k4, dt -> x_next; shared: dt */
-static void k_rk4_eta(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {
+static void k_rk4_eta(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, casadi_int ahead) {
   const double* restrict i5 = arg[5];
   const double w1 = i5[0];
   const double w2 = 6.0;
@@ -7505,6 +8353,44 @@ static void k_rk4_eta(casadi_int count, const double* const* arg, const casadi_i
     const double* restrict i3 = arg[3] + b * in_rows[3];
     const double* restrict i4 = arg[4] + b * in_rows[4];
     double* restrict o0 = res[0] + b * out_rows[0];
+    if (ahead) {
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 80, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 88, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 96, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 104, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 112, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 120, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 80, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 88, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 96, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 104, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 112, 0, 3);
+      __builtin_prefetch(i1 + ahead * in_rows[1] + 120, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 80, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 88, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 96, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 104, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 112, 0, 3);
+      __builtin_prefetch(i2 + ahead * in_rows[2] + 120, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 80, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 88, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 96, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 104, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 112, 0, 3);
+      __builtin_prefetch(i3 + ahead * in_rows[3] + 120, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 80, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 88, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 96, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 104, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 112, 0, 3);
+      __builtin_prefetch(i4 + ahead * in_rows[4] + 120, 0, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 80, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 88, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 96, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 104, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 112, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 120, 1, 3);
+    }
     #pragma omp simd
     for (casadi_int v = 0; v < 8; ++v) {
       const double w133 = i0[10*8+v];
@@ -7593,7 +8479,7 @@ static const auvswarm_loop AUVSWARM_RATE[] = {k_rhs, k_rate1, k_rate2, k_rate3};
 static const auvswarm_loop AUVSWARM_PROJ[] = {0, k_proj1, k_proj2, k_proj3};
 
 /* outputs: x, deg, nbr_eta, nbr_rel, b, t, lp, D_off, dist, prm -> tau_cmd, tau, ref, D, e_p, eta; shared: t, lp, prm */
-static void k_outputs(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows) {
+static void k_outputs(casadi_int count, const double* const* arg, const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, casadi_int ahead) {
   const double* restrict i5 = arg[5];
   const double* restrict i6 = arg[6];
   const double* restrict i9 = arg[9];
@@ -7846,6 +8732,74 @@ static void k_outputs(casadi_int count, const double* const* arg, const casadi_i
     double* restrict o3 = res[3] + b * out_rows[3];
     double* restrict o4 = res[4] + b * out_rows[4];
     double* restrict o5 = res[5] + b * out_rows[5];
+    if (ahead) {
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 0, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 8, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 16, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 24, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 32, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 40, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 48, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 56, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 64, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 72, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 80, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 88, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 96, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 104, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 112, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 136, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 144, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 160, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 168, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 200, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 208, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 216, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 224, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 248, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 256, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 264, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 272, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 280, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 288, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 296, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 304, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 312, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 320, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 328, 0, 3);
+      __builtin_prefetch(i0 + ahead * in_rows[0] + 336, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 0, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 8, 0, 3);
+      __builtin_prefetch(i7 + ahead * in_rows[7] + 16, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 0, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 8, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 16, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 24, 0, 3);
+      __builtin_prefetch(i8 + ahead * in_rows[8] + 32, 0, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 0, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 8, 1, 3);
+      __builtin_prefetch(o0 + ahead * out_rows[0] + 16, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 0, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 8, 1, 3);
+      __builtin_prefetch(o1 + ahead * out_rows[1] + 16, 1, 3);
+      __builtin_prefetch(o2 + ahead * out_rows[2] + 0, 1, 3);
+      __builtin_prefetch(o2 + ahead * out_rows[2] + 8, 1, 3);
+      __builtin_prefetch(o2 + ahead * out_rows[2] + 16, 1, 3);
+      __builtin_prefetch(o3 + ahead * out_rows[3] + 0, 1, 3);
+      __builtin_prefetch(o3 + ahead * out_rows[3] + 8, 1, 3);
+      __builtin_prefetch(o3 + ahead * out_rows[3] + 16, 1, 3);
+      __builtin_prefetch(o3 + ahead * out_rows[3] + 24, 1, 3);
+      __builtin_prefetch(o3 + ahead * out_rows[3] + 32, 1, 3);
+      __builtin_prefetch(o4 + ahead * out_rows[4] + 0, 1, 3);
+      __builtin_prefetch(o4 + ahead * out_rows[4] + 8, 1, 3);
+      __builtin_prefetch(o4 + ahead * out_rows[4] + 16, 1, 3);
+      __builtin_prefetch(o5 + ahead * out_rows[5] + 0, 1, 3);
+      __builtin_prefetch(o5 + ahead * out_rows[5] + 8, 1, 3);
+      __builtin_prefetch(o5 + ahead * out_rows[5] + 16, 1, 3);
+      __builtin_prefetch(o5 + ahead * out_rows[5] + 24, 1, 3);
+      __builtin_prefetch(o5 + ahead * out_rows[5] + 32, 1, 3);
+      __builtin_prefetch(o5 + ahead * out_rows[5] + 40, 1, 3);
+    }
     #pragma omp simd
     for (casadi_int v = 0; v < 8; ++v) {
       o5[3*8+v] = w610;
@@ -8758,11 +9712,12 @@ typedef struct {
 } auvswarm_tiles_job;
 
 /* From this many tiles on (the work buffer a few times the L2 cache) a loop prefetches
- * the next tile's state and rate rows while it runs one: a loop body reads some 40 rows
- * of each, too many streams for the hardware prefetchers. Measured side by side: ahead
- * at N = 6,000 in every pair, at 10,000 in most, behind at 600 (the tiles stay in the
- * L2 cache there). */
-enum { AUVSWARM_PREFETCH_TILES = 32 };
+ * the next tile's state and rate rows while it runs one, and each block's loop the rows
+ * of the block after it (the loop's `ahead`); the solve a few blocks ahead of its
+ * gather and scatter. Measured side by side: the tile's prefetch ahead at N = 6,000 in
+ * every pair, at 10,000 in most, behind at 600 (the tiles stay in the L2 cache there);
+ * the blocks' and the solve's a few per cent at N >= 6,000 (docs/generated-c.md). */
+enum { AUVSWARM_PREFETCH_TILES = 32, AUVSWARM_SOLVE_AHEAD = 4 * AUVSWARM_LANES };
 
 /* the tile after (a, r)'s into the L2 cache: the inputs of NX rows (the state, the
  * rates), the bulk of what a loop reads, and the outputs */
@@ -8785,9 +9740,9 @@ static void auvswarm_tile(const void* ctx, casadi_int tile) {
   casadi_int k, t0 = tile * AUVSWARM_TILE;
   for (k = 0; k < j->nin; ++k) a[k] = j->in_rows[k] ? j->arg[k] + t0 * j->in_rows[k] : j->arg[k];
   for (k = 0; k < j->nout; ++k) r[k] = j->res[k] + t0 * j->out_rows[k];
-  if (auvswarm_ntiles(j->s) >= AUVSWARM_PREFETCH_TILES && tile + 1 < auvswarm_ntiles(j->s))
-    auvswarm_prefetch(j, a, r);
-  j->f(auvswarm_count(j->s->n, t0), a, j->in_rows, r, j->out_rows);
+  int ahead = auvswarm_ntiles(j->s) >= AUVSWARM_PREFETCH_TILES;
+  if (ahead && tile + 1 < auvswarm_ntiles(j->s)) auvswarm_prefetch(j, a, r);
+  j->f(auvswarm_count(j->s->n, t0), a, j->in_rows, r, j->out_rows, ahead ? AUVSWARM_LANES : 0);
 }
 
 /* f over every tile: arg[k] / res[k] point into tiled arrays of rows[k] rows (0: shared) */
@@ -8818,6 +9773,19 @@ static void auvswarm_sums(const auvswarm_swarm* s, const double* x, double* Y) {
   auvswarm_parallel(auvswarm_pool_of(s), auvswarm_ntiles(s), auvswarm_sum_tile, &j);
 }
 
+/* at a block's first follower i: the eta rows c0.. of the block AUVSWARM_SOLVE_AHEAD
+ * followers on into the cache (write: for the scatter) */
+static inline void auvswarm_solve_prefetch(const double* k, casadi_int c0, casadi_int nc,
+                                           casadi_int i, int write) {
+  casadi_int c;
+  if (i % AUVSWARM_LANES != 0) return;
+  for (c = 0; c < nc; ++c) {
+    const double* p = k + AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c0 + c, i + AUVSWARM_SOLVE_AHEAD);
+    if (write) __builtin_prefetch(p, 1, 3);
+    else __builtin_prefetch(p, 0, 3);
+  }
+}
+
 /* columns c0..c0 + nc - 1 of the eta rows of the tiled k (NX rows) <- H^-1 (those
  * columns): the right-hand sides solved together, interleaved, so that the triangular
  * solves' chains of dependent operations overlap, in scratch rows c0.. of their own (no
@@ -8826,9 +9794,12 @@ static inline void auvswarm_solve_cols(const auvswarm_swarm* s, double* k, casad
                                        casadi_int nc) {
   casadi_int n = s->n, i, e, c;
   double* y = auvswarm_w(s, W_SCRATCH + c0);
-  for (i = 0; i < n; ++i)
+  int ahead = auvswarm_ntiles(s) >= AUVSWARM_PREFETCH_TILES;
+  for (i = 0; i < n; ++i) {
+    if (ahead) auvswarm_solve_prefetch(k, c0, nc, i, 0);
     for (c = 0; c < nc; ++c)
       y[s->perm_r[i] * nc + c] = k[AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c0 + c, i)];
+  }
   for (i = 0; i < n; ++i) {
     double acc[AUVSWARM_ETA1 - AUVSWARM_ETA0];
     for (c = 0; c < nc; ++c) acc[c] = y[i * nc + c];
@@ -8843,9 +9814,11 @@ static inline void auvswarm_solve_cols(const auvswarm_swarm* s, double* k, casad
       for (c = 0; c < nc; ++c) acc[c] -= s->u_val[e] * y[s->u_col[e] * nc + c];
     for (c = 0; c < nc; ++c) y[i * nc + c] = acc[c] / s->u_diag[i];
   }
-  for (i = 0; i < n; ++i)
+  for (i = 0; i < n; ++i) {
+    if (ahead) auvswarm_solve_prefetch(k, c0, nc, i, 1);
     for (c = 0; c < nc; ++c)
       k[AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c0 + c, i)] = y[s->perm_c[i] * nc + c];
+  }
 }
 
 /* the solve's two halves of the columns, for two threads (each column's arithmetic is
