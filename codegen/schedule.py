@@ -71,11 +71,13 @@ def _phases(names: list[str | None], reads: list[list[int]], calls: list[bool]
     return slot
 
 
-def by_calls(body: list[str]) -> list[str]:
+def by_calls(body: list[str], alias: tuple[str, str] | None = None) -> list[str]:
     """The statements of ``body`` (``const double NAME = EXPR;`` definitions in an order
     that defines each name before it is read, and ``ARRAY[INDEX] = NAME;`` stores) in
     the order of the module: the calls of each level together, every other definition
-    just before the phase that first reads it, each store right after its value."""
+    just before the phase that first reads it, each store right after its value.
+    ``alias = (out, in)``: the array ``out`` may be ``in`` (an update in place), so a store
+    ``out[INDEX]`` comes after every read ``in[INDEX]`` too."""
     names, reads, calls = _parse(body)
     slot = _phases(names, reads, calls)
     stores: dict[int, list[int]] = {}
@@ -90,4 +92,24 @@ def by_calls(body: list[str]) -> list[str]:
     out = [body[k] for k in loose]
     for k in order:
         out += [body[k], *(body[s] for s in stores.get(k, []))]
-    return out
+    return out if alias is None else after_reads(out, *alias)
+
+
+def after_reads(body: list[str], out: str, src: str) -> list[str]:
+    """``body`` with each store ``out[INDEX] = ...;`` moved after the last read
+    ``src[INDEX]`` that followed it (nothing reads a store: moving one later changes no
+    value)."""
+    last = {m.group(1): k for k, st in enumerate(body)
+            if (m := re.search(rf"= {src}\[([^\]]+)\];$", st))}
+    moved: dict[int, list[str]] = {}
+    kept = []
+    for k, st in enumerate(body):
+        m = re.match(rf"{out}\[([^\]]+)\] = ", st)
+        if m and last.get(m.group(1), -1) > k:
+            moved.setdefault(last[m.group(1)], []).append(st)
+        else:
+            kept.append((k, st))
+    res = []
+    for k, st in kept:
+        res += [st, *moved.get(k, [])]
+    return res

@@ -167,23 +167,26 @@ def _check_columns(f: ca.Function) -> None:
 
 
 def _pointers(n_in: int, n_out: int, statements: list[str], at: str = "",
-              only: set[int] | None = None) -> list[str]:
+              only: set[int] | None = None, alias: tuple[int, int] | None = None) -> list[str]:
     """The argument and result pointers the statements use, ``restrict``: a loop's
-    inputs and outputs never overlap (the driver's buffers are distinct). ``at``: the
-    offset of a block (``" + b * in_rows[{i}]"``, ``out_rows`` for results); ``only``:
-    these inputs and no result (the shared inputs, read once a call)."""
+    inputs and outputs never overlap (the driver's buffers are distinct) but for
+    ``alias`` = (result, input), which may be one array. ``at``: the offset of a block
+    (``" + b * in_rows[{i}]"``, ``out_rows`` for results); ``only``: these inputs and no
+    result (the shared inputs, read once a call)."""
     text = "\n".join(statements)
-    ins = [f"  const double* restrict i{i} = arg[{i}]{at.format(i=i)};" for i in range(n_in)
-           if f"i{i}[" in text and (only is None or i in only)]
+    out, src = alias or (-1, -1)
+    ins = [f"  const double* {'' if i == src else 'restrict '}i{i} = arg[{i}]{at.format(i=i)};"
+           for i in range(n_in) if f"i{i}[" in text and (only is None or i in only)]
     if only is not None:
         return ins
-    return ins + [f"  double* restrict o{i} = res[{i}]{at.format(i=i).replace('in_', 'out_')};"
-                  for i in range(n_out)]
+    return ins + [f"  double* {'' if i == out else 'restrict '}o{i} = "
+                  f"res[{i}]{at.format(i=i).replace('in_', 'out_')};" for i in range(n_out)]
 
 
 def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
                 rows: Iterable[int] | None = None, lanes: int = 1,
-                group_calls: bool = False, blocked: bool = False) -> str:
+                group_calls: bool = False, blocked: bool = False,
+                alias: tuple[int, int] | None = None) -> str:
     """C of ``name(s, count, arg, res)``: ``f`` for vehicles v = 0..count−1 (SoA with row
     stride s, see the module).
 
@@ -213,6 +216,10 @@ def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
         The vehicles in blocks of ``lanes`` (see the module): the function is
         ``name(count, arg, in_rows, res, out_rows, ahead)``; default plain SoA,
         ``name(s, count, arg, res)``.
+    alias : (int, int), optional
+        (result, input) that may be one array, an update in place: their pointers are not
+        ``restrict`` and each store of the result comes after the loop body's reads of
+        the same element of the input.
 
     Raises
     ------
@@ -231,12 +238,13 @@ def vector_loop(f: ca.Function, name: str, shared: Iterable[str] = (),
     head = (f"/* {f.name()}: {', '.join(f.name_in())} -> {', '.join(f.name_out())}; shared: "
             f"{', '.join(shared) or 'none'} */")
     return _loop(head, name, (f.n_in(), f.n_out(), _shared_inputs(access)), hoisted, body,
-                 lanes, group_calls, blocked)
+                 lanes, group_calls, blocked, alias)
 
 
 def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterable[str] = (),
                after: tuple[ca.Function, str, list[int], list[int]] | None = None,
-               lanes: int = 1, group_calls: bool = False, blocked: bool = False) -> str:
+               lanes: int = 1, group_calls: bool = False, blocked: bool = False,
+               alias: tuple[int, int] | None = None) -> str:
     """C of ``name(s, count, arg, res)``: ``then(first(a)[0], b)`` in one loop over the
     vehicles, ``first``'s output held in locals (never stored): each statement is one of
     ``vector_loop(first)`` or ``vector_loop(then)``, so the values are theirs bit for bit.
@@ -247,7 +255,7 @@ def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterabl
     ``feed`` being ``then``'s first output (held in locals), its other inputs the loop's
     inputs of the same names; then only ``rows`` of ``then``'s first output are stored
     (result 0) and ``g_rows`` of ``g``'s first output (result 1). ``lanes``,
-    ``group_calls``, ``blocked``: as ``vector_loop``'s.
+    ``group_calls``, ``blocked``, ``alias``: as ``vector_loop``'s.
     """
     _check_columns(first)
     _check_columns(then)
@@ -278,7 +286,7 @@ def fused_loop(first: ca.Function, then: ca.Function, name: str, shared: Iterabl
     head = (f"/* {then.name()}({first.name()}(...)): {', '.join(names)} -> "
             f"{', '.join(then.name_out())}; shared: {', '.join(shared) or 'none'} */")
     return _loop(head, name, (len(names), n_out, _shared_inputs(access)), hoisted, body,
-                 lanes, group_calls, blocked)
+                 lanes, group_calls, blocked, alias)
 
 
 def _index(lanes: int, blocked: bool) -> str:
@@ -293,7 +301,7 @@ def _shared_inputs(access: list[str]) -> set[int]:
 
 def _loop(head: str, name: str, args: tuple[int, int, set[int]], hoisted: list[str],
           body: list[str], lanes: int = 1, group_calls: bool = False,
-          blocked: bool = False) -> str:
+          blocked: bool = False, alias: tuple[int, int] | None = None) -> str:
     """The C function: ``args`` = (inputs, results, the shared inputs' indices)."""
     n_in, n_out, shared = args
     used = hoisted + body
@@ -301,19 +309,22 @@ def _loop(head: str, name: str, args: tuple[int, int, set[int]], hoisted: list[s
     # does with this order of the two tests, not with count <= 0 first)
     promise = ([f"  if (count % {lanes} != 0 || count <= 0) __builtin_unreachable();"]
                if lanes > 1 else [])
-    body = schedule.by_calls(body) if group_calls else body
+    pair = (f"o{alias[0]}", f"i{alias[1]}") if alias else None
+    body = (schedule.by_calls(body, pair) if group_calls
+            else schedule.after_reads(body, *pair) if pair else body)
     if not blocked:
         return "\n".join(
             [head,
              f"static void {name}(casadi_int s, casadi_int count, const double* const* arg, "
              "double* const* res) {",
-             *_pointers(n_in, n_out, used), *("  " + s for s in hoisted), *promise,
+             *_pointers(n_in, n_out, used, alias=alias), *("  " + s for s in hoisted), *promise,
              "  #pragma omp simd", "  for (casadi_int v = 0; v < count; ++v) {",
              *("    " + s for s in body), "  }", "}", ""])
     # a block's rows: its lanes' elements, row after row (see the module)
     per_vehicle = [p.replace("  ", "    ", 1)
-                   for p in _pointers(n_in, n_out, used, " + b * in_rows[{i}]")
-                   if not any(p.startswith(f"  const double* restrict i{i} ") for i in shared)]
+                   for p in _pointers(n_in, n_out, used, " + b * in_rows[{i}]", alias=alias)
+                   if not any(p.startswith((f"  const double* restrict i{i} ",
+                                            f"  const double* i{i} ")) for i in shared)]
     return "\n".join(
         [head,
          f"static void {name}(casadi_int count, const double* const* arg, "

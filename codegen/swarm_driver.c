@@ -6,7 +6,8 @@
  * loop, g_i in the eta rows, so no stage state is stored), then the coupling
  * H dEta/dt = g solved row by row with the sparse LU factors of H. The last stage's
  * loop also writes rk4's rows that need no solved rate into the other state buffer and
- * k_rk4_eta the eta rows after the solve (the two buffers swap: no copy).
+ * k_rk4_eta the eta rows after the solve, over the state itself (a vehicle with sensors:
+ * into the other buffer, and the two swap).
  * Inside, every per-vehicle array is blocked (structure of arrays per block of
  * AUVSWARM_LANES followers, a block's rows one after the other: element r of follower v
  * at AUVSWARM_AT(rows, r, v)), so a loop reads each array in order whatever N and its
@@ -340,9 +341,10 @@ static void auvswarm_sample(const auvswarm_swarm* s, const double* Xs, double t,
 }
 #endif
 
-/* one RK4 step of dt from t of the tiled state X: the buffer that holds the new state
- * (Xs, the other buffer; X itself for a vehicle with sensors); O: NULL, or the tiled
- * buffer of the logged outputs at (X, t) (auvswarm_rate) */
+/* one RK4 step of dt from t of the tiled state X into Xs (X itself: the last stage's
+ * loop and k_rk4_eta write each element after their reads of it; for a vehicle with
+ * sensors the other buffer, which k_sample reads): the buffer that holds the new state;
+ * O: NULL, or the tiled buffer of the logged outputs at (X, t) (auvswarm_rate) */
 static double* auvswarm_step(const auvswarm_swarm* s, double* X, double* Xs, double t,
                              double dt, double* O) {
   casadi_int j, np = auvswarm_padded(s->n), rows[AUVSWARM_NSTAGE + 2], xrows[1] = {AUVSWARM_NX};
@@ -478,7 +480,11 @@ int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const doub
       t0 = s->tune ? auvswarm_clock() : 0.0;
       if (row[q] != packed)
         auvswarm_pack(dist + (packed = row[q]) * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
+#ifdef AUVSWARM_SAMPLED
       next = auvswarm_step(&now, Xt, Xn, t[q], dt, X_log && q == l * m ? O : NULL);
+#else   /* the new state over the old (k_rate of the last stage, k_rk4_eta in place) */
+      next = auvswarm_step(&now, Xt, Xt, t[q], dt, X_log && q == l * m ? O : NULL);
+#endif
       if (next != Xt) { Xn = Xt; Xt = next; }
       if (s->tune) auvswarm_timed(s, now.threads, probe, auvswarm_clock() - t0);
       if (X_log && q == l * m)

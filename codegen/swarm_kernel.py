@@ -150,13 +150,15 @@ def _stage_loops(F: dict[str, ca.Function], method: Method, veh: Vehicle) -> lis
         j = k[len("stage"):]
         # the last stage also runs rk4's rows that need no solved rate (other)
         after = (F["rk4"], f"k{len(stages) + 1}", eta, other) if k == stages[-1] else None
+        # the last stage writes the new state over the state (result 1, input x)
         loops.append(soa.fused_loop(F[k], F["rhs"], f"k_rate{j}",
                                     ("dt", *kernels.SHARED_INPUTS), after=after,
-                                    lanes=LANES, group_calls=True, blocked=True))
+                                    lanes=LANES, group_calls=True, blocked=True,
+                                    alias=(1, 0) if after else None))
         loops.append(soa.vector_loop(F[k], f"k_proj{j}", ("dt",), rows=rows, lanes=LANES,
                                      blocked=True))
     loops.append(soa.vector_loop(F["rk4"], "k_rk4_eta", ("dt",), rows=eta, lanes=LANES,
-                                 blocked=True))
+                                 blocked=True, alias=(0, 0)))
     loops.append("static const auvswarm_loop AUVSWARM_RATE[] = {k_rhs, "
                  + ", ".join(f"k_rate{k[len('stage'):]}" for k in stages) + "};\n"
                  "static const auvswarm_loop AUVSWARM_PROJ[] = {0, "

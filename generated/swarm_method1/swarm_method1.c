@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:94034d7e4dc7912cc653173088ad5b0dcfab18024ef778ae3877d5f6e8e204bd
+ * model content hash: sha256:90bef80ca5b097aaa29e90d4e0d6546dccb2c8c795d3c8420ef81225303200ef
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
@@ -6500,7 +6500,7 @@ static void k_rate3(casadi_int count, const double* const* arg, const casadi_int
   const double g3 = (g1/g2);
   if (count % 8 != 0 || count <= 0) __builtin_unreachable();
   for (casadi_int b = 0; b < count; b += 8) {
-    const double* restrict i0 = arg[0] + b * in_rows[0];
+    const double* i0 = arg[0] + b * in_rows[0];
     const double* restrict i1 = arg[1] + b * in_rows[1];
     const double* restrict i2 = arg[2] + b * in_rows[2];
     const double* restrict i3 = arg[3] + b * in_rows[3];
@@ -6511,7 +6511,7 @@ static void k_rate3(casadi_int count, const double* const* arg, const casadi_int
     const double* restrict i11 = arg[11] + b * in_rows[11];
     const double* restrict i12 = arg[12] + b * in_rows[12];
     double* restrict o0 = res[0] + b * out_rows[0];
-    double* restrict o1 = res[1] + b * out_rows[1];
+    double* o1 = res[1] + b * out_rows[1];
     if (ahead) {
       __builtin_prefetch(i0 + ahead * in_rows[0] + 0, 0, 3);
       __builtin_prefetch(i0 + ahead * in_rows[0] + 8, 0, 3);
@@ -7055,7 +7055,6 @@ static void k_rate3(casadi_int count, const double* const* arg, const casadi_int
       const double g246 = (g244+g245);
       const double g247 = (g3*g246);
       const double g248 = (g237+g247);
-      o1[18*8+v] = g248;
       const double g406 = i0[31*8+v];
       const double g407 = i1[31*8+v];
       const double g408 = i2[31*8+v];
@@ -7094,7 +7093,6 @@ static void k_rate3(casadi_int count, const double* const* arg, const casadi_int
       const double g467 = (g465+g466);
       const double g468 = (g3*g467);
       const double g469 = (g458+g468);
-      o1[35*8+v] = g469;
       const double g484 = i0[37*8+v];
       const double g485 = i1[37*8+v];
       const double g486 = i2[37*8+v];
@@ -7237,6 +7235,7 @@ static void k_rate3(casadi_int count, const double* const* arg, const casadi_int
       const double a154 = (a151+a153);
       const double s30 = a154;
       const double a176 = i0[35*8+v];
+      o1[35*8+v] = g469;
       const double a177 = i3[35*8+v];
       const double a178 = (a1*a177);
       const double a179 = (a176+a178);
@@ -7756,7 +7755,6 @@ static void k_rate3(casadi_int count, const double* const* arg, const casadi_int
       const double g285 = (g283+g284);
       const double g286 = (g3*g285);
       const double g287 = (g276+g286);
-      o1[21*8+v] = g287;
       const double g289 = i0[22*8+v];
       const double g290 = i1[22*8+v];
       const double g291 = i2[22*8+v];
@@ -7978,11 +7976,13 @@ static void k_rate3(casadi_int count, const double* const* arg, const casadi_int
       const double w382 = asin(w381);
       const double w509 = atan2(w501,w508);
       const double a91 = i0[18*8+v];
+      o1[18*8+v] = g248;
       const double a92 = i3[18*8+v];
       const double a93 = (a1*a92);
       const double a94 = (a91+a93);
       const double s18 = a94;
       const double a106 = i0[21*8+v];
+      o1[21*8+v] = g287;
       const double a107 = i3[21*8+v];
       const double a108 = (a1*a107);
       const double a109 = (a106+a108);
@@ -8347,12 +8347,12 @@ static void k_rk4_eta(casadi_int count, const double* const* arg, const casadi_i
   const double w3 = (w1/w2);
   if (count % 8 != 0 || count <= 0) __builtin_unreachable();
   for (casadi_int b = 0; b < count; b += 8) {
-    const double* restrict i0 = arg[0] + b * in_rows[0];
+    const double* i0 = arg[0] + b * in_rows[0];
     const double* restrict i1 = arg[1] + b * in_rows[1];
     const double* restrict i2 = arg[2] + b * in_rows[2];
     const double* restrict i3 = arg[3] + b * in_rows[3];
     const double* restrict i4 = arg[4] + b * in_rows[4];
-    double* restrict o0 = res[0] + b * out_rows[0];
+    double* o0 = res[0] + b * out_rows[0];
     if (ahead) {
       __builtin_prefetch(i0 + ahead * in_rows[0] + 80, 0, 3);
       __builtin_prefetch(i0 + ahead * in_rows[0] + 88, 0, 3);
@@ -9582,7 +9582,8 @@ static void auvswarm_parallel(void* pool, casadi_int ntiles, auvswarm_job job,
  * loop, g_i in the eta rows, so no stage state is stored), then the coupling
  * H dEta/dt = g solved row by row with the sparse LU factors of H. The last stage's
  * loop also writes rk4's rows that need no solved rate into the other state buffer and
- * k_rk4_eta the eta rows after the solve (the two buffers swap: no copy).
+ * k_rk4_eta the eta rows after the solve, over the state itself (a vehicle with sensors:
+ * into the other buffer, and the two swap).
  * Inside, every per-vehicle array is blocked (structure of arrays per block of
  * AUVSWARM_LANES followers, a block's rows one after the other: element r of follower v
  * at AUVSWARM_AT(rows, r, v)), so a loop reads each array in order whatever N and its
@@ -9914,9 +9915,10 @@ static void auvswarm_sample(const auvswarm_swarm* s, const double* Xs, double t,
 }
 #endif
 
-/* one RK4 step of dt from t of the tiled state X: the buffer that holds the new state
- * (Xs, the other buffer; X itself for a vehicle with sensors); O: NULL, or the tiled
- * buffer of the logged outputs at (X, t) (auvswarm_rate) */
+/* one RK4 step of dt from t of the tiled state X into Xs (X itself: the last stage's
+ * loop and k_rk4_eta write each element after their reads of it; for a vehicle with
+ * sensors the other buffer, which k_sample reads): the buffer that holds the new state;
+ * O: NULL, or the tiled buffer of the logged outputs at (X, t) (auvswarm_rate) */
 static double* auvswarm_step(const auvswarm_swarm* s, double* X, double* Xs, double t,
                              double dt, double* O) {
   casadi_int j, np = auvswarm_padded(s->n), rows[AUVSWARM_NSTAGE + 2], xrows[1] = {AUVSWARM_NX};
@@ -10052,7 +10054,11 @@ int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const doub
       t0 = s->tune ? auvswarm_clock() : 0.0;
       if (row[q] != packed)
         auvswarm_pack(dist + (packed = row[q]) * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
+#ifdef AUVSWARM_SAMPLED
       next = auvswarm_step(&now, Xt, Xn, t[q], dt, X_log && q == l * m ? O : NULL);
+#else   /* the new state over the old (k_rate of the last stage, k_rk4_eta in place) */
+      next = auvswarm_step(&now, Xt, Xt, t[q], dt, X_log && q == l * m ? O : NULL);
+#endif
       if (next != Xt) { Xn = Xt; Xt = next; }
       if (s->tune) auvswarm_timed(s, now.threads, probe, auvswarm_clock() - t0);
       if (X_log && q == l * m)

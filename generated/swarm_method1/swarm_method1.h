@@ -1,5 +1,5 @@
 /* auvswarm kernel swarm_method1: generated, do not edit.
- * model content hash: sha256:94034d7e4dc7912cc653173088ad5b0dcfab18024ef778ae3877d5f6e8e204bd
+ * model content hash: sha256:90bef80ca5b097aaa29e90d4e0d6546dccb2c8c795d3c8420ef81225303200ef
  * made by: auvswarm codegen [SCENARIO]  (or: make generate)
  * parameters: law = method1, layout = soa; functions: rhs, outputs, leader, edge, stage1, stage2, stage3, times, rk4
  * CasADi 3.8.2
