@@ -6,15 +6,21 @@
  * loop, g_i in the eta rows, so no stage state is stored), then the coupling
  * H dEta/dt = g solved row by row with the sparse LU factors of H. The last stage's
  * loop also writes rk4's rows that need no solved rate into the other state buffer and
- * k_rk4_eta the eta rows after the solve (the two buffers swap: no copy).
- * Inside, every per-vehicle array is tiled (structure of arrays per tile of
- * AUVSWARM_TILE followers: element r of follower v at AUVSWARM_AT(rows, r, v)), so a
- * loop streams a few contiguous blocks whatever N (both macros come from
- * codegen/swarm_kernel.py, before the loops that use them); the caller's arrays are
- * plain structure of arrays, element r of follower v at [r * n + v].
+ * k_rk4_eta the eta rows after the solve, over the state itself (a vehicle with sensors:
+ * into the other buffer, and the two swap).
+ * Inside, every per-vehicle array is blocked (structure of arrays per block of
+ * AUVSWARM_LANES followers, a block's rows one after the other: element r of follower v
+ * at AUVSWARM_AT(rows, r, v)), so a loop reads each array in order whatever N and its
+ * rows; the loops run over tiles of AUVSWARM_TILE followers (a call each, the unit the
+ * threads share). The macros come from codegen/swarm_kernel.py, before the loops that
+ * use them; the caller's arrays are plain structure of arrays, element r of follower v
+ * at [r * n + v].
  */
 
 #include <time.h>
+#if defined(__x86_64__) && defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 typedef struct {
   casadi_int n;                                    /* followers */
@@ -31,7 +37,8 @@ typedef struct {
   void *pool;                  /* auvswarm_pool_new(threads - 1) (codegen/swarm_pool.c) */
 } auvswarm_swarm;
 
-typedef void (*auvswarm_loop)(casadi_int, casadi_int, const double* const*, double* const*);
+typedef void (*auvswarm_loop)(casadi_int, const double* const*, const casadi_int*, double* const*,
+                              const casadi_int*, casadi_int);
 
 /* the work buffer, in rows of padded(n) doubles */
 enum { W_K = 0, W_XS = AUVSWARM_NSTAGE * AUVSWARM_NX, W_XT = W_XS + AUVSWARM_NX,
@@ -59,7 +66,7 @@ static casadi_int auvswarm_count(casadi_int n, casadi_int t0) {
   return rest < AUVSWARM_TILE ? rest : AUVSWARM_TILE;
 }
 
-/* a tile's row: w contiguous doubles (an inline vector copy: at N = 6 a library memcpy
+/* a block's row: w contiguous doubles (an inline vector copy: at N = 6 a library memcpy
  * a row, 66 rows a log, cost more than the copies) */
 static inline void auvswarm_row_copy(double* restrict dst, const double* restrict src,
                                      casadi_int w) {
@@ -68,28 +75,52 @@ static inline void auvswarm_row_copy(double* restrict dst, const double* restric
   for (v = 0; v < w; ++v) dst[v] = src[v];
 }
 
-/* plain (rows x n) -> tiled, the lanes past n as follower n - 1, a tile's row at a time
+/* plain (rows x n) -> tiled, the lanes past n as follower n - 1, a block's row at a time
  * (AUVSWARM_AT element by element cost more than the copy) */
 static void auvswarm_pack(const double* src, casadi_int rows, casadi_int n, double* dst) {
-  casadi_int t0, r, v, w, end;
-  for (t0 = 0; t0 < n; t0 += AUVSWARM_TILE) {
-    w = n - t0 < AUVSWARM_TILE ? n - t0 : AUVSWARM_TILE;
-    end = auvswarm_count(n, t0);
+  casadi_int b0, r, v, w;
+  for (b0 = 0; b0 < n; b0 += AUVSWARM_LANES) {
+    w = n - b0 < AUVSWARM_LANES ? n - b0 : AUVSWARM_LANES;
     for (r = 0; r < rows; ++r) {
-      double* d = dst + t0 * rows + r * AUVSWARM_TILE;
-      auvswarm_row_copy(d, src + r * n + t0, w);
-      for (v = w; v < end; ++v) d[v] = d[w - 1];
+      double* d = dst + b0 * rows + r * AUVSWARM_LANES;
+      auvswarm_row_copy(d, src + r * n + b0, w);
+      for (v = w; v < AUVSWARM_LANES; ++v) d[v] = d[w - 1];
     }
   }
 }
 
 static void auvswarm_unpack(const double* src, casadi_int rows, casadi_int n, double* dst) {
-  casadi_int t0, r, w;
-  for (t0 = 0; t0 < n; t0 += AUVSWARM_TILE) {
-    w = n - t0 < AUVSWARM_TILE ? n - t0 : AUVSWARM_TILE;
+  casadi_int b0, r, w;
+  for (b0 = 0; b0 < n; b0 += AUVSWARM_LANES) {
+    w = n - b0 < AUVSWARM_LANES ? n - b0 : AUVSWARM_LANES;
     for (r = 0; r < rows; ++r)
-      auvswarm_row_copy(dst + r * n + t0, src + t0 * rows + r * AUVSWARM_TILE, w);
+      auvswarm_row_copy(dst + r * n + b0, src + b0 * rows + r * AUVSWARM_LANES, w);
   }
+}
+
+/* auvswarm_unpack into a log buffer, which the kernel never reads again: row by row with
+ * non-temporal stores on x86-64 (the log, (NX + NOUT) x n a logged step, neither fetched
+ * into the caches before it is written nor evicting the work buffer from them) */
+static void auvswarm_unpack_log(const double* src, casadi_int rows, casadi_int n,
+                                double* dst) {
+#if defined(__x86_64__) && defined(__SSE2__)
+  casadi_int b0, r, v, w;
+  long long bits;   /* a double's bits (memcpy: no aliasing of the double as an integer) */
+  for (r = 0; r < rows; ++r) {
+    double* d = dst + r * n;
+    for (b0 = 0; b0 < n; b0 += AUVSWARM_LANES) {
+      const double* q = src + b0 * rows + r * AUVSWARM_LANES;
+      w = n - b0 < AUVSWARM_LANES ? n - b0 : AUVSWARM_LANES;
+      for (v = 0; v < w; ++v) {
+        memcpy(&bits, q + v, sizeof bits);
+        _mm_stream_si64((long long*)(d + b0 + v), bits);
+      }
+    }
+  }
+  _mm_sfence();
+#else
+  auvswarm_unpack(src, rows, n, dst);
+#endif
 }
 
 static casadi_int auvswarm_ntiles(const auvswarm_swarm* s) {
@@ -108,11 +139,12 @@ typedef struct {
 } auvswarm_tiles_job;
 
 /* From this many tiles on (the work buffer a few times the L2 cache) a loop prefetches
- * the next tile's state and rate rows while it runs one: a loop body reads some 40 rows
- * of each, too many streams for the hardware prefetchers. Measured side by side: ahead
- * at N = 6,000 in every pair, at 10,000 in most, behind at 600 (the tiles stay in the
- * L2 cache there). */
-enum { AUVSWARM_PREFETCH_TILES = 32 };
+ * the next tile's state and rate rows while it runs one, and each block's loop the rows
+ * of the block after it (the loop's `ahead`); the solve a few blocks ahead of its
+ * gather and scatter. Measured side by side: the tile's prefetch ahead at N = 6,000 in
+ * every pair, at 10,000 in most, behind at 600 (the tiles stay in the L2 cache there);
+ * the blocks' and the solve's a few per cent at N >= 6,000 (docs/generated-c.md). */
+enum { AUVSWARM_PREFETCH_TILES = 32, AUVSWARM_SOLVE_AHEAD = 4 * AUVSWARM_LANES };
 
 /* the tile after (a, r)'s into the L2 cache: the inputs of NX rows (the state, the
  * rates), the bulk of what a loop reads, and the outputs */
@@ -135,9 +167,9 @@ static void auvswarm_tile(const void* ctx, casadi_int tile) {
   casadi_int k, t0 = tile * AUVSWARM_TILE;
   for (k = 0; k < j->nin; ++k) a[k] = j->in_rows[k] ? j->arg[k] + t0 * j->in_rows[k] : j->arg[k];
   for (k = 0; k < j->nout; ++k) r[k] = j->res[k] + t0 * j->out_rows[k];
-  if (auvswarm_ntiles(j->s) >= AUVSWARM_PREFETCH_TILES && tile + 1 < auvswarm_ntiles(j->s))
-    auvswarm_prefetch(j, a, r);
-  j->f(AUVSWARM_TILE, auvswarm_count(j->s->n, t0), a, r);
+  int ahead = auvswarm_ntiles(j->s) >= AUVSWARM_PREFETCH_TILES;
+  if (ahead && tile + 1 < auvswarm_ntiles(j->s)) auvswarm_prefetch(j, a, r);
+  j->f(auvswarm_count(j->s->n, t0), a, j->in_rows, r, j->out_rows, ahead ? AUVSWARM_LANES : 0);
 }
 
 /* f over every tile: arg[k] / res[k] point into tiled arrays of rows[k] rows (0: shared) */
@@ -168,6 +200,19 @@ static void auvswarm_sums(const auvswarm_swarm* s, const double* x, double* Y) {
   auvswarm_parallel(auvswarm_pool_of(s), auvswarm_ntiles(s), auvswarm_sum_tile, &j);
 }
 
+/* at a block's first follower i: the eta rows c0.. of the block AUVSWARM_SOLVE_AHEAD
+ * followers on into the cache (write: for the scatter) */
+static inline void auvswarm_solve_prefetch(const double* k, casadi_int c0, casadi_int nc,
+                                           casadi_int i, int write) {
+  casadi_int c;
+  if (i % AUVSWARM_LANES != 0) return;
+  for (c = 0; c < nc; ++c) {
+    const double* p = k + AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c0 + c, i + AUVSWARM_SOLVE_AHEAD);
+    if (write) __builtin_prefetch(p, 1, 3);
+    else __builtin_prefetch(p, 0, 3);
+  }
+}
+
 /* columns c0..c0 + nc - 1 of the eta rows of the tiled k (NX rows) <- H^-1 (those
  * columns): the right-hand sides solved together, interleaved, so that the triangular
  * solves' chains of dependent operations overlap, in scratch rows c0.. of their own (no
@@ -176,9 +221,12 @@ static inline void auvswarm_solve_cols(const auvswarm_swarm* s, double* k, casad
                                        casadi_int nc) {
   casadi_int n = s->n, i, e, c;
   double* y = auvswarm_w(s, W_SCRATCH + c0);
-  for (i = 0; i < n; ++i)
+  int ahead = auvswarm_ntiles(s) >= AUVSWARM_PREFETCH_TILES;
+  for (i = 0; i < n; ++i) {
+    if (ahead) auvswarm_solve_prefetch(k, c0, nc, i, 0);
     for (c = 0; c < nc; ++c)
       y[s->perm_r[i] * nc + c] = k[AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c0 + c, i)];
+  }
   for (i = 0; i < n; ++i) {
     double acc[AUVSWARM_ETA1 - AUVSWARM_ETA0];
     for (c = 0; c < nc; ++c) acc[c] = y[i * nc + c];
@@ -193,9 +241,11 @@ static inline void auvswarm_solve_cols(const auvswarm_swarm* s, double* k, casad
       for (c = 0; c < nc; ++c) acc[c] -= s->u_val[e] * y[s->u_col[e] * nc + c];
     for (c = 0; c < nc; ++c) y[i * nc + c] = acc[c] / s->u_diag[i];
   }
-  for (i = 0; i < n; ++i)
+  for (i = 0; i < n; ++i) {
+    if (ahead) auvswarm_solve_prefetch(k, c0, nc, i, 1);
     for (c = 0; c < nc; ++c)
       k[AUVSWARM_AT(AUVSWARM_NX, AUVSWARM_ETA0 + c0 + c, i)] = y[s->perm_c[i] * nc + c];
+  }
 }
 
 /* the solve's two halves of the columns, for two threads (each column's arithmetic is
@@ -229,7 +279,7 @@ static void auvswarm_inputs(const auvswarm_swarm* s, const double* x, const doub
   const double* Y = auvswarm_w(s, W_Y);
   arg[0] = x; rows[0] = AUVSWARM_NX;
   for (r = 0; r < AUVSWARM_NSUMIN; ++r) {
-    arg[1 + r] = Y + at * AUVSWARM_TILE; rows[1 + r] = AUVSWARM_NSUM;
+    arg[1 + r] = Y + at * AUVSWARM_LANES; rows[1 + r] = AUVSWARM_NSUM;
     at += AUVSWARM_SUMROWS[r];
   }
   arg[AUVSWARM_NSUMIN + 1] = auvswarm_w(s, W_B); rows[AUVSWARM_NSUMIN + 1] = 1;
@@ -267,7 +317,7 @@ static void auvswarm_rate(const auvswarm_swarm* s, int j, const double* X, doubl
   for (i = 1; i < AUVSWARM_NSUMIN + 7; ++i) { arg[na] = varg[i]; rows[na++] = vrows[i]; }
   if (O && j == 0) {
     for (nres = 1; nres <= AUVSWARM_NOUTIN; ++nres) {
-      res[nres] = O + at * AUVSWARM_TILE; krows[nres] = AUVSWARM_NOUT;
+      res[nres] = O + at * AUVSWARM_LANES; krows[nres] = AUVSWARM_NOUT;
       at += AUVSWARM_OUTROWS[nres - 1];
     }
   }
@@ -291,9 +341,10 @@ static void auvswarm_sample(const auvswarm_swarm* s, const double* Xs, double t,
 }
 #endif
 
-/* one RK4 step of dt from t of the tiled state X: the buffer that holds the new state
- * (Xs, the other buffer; X itself for a vehicle with sensors); O: NULL, or the tiled
- * buffer of the logged outputs at (X, t) (auvswarm_rate) */
+/* one RK4 step of dt from t of the tiled state X into Xs (X itself: the last stage's
+ * loop and k_rk4_eta write each element after their reads of it; for a vehicle with
+ * sensors the other buffer, which k_sample reads): the buffer that holds the new state;
+ * O: NULL, or the tiled buffer of the logged outputs at (X, t) (auvswarm_rate) */
 static double* auvswarm_step(const auvswarm_swarm* s, double* X, double* Xs, double t,
                              double dt, double* O) {
   casadi_int j, np = auvswarm_padded(s->n), rows[AUVSWARM_NSTAGE + 2], xrows[1] = {AUVSWARM_NX};
@@ -325,7 +376,7 @@ static void auvswarm_logged(const auvswarm_swarm* s, const double* O, double t, 
   casadi_int r, at = 0;
   const double* larg[2] = {&t, s->lp};
   double* lres[AUVSWARM_NLEADIN];
-  auvswarm_unpack(O, AUVSWARM_NOUT, s->n, out);
+  auvswarm_unpack_log(O, AUVSWARM_NOUT, s->n, out);
   for (r = 0; r < AUVSWARM_NLEADIN; ++r) { lres[r] = lead + at; at += AUVSWARM_LEADROWS[r]; }
   k_leader(larg, lres);
 }
@@ -340,7 +391,7 @@ static void auvswarm_log(const auvswarm_swarm* s, const double* X, double t, dou
   auvswarm_sums(s, X, auvswarm_w(s, W_Y));
   auvswarm_inputs(s, X, &t, arg, rows);
   for (r = 0; r < AUVSWARM_NOUTIN; ++r) {
-    res[r] = O + at * AUVSWARM_TILE; orows[r] = AUVSWARM_NOUT; at += AUVSWARM_OUTROWS[r];
+    res[r] = O + at * AUVSWARM_LANES; orows[r] = AUVSWARM_NOUT; at += AUVSWARM_OUTROWS[r];
   }
   auvswarm_tiles(s, k_outputs, AUVSWARM_NSUMIN + 7, arg, rows, AUVSWARM_NOUTIN, res, orows);
   auvswarm_logged(s, O, t, out, lead);
@@ -423,13 +474,17 @@ int auvswarm_run(const auvswarm_swarm* s, double* X, const double* t, const doub
   int probe;
   auvswarm_begin(s, X);
   for (l = 0; l < L; ++l) {
-    if (X_log) auvswarm_unpack(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
+    if (X_log) auvswarm_unpack_log(Xt, AUVSWARM_NX, n, X_log + l * AUVSWARM_NX * n);
     for (q = l * m; q < (l + 1) * m; ++q) {
       now.threads = auvswarm_choose(s, &probe);
       t0 = s->tune ? auvswarm_clock() : 0.0;
       if (row[q] != packed)
         auvswarm_pack(dist + (packed = row[q]) * nd, AUVSWARM_NDIST, n, auvswarm_w(s, W_DIST));
+#ifdef AUVSWARM_SAMPLED
       next = auvswarm_step(&now, Xt, Xn, t[q], dt, X_log && q == l * m ? O : NULL);
+#else   /* the new state over the old (k_rate of the last stage, k_rk4_eta in place) */
+      next = auvswarm_step(&now, Xt, Xt, t[q], dt, X_log && q == l * m ? O : NULL);
+#endif
       if (next != Xt) { Xn = Xt; Xt = next; }
       if (s->tune) auvswarm_timed(s, now.threads, probe, auvswarm_clock() - t0);
       if (X_log && q == l * m)
