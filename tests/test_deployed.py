@@ -103,12 +103,12 @@ def test_leader_messages_of_a_block_of_ticks_are_those_tick_by_tick():
     """The loop's leader messages, evaluated 1,000 ticks per call, equal one call per
     tick bit for bit, across the blocks' boundaries and after a jump ahead."""
     from auvswarm.model import onboard
-    from auvswarm.sim.loop.deployed import _LeaderTicks
+    from auvswarm.sim.loop.deployed import _Ticks
     from auvswarm.sim.loop.runner import leader_parameters
 
     lp = np.asarray(leader_parameters(load_scenario("remus-6")), dtype=float).ravel()
     lead, T = onboard.leader_message(), 0.01
-    ticks = _LeaderTicks(lead, lp, T)
+    ticks = _Ticks(lead, lp, T)
     for k in [*range(0, 1003, 7), 999, 1000, 5000, 5999, 6000, 15000]:
         msg, p0 = ticks.at(k)
         want = [np.array(v).ravel() for v in lead(k * T, lp)]
@@ -121,12 +121,12 @@ def test_the_plans_lines_of_a_block_of_ticks_are_those_tick_by_tick():
     the blocks' boundaries, after a jump ahead and off the ticks; a line handed out is
     the caller's own."""
     from auvswarm.model import leader
-    from auvswarm.sim.loop.deployed import _PlanLines
+    from auvswarm.sim.loop.deployed import _PlanLines, _Ticks
     from auvswarm.sim.loop.runner import leader_parameters
 
     lp = np.asarray(leader_parameters(load_scenario("remus-acoustic-6")), dtype=float).ravel()
     lead, T = leader.leader_function(), 0.01
-    lines = _PlanLines(lead, lp, T)
+    lines = _PlanLines(_Ticks(lead, lp, T))
     for t in [k * T for k in (*range(0, 1003, 7), 999, 1000, 5000, 5999, 15000)] + [0.123456]:
         p0, v0 = (np.asarray(v, dtype=float).ravel() for v in lead(t, lp)[:2])
         got = lines(t)

@@ -80,7 +80,7 @@ def network_of(sc: Scenario, lp: np.ndarray | None = None) -> Network:
     if sc.document.recovery.extrapolate == "plan":
         if lp is None:
             raise ValueError("network_of: recovery.extrapolate: plan needs the plan lp")
-        plan = _PlanLines(leader.leader_function(), lp, control_period(sc))
+        plan = _PlanLines(_Ticks(leader.leader_function(), lp, control_period(sc)))
     return Network(model, modes, sc.n_followers, control_period(sc), graph, safety=safe,
                    plan=plan, **faults.network_parts(sc))
 
@@ -215,7 +215,7 @@ def run(prep: Prepared, X: np.ndarray, rec: Recorder, progress: bool
     rx = np.zeros((onboard.NRX, loop.sc.n_followers), order="F")
     bar = tqdm(total=n_ticks, disable=not progress, unit="tick", mininterval=0.5,
                desc=f"{loop.sc.name} (deployed)", leave=False)
-    k, divergence, leader = 0, None, _LeaderTicks(lead, loop.lp, T)
+    k, divergence, leader = 0, None, _Ticks(lead, loop.lp, T)
     while True:
         t = k * T
         if loop.faults is not None:
@@ -244,52 +244,41 @@ def run(prep: Prepared, X: np.ndarray, rec: Recorder, progress: bool
 
 
 @dataclass
-class _LeaderTicks:
-    """The leader's message and position (``onboard.leader_message``) at the ticks,
-    evaluated ``MAX_BLOCK_TICKS`` ticks at a time in one call (the function mapped over
-    them: the same values as tick by tick) rather than once per event tick."""
+class _Ticks:
+    """The outputs of ``fn(t, lp)`` at the ticks t = k T, evaluated ``MAX_BLOCK_TICKS``
+    ticks at a time in one call (the function mapped over them: the same values as tick
+    by tick) rather than once per event tick: the leader's message and position
+    (``onboard.leader_message``), the plan (``leader.leader_function``)."""
 
-    lead: ca.Function
+    fn: ca.Function
     lp: np.ndarray
     T: float
     k0: int = -MAX_BLOCK_TICKS
-    msg: np.ndarray | None = None     # (ticks, NLEADER_MSG) from tick k0 on
-    p0: np.ndarray | None = None      # (ticks, 3)
+    outs: tuple[np.ndarray, ...] = ()    # each (rows, ticks) from tick k0 on
 
-    def at(self, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """(message, p0) of tick k, at t = k T."""
+    def at(self, k: int) -> tuple[np.ndarray, ...]:
+        """Each output (rows,) at tick k."""
         if not self.k0 <= k < self.k0 + MAX_BLOCK_TICKS:
             ts = (k + np.arange(MAX_BLOCK_TICKS)) * self.T
-            msg, p0 = self.lead(ts[None, :], self.lp)
-            self.k0, self.msg, self.p0 = k, np.array(msg).T, np.array(p0).T
-        return self.msg[k - self.k0], self.p0[k - self.k0]
+            self.k0, self.outs = k, tuple(np.array(o) for o in self.fn(ts[None, :], self.lp))
+        return tuple(o[:, k - self.k0] for o in self.outs)
 
 
 @dataclass
 class _PlanLines:
     """The plan's line [p0 − t v0; v0] at a send time t (``recovery.extrapolate: plan``):
-    on the ticks, from the leader's function mapped over ``MAX_BLOCK_TICKS`` ticks at a
-    time (the same values as one call a tick, as ``_LeaderTicks``); off them, one call."""
+    on the ticks from the leader's function at the ticks (``_Ticks``), off them from one
+    call."""
 
-    lead: ca.Function
-    lp: np.ndarray
-    T: float
-    k0: int = -MAX_BLOCK_TICKS
-    ts: np.ndarray | None = None       # (ticks,) from tick k0 on
-    lines: np.ndarray | None = None    # (6, ticks)
-
-    def _lines(self, ts: np.ndarray) -> np.ndarray:
-        p0, v0 = (np.array(v, dtype=float) for v in self.lead(ts[None, :], self.lp)[:2])
-        return np.concatenate([p0 - ts * v0, v0])
+    plan: _Ticks
 
     def __call__(self, t: float) -> np.ndarray:
-        k = int(round(t / self.T))
-        if not self.k0 <= k < self.k0 + MAX_BLOCK_TICKS:
-            self.k0, self.ts = k, (k + np.arange(MAX_BLOCK_TICKS)) * self.T
-            self.lines = self._lines(self.ts)
-        if self.ts[k - self.k0] != t:
-            return self._lines(np.array([t]))[:, 0]
-        return self.lines[:, k - self.k0].copy()
+        k = int(round(t / self.plan.T))
+        if k * self.plan.T == t:
+            p0, v0 = self.plan.at(k)[:2]
+        else:
+            p0, v0 = (np.array(v, dtype=float).ravel() for v in self.plan.fn(t, self.plan.lp)[:2])
+        return np.concatenate([p0 - t * v0, v0])
 
 
 def _with_navigation(loop: _Loop, X: np.ndarray, rec: Recorder) -> np.ndarray:
