@@ -167,17 +167,18 @@ def _check_columns(f: ca.Function) -> None:
 
 
 def _pointers(n_in: int, n_out: int, statements: list[str], at: str = "",
-              only: set[int] | None = None, alias: tuple[int, int] | None = None) -> list[str]:
+              inputs: set[int] | None = None, results: bool = True,
+              alias: tuple[int, int] | None = None) -> list[str]:
     """The argument and result pointers the statements use, ``restrict``: a loop's
     inputs and outputs never overlap (the driver's buffers are distinct) but for
     ``alias`` = (result, input), which may be one array. ``at``: the offset of a block
-    (``" + b * in_rows[{i}]"``, ``out_rows`` for results); ``only``: these inputs and no
-    result (the shared inputs, read once a call)."""
+    (``" + b * in_rows[{i}]"``, ``out_rows`` for results); ``inputs``: these inputs only
+    (default every one the statements read); ``results``: the results' pointers too."""
     text = "\n".join(statements)
     out, src = alias or (-1, -1)
     ins = [f"  const double* {'' if i == src else 'restrict '}i{i} = arg[{i}]{at.format(i=i)};"
-           for i in range(n_in) if f"i{i}[" in text and (only is None or i in only)]
-    if only is not None:
+           for i in range(n_in) if f"i{i}[" in text and (inputs is None or i in inputs)]
+    if not results:
         return ins
     return ins + [f"  double* {'' if i == out else 'restrict '}o{i} = "
                   f"res[{i}]{at.format(i=i).replace('in_', 'out_')};" for i in range(n_out)]
@@ -321,16 +322,15 @@ def _loop(head: str, name: str, args: tuple[int, int, set[int]], hoisted: list[s
              "  #pragma omp simd", "  for (casadi_int v = 0; v < count; ++v) {",
              *("    " + s for s in body), "  }", "}", ""])
     # a block's rows: its lanes' elements, row after row (see the module)
-    per_vehicle = [p.replace("  ", "    ", 1)
-                   for p in _pointers(n_in, n_out, used, " + b * in_rows[{i}]", alias=alias)
-                   if not any(p.startswith((f"  const double* restrict i{i} ",
-                                            f"  const double* i{i} ")) for i in shared)]
+    per_vehicle = ["  " + p for p in _pointers(n_in, n_out, used, " + b * in_rows[{i}]",
+                                                 set(range(n_in)) - shared, alias=alias)]
     return "\n".join(
         [head,
          f"static void {name}(casadi_int count, const double* const* arg, "
          "const casadi_int* in_rows, double* const* res, const casadi_int* out_rows, "
          "casadi_int ahead) {",
-         *_pointers(n_in, n_out, used, only=shared), *("  " + s for s in hoisted), *promise,
+         *_pointers(n_in, n_out, used, inputs=shared, results=False),
+         *("  " + s for s in hoisted), *promise,
          f"  for (casadi_int b = 0; b < count; b += {lanes}) {{", *per_vehicle,
          *_prefetches(body, lanes),
          "    #pragma omp simd", f"    for (casadi_int v = 0; v < {lanes}; ++v) {{",
